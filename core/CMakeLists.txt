@@ -1,0 +1,37 @@
+cmake_minimum_required(VERSION 3.18)
+project(tiltri_core C)
+
+option(TILTRI_BUILD_TESTS "Build the C unit tests (ctest)" ON)
+
+set(CMAKE_C_STANDARD 99)
+set(CMAKE_C_STANDARD_REQUIRED ON)
+set(CMAKE_C_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+set(TILTRI_CORE_SOURCES
+  src/outer.c src/rastc.c src/smc.c src/plant.c src/command.c src/sim.c src/abi.c)
+
+# Warnings are errors in the core. Never -ffast-math: the finite checks must hold.
+set(TILTRI_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wdouble-promotion -Werror)
+
+function(tiltri_core_library name type)
+  add_library(${name} ${type} ${TILTRI_CORE_SOURCES})
+  target_include_directories(${name} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+  target_compile_options(${name} PRIVATE ${TILTRI_WARNINGS} -fno-math-errno)
+  set_target_properties(${name} PROPERTIES POSITION_INDEPENDENT_CODE ON C_VISIBILITY_PRESET default)
+  if(NOT WIN32)
+    target_link_libraries(${name} PUBLIC m)
+  endif()
+endfunction()
+
+# double controllers (default) and float controllers (TT_SINGLE_PRECISION)
+tiltri_core_library(tiltri_core SHARED)
+tiltri_core_library(tiltri_core_f32 SHARED)
+target_compile_definitions(tiltri_core_f32 PUBLIC TT_SINGLE_PRECISION)
+
+if(TILTRI_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

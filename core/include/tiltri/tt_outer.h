@@ -1,0 +1,47 @@
+/*
+ * tt_outer.h - the attitude (outer) loop shared by every law in the paper:
+ * errors (11)-(14), the virtual rate command x2c (13), its exact time
+ * derivative, and the model terms f (4) and R^-T e1 used by the inner loop.
+ */
+#ifndef TILTRI_TT_OUTER_H
+#define TILTRI_TT_OUTER_H
+
+#include "tt_types.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* Gains and model shared by the laws. Diagonal matrices are stored as their diagonals. */
+typedef struct {
+    tt_real J[3];  /* model inertia diag(J)                     [kg m^2] */
+    tt_real k0[3]; /* integral gain k0 on e0, (13)              [1/s^2]  */
+    tt_real k1[3]; /* proportional gain k1 on e1, (13)          [1/s]    */
+    tt_real k2[3]; /* rate-error gain k2 on e2, (24)            [1/s]    */
+} tt_outer_params;
+
+/* Everything the inner loop needs from the outer loop at one sample. */
+typedef struct {
+    tt_real e1[3];      /* Z - y_d                               [rad]     */
+    tt_real e2[3];      /* Omega - x2c                           [rad/s]   */
+    tt_real x2c_dot[3]; /* exact d/dt of x2c (chain rule)        [rad/s^2] */
+    tt_real f[3];       /* -J^-1 (Omega x J Omega), (4)          [rad/s^2] */
+    tt_real RinvT_e1[3];/* R^-T e1 (NOTES 2.2)                   [rad]     */
+} tt_outer_terms;
+
+/* Check the shared gains: J, k0, k1, k2 positive and finite. */
+tt_status tt_outer_params_check(const tt_outer_params *p);
+
+/* Evaluate the outer loop at one sample, given the integral e0 [rad s].
+ * Returns TT_ERR_SINGULAR at gimbal lock (|cos theta| < TT_GIMBAL_COS_MIN). */
+tt_status tt_outer_eval(const tt_outer_params *p, const tt_real e0[3], const tt_meas *m,
+                        const tt_ref *ref, tt_outer_terms *o);
+
+/* 1 when every one of n values is finite. */
+int tt_all_finite(const tt_real *x, int n);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* TILTRI_TT_OUTER_H */

@@ -1,0 +1,69 @@
+/*
+ * tt_plant.h - the simulated tilt tri-rotor attitude dynamics, eqs (1)-(5) and
+ * (66)-(68) of Chao et al. (2024), with the unmodeled dynamics of NOTES 4:
+ *
+ *   tau       = K_u u + tau_f                                   (3) actuator faults
+ *   J Omega_dot = tau + Lambda - Omega x J Omega - d_tau         (3)
+ *   Z_dot     = R(Z)^-1 Omega                                    (1)-(2)
+ *   Lambda    = -c_L Z sin(w_L t) + c_z zeta (Z + Omega)         (67), coefficients as parameters
+ *   d_tau_i   = offset_i + amp_i sin(freq_i t + phase_i)         (68) is one instance
+ *   zeta_dot  = -a zeta + b (Z^T Z + Omega^T Omega) + F sin(w_z t)   NOTES 4
+ *
+ * The plant always integrates in double, whatever tt_real is.
+ */
+#ifndef TILTRI_TT_PLANT_H
+#define TILTRI_TT_PLANT_H
+
+#include "tt_config.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define TT_PLANT_NX 7 /* [Z (3) rad, Omega (3) rad/s, zeta (1)] */
+
+typedef struct {
+    double J[3];            /* inertia diag(J) > 0                         [kg m^2] */
+    double K_u[3];          /* actuator effectiveness K_u in (0, 1]        [-]      */
+    double tau_f[3];        /* additive actuator fault tau_f               [N m]    */
+    double dist_amp[3];     /* disturbance amplitude                       [N m]    */
+    double dist_freq[3];    /* disturbance angular frequency               [rad/s]  */
+    double dist_phase[3];   /* disturbance phase                           [rad]    */
+    double dist_offset[3];  /* disturbance constant part                   [N m]    */
+    double lambda_coef;     /* c_L, the 2 of (67)                          [N m/rad] */
+    double lambda_freq;     /* w_L, the 1 rad/s of sin(t) in (67)          [rad/s]  */
+    double lambda_zeta;     /* c_z, the gain of zeta (Z + Omega) in (67)   [N m s/rad] */
+    double zeta_decay;      /* a > 0                                       [1/s]    */
+    double zeta_gain;       /* b                                           [1/s]    */
+    double zeta_forcing_amp;   /* F                                        [1/s]    */
+    double zeta_forcing_freq;  /* w_z                                      [rad/s]  */
+} tt_plant_params;
+
+/* Time-only inputs of the plant at one instant (computed once per distinct RK4 stage time). */
+typedef struct {
+    double d_tau[3];        /* disturbance torque                          [N m]    */
+    double sin_lambda;      /* sin(w_L t)                                  [-]      */
+    double zeta_forcing;    /* F sin(w_z t)                                [1/s]    */
+} tt_plant_exo;
+
+/* Check parameters: J > 0, K_u in (0, 1], zeta_decay > 0, everything finite. */
+tt_status tt_plant_params_check(const tt_plant_params *p);
+
+/* The time-only inputs at time t [s]. */
+void tt_plant_exogenous(const tt_plant_params *p, double t, tt_plant_exo *e);
+
+/* dx/dt at state x with torque command u [N m] held. */
+void tt_plant_deriv(const tt_plant_params *p, const tt_plant_exo *e, const double x[TT_PLANT_NX],
+                    const double u[3], double dx[TT_PLANT_NX]);
+
+/* One classic RK4 step of size h [s] from time t [s], u held.
+ * e0 holds the exogenous inputs at t; on return *e1 holds them at t + h (e0 == e1 allowed).
+ * Returns TT_ERR_PLANT_NONFINITE if the new state is not finite (x is still overwritten). */
+tt_status tt_plant_rk4_step(const tt_plant_params *p, double t, double h, const double u[3],
+                            const tt_plant_exo *e0, tt_plant_exo *e1, double x[TT_PLANT_NX]);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* TILTRI_TT_PLANT_H */

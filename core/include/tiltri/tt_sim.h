@@ -1,0 +1,81 @@
+/*
+ * tt_sim.h - the digital closed loop: plant by fixed-step RK4, controller
+ * sampled every `substeps` plant steps with zero-order hold on its torque.
+ *
+ * Sample k (k = 0..n_samples) is at t_k = k * substeps * plant_dt. At each
+ * sample the controller reads the plant state and the command, returns u_k
+ * and advances its own states once; row k of the log is written; then the
+ * plant integrates to t_{k+1} with u_k held. The run stops early, with a
+ * status and the time and plant state at the stop, when the controller
+ * fails or the plant state becomes non-finite.
+ */
+#ifndef TILTRI_TT_SIM_H
+#define TILTRI_TT_SIM_H
+
+#include "tt_command.h"
+#include "tt_plant.h"
+#include "tt_rastc.h"
+#include "tt_smc.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* Any controller: the three laws of the core, or one supplied from outside
+ * (for example a Python prototype through the binding). */
+typedef tt_status (*tt_ctrl_step_fn)(const void *params, void *state, const tt_meas *m,
+                                     const tt_ref *ref, tt_real dt, tt_output *out);
+
+typedef struct {
+    tt_ctrl_step_fn step;
+    const void *params;
+    void *state;
+    const tt_real *weights; /* optional values logged each sample (NN weights), or NULL */
+    int n_weights;          /* how many                                                  */
+} tt_controller;
+
+/* Fill c with the RASTC (or RASTC without CUC, by p->cuc) adapter; weights = Theta_hat. */
+void tt_controller_rastc(tt_controller *c, const tt_rastc_params *p, tt_rastc_state *s);
+/* Fill c with the SMC adapter; no weights. */
+void tt_controller_smc(tt_controller *c, const tt_smc_params *p, tt_smc_state *s);
+
+typedef struct {
+    double plant_dt;    /* RK4 step h > 0                                     [s] */
+    int substeps;       /* plant steps per controller sample, >= 1                */
+    long n_samples;     /* samples after t = 0; the log has n_samples + 1 rows    */
+    tt_command command; /* attitude command                                      */
+} tt_sim_params;
+
+/* Caller-owned output buffers, row-major; any pointer may be NULL to skip it. */
+typedef struct {
+    double *t;       /* (rows)        sample time                [s]     */
+    double *Z;       /* (rows, 3)     attitude                   [rad]   */
+    double *Omega;   /* (rows, 3)     body rate                  [rad/s] */
+    double *zeta;    /* (rows)        unmodeled dynamics state   [-]     */
+    double *y_d;     /* (rows, 3)     command                    [rad]   */
+    double *u;       /* (rows, 3)     commanded torque           [N m]   */
+    double *e1;      /* (rows, 3)                                [rad]   */
+    double *e2;      /* (rows, 3)                                [rad/s] */
+    double *v;       /* (rows, 3)     robust term                [rad/s^2] */
+    double *th1_hat; /* (rows)                                   [-]     */
+    double *th2_hat; /* (rows)                                   [-]     */
+    double *r;       /* (rows)        dynamic signal             [-]     */
+    double *weights; /* (rows, n_weights) or NULL                        */
+} tt_log;
+
+typedef struct {
+    int status;                /* tt_status of the run                              */
+    long rows;                 /* log rows written                                  */
+    double t_stop;             /* time at which the run ended                 [s]   */
+    double x_stop[TT_PLANT_NX];/* plant state then [Z rad, Omega rad/s, zeta]       */
+} tt_sim_report;
+
+/* Run the closed loop from plant state x0. The controller must be initialised. */
+tt_status tt_sim_run(const tt_sim_params *sp, const tt_plant_params *pp, const double x0[TT_PLANT_NX],
+                     const tt_controller *c, const tt_log *log, tt_sim_report *rep);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* TILTRI_TT_SIM_H */

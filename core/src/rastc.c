@@ -1,0 +1,189 @@
+/*
+ * rastc.c - RASTC law (24)-(27) and its "without CUC" variant.
+ * Reference: L. Chao, Y. Bai, Z. Wang, Y. Yin, "Neural network-based robust
+ * adaptive super-twisting sliding mode fault-tolerant control for a class of
+ * tilt tri-rotor UAVs with unmodeled dynamics", Aeronaut. J. (2024).
+ * Departures from the printed equations are listed in docs/model.md.
+ */
+#include "tiltri/tt_rastc.h"
+
+static void hold(const tt_real u_last[3], tt_output *out)
+{
+    int i;
+    for (i = 0; i < 3; ++i) out->u[i] = u_last[i];
+}
+
+tt_status tt_rastc_init(const tt_rastc_params *p, tt_rastc_state *s)
+{
+    int j, c;
+    tt_status st;
+    if (!p || !s) return TT_ERR_NULL;
+    st = tt_outer_params_check(&p->outer);
+    if (st != TT_OK) return st;
+    if (!(p->ups1 > 0) || !(p->ups2 > 0) || !(p->kappa > 0) || !(p->eps1 > 0)) return TT_ERR_PARAM;
+    if (!(p->gamma_th1 >= 0) || !(p->th1_0 >= 0) || !(p->sigma > 0)) return TT_ERR_PARAM;
+    if (!(p->Gamma_Theta > 0) || !(p->lambda_Theta >= 0) || !(p->gamma0 > 0) || !(p->r0 >= 0))
+        return TT_ERR_PARAM;
+    if (p->n_nodes < 1 || p->n_nodes > TT_RBF_MAX_NODES) return TT_ERR_PARAM;
+    if (!tt_all_finite(p->mu, p->n_nodes)) return TT_ERR_PARAM;
+    for (j = 0; j < p->n_nodes; ++j)
+        for (c = 0; c < 3; ++c)
+            if (!tt_isfinite(p->Theta0[j][c])) return TT_ERR_PARAM;
+    if (!tt_isfinite(p->ups1 + p->ups2 + p->kappa + p->eps1 + p->gamma_th1 + p->th1_0 + p->sigma
+                     + p->Gamma_Theta + p->lambda_Theta + p->gamma0 + p->r0))
+        return TT_ERR_PARAM;
+    if (p->cuc != 0 && p->cuc != 1) return TT_ERR_PARAM;
+    tt_rastc_reset(p, s);
+    return TT_OK;
+}
+
+void tt_rastc_reset(const tt_rastc_params *p, tt_rastc_state *s)
+{
+    int i, j;
+    for (i = 0; i < 3; ++i) {
+        s->e0[i] = 0;
+        s->zint[i] = 0;
+        s->u_last[i] = 0;
+    }
+    s->th1_hat = p->th1_0;
+    s->r = p->r0;
+    for (j = 0; j < TT_RBF_MAX_NODES; ++j)
+        for (i = 0; i < 3; ++i)
+            s->Theta_hat[j][i] = j < p->n_nodes ? p->Theta0[j][i] : 0;
+}
+
+void tt_rbf_phi(const tt_rastc_params *p, const tt_real zn[TT_RBF_INPUTS], tt_real phi[TT_RBF_MAX_NODES])
+{
+    const tt_real inv_s2 = TT_R(1.0) / (p->sigma * p->sigma);
+    int i, j;
+    for (j = 0; j < p->n_nodes; ++j) {
+        tt_real d2 = 0;
+        for (i = 0; i < TT_RBF_INPUTS; ++i) {
+            const tt_real d = zn[i] - p->mu[j]; /* NOTES 2.3: one scalar centre on all inputs */
+            d2 += d * d;
+        }
+        phi[j] = tt_exp(-d2 * inv_s2); /* (23) */
+    }
+}
+
+void tt_st_chi(tt_real ups1, tt_real ups2, const tt_real e2[3], tt_real chi1[3], tt_real chi2[3])
+{
+    /* Scale by the largest component a so that |e2| = a |e2/a| is formed without
+     * squaring a tiny or huge number: e2/|e2| = s/|s|, e2/|e2|^(1/2) = s sqrt(a/|s|). */
+    tt_real a = tt_fabs(e2[0]), hs = 0, hu = 0;
+    int i;
+    if (tt_fabs(e2[1]) > a) a = tt_fabs(e2[1]);
+    if (tt_fabs(e2[2]) > a) a = tt_fabs(e2[2]);
+    if (a > 0) {
+        tt_real s[3], ns;
+        for (i = 0; i < 3; ++i) s[i] = e2[i] / a;
+        ns = tt_sqrt(s[0] * s[0] + s[1] * s[1] + s[2] * s[2]); /* in [1, sqrt 3] */
+        hu = TT_R(1.0) / ns;             /* multiplies s: e2/|e2|       */
+        hs = tt_sqrt(a / ns);            /* multiplies s: e2/|e2|^(1/2) */
+        for (i = 0; i < 3; ++i) {
+            const tt_real unit = s[i] * hu, half = s[i] * hs;
+            chi1[i] = ups1 * half + ups2 * e2[i];                                   /* (25) */
+            chi2[i] = TT_R(0.5) * ups1 * ups1 * unit + TT_R(1.5) * ups1 * ups2 * half
+                      + ups2 * ups2 * e2[i];                                         /* (25) */
+        }
+        return;
+    }
+    /* NOTES 2.5: at e2 = 0 the terms e2/|e2|^(1/2) and e2/|e2| are 0 */
+    for (i = 0; i < 3; ++i) {
+        chi1[i] = 0;
+        chi2[i] = 0;
+    }
+}
+
+tt_status tt_rastc_step(const tt_rastc_params *p, tt_rastc_state *s, const tt_meas *m,
+                        const tt_ref *ref, tt_real dt, tt_output *out)
+{
+    tt_outer_terms o;
+    tt_real chi1[3], chi2[3], phi[TT_RBF_MAX_NODES], ge2[3], th2, c1, chi12, rho;
+    tt_real e0n[3], zintn[3], th1n, rn, Thn[TT_RBF_MAX_NODES][3];
+    tt_status st;
+    int i, j;
+
+    if (!p || !s || !m || !ref || !out) return TT_ERR_NULL;
+    if (!(dt > 0) || !tt_isfinite(dt)) {
+        hold(s->u_last, out);
+        return TT_ERR_DT;
+    }
+    if (!tt_all_finite(m->Z, 3) || !tt_all_finite(m->Omega, 3) || !tt_all_finite(ref->yd, 3)
+        || !tt_all_finite(ref->yd_dot, 3) || !tt_all_finite(ref->yd_ddot, 3)) {
+        hold(s->u_last, out);
+        return TT_ERR_INPUT_NONFINITE;
+    }
+    st = tt_outer_eval(&p->outer, s->e0, m, ref, &o);
+    if (st != TT_OK) {
+        hold(s->u_last, out);
+        return st;
+    }
+
+    tt_st_chi(p->ups1, p->ups2, o.e2, chi1, chi2);
+    /* NOTES 2.1: th2_hat follows th1_hat algebraically (Shtessel, Taleb, Plestan 2012) */
+    th2 = p->kappa + TT_R(4.0) * p->eps1 * p->eps1 + TT_R(2.0) * p->eps1 * s->th1_hat;
+
+    for (i = 0; i < 3; ++i) {
+        const tt_real *J = p->outer.J;
+        out->e1[i] = o.e1[i];
+        out->e2[i] = o.e2[i];
+        out->v[i] = s->th1_hat * chi1[i] + s->zint[i]; /* (24) v */
+        ge2[i] = o.e2[i] / J[i];                       /* g e2 = J^-1 e2 */
+        /* (24): u = g^-1 [-v - k2 e2 - R^-T e1 - f + x2c_dot] ... (NOTES 2.2) */
+        out->u[i] = J[i] * (-out->v[i] - p->outer.k2[i] * o.e2[i] - o.RinvT_e1[i] - o.f[i] + o.x2c_dot[i]);
+    }
+
+    if (p->cuc) {
+        tt_real zn[TT_RBF_INPUTS];
+        for (i = 0; i < 3; ++i) {
+            zn[i] = m->Z[i] + m->Omega[i]; /* Z_N = [Z + Omega; e2; r], (69) and NOTES 2.3 */
+            zn[3 + i] = o.e2[i];
+        }
+        zn[6] = s->r;
+        tt_rbf_phi(p, zn, phi);
+        for (i = 0; i < 3; ++i) {
+            tt_real tphi = 0;
+            for (j = 0; j < p->n_nodes; ++j) tphi += s->Theta_hat[j][i] * phi[j];
+            out->u[i] -= tphi + TT_R(0.25) * ge2[i]; /* (24): - Theta_hat^T Phi - (1/4) g e2 */
+        }
+    }
+
+    /* Controller states: one explicit Euler step, derivatives at the current sample. */
+    c1 = TT_R(1.0) / (TT_R(1.0) + TT_R(4.0) * p->eps1 * p->eps1);
+    chi12 = chi1[0] * chi2[0] + chi1[1] * chi2[1] + chi1[2] * chi2[2];
+    rho = 0; /* (16): rho(x) = x^T x, x = [Z; Omega] */
+    for (i = 0; i < 3; ++i) rho += m->Z[i] * m->Z[i] + m->Omega[i] * m->Omega[i];
+    for (i = 0; i < 3; ++i) {
+        e0n[i] = s->e0[i] + dt * o.e1[i];       /* e0_dot = e1 */
+        zintn[i] = s->zint[i] + dt * th2 * chi2[i]; /* (24): integral of th2_hat chi2 */
+    }
+    th1n = s->th1_hat + dt * (TT_R(2.0) * p->kappa * c1 * chi12 - p->gamma_th1 * c1 * s->th1_hat); /* (26) */
+    rn = s->r + dt * (-p->gamma0 * s->r + rho); /* (16) */
+    for (j = 0; j < p->n_nodes; ++j)
+        for (i = 0; i < 3; ++i)
+            Thn[j][i] = p->cuc
+                ? s->Theta_hat[j][i] + dt * p->Gamma_Theta * (phi[j] * ge2[i] - p->lambda_Theta * s->Theta_hat[j][i]) /* (27) */
+                : s->Theta_hat[j][i];
+
+    out->th1_hat = s->th1_hat;
+    out->th2_hat = th2;
+    out->r = s->r;
+
+    /* Commit only a finite new state (PX4 practice): otherwise hold and report. */
+    if (!tt_all_finite(out->u, 3) || !tt_all_finite(e0n, 3) || !tt_all_finite(zintn, 3)
+        || !tt_isfinite(th1n) || !tt_isfinite(rn) || !tt_all_finite(&Thn[0][0], 3 * p->n_nodes)) {
+        hold(s->u_last, out);
+        return TT_ERR_OUTPUT_NONFINITE;
+    }
+    for (i = 0; i < 3; ++i) {
+        s->e0[i] = e0n[i];
+        s->zint[i] = zintn[i];
+        s->u_last[i] = out->u[i];
+    }
+    s->th1_hat = th1n;
+    s->r = rn;
+    for (j = 0; j < p->n_nodes; ++j)
+        for (i = 0; i < 3; ++i) s->Theta_hat[j][i] = Thn[j][i];
+    return TT_OK;
+}

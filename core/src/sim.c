@@ -1,0 +1,134 @@
+/* sim.c - the digital closed loop (the one simulation loop of the project). */
+#include "tiltri/tt_sim.h"
+
+static tt_status rastc_adapter(const void *p, void *s, const tt_meas *m, const tt_ref *ref, tt_real dt,
+                               tt_output *out)
+{
+    return tt_rastc_step((const tt_rastc_params *)p, (tt_rastc_state *)s, m, ref, dt, out);
+}
+
+static tt_status smc_adapter(const void *p, void *s, const tt_meas *m, const tt_ref *ref, tt_real dt,
+                             tt_output *out)
+{
+    return tt_smc_step((const tt_smc_params *)p, (tt_smc_state *)s, m, ref, dt, out);
+}
+
+void tt_controller_rastc(tt_controller *c, const tt_rastc_params *p, tt_rastc_state *s)
+{
+    c->step = rastc_adapter;
+    c->params = p;
+    c->state = s;
+    c->weights = &s->Theta_hat[0][0];
+    c->n_weights = 3 * p->n_nodes;
+}
+
+void tt_controller_smc(tt_controller *c, const tt_smc_params *p, tt_smc_state *s)
+{
+    c->step = smc_adapter;
+    c->params = p;
+    c->state = s;
+    c->weights = 0;
+    c->n_weights = 0;
+}
+
+static void put3(double *dst, long row, const tt_real src[3])
+{
+    if (dst) {
+        dst[3 * row] = (double)src[0];
+        dst[3 * row + 1] = (double)src[1];
+        dst[3 * row + 2] = (double)src[2];
+    }
+}
+
+static void put3d(double *dst, long row, const double src[3])
+{
+    if (dst) {
+        dst[3 * row] = src[0];
+        dst[3 * row + 1] = src[1];
+        dst[3 * row + 2] = src[2];
+    }
+}
+
+static void put1(double *dst, long row, double v)
+{
+    if (dst) dst[row] = v;
+}
+
+static void stop(tt_sim_report *rep, int status, long rows, double t, const double x[TT_PLANT_NX])
+{
+    int i;
+    rep->status = status;
+    rep->rows = rows;
+    rep->t_stop = t;
+    for (i = 0; i < TT_PLANT_NX; ++i) rep->x_stop[i] = x[i];
+}
+
+tt_status tt_sim_run(const tt_sim_params *sp, const tt_plant_params *pp, const double x0[TT_PLANT_NX],
+                     const tt_controller *c, const tt_log *log, tt_sim_report *rep)
+{
+    double x[TT_PLANT_NX], ctrl_dt;
+    tt_plant_exo exo;
+    tt_meas meas;
+    tt_ref ref;
+    tt_output out;
+    long k, i;
+    int j, q;
+
+    if (!sp || !pp || !x0 || !c || !c->step || !log || !rep) return TT_ERR_NULL;
+    for (q = 0; q < TT_PLANT_NX; ++q) x[q] = x0[q];
+    stop(rep, TT_ERR_PARAM, 0, 0.0, x);
+    if (!(sp->plant_dt > 0) || !isfinite(sp->plant_dt) || sp->substeps < 1 || sp->n_samples < 0
+        || c->n_weights < 0 || (c->n_weights > 0 && !c->weights))
+        return TT_ERR_PARAM;
+    if (tt_plant_params_check(pp) != TT_OK || tt_command_check(&sp->command) != TT_OK) return TT_ERR_PARAM;
+    for (q = 0; q < TT_PLANT_NX; ++q)
+        if (!isfinite(x[q])) return TT_ERR_PARAM;
+
+    ctrl_dt = sp->substeps * sp->plant_dt;
+    tt_plant_exogenous(pp, 0.0, &exo);
+    for (k = 0; k <= sp->n_samples; ++k) {
+        const long i0 = k * sp->substeps;
+        const double t = (double)i0 * sp->plant_dt;
+        tt_status st;
+
+        for (q = 0; q < 3; ++q) {
+            meas.Z[q] = (tt_real)x[q];
+            meas.Omega[q] = (tt_real)x[3 + q];
+        }
+        tt_command_eval(&sp->command, t, &ref);
+        /* the row logs the controller state before this sample's update */
+        if (log->weights)
+            for (j = 0; j < c->n_weights; ++j) log->weights[k * c->n_weights + j] = (double)c->weights[j];
+        st = c->step(c->params, c->state, &meas, &ref, (tt_real)ctrl_dt, &out);
+        if (st != TT_OK) {
+            stop(rep, st, k, t, x);
+            return st;
+        }
+
+        put1(log->t, k, t);
+        put3d(log->Z, k, x);
+        put3d(log->Omega, k, x + 3);
+        put1(log->zeta, k, x[6]);
+        put3(log->y_d, k, ref.yd);
+        put3(log->u, k, out.u);
+        put3(log->e1, k, out.e1);
+        put3(log->e2, k, out.e2);
+        put3(log->v, k, out.v);
+        put1(log->th1_hat, k, out.th1_hat);
+        put1(log->th2_hat, k, out.th2_hat);
+        put1(log->r, k, out.r);
+
+        if (k == sp->n_samples) break;
+        {
+            const double u[3] = {(double)out.u[0], (double)out.u[1], (double)out.u[2]};
+            for (i = i0; i < i0 + sp->substeps; ++i) {
+                if (tt_plant_rk4_step(pp, (double)i * sp->plant_dt, sp->plant_dt, u, &exo, &exo, x) != TT_OK) {
+                    stop(rep, TT_ERR_PLANT_NONFINITE, k + 1, (double)(i + 1) * sp->plant_dt, x);
+                    return TT_ERR_PLANT_NONFINITE;
+                }
+            }
+        }
+    }
+    stop(rep, TT_OK, sp->n_samples + 1, (double)(sp->n_samples * sp->substeps) * sp->plant_dt, x);
+    return TT_OK;
+}

@@ -1,0 +1,181 @@
+/* test_laws.c - properties of the RASTC and SMC laws. Runs in both precisions. */
+#include "tt_test.h"
+
+#ifdef TT_SINGLE_PRECISION
+#define RTOL 1e-5
+#else
+#define RTOL 1e-13
+#endif
+
+static void set_meas(tt_meas *m, double a, double b, double c, double p, double q, double r)
+{
+    m->Z[0] = (tt_real)a; m->Z[1] = (tt_real)b; m->Z[2] = (tt_real)c;
+    m->Omega[0] = (tt_real)p; m->Omega[1] = (tt_real)q; m->Omega[2] = (tt_real)r;
+}
+
+static void test_chi(void)
+{
+    tt_real e2[3] = {0, 0, 0}, c1[3], c2[3];
+    const double scales[] = {1.0, 1e-10, 1e-20, 1e-30};
+    int i, k;
+    tt_st_chi(2, 1, e2, c1, c2);
+    for (i = 0; i < 3; ++i) CHECK(c1[i] == 0 && c2[i] == 0);
+    /* e2 = s (3, 4, 0)/5: |e2| = s, so chi1 = 2 sqrt(s) n + s n, chi2 = 2 n + 3 sqrt(s) n + s n */
+    for (k = 0; k < 4; ++k) {
+        const double s = scales[k], n[3] = {0.6, 0.8, 0.0};
+        for (i = 0; i < 3; ++i) e2[i] = (tt_real)(s * n[i]);
+        tt_st_chi(2, 1, e2, c1, c2);
+        for (i = 0; i < 3; ++i) {
+            CHECK(tt_isfinite(c1[i]) && tt_isfinite(c2[i]));
+            CHECK_CLOSE(c1[i], (2 * sqrt(s) + s) * n[i], 1e-5 * sqrt(s) + 1e-300);
+            CHECK_CLOSE(c2[i], (2 + 3 * sqrt(s) + s) * n[i], 1e-5);
+        }
+    }
+}
+
+static void test_phi_hand(void)
+{
+    tt_rastc_params p;
+    tt_real zn[TT_RBF_INPUTS] = {0, 0, 0, 0, 0, 0, 0}, phi[TT_RBF_MAX_NODES];
+    paper_rastc(&p, 1);
+    tt_rbf_phi(&p, zn, phi);
+    CHECK_CLOSE(phi[4], exp(-7.0), RTOL * exp(-7.0)); /* mu = -1 */
+    CHECK_CLOSE(phi[5], exp(-7.0), RTOL * exp(-7.0)); /* mu = +1 */
+    CHECK_CLOSE(phi[9], exp(-175.0), RTOL * exp(-175.0) + 1e-45); /* mu = 5 */
+    zn[0] = 1; zn[6] = 2;
+    tt_rbf_phi(&p, zn, phi);
+    CHECK_CLOSE(phi[5], exp(-(0.0 + 5 * 1.0 + 1.0)), RTOL); /* (1-1)^2 + 5 (0-1)^2 + (2-1)^2 */
+}
+
+static void test_rastc_zero_error(void)
+{
+    tt_rastc_params p;
+    tt_rastc_state s;
+    tt_meas m;
+    tt_ref ref;
+    tt_output out;
+    int i;
+    paper_rastc(&p, 1);
+    CHECK(tt_rastc_init(&p, &s) == TT_OK);
+    memset(&ref, 0, sizeof ref);
+    ref.yd[0] = TT_R(0.05); ref.yd[2] = TT_R(-0.03);
+    set_meas(&m, 0.05, 0, -0.03, 0, 0, 0); /* e1 = 0, e0 = 0 -> x2c = 0, e2 = 0 */
+    CHECK(tt_rastc_step(&p, &s, &m, &ref, TT_R(1e-3), &out) == TT_OK);
+    for (i = 0; i < 3; ++i) {
+        CHECK(out.e2[i] == 0);
+        CHECK(out.u[i] == 0); /* Theta_hat(0) = 0 and every other term vanishes */
+    }
+}
+
+static void test_th2_relation_and_r(void)
+{
+    tt_rastc_params p;
+    tt_rastc_state s;
+    tt_meas m;
+    tt_ref ref;
+    tt_output out;
+    int k;
+    paper_rastc(&p, 1);
+    CHECK(tt_rastc_init(&p, &s) == TT_OK);
+    memset(&ref, 0, sizeof ref);
+    for (k = 0; k < 2000; ++k) {
+        const double t = 1e-3 * k;
+        set_meas(&m, 0.1 * sin(t), 0.05 * cos(2 * t), 0.02, 0.3 * sin(5 * t), -0.2, 0.1 * cos(t));
+        CHECK(tt_rastc_step(&p, &s, &m, &ref, TT_R(1e-3), &out) == TT_OK);
+        CHECK_CLOSE(out.th2_hat, p.kappa + 4 * p.eps1 * p.eps1 + 2 * p.eps1 * out.th1_hat, RTOL * 10);
+        CHECK(out.r >= 0 && out.th1_hat >= 0);
+    }
+}
+
+static void test_hardening(void)
+{
+    tt_rastc_params p;
+    tt_rastc_state s, before;
+    tt_meas m;
+    tt_ref ref;
+    tt_output out;
+    tt_real last[3];
+    int i;
+    paper_rastc(&p, 1);
+    CHECK(tt_rastc_init(&p, &s) == TT_OK);
+    memset(&ref, 0, sizeof ref);
+    set_meas(&m, 0.02, -0.01, 0.03, 0.1, 0.2, -0.1);
+    CHECK(tt_rastc_step(&p, &s, &m, &ref, TT_R(1e-3), &out) == TT_OK);
+    for (i = 0; i < 3; ++i) last[i] = out.u[i];
+    before = s;
+
+    m.Omega[1] = (tt_real)NAN;
+    CHECK(tt_rastc_step(&p, &s, &m, &ref, TT_R(1e-3), &out) == TT_ERR_INPUT_NONFINITE);
+    CHECK(memcmp(&before, &s, sizeof s) == 0);
+    for (i = 0; i < 3; ++i) CHECK(out.u[i] == last[i]);
+    m.Omega[1] = TT_R(0.2);
+    ref.yd[0] = (tt_real)INFINITY;
+    CHECK(tt_rastc_step(&p, &s, &m, &ref, TT_R(1e-3), &out) == TT_ERR_INPUT_NONFINITE);
+    ref.yd[0] = 0;
+    CHECK(tt_rastc_step(&p, &s, &m, &ref, 0, &out) == TT_ERR_DT);
+    CHECK(tt_rastc_step(&p, &s, &m, &ref, TT_R(-1e-3), &out) == TT_ERR_DT);
+    CHECK(tt_rastc_step(&p, &s, &m, &ref, (tt_real)NAN, &out) == TT_ERR_DT);
+    CHECK(memcmp(&before, &s, sizeof s) == 0);
+    for (i = 0; i < 3; ++i) CHECK(out.u[i] == last[i]);
+    m.Z[1] = (tt_real)(3.14159265358979323846 / 2); /* gimbal lock */
+    CHECK(tt_rastc_step(&p, &s, &m, &ref, TT_R(1e-3), &out) == TT_ERR_SINGULAR);
+    CHECK(memcmp(&before, &s, sizeof s) == 0);
+    CHECK(tt_rastc_step(0, &s, &m, &ref, TT_R(1e-3), &out) == TT_ERR_NULL);
+}
+
+static void test_init_rejects(void)
+{
+    tt_rastc_params p;
+    tt_rastc_state s;
+    tt_smc_params q;
+    tt_smc_state qs;
+    paper_rastc(&p, 1);
+    p.n_nodes = 0;
+    CHECK(tt_rastc_init(&p, &s) == TT_ERR_PARAM);
+    paper_rastc(&p, 1);
+    p.sigma = 0;
+    CHECK(tt_rastc_init(&p, &s) == TT_ERR_PARAM);
+    paper_rastc(&p, 1);
+    p.outer.J[1] = -1;
+    CHECK(tt_rastc_init(&p, &s) == TT_ERR_PARAM);
+    paper_rastc(&p, 1);
+    p.n_nodes = TT_RBF_MAX_NODES + 1;
+    CHECK(tt_rastc_init(&p, &s) == TT_ERR_PARAM);
+    memset(&q, 0, sizeof q);
+    paper_outer(&q.outer);
+    CHECK(tt_smc_init(&q, &qs) == TT_ERR_PARAM); /* eta = 0 */
+    q.eta[0] = q.eta[1] = q.eta[2] = 10;
+    CHECK(tt_smc_init(&q, &qs) == TT_OK);
+}
+
+static void test_smc_sign(void)
+{
+    tt_smc_params q;
+    tt_smc_state qs;
+    tt_meas m;
+    tt_ref ref;
+    tt_output out;
+    memset(&q, 0, sizeof q);
+    paper_outer(&q.outer);
+    q.eta[0] = q.eta[1] = q.eta[2] = 10;
+    CHECK(tt_smc_init(&q, &qs) == TT_OK);
+    memset(&ref, 0, sizeof ref);
+    set_meas(&m, 0, 0, 0, 0, 0, 0);
+    CHECK(tt_smc_step(&q, &qs, &m, &ref, TT_R(1e-3), &out) == TT_OK);
+    CHECK(out.v[0] == 0 && out.u[0] == 0); /* sign(0) = 0 */
+    set_meas(&m, 0, 0, 0, 0.1, -0.1, 0);
+    CHECK(tt_smc_step(&q, &qs, &m, &ref, TT_R(1e-3), &out) == TT_OK);
+    CHECK(out.v[0] == 10 && out.v[1] == -10 && out.v[2] == 0);
+}
+
+int main(void)
+{
+    test_chi();
+    test_phi_hand();
+    test_rastc_zero_error();
+    test_th2_relation_and_r();
+    test_hardening();
+    test_init_rejects();
+    test_smc_sign();
+    TEST_MAIN_END();
+}

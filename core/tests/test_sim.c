@@ -1,0 +1,99 @@
+/* test_sim.c - the closed loop: paper run tracks; failures stop with their reason. */
+#include <stdlib.h>
+
+#include "tt_test.h"
+
+#define ROWS 20001
+
+static double Zlog[ROWS * 3], ydlog[ROWS * 3], rlog[ROWS], tlog[ROWS];
+
+static void test_paper_rastc_tracks(void)
+{
+    tt_sim_params sp;
+    tt_plant_params pp;
+    tt_rastc_params p;
+    tt_rastc_state s;
+    tt_controller c;
+    tt_log log;
+    tt_sim_report rep;
+    double x0[TT_PLANT_NX] = {-2 * DEG, 2 * DEG, 0, 0, 0, 0, 0}, worst = 0;
+    long k;
+    int i;
+    paper_sim(&sp, 20.0);
+    paper_plant(&pp);
+    paper_rastc(&p, 1);
+    CHECK(tt_rastc_init(&p, &s) == TT_OK);
+    tt_controller_rastc(&c, &p, &s);
+    memset(&log, 0, sizeof log);
+    log.t = tlog; log.Z = Zlog; log.y_d = ydlog; log.r = rlog;
+    CHECK(tt_sim_run(&sp, &pp, x0, &c, &log, &rep) == TT_OK);
+    CHECK(rep.status == TT_OK && rep.rows == ROWS);
+    CHECK_CLOSE(rep.t_stop, 20.0, 1e-12);
+    CHECK_CLOSE(tlog[ROWS - 1], 20.0, 1e-12);
+    CHECK_CLOSE(ydlog[3 * 10000], 3 * DEG, 1e-8); /* (69): the first value holds for t <= 10 s */
+    CHECK_CLOSE(ydlog[3 * 10001], -3 * DEG, 1e-8);
+    for (k = 0; k < ROWS; ++k) {
+        const double t = tlog[k];
+        CHECK(rlog[k] >= 0);
+        if ((t >= 5 && t <= 10) || t >= 15)
+            for (i = 0; i < 3; ++i)
+                if (fabs(Zlog[3 * k + i] - ydlog[3 * k + i]) > worst) worst = fabs(Zlog[3 * k + i] - ydlog[3 * k + i]);
+    }
+    printf("rastc worst |e1| after settling: %.4f deg\n", worst / DEG);
+    CHECK(worst < 0.5 * DEG);
+}
+
+static tt_status huge_torque(const void *p, void *s, const tt_meas *m, const tt_ref *ref, tt_real dt,
+                             tt_output *out)
+{
+    (void)p; (void)s; (void)m; (void)ref; (void)dt;
+    memset(out, 0, sizeof *out);
+    out->u[0] = (tt_real)1e30;
+    return TT_OK;
+}
+
+static tt_status fails_at_third(const void *p, void *s, const tt_meas *m, const tt_ref *ref, tt_real dt,
+                                tt_output *out)
+{
+    int *calls = (int *)s;
+    (void)p; (void)m; (void)ref; (void)dt;
+    memset(out, 0, sizeof *out);
+    return ++*calls == 3 ? TT_ERR_CALLBACK : TT_OK;
+}
+
+static void test_divergence_reported(void)
+{
+    tt_sim_params sp;
+    tt_plant_params pp;
+    tt_controller c;
+    tt_log log;
+    tt_sim_report rep;
+    double x0[TT_PLANT_NX] = {0, 0, 0, 0, 0, 0, 0};
+    int calls = 0;
+    paper_sim(&sp, 20.0);
+    paper_plant(&pp);
+    memset(&c, 0, sizeof c);
+    memset(&log, 0, sizeof log);
+    log.t = tlog;
+    c.step = huge_torque;
+    CHECK(tt_sim_run(&sp, &pp, x0, &c, &log, &rep) == TT_ERR_PLANT_NONFINITE);
+    CHECK(rep.status == TT_ERR_PLANT_NONFINITE && rep.rows > 0 && rep.rows < ROWS);
+    CHECK(rep.t_stop > 0 && rep.t_stop < 20.0);
+    CHECK(!isfinite(rep.x_stop[0]) || !isfinite(rep.x_stop[3]) || !isfinite(rep.x_stop[6]));
+    printf("diverged at t = %.3f s after %ld rows\n", rep.t_stop, rep.rows);
+
+    c.step = fails_at_third;
+    c.state = &calls;
+    CHECK(tt_sim_run(&sp, &pp, x0, &c, &log, &rep) == TT_ERR_CALLBACK);
+    CHECK(rep.rows == 2 && fabs(rep.t_stop - 2e-3) < 1e-15);
+
+    sp.plant_dt = 0;
+    CHECK(tt_sim_run(&sp, &pp, x0, &c, &log, &rep) == TT_ERR_PARAM);
+}
+
+int main(void)
+{
+    test_paper_rastc_tracks();
+    test_divergence_reported();
+    TEST_MAIN_END();
+}
