@@ -1,0 +1,11 @@
+# Top-level build used by `pip install .` (scikit-build-core): builds the C core
+# and installs its shared libraries inside the Python package.
+cmake_minimum_required(VERSION 3.18)
+project(tiltri LANGUAGES C)
+
+set(TILTRI_BUILD_TESTS OFF CACHE BOOL "C tests are built by `make test` from core/" FORCE)
+add_subdirectory(core)
+
+install(TARGETS tiltri_core tiltri_core_f32
+        LIBRARY DESTINATION tiltri/_lib
+        RUNTIME DESTINATION tiltri/_lib)

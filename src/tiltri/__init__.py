@@ -1,0 +1,22 @@
+"""tiltri: fault-tolerant attitude control of tilt tri-rotor UAVs.
+
+Reproduces and extends the NN-based robust adaptive super-twisting sliding
+mode fault-tolerant controller (RASTC) of Chao, Bai, Wang and Yin,
+The Aeronautical Journal (2024), on a C99 core.
+"""
+
+from .controllers import CORE_CONTROLLERS as CORE_CONTROLLERS
+from .controllers import Controller as Controller
+from .controllers import ControlOutput as ControlOutput
+from .controllers import Measurement as Measurement
+from .controllers import Reference as Reference
+from .metrics import Metrics as Metrics
+from .metrics import compute_metrics as compute_metrics
+from .scenario import Scenario as Scenario
+from .scenario import ScenarioError as ScenarioError
+from .scenario import load_scenario as load_scenario
+from .scenario import parse_scenario as parse_scenario
+from .simulate import Result as Result
+from .simulate import simulate as simulate
+
+__version__ = "0.1.0"

@@ -1,0 +1,119 @@
+"""The simulation API: scenario in, :class:`Result` out."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import cached_property
+
+import numpy as np
+
+from . import _core
+from .controllers import CORE_CONTROLLERS, Controller, core_controller, python_controller
+from .metrics import Metrics, compute_metrics
+from .scenario import Scenario
+
+__all__ = ["Result", "simulate"]
+
+_DIVERGED = {5, 6, 7}  # gimbal lock, non-finite control output, non-finite plant state
+_STATE_NAMES = ("phi", "theta", "psi", "p", "q", "r", "zeta")
+
+
+@dataclass(eq=False)
+class Result:
+    """One closed-loop run. Arrays have one row per controller sample (n rows).
+
+    Attributes
+    ----------
+    t : (n,) [s]; Z, Omega : (n, 3) [rad], [rad/s]; zeta : (n,) unmodeled dynamics;
+    y_d : (n, 3) command [rad]; u : (n, 3) commanded torque [N m];
+    e1 : (n, 3) [rad]; e2 : (n, 3) [rad/s]; v : (n, 3) robust term [rad/s^2];
+    th1_hat, th2_hat : (n,) super-twisting gains; r : (n,) dynamic signal;
+    Theta_hat : (n, nodes, 3) NN weights, or None for laws without a network.
+    status : "completed" or "diverged"; reason : what stopped a diverged run;
+    t_stop : [s] time the run ended; x_stop : (7,) plant state then.
+    """
+
+    scenario: str
+    controller: str
+    t: np.ndarray
+    Z: np.ndarray
+    Omega: np.ndarray
+    zeta: np.ndarray
+    y_d: np.ndarray
+    u: np.ndarray
+    e1: np.ndarray
+    e2: np.ndarray
+    v: np.ndarray
+    th1_hat: np.ndarray
+    th2_hat: np.ndarray
+    r: np.ndarray
+    Theta_hat: np.ndarray | None
+    status: str = "completed"
+    reason: str = ""
+    t_stop: float = 0.0
+    x_stop: np.ndarray = field(default_factory=lambda: np.zeros(7))
+
+    @property
+    def theta_norm(self) -> np.ndarray:
+        """Frobenius norm of Theta_hat per sample, (n,) [N m] (zeros without a network)."""
+        if self.Theta_hat is None:
+            return np.zeros_like(self.t)
+        return np.sqrt(np.sum(self.Theta_hat**2, axis=(1, 2)))
+
+    @cached_property
+    def metrics(self) -> Metrics:
+        return compute_metrics(self.t, self.e1, self.u)
+
+    @property
+    def diverged_message(self) -> str:
+        """Why and when a diverged run stopped, with the plant state then."""
+        state = ", ".join(f"{n}={v:.6g}" for n, v in zip(_STATE_NAMES, self.x_stop))
+        return f"{self.reason} at t = {self.t_stop:.6g} s (state: {state})"
+
+
+def simulate(scenario: Scenario, controller: str | Controller = "rastc", *, precision: str = "float64") -> Result:
+    """Run the digital closed loop of a scenario.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        From :func:`tiltri.load_scenario`.
+    controller : str or Controller
+        ``"rastc"``, ``"rastc_nocuc"``, ``"smc"`` (the C laws), or an object following the
+        :class:`~tiltri.controllers.Controller` protocol (runs in the same C loop, slower).
+    precision : str
+        ``"float64"`` or ``"float32"``: the arithmetic of the C laws (the plant is always double).
+
+    Returns
+    -------
+    Result
+        ``status`` is ``"diverged"`` when a state became non-finite; the rows stop there.
+
+    Raises
+    ------
+    Exception
+        Whatever a Python controller raised, unchanged.
+    """
+    box = None
+    if isinstance(controller, str):
+        if controller not in CORE_CONTROLLERS:
+            raise ValueError(f"unknown controller {controller!r}; choose one of {', '.join(CORE_CONTROLLERS)}")
+        make, name = core_controller(controller, scenario), controller
+    elif isinstance(controller, Controller):
+        (make, box), name = python_controller(controller), type(controller).__name__
+    else:
+        raise TypeError("controller must be a name or an object with init() and step(state, meas, ref, dt)")
+
+    arrays, rep = _core.run(scenario, make, precision)
+    if box is not None and box["error"] is not None:
+        raise box["error"]
+    if rep.status == _core.TT_ERR_PARAM:
+        raise ValueError(f"{scenario.name}: the core rejected the scenario parameters")
+    weights = arrays.pop("weights", None)
+    theta = None if weights is None else weights.reshape(len(weights), -1, 3)
+    status = "completed" if rep.status == _core.TT_OK else "diverged"
+    if rep.status not in _DIVERGED and rep.status != _core.TT_OK:
+        raise RuntimeError(f"simulation stopped: {_core.STATUS.get(rep.status, rep.status)}")
+    return Result(scenario=scenario.name, controller=name, Theta_hat=theta, status=status,
+                  reason="" if status == "completed" else _core.STATUS[rep.status],
+                  t_stop=rep.t_stop, x_stop=np.array(rep.x_stop[:]), **arrays)
