@@ -19,7 +19,11 @@ set(TILTRI_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wdouble-promotion -Werror
 function(tiltri_core_library name type)
   add_library(${name} ${type} ${TILTRI_CORE_SOURCES})
   target_include_directories(${name} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-  target_compile_options(${name} PRIVATE ${TILTRI_WARNINGS} -fno-math-errno)
+  # -fno-math-errno: libm never sets errno for us (sqrt inlines); -fno-semantic-interposition:
+  # calls inside the library may be inlined although it is shared; -fno-tree-vectorize:
+  # the loops are 3 long and vectorising them measured slower (make bench).
+  target_compile_options(${name} PRIVATE ${TILTRI_WARNINGS} -fno-math-errno
+    $<$<C_COMPILER_ID:GNU>:-fno-semantic-interposition> $<$<CONFIG:Release>:-fno-tree-vectorize>)
   set_target_properties(${name} PROPERTIES POSITION_INDEPENDENT_CODE ON C_VISIBILITY_PRESET default)
   if(NOT WIN32)
     target_link_libraries(${name} PUBLIC m)

@@ -20,15 +20,6 @@ const char *tt_status_str(int status)
     }
 }
 
-int tt_all_finite(const tt_real *x, int n)
-{
-    int i;
-    for (i = 0; i < n; ++i) {
-        if (!tt_isfinite(x[i])) return 0;
-    }
-    return 1;
-}
-
 static int positive3(const tt_real v[3])
 {
     return tt_all_finite(v, 3) && v[0] > 0 && v[1] > 0 && v[2] > 0;

@@ -32,10 +32,20 @@ tt_status tt_plant_params_check(const tt_plant_params *p)
 
 void tt_plant_exogenous(const tt_plant_params *p, double t, tt_plant_exo *e)
 {
-    int i;
-    for (i = 0; i < 3; ++i) e->d_tau[i] = p->dist_offset[i] + p->dist_amp[i] * sin(p->dist_freq[i] * t + p->dist_phase[i]);
-    e->sin_lambda = sin(p->lambda_freq * t);
-    e->zeta_forcing = p->zeta_forcing_amp * sin(p->zeta_forcing_freq * t);
+    /* Five sinusoids; equal arguments (common in practice: (67) and (68) share
+     * frequencies) are evaluated once, which changes no result. */
+    double arg[5], val[5];
+    int i, j;
+    for (i = 0; i < 3; ++i) arg[i] = p->dist_freq[i] * t + p->dist_phase[i];
+    arg[3] = p->lambda_freq * t;
+    arg[4] = p->zeta_forcing_freq * t;
+    for (i = 0; i < 5; ++i) {
+        for (j = 0; j < i && arg[j] != arg[i]; ++j) {}
+        val[i] = j < i ? val[j] : sin(arg[i]);
+    }
+    for (i = 0; i < 3; ++i) e->d_tau[i] = p->dist_offset[i] + p->dist_amp[i] * val[i]; /* (68) */
+    e->sin_lambda = val[3];                                                            /* (67) */
+    e->zeta_forcing = p->zeta_forcing_amp * val[4];                                    /* NOTES 4 */
 }
 
 void tt_plant_deriv(const tt_plant_params *p, const tt_plant_exo *e, const double x[TT_PLANT_NX],

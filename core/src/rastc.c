@@ -54,15 +54,18 @@ void tt_rastc_reset(const tt_rastc_params *p, tt_rastc_state *s)
 
 void tt_rbf_phi(const tt_rastc_params *p, const tt_real zn[TT_RBF_INPUTS], tt_real phi[TT_RBF_MAX_NODES])
 {
+    /* NOTES 2.3: node j has the scalar centre mu_j on all 7 inputs, so
+     * |Z_N - mu_j 1|^2 = sum_i (zn_i - m)^2 + 7 (m - mu_j)^2 with m the mean of Z_N:
+     * an exact identity of two non-negative terms (no cancellation), O(7 + n). */
     const tt_real inv_s2 = TT_R(1.0) / (p->sigma * p->sigma);
+    tt_real m = 0, var = 0;
     int i, j;
+    for (i = 0; i < TT_RBF_INPUTS; ++i) m += zn[i];
+    m /= (tt_real)TT_RBF_INPUTS;
+    for (i = 0; i < TT_RBF_INPUTS; ++i) var += (zn[i] - m) * (zn[i] - m);
     for (j = 0; j < p->n_nodes; ++j) {
-        tt_real d2 = 0;
-        for (i = 0; i < TT_RBF_INPUTS; ++i) {
-            const tt_real d = zn[i] - p->mu[j]; /* NOTES 2.3: one scalar centre on all inputs */
-            d2 += d * d;
-        }
-        phi[j] = tt_exp(-d2 * inv_s2); /* (23) */
+        const tt_real dm = m - p->mu[j];
+        phi[j] = tt_exp(-(var + (tt_real)TT_RBF_INPUTS * dm * dm) * inv_s2); /* (23) */
     }
 }
 

@@ -37,8 +37,16 @@ tt_status tt_outer_params_check(const tt_outer_params *p);
 tt_status tt_outer_eval(const tt_outer_params *p, const tt_real e0[3], const tt_meas *m,
                         const tt_ref *ref, tt_outer_terms *o);
 
-/* 1 when every one of n values is finite. */
-int tt_all_finite(const tt_real *x, int n);
+/* 1 when every one of n values is finite. x * 0 is 0 for a finite x and NaN for
+ * NaN or +-Inf (IEEE 754; the core is never built with fast-math), so one
+ * branch-free sum tests them all. */
+static inline int tt_all_finite(const tt_real *x, int n)
+{
+    tt_real acc = 0;
+    int i;
+    for (i = 0; i < n; ++i) acc += x[i] * 0;
+    return acc == 0;
+}
 
 #ifdef __cplusplus
 }

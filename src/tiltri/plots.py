@@ -1,0 +1,131 @@
+"""Figures of the paper (Figs 3-9) drawn from results; nothing here simulates.
+
+Every function takes :class:`~tiltri.simulate.Result` objects and returns a
+matplotlib Figure; :func:`save` writes it as PNG and PDF atomically.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Mapping
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from ._io import atomic_path  # noqa: E402
+from .simulate import Result  # noqa: E402
+
+__all__ = ["attitude_figure", "torque_figure", "weights_figure", "r_zeta_figure", "gains_figure",
+           "cases_figure", "save", "AXES"]
+
+AXES = (("roll", r"$\phi$"), ("pitch", r"$\theta$"), ("yaw", r"$\psi$"))
+_LABELS = {"rastc": "RASTC", "rastc_nocuc": "RASTC without CUC", "smc": "SMC"}
+_STYLE = {"rastc": dict(color="C0", lw=1.6), "rastc_nocuc": dict(color="C2", lw=1.2, ls="--"),
+          "smc": dict(color="C3", lw=1.0, ls="-.")}
+
+
+def _label(name: str) -> str:
+    return _LABELS.get(name, name)
+
+
+def attitude_figure(results: Mapping[str, Result], axis: int, title: str | None = None):
+    """One attitude angle of several runs against the command, in degrees (Figs 3-5, 10-12)."""
+    name, sym = AXES[axis]
+    fig, (ax, ax_err) = plt.subplots(2, 1, figsize=(7.0, 5.2), sharex=True, height_ratios=(2.2, 1))
+    first = next(iter(results.values()))
+    ax.plot(first.t, np.rad2deg(first.y_d[:, axis]), color="k", lw=1.0, ls=":", label="command")
+    for key, res in results.items():
+        style = _STYLE.get(key, {})
+        ax.plot(res.t, np.rad2deg(res.Z[:, axis]), label=_label(key), **style)
+        ax_err.plot(res.t, np.rad2deg(res.e1[:, axis]), **style)
+    ax.set_ylabel(f"{name} {sym} [deg]")
+    ax_err.set_ylabel(f"error $e_{{1{sym[1:-1]}}}$ [deg]")
+    ax_err.set_xlabel("time [s]")
+    ax.set_title(title or f"{name.capitalize()} angle {sym}")
+    ax.legend(loc="best", fontsize=8)
+    for a in (ax, ax_err):
+        a.grid(alpha=0.3)
+    fig.tight_layout()
+    return fig
+
+
+def cases_figure(results: Mapping[str, Result], axis: int):
+    """One angle of the same law under several cases (Figs 10-12)."""
+    return attitude_figure(results, axis, title=f"{AXES[axis][0].capitalize()} angle {AXES[axis][1]} under the cases")
+
+
+def torque_figure(res: Result):
+    """Commanded torques u (Fig 6)."""
+    fig, axes = plt.subplots(3, 1, figsize=(7.0, 5.5), sharex=True)
+    for i, ax in enumerate(axes):
+        ax.plot(res.t, res.u[:, i], color=f"C{i}", lw=1.0)
+        ax.set_ylabel(f"$u_{{{AXES[i][1][1:-1]}}}$ [N m]")
+        ax.grid(alpha=0.3)
+    axes[0].set_title(f"{_label(res.controller)}: control torques")
+    axes[-1].set_xlabel("time [s]")
+    fig.tight_layout()
+    return fig
+
+
+def weights_figure(res: Result):
+    """NN weights Theta_hat, one line per weight, one panel per output axis (Fig 7)."""
+    fig, axes = plt.subplots(3, 1, figsize=(7.0, 5.5), sharex=True)
+    theta = res.Theta_hat if res.Theta_hat is not None else np.zeros((len(res.t), 0, 3))
+    for i, ax in enumerate(axes):
+        for j in range(theta.shape[1]):
+            ax.plot(res.t, theta[:, j, i], lw=0.9)
+        ax.set_ylabel(rf"$\hat\Theta_{{\cdot,{AXES[i][1][1:-1]}}}$ [N m]")
+        ax.grid(alpha=0.3)
+    axes[0].set_title(f"{_label(res.controller)}: NN weights ({theta.shape[1]} nodes per axis)")
+    axes[-1].set_xlabel("time [s]")
+    fig.tight_layout()
+    return fig
+
+
+def r_zeta_figure(res: Result):
+    """Dynamic signal r and unmodeled dynamics zeta (Fig 8)."""
+    fig, (a, b) = plt.subplots(2, 1, figsize=(7.0, 4.5), sharex=True)
+    a.plot(res.t, res.r, color="C0")
+    a.set_ylabel("dynamic signal $r$ [-]")
+    b.plot(res.t, res.zeta, color="C1")
+    b.set_ylabel(r"unmodeled dynamics $\zeta$ [-]")
+    b.set_xlabel("time [s]")
+    a.set_title(f"{_label(res.controller)}: dynamic signal and unmodeled dynamics")
+    for ax in (a, b):
+        ax.grid(alpha=0.3)
+    fig.tight_layout()
+    return fig
+
+
+def gains_figure(res: Result):
+    """Super-twisting gains th1_hat, th2_hat and the super-twisting term v (Fig 9)."""
+    fig, (a, b) = plt.subplots(2, 1, figsize=(7.0, 4.8), sharex=True)
+    a.plot(res.t, res.th1_hat, label=r"$\hat\vartheta_1$")
+    a.plot(res.t, res.th2_hat, label=r"$\hat\vartheta_2$")
+    a.set_ylabel("adaptive gains [-]")
+    a.legend(fontsize=8)
+    for i in range(3):
+        b.plot(res.t, res.v[:, i], lw=0.9, label=f"$v_{{{AXES[i][1][1:-1]}}}$")
+    b.set_ylabel(r"super-twisting term $v$ [rad/s$^2$]")
+    b.set_xlabel("time [s]")
+    b.legend(fontsize=8)
+    a.set_title(f"{_label(res.controller)}: super-twisting design parameters")
+    for ax in (a, b):
+        ax.grid(alpha=0.3)
+    fig.tight_layout()
+    return fig
+
+
+def save(fig, out_dir: str | Path, stem: str, dpi: int = 150) -> list[Path]:
+    """Write ``stem.png`` and ``stem.pdf`` in out_dir atomically and close the figure."""
+    paths = []
+    for ext in ("png", "pdf"):
+        path = Path(out_dir) / f"{stem}.{ext}"
+        with atomic_path(path) as tmp:
+            fig.savefig(tmp, format=ext, dpi=dpi)
+        paths.append(path)
+    plt.close(fig)
+    return paths
