@@ -168,8 +168,60 @@ static void test_smc_sign(void)
     CHECK(out.v[0] == 10 && out.v[1] == -10 && out.v[2] == 0);
 }
 
+/* The analytic x2c_dot (chain rule through R(Z), e0 and e1) equals a central finite
+ * difference of x2c = Omega - e2 along a smooth trajectory that obeys the kinematics:
+ * Z(t) = c + a sin(w t), Omega = R(Z) Z_dot, e0 = integral of (Z - y_d). */
+static void traj(double t, tt_meas *m, tt_real e0[3], const tt_ref *ref)
+{
+    const double a[3] = {0.3, 0.4, 0.8}, w[3] = {1.3, 0.7, 2.1}, c[3] = {0.1, -0.2, 0.3};
+    double Z[3], Zd[3];
+    int i;
+    for (i = 0; i < 3; ++i) {
+        Z[i] = c[i] + a[i] * sin(w[i] * t);
+        Zd[i] = a[i] * w[i] * cos(w[i] * t);
+        e0[i] = (tt_real)((c[i] - (double)ref->yd[i]) * t + a[i] * (1 - cos(w[i] * t)) / w[i]);
+        m->Z[i] = (tt_real)Z[i];
+    }
+    m->Omega[0] = (tt_real)(Zd[0] - sin(Z[1]) * Zd[2]);                                  /* (2) */
+    m->Omega[1] = (tt_real)(cos(Z[0]) * Zd[1] + cos(Z[1]) * sin(Z[0]) * Zd[2]);
+    m->Omega[2] = (tt_real)(-sin(Z[0]) * Zd[1] + cos(Z[1]) * cos(Z[0]) * Zd[2]);
+}
+
+static void test_x2c_dot_matches_finite_difference(void)
+{
+#ifdef TT_SINGLE_PRECISION
+    const double h = 1e-2, tol = 2e-2;
+#else
+    const double h = 1e-5, tol = 1e-7;
+#endif
+    tt_outer_params p;
+    tt_ref ref;
+    int k, i;
+    paper_outer(&p);
+    memset(&ref, 0, sizeof ref);
+    ref.yd[0] = TT_R(0.05); ref.yd[1] = TT_R(-0.02); ref.yd[2] = TT_R(0.1);
+    for (k = 0; k < 20; ++k) {
+        const double t = 0.37 * k;
+        tt_meas m0, mm, mp;
+        tt_real e00[3], e0m[3], e0p[3];
+        tt_outer_terms o0, om, op;
+        traj(t, &m0, e00, &ref);
+        traj(t - h, &mm, e0m, &ref);
+        traj(t + h, &mp, e0p, &ref);
+        CHECK(tt_outer_eval(&p, e00, &m0, &ref, &o0) == TT_OK);
+        CHECK(tt_outer_eval(&p, e0m, &mm, &ref, &om) == TT_OK);
+        CHECK(tt_outer_eval(&p, e0p, &mp, &ref, &op) == TT_OK);
+        for (i = 0; i < 3; ++i) {
+            const double x2c_p = (double)(mp.Omega[i] - op.e2[i]), x2c_m = (double)(mm.Omega[i] - om.e2[i]);
+            const double fd = (x2c_p - x2c_m) / (2 * h);
+            CHECK_CLOSE(o0.x2c_dot[i], fd, tol * (1 + fabs(fd)));
+        }
+    }
+}
+
 int main(void)
 {
+    test_x2c_dot_matches_finite_difference();
     test_chi();
     test_phi_hand();
     test_rastc_zero_error();

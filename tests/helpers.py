@@ -1,0 +1,58 @@
+"""Helpers shared by the tests: the paper scenario as data, variants of it, the reference config."""
+
+from __future__ import annotations
+
+import copy
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import tiltri
+
+ROOT = Path(__file__).resolve().parents[1]
+PAPER = ROOT / "scenarios" / "paper.toml"
+
+
+def paper_dict() -> dict:
+    """The parsed paper.toml, a fresh copy each call."""
+    with open(PAPER, "rb") as fh:
+        return tomllib.load(fh)
+
+
+def scenario_with(**sections) -> tiltri.Scenario:
+    """The paper scenario with some entries replaced: scenario_with(simulation={"duration_s": 2.0})."""
+    d = paper_dict()
+    for section, values in sections.items():
+        target = d
+        for part in section.split("__"):
+            target = target[part]
+        target.update(copy.deepcopy(values))
+    return tiltri.parse_scenario(d, "test")
+
+
+def reference_cfg(s: tiltri.Scenario) -> dict:
+    """The numpy transcription's configuration for a scenario (read from the validated fields)."""
+    c, rbf = s.control, s.control.rbf
+    return {
+        "duration": s.simulation.duration_s, "plant_dt": s.simulation.plant_step_s,
+        "controller_dt": s.simulation.controller_period_s,
+        "J": np.array(s.vehicle.inertia_kg_m2), "Z0": np.deg2rad(s.vehicle.initial_attitude_deg),
+        "Omega0": np.deg2rad(s.vehicle.initial_rate_deg_s), "zeta0": s.unmodeled_dynamics.initial,
+        "K_u": np.array(s.actuator_fault.effectiveness), "tau_f": np.array(s.actuator_fault.bias_torque_n_m),
+        "dist_amp": np.array(s.disturbance.amplitude_n_m), "dist_freq": np.array(s.disturbance.frequency_rad_s),
+        "dist_phase": np.deg2rad(s.disturbance.phase_deg), "dist_offset": np.array(s.disturbance.offset_n_m),
+        "lambda_coef": s.uncertainty.coefficient, "lambda_freq": s.uncertainty.frequency_rad_s,
+        "lambda_zeta": s.uncertainty.zeta_coupling,
+        "zeta_decay": s.unmodeled_dynamics.decay_1_s, "zeta_gain": s.unmodeled_dynamics.state_gain,
+        "zeta_forcing_amp": s.unmodeled_dynamics.forcing_amplitude,
+        "zeta_forcing_freq": s.unmodeled_dynamics.forcing_frequency_rad_s,
+        "step_times": np.array(s.command.step_times_s), "step_values": np.deg2rad(np.array(s.command.values_deg)),
+        "k0": np.array(c.integral_gain_1_s2), "k1": np.array(c.attitude_gain_1_s), "k2": np.array(c.rate_gain_1_s),
+        "ups1": c.super_twisting.upsilon1, "ups2": c.super_twisting.upsilon2, "kappa": c.super_twisting.kappa,
+        "eps1": c.super_twisting.epsilon1, "gamma_th1": c.super_twisting.gain_leakage_1_s,
+        "th1_0": c.super_twisting.initial_gain,
+        "Gamma_Theta": rbf.learning_rate, "lambda_Theta": rbf.weight_leakage, "mu": np.array(rbf.centers),
+        "sigma": rbf.width, "Theta0": np.full((len(rbf.centers), 3), rbf.initial_weight),
+        "gamma0": c.dynamic_signal.decay_1_s, "r0": c.dynamic_signal.initial,
+        "eta": np.array(c.smc.switching_gain_rad_s2),
+    }

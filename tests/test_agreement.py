@@ -1,0 +1,56 @@
+"""The C core against the plain-numpy transcription in tests/reference (two implementations, one answer)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import tiltri
+from reference.numpy_loop import simulate_reference
+
+from helpers import reference_cfg, scenario_with
+
+STATES = ("Z", "Omega", "zeta", "u", "e1", "e2", "v", "th1_hat", "th2_hat", "r")
+
+
+def _rel(a: np.ndarray, b: np.ndarray) -> float:
+    """Largest error relative to the signal's own scale (so near-zero samples do not inflate it)."""
+    return float(np.max(np.abs(a - b)) / max(np.max(np.abs(b)), 1e-300))
+
+
+@pytest.fixture(scope="module")
+def short():
+    return scenario_with(simulation={"duration_s": 2.0})
+
+
+@pytest.mark.parametrize("controller", ["rastc", "rastc_nocuc"])
+def test_core_matches_numpy_every_state(short, controller):
+    ref = simulate_reference(reference_cfg(short), controller)
+    res = tiltri.simulate(short, controller)
+    assert len(res.t) == len(ref["t"]) == 2001
+    np.testing.assert_array_equal(res.t, ref["t"])
+    for name in STATES:
+        assert _rel(getattr(res, name), ref[name]) < 1e-9, name
+    assert _rel(res.Theta_hat, ref["Theta_hat"]) < 1e-9 if controller == "rastc" else True
+    if controller == "rastc_nocuc":
+        assert np.all(res.Theta_hat == 0.0)
+
+
+def test_smc_metrics_match_numpy(short):
+    ref = simulate_reference(reference_cfg(short), "smc")
+    res = tiltri.simulate(short, "smc")
+    m_ref = tiltri.compute_metrics(ref["t"], ref["e1"], ref["u"]).as_dict()
+    for key, value in res.metrics.as_dict().items():
+        assert value == pytest.approx(m_ref[key], rel=1e-6), key
+
+
+def test_agreement_with_substeps_and_steps():
+    """A 4 kHz plant under a 1 kHz controller, three command steps and a non-paper disturbance."""
+    s = scenario_with(simulation={"duration_s": 1.5, "plant_step_s": 2.5e-4, "controller_period_s": 1e-3},
+                      command={"step_times_s": [0.3, 0.7, 1.1],
+                               "values_deg": [[1, 2, 3], [-4, 0, 2], [0, 5, -5], [2, 2, 2]]},
+                      disturbance={"offset_n_m": [0.1, -0.2, 0.05], "frequency_rad_s": [3.0, 1.0, 0.2]})
+    ref = simulate_reference(reference_cfg(s), "rastc")
+    res = tiltri.simulate(s, "rastc")
+    for name in STATES:
+        assert _rel(getattr(res, name), ref[name]) < 1e-9, name

@@ -1,0 +1,77 @@
+"""The tiltri command: outputs, JSON, and exit codes 0 / 2 / 3."""
+
+from __future__ import annotations
+
+import csv
+import json
+import subprocess
+import sys
+
+import pytest
+
+from helpers import PAPER
+
+
+def tiltri(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "tiltri.cli", *map(str, args)], capture_output=True, text=True,
+                          cwd=cwd)
+
+
+@pytest.fixture(scope="module")
+def paper_out(tmp_path_factory):
+    out = tmp_path_factory.mktemp("paper")
+    proc = tiltri("paper", "--out", out)
+    assert proc.returncode == 0, proc.stderr
+    return out, proc
+
+
+def test_paper_writes_table_and_figures(paper_out):
+    out, proc = paper_out
+    rows = list(csv.DictReader((out / "table1.csv").open()))
+    assert [r["controller"] for r in rows] == ["rastc", "rastc_nocuc", "smc"]
+    assert list(rows[0]) == ["controller", "ise_rad2s", "ise_deg2s", "iae", "itae", "energy", "chattering"]
+    assert float(rows[0]["ise_rad2s"]) == pytest.approx(2.142277e-3, rel=1e-5)
+    assert "| rastc |" in (out / "table1.md").read_text()
+    for stem in ("fig03_roll", "fig04_pitch", "fig05_yaw", "fig06_torque", "fig07_nn_weights", "fig08_r_zeta",
+                 "fig09_st_gains"):
+        for ext, magic in (("png", b"\x89PNG"), ("pdf", b"%PDF")):
+            assert (out / f"{stem}.{ext}").read_bytes()[:4] == magic, stem
+    assert "rastc" in proc.stdout and "0.0021423" in proc.stdout
+    assert not list(out.glob(".*tmp*")), "no temporary files left behind"
+
+
+def test_run_json_has_the_table_columns_and_status():
+    proc = tiltri("run", PAPER, "--controller", "smc", "--json")
+    assert proc.returncode == 0, proc.stderr
+    record = json.loads(proc.stdout)
+    assert set(record) == {"ise_rad2s", "ise_deg2s", "iae", "itae", "energy", "chattering", "status"}
+    assert record["status"] == "completed"
+    assert record["ise_rad2s"] == pytest.approx(2.474368e-3, rel=1e-5)
+
+
+@pytest.mark.parametrize("old,new,field", [
+    ("effectiveness = [0.9, 0.9, 0.9]", "effectiveness = [0.0, 0.9, 0.9]", "actuator_fault.effectiveness[0]"),
+    ("inertia_kg_m2 = [0.1, 0.2, 0.1]", "inertia_kg_m2 = [-0.1, 0.2, 0.1]", "vehicle.inertia_kg_m2[0]"),
+    ("width = 1.0", "width = 1.0\ncolour = 'red'", "control.rbf.colour"),
+    ("[vehicle]", "[vehicle", "<toml>"),
+])
+def test_bad_input_exits_2_and_names_the_field(tmp_path, old, new, field):
+    bad = tmp_path / "bad.toml"
+    bad.write_text(PAPER.read_text().replace(old, new, 1))
+    proc = tiltri("run", bad, "--controller", "rastc")
+    assert proc.returncode == 2
+    assert str(bad) in proc.stderr and field in proc.stderr
+
+
+def test_divergence_exits_3_with_time_and_state(tmp_path):
+    # a 2000 N m/rad time-varying uncertainty overwhelms the law within the run
+    bad = tmp_path / "wild.toml"
+    bad.write_text(PAPER.read_text().replace("coefficient = 2.0", "coefficient = 2000.0", 1))
+    proc = tiltri("run", bad, "--controller", "smc", "--json")
+    assert proc.returncode == 3, proc.stdout + proc.stderr
+    assert json.loads(proc.stdout)["status"] == "diverged"
+    assert "diverged" in proc.stderr and "t = " in proc.stderr and "theta=" in proc.stderr
+
+
+def test_unknown_controller_is_a_usage_error():
+    assert tiltri("run", PAPER, "--controller", "lqr").returncode == 2
