@@ -37,14 +37,20 @@ def main() -> int:
     scenario = tiltri.load_scenario(ROOT / "scenarios" / "paper.toml")
     tiltri.simulate(scenario, "rastc")  # load the library, warm the caches
     print("paper scenario, 20 s at 1 kHz, one core")
-    core = {}
-    for name in tiltri.CORE_CONTROLLERS:
-        core[name], _ = _median_time(lambda: tiltri.simulate(scenario, name), 51)
-        print(f"  core {name:<12} median {core[name] * 1e3:8.3f} ms")
     cfg = reference_cfg(scenario)
-    ref, _ = _median_time(lambda: simulate_reference(cfg, "rastc"), 3)
-    print(f"  numpy rastc        median {ref * 1e3:8.1f} ms")
-    ratio = ref / core["rastc"]
+    # interleave: a batch of core runs of every law around each numpy run, so that a change
+    # of machine load during the benchmark weighs on both sides of the ratio alike
+    core: dict[str, list[float]] = {name: [] for name in tiltri.CORE_CONTROLLERS}
+    ref: list[float] = []
+    for _ in range(3):
+        for name in tiltri.CORE_CONTROLLERS:
+            core[name] += _median_time(lambda: tiltri.simulate(scenario, name), 17)[1]
+        ref += _median_time(lambda: simulate_reference(cfg, "rastc"), 1)[1]
+    med = {name: statistics.median(ts) for name, ts in core.items()}
+    for name in tiltri.CORE_CONTROLLERS:
+        print(f"  core {name:<12} median {med[name] * 1e3:8.3f} ms   (min {min(core[name]) * 1e3:.3f})")
+    print(f"  numpy rastc        median {statistics.median(ref) * 1e3:8.1f} ms   (min {min(ref) * 1e3:.1f})")
+    ratio = statistics.median(ref) / med["rastc"]
     print(f"  ratio numpy / core (rastc): {ratio:.0f}x   [target >= 500x; core target <= 10 ms]")
     return 0
 

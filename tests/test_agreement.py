@@ -26,12 +26,14 @@ def short():
 @pytest.mark.parametrize("controller", ["rastc", "rastc_nocuc"])
 def test_core_matches_numpy_every_state(short, controller):
     ref = simulate_reference(reference_cfg(short), controller)
-    res = tiltri.simulate(short, controller)
+    res = tiltri.simulate(short, controller, record_weights=True)
     assert len(res.t) == len(ref["t"]) == 2001
     np.testing.assert_array_equal(res.t, ref["t"])
     for name in STATES:
         assert _rel(getattr(res, name), ref[name]) < 1e-9, name
     assert _rel(res.Theta_hat, ref["Theta_hat"]) < 1e-9 if controller == "rastc" else True
+    np.testing.assert_allclose(res.theta_norm, np.sqrt(np.sum(ref["Theta_hat"] ** 2, axis=(1, 2))),
+                               rtol=1e-9, atol=1e-300)
     if controller == "rastc_nocuc":
         assert np.all(res.Theta_hat == 0.0)
 

@@ -33,7 +33,14 @@ def test_dynamic_signal_nonnegative_and_follows_its_ode(paper_runs, paper):
 def test_nocuc_weights_never_move_and_cuc_weights_do(paper_runs):
     assert np.all(paper_runs["rastc_nocuc"].Theta_hat == 0)
     assert np.max(paper_runs["rastc"].theta_norm) > 1e-3
-    assert paper_runs["smc"].Theta_hat is None
+    assert paper_runs["smc"].Theta_hat is None and np.all(paper_runs["smc"].theta_norm == 0)
+    np.testing.assert_allclose(paper_runs["rastc"].theta_norm,
+                               np.sqrt(np.sum(paper_runs["rastc"].Theta_hat ** 2, axis=(1, 2))), rtol=1e-14)
+
+
+def test_weights_are_logged_only_on_request(paper):
+    res = tiltri.simulate(paper, "rastc")
+    assert res.Theta_hat is None and res.theta_norm.shape == res.t.shape and res.theta_norm[-1] > 0
 
 
 def _rastc(core, paper, cuc=True):

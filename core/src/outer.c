@@ -77,12 +77,13 @@ tt_status tt_outer_eval(const tt_outer_params *p, const tt_real e0[3], const tt_
     for (i = 0; i < 3; ++i) {
         o->e2[i] = W[i] - x2c[i];
         JW[i] = p->J[i] * W[i];
+        o->g[i] = TT_R(1.0) / p->J[i]; /* (4): g = J^-1 */
     }
 
     /* (4): f = -J^-1 (Omega x J Omega) */
-    o->f[0] = -(W[1] * JW[2] - W[2] * JW[1]) / p->J[0];
-    o->f[1] = -(W[2] * JW[0] - W[0] * JW[2]) / p->J[1];
-    o->f[2] = -(W[0] * JW[1] - W[1] * JW[0]) / p->J[2];
+    o->f[0] = -(W[1] * JW[2] - W[2] * JW[1]) * o->g[0];
+    o->f[1] = -(W[2] * JW[0] - W[0] * JW[2]) * o->g[1];
+    o->f[2] = -(W[0] * JW[1] - W[1] * JW[0]) * o->g[2];
 
     /* NOTES 2.2: the cross term of (37) is cancelled by R^-T e1 = (R^-1)^T e1 */
     o->RinvT_e1[0] = o->e1[0];

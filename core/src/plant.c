@@ -48,11 +48,49 @@ void tt_plant_exogenous(const tt_plant_params *p, double t, tt_plant_exo *e)
     e->zeta_forcing = p->zeta_forcing_amp * val[4];                                    /* NOTES 4 */
 }
 
-void tt_plant_deriv(const tt_plant_params *p, const tt_plant_exo *e, const double x[TT_PLANT_NX],
-                    const double u[3], double dx[TT_PLANT_NX])
+/* sin and cos of roll and pitch: the only transcendental functions of the state. */
+typedef struct {
+    double sphi, cphi, sth, cth;
+} att_trig;
+
+static void trig_libm(const double x[TT_PLANT_NX], att_trig *tr)
+{
+    tr->sphi = sin(x[0]);
+    tr->cphi = cos(x[0]);
+    tr->sth = sin(x[1]);
+    tr->cth = cos(x[1]);
+}
+
+/* sin, cos of a + d from s = sin a, c = cos a. For |d| <= 2^-7 (every RK4 stage of
+ * an attitude loop: d = stage fraction * h * angle rate) by the addition formulas with
+ * Taylor polynomials of sin d (to d^7) and cos d (to d^8), whose truncation error is
+ * below 1e-22 relative, far under rounding; otherwise from libm at a + d. */
+static void shift_trig(double s, double c, double a_plus_d, double d, double *s_out, double *c_out)
+{
+    if (fabs(d) <= 0x1p-7) {
+        const double d2 = d * d;
+        const double sd = d * (1.0 - d2 * (1.0 / 6.0) * (1.0 - d2 * (1.0 / 20.0) * (1.0 - d2 * (1.0 / 42.0))));
+        const double cd = 1.0 - d2 * 0.5 * (1.0 - d2 * (1.0 / 12.0) * (1.0 - d2 * (1.0 / 30.0) * (1.0 - d2 * (1.0 / 56.0))));
+        *s_out = s * cd + c * sd;
+        *c_out = c * cd - s * sd;
+    } else {
+        *s_out = sin(a_plus_d);
+        *c_out = cos(a_plus_d);
+    }
+}
+
+/* trig of a stage state xs from the trig t0 of the step's start state x */
+static void trig_stage(const double x[TT_PLANT_NX], const att_trig *t0, const double xs[TT_PLANT_NX], att_trig *tr)
+{
+    shift_trig(t0->sphi, t0->cphi, xs[0], xs[0] - x[0], &tr->sphi, &tr->cphi);
+    shift_trig(t0->sth, t0->cth, xs[1], xs[1] - x[1], &tr->sth, &tr->cth);
+}
+
+static void deriv(const tt_plant_params *p, const double Jinv[3], const tt_plant_exo *e,
+                  const double x[TT_PLANT_NX], const att_trig *tr, const double u[3], double dx[TT_PLANT_NX])
 {
     const double *Z = x, *W = x + 3, zeta = x[6];
-    const double sphi = sin(Z[0]), cphi = cos(Z[0]), sth = sin(Z[1]), cth = cos(Z[1]);
+    const double sphi = tr->sphi, cphi = tr->cphi, sth = tr->sth, cth = tr->cth;
     const double secth = 1.0 / cth, tth = sth * secth;
     double JW[3], cross[3], rho = 0;
     int i;
@@ -70,28 +108,43 @@ void tt_plant_deriv(const tt_plant_params *p, const tt_plant_exo *e, const doubl
     for (i = 0; i < 3; ++i) {
         const double tau = p->K_u[i] * u[i] + p->tau_f[i];                                  /* (3) */
         const double lam = -p->lambda_coef * Z[i] * e->sin_lambda + p->lambda_zeta * zeta * (Z[i] + W[i]); /* (67) */
-        dx[3 + i] = (tau + lam - e->d_tau[i] - cross[i]) / p->J[i];                          /* (3) */
+        dx[3 + i] = (tau + lam - e->d_tau[i] - cross[i]) * Jinv[i];                          /* (3) */
         rho += Z[i] * Z[i] + W[i] * W[i];
     }
     dx[6] = -p->zeta_decay * zeta + p->zeta_gain * rho + e->zeta_forcing; /* NOTES 4 */
+}
+
+void tt_plant_deriv(const tt_plant_params *p, const tt_plant_exo *e, const double x[TT_PLANT_NX],
+                    const double u[3], double dx[TT_PLANT_NX])
+{
+    const double Jinv[3] = {1.0 / p->J[0], 1.0 / p->J[1], 1.0 / p->J[2]};
+    att_trig tr;
+    trig_libm(x, &tr);
+    deriv(p, Jinv, e, x, &tr, u, dx);
 }
 
 tt_status tt_plant_rk4_step(const tt_plant_params *p, double t, double h, const double u[3],
                             const tt_plant_exo *e0, tt_plant_exo *e1, double x[TT_PLANT_NX])
 {
     double k1[TT_PLANT_NX], k2[TT_PLANT_NX], k3[TT_PLANT_NX], k4[TT_PLANT_NX], xs[TT_PLANT_NX];
+    const double Jinv[3] = {1.0 / p->J[0], 1.0 / p->J[1], 1.0 / p->J[2]};
     tt_plant_exo em;
+    att_trig t0, ts;
     int i;
 
-    tt_plant_deriv(p, e0, x, u, k1);
+    trig_libm(x, &t0);
+    deriv(p, Jinv, e0, x, &t0, u, k1);
     tt_plant_exogenous(p, t + 0.5 * h, &em);
     for (i = 0; i < TT_PLANT_NX; ++i) xs[i] = x[i] + 0.5 * h * k1[i];
-    tt_plant_deriv(p, &em, xs, u, k2);
+    trig_stage(x, &t0, xs, &ts);
+    deriv(p, Jinv, &em, xs, &ts, u, k2);
     for (i = 0; i < TT_PLANT_NX; ++i) xs[i] = x[i] + 0.5 * h * k2[i];
-    tt_plant_deriv(p, &em, xs, u, k3);
+    trig_stage(x, &t0, xs, &ts);
+    deriv(p, Jinv, &em, xs, &ts, u, k3);
     tt_plant_exogenous(p, t + h, e1);
     for (i = 0; i < TT_PLANT_NX; ++i) xs[i] = x[i] + h * k3[i];
-    tt_plant_deriv(p, e1, xs, u, k4);
+    trig_stage(x, &t0, xs, &ts);
+    deriv(p, Jinv, e1, xs, &ts, u, k4);
     for (i = 0; i < TT_PLANT_NX; ++i) x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
     return finite_n(x, TT_PLANT_NX) ? TT_OK : TT_ERR_PLANT_NONFINITE;
 }

@@ -78,11 +78,12 @@ void tt_st_chi(tt_real ups1, tt_real ups2, const tt_real e2[3], tt_real chi1[3],
     if (tt_fabs(e2[1]) > a) a = tt_fabs(e2[1]);
     if (tt_fabs(e2[2]) > a) a = tt_fabs(e2[2]);
     if (a > 0) {
+        const tt_real inv_a = TT_R(1.0) / a; /* +inf only for a subnormal a: then divide */
         tt_real s[3], ns;
-        for (i = 0; i < 3; ++i) s[i] = e2[i] / a;
+        for (i = 0; i < 3; ++i) s[i] = tt_isfinite(inv_a) ? e2[i] * inv_a : e2[i] / a;
         ns = tt_sqrt(s[0] * s[0] + s[1] * s[1] + s[2] * s[2]); /* in [1, sqrt 3] */
         hu = TT_R(1.0) / ns;             /* multiplies s: e2/|e2|       */
-        hs = tt_sqrt(a / ns);            /* multiplies s: e2/|e2|^(1/2) */
+        hs = tt_sqrt(a * hu);            /* multiplies s: e2/|e2|^(1/2) */
         for (i = 0; i < 3; ++i) {
             const tt_real unit = s[i] * hu, half = s[i] * hs;
             chi1[i] = ups1 * half + ups2 * e2[i];                                   /* (25) */
@@ -132,7 +133,7 @@ tt_status tt_rastc_step(const tt_rastc_params *p, tt_rastc_state *s, const tt_me
         out->e1[i] = o.e1[i];
         out->e2[i] = o.e2[i];
         out->v[i] = s->th1_hat * chi1[i] + s->zint[i]; /* (24) v */
-        ge2[i] = o.e2[i] / J[i];                       /* g e2 = J^-1 e2 */
+        ge2[i] = o.g[i] * o.e2[i];                     /* g e2 = J^-1 e2 */
         /* (24): u = g^-1 [-v - k2 e2 - R^-T e1 - f + x2c_dot] ... (NOTES 2.2) */
         out->u[i] = J[i] * (-out->v[i] - p->outer.k2[i] * o.e2[i] - o.RinvT_e1[i] - o.f[i] + o.x2c_dot[i]);
     }
@@ -172,6 +173,12 @@ tt_status tt_rastc_step(const tt_rastc_params *p, tt_rastc_state *s, const tt_me
     out->th1_hat = s->th1_hat;
     out->th2_hat = th2;
     out->r = s->r;
+    {
+        tt_real n2 = 0;
+        for (j = 0; j < p->n_nodes; ++j)
+            for (i = 0; i < 3; ++i) n2 += s->Theta_hat[j][i] * s->Theta_hat[j][i];
+        out->theta_norm = tt_sqrt(n2);
+    }
 
     /* Commit only a finite new state (PX4 practice): otherwise hold and report. */
     if (!tt_all_finite(out->u, 3) || !tt_all_finite(e0n, 3) || !tt_all_finite(zintn, 3)

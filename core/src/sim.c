@@ -117,6 +117,7 @@ tt_status tt_sim_run(const tt_sim_params *sp, const tt_plant_params *pp, const d
         put1(log->th1_hat, k, out.th1_hat);
         put1(log->th2_hat, k, out.th2_hat);
         put1(log->r, k, out.r);
+        put1(log->theta_norm, k, out.theta_norm);
 
         if (k == sp->n_samples) break;
         {

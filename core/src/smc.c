@@ -54,6 +54,7 @@ tt_status tt_smc_step(const tt_smc_params *p, tt_smc_state *s, const tt_meas *m,
         out->th1_hat = 0;
         out->th2_hat = 0;
         out->r = 0;
+        out->theta_norm = 0;
         if (!tt_all_finite(out->u, 3) || !tt_all_finite(e0n, 3)) st = TT_ERR_OUTPUT_NONFINITE;
     }
     if (st != TT_OK) {

@@ -80,7 +80,7 @@ class Types:
 
         class Output(C.Structure):
             _fields_ = [("u", _arr(R, 3)), ("e1", _arr(R, 3)), ("e2", _arr(R, 3)), ("v", _arr(R, 3)),
-                        ("th1_hat", R), ("th2_hat", R), ("r", R)]
+                        ("th1_hat", R), ("th2_hat", R), ("r", R), ("theta_norm", R)]
 
         StepFn = C.CFUNCTYPE(C.c_int, C.c_void_p, C.c_void_p, C.POINTER(Meas), C.POINTER(Ref), R,
                              C.POINTER(Output))
@@ -110,7 +110,8 @@ class SimParams(C.Structure):
     _fields_ = [("plant_dt", C.c_double), ("substeps", C.c_int), ("n_samples", C.c_long), ("command", Command)]
 
 
-LOG_FIELDS = ("t", "Z", "Omega", "zeta", "y_d", "u", "e1", "e2", "v", "th1_hat", "th2_hat", "r", "weights")
+LOG_FIELDS = ("t", "Z", "Omega", "zeta", "y_d", "u", "e1", "e2", "v", "th1_hat", "th2_hat", "r", "theta_norm",
+              "weights")
 
 
 class Log(C.Structure):
@@ -215,18 +216,20 @@ def load(precision: str = "float64") -> Core:
     return Core(path, C.c_double if precision == "float64" else C.c_float)
 
 
-def run(s: Scenario, make_controller: Callable[[Core], tuple[Any, int]], precision: str = "float64"):
-    """Run the closed loop. make_controller(core) returns (tt_controller struct, n_weights) and keeps
-    whatever it allocated alive through the returned struct's owner list.
+def run(s: Scenario, make_controller: Callable[[Core], tuple[Any, int]], precision: str = "float64",
+        record_weights: bool = False):
+    """Run the closed loop. make_controller(core) returns (tt_controller struct, n_weights); the
+    struct keeps whatever it points to alive (its ``_keep`` attribute).
 
     Returns (arrays: dict[str, ndarray], report: Report); arrays are cut to the rows written.
+    With record_weights, ``arrays["weights"]`` holds the logged NN weights, (rows, n_weights).
     """
     core = load(precision)
     ctrl, n_weights = make_controller(core)
     rows = s.simulation.n_samples + 1
     out = {n: np.empty((rows, 3)) for n in ("Z", "Omega", "y_d", "u", "e1", "e2", "v")}
-    out.update({n: np.empty(rows) for n in ("t", "zeta", "th1_hat", "th2_hat", "r")})
-    if n_weights:
+    out.update({n: np.empty(rows) for n in ("t", "zeta", "th1_hat", "th2_hat", "r", "theta_norm")})
+    if record_weights and n_weights:
         out["weights"] = np.empty((rows, n_weights))
     log = Log(**{n: out[n].ctypes.data_as(_dp) for n in out})
     rep = Report()

@@ -55,6 +55,7 @@ class ControlOutput:
     th1_hat: float = 0.0
     th2_hat: float = 0.0
     r: float = 0.0
+    theta_norm: float = 0.0
 
 
 @runtime_checkable
@@ -112,7 +113,7 @@ def python_controller(controller: Controller):
                     if vec.shape != (3,):
                         raise ValueError(f"controller output {name} must have shape (3,), got {vec.shape}")
                     getattr(oc, name)[:] = tuple(vec)
-                oc.th1_hat, oc.th2_hat, oc.r = o.th1_hat, o.th2_hat, o.r
+                oc.th1_hat, oc.th2_hat, oc.r, oc.theta_norm = o.th1_hat, o.th2_hat, o.r, o.theta_norm
                 return _core.TT_OK
             except BaseException as exc:  # noqa: BLE001 - carried across the C frame, re-raised there
                 box["error"] = exc

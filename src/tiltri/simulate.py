@@ -28,7 +28,8 @@ class Result:
     y_d : (n, 3) command [rad]; u : (n, 3) commanded torque [N m];
     e1 : (n, 3) [rad]; e2 : (n, 3) [rad/s]; v : (n, 3) robust term [rad/s^2];
     th1_hat, th2_hat : (n,) super-twisting gains; r : (n,) dynamic signal;
-    Theta_hat : (n, nodes, 3) NN weights, or None for laws without a network.
+    theta_norm : (n,) Frobenius norm of the NN weights [N m] (0 without a network);
+    Theta_hat : (n, nodes, 3) NN weights when recorded (``record_weights=True``), else None.
     status : "completed" or "diverged"; reason : what stopped a diverged run;
     t_stop : [s] time the run ended; x_stop : (7,) plant state then.
     """
@@ -47,18 +48,12 @@ class Result:
     th1_hat: np.ndarray
     th2_hat: np.ndarray
     r: np.ndarray
+    theta_norm: np.ndarray
     Theta_hat: np.ndarray | None
     status: str = "completed"
     reason: str = ""
     t_stop: float = 0.0
     x_stop: np.ndarray = field(default_factory=lambda: np.zeros(7))
-
-    @property
-    def theta_norm(self) -> np.ndarray:
-        """Frobenius norm of Theta_hat per sample, (n,) [N m] (zeros without a network)."""
-        if self.Theta_hat is None:
-            return np.zeros_like(self.t)
-        return np.sqrt(np.sum(self.Theta_hat**2, axis=(1, 2)))
 
     @cached_property
     def metrics(self) -> Metrics:
@@ -71,7 +66,8 @@ class Result:
         return f"{self.reason} at t = {self.t_stop:.6g} s (state: {state})"
 
 
-def simulate(scenario: Scenario, controller: str | Controller = "rastc", *, precision: str = "float64") -> Result:
+def simulate(scenario: Scenario, controller: str | Controller = "rastc", *, precision: str = "float64",
+             record_weights: bool = False) -> Result:
     """Run the digital closed loop of a scenario.
 
     Parameters
@@ -83,6 +79,9 @@ def simulate(scenario: Scenario, controller: str | Controller = "rastc", *, prec
         :class:`~tiltri.controllers.Controller` protocol (runs in the same C loop, slower).
     precision : str
         ``"float64"`` or ``"float32"``: the arithmetic of the C laws (the plant is always double).
+    record_weights : bool
+        Also log every NN weight at every sample (``Result.Theta_hat``); off by default because
+        it is the largest output (nodes x 3 columns) and few analyses need more than its norm.
 
     Returns
     -------
@@ -104,7 +103,7 @@ def simulate(scenario: Scenario, controller: str | Controller = "rastc", *, prec
     else:
         raise TypeError("controller must be a name or an object with init() and step(state, meas, ref, dt)")
 
-    arrays, rep = _core.run(scenario, make, precision)
+    arrays, rep = _core.run(scenario, make, precision, record_weights)
     if box is not None and box["error"] is not None:
         raise box["error"]
     if rep.status == _core.TT_ERR_PARAM:

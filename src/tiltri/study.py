@@ -69,7 +69,7 @@ def run_paper(scenario: Scenario | str | Path | None = None, out_dir: str | Path
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
     out = Path(out_dir)
-    results = {name: simulate(scenario, name) for name in CORE_CONTROLLERS}
+    results = {name: simulate(scenario, name, record_weights=(name == "rastc")) for name in CORE_CONTROLLERS}
     rows = _rows(results)
     write_text(out / "table1.csv", metrics_table_csv(rows))
     write_text(out / "table1.md", metrics_table_md(rows, title="Table 1: performance of the three controllers"))

@@ -9,6 +9,7 @@
 #ifndef TILTRI_TT_CONFIG_H
 #define TILTRI_TT_CONFIG_H
 
+#include <float.h>
 #include <math.h>
 
 #ifdef __cplusplus
@@ -17,6 +18,7 @@ extern "C" {
 
 #ifdef TT_SINGLE_PRECISION
 typedef float tt_real;
+#define TT_REAL_MAX FLT_MAX
 #define TT_R(x) (x##f)
 #define tt_sqrt sqrtf
 #define tt_exp expf
@@ -25,6 +27,7 @@ typedef float tt_real;
 #define tt_fabs fabsf
 #else
 typedef double tt_real;
+#define TT_REAL_MAX DBL_MAX
 #define TT_R(x) (x)
 #define tt_sqrt sqrt
 #define tt_exp exp

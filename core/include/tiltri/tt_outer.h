@@ -26,6 +26,7 @@ typedef struct {
     tt_real e2[3];      /* Omega - x2c                           [rad/s]   */
     tt_real x2c_dot[3]; /* exact d/dt of x2c (chain rule)        [rad/s^2] */
     tt_real f[3];       /* -J^-1 (Omega x J Omega), (4)          [rad/s^2] */
+    tt_real g[3];       /* g = J^-1, diagonal, (4)               [1/(kg m^2)] */
     tt_real RinvT_e1[3];/* R^-T e1 (NOTES 2.2)                   [rad]     */
 } tt_outer_terms;
 
@@ -37,15 +38,14 @@ tt_status tt_outer_params_check(const tt_outer_params *p);
 tt_status tt_outer_eval(const tt_outer_params *p, const tt_real e0[3], const tt_meas *m,
                         const tt_ref *ref, tt_outer_terms *o);
 
-/* 1 when every one of n values is finite. x * 0 is 0 for a finite x and NaN for
- * NaN or +-Inf (IEEE 754; the core is never built with fast-math), so one
- * branch-free sum tests them all. */
+/* 1 when every one of n values is finite: |x| <= max is false for NaN and +-Inf
+ * (IEEE 754; the core is never built with fast-math). The comparisons are
+ * independent, so a long vector costs no floating-point dependency chain. */
 static inline int tt_all_finite(const tt_real *x, int n)
 {
-    tt_real acc = 0;
-    int i;
-    for (i = 0; i < n; ++i) acc += x[i] * 0;
-    return acc == 0;
+    int i, ok = 1;
+    for (i = 0; i < n; ++i) ok &= tt_fabs(x[i]) <= TT_REAL_MAX;
+    return ok;
 }
 
 #ifdef __cplusplus

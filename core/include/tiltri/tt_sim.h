@@ -60,6 +60,7 @@ typedef struct {
     double *th1_hat; /* (rows)                                   [-]     */
     double *th2_hat; /* (rows)                                   [-]     */
     double *r;       /* (rows)        dynamic signal             [-]     */
+    double *theta_norm; /* (rows)     |Theta_hat|_F              [N m]   */
     double *weights; /* (rows, n_weights) or NULL                        */
 } tt_log;
 

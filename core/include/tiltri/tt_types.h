@@ -37,6 +37,7 @@ typedef struct {
     tt_real th1_hat; /* adaptive super-twisting gain, (26)      [-]       */
     tt_real th2_hat; /* second gain, algebraic in th1_hat       [-]       */
     tt_real r;       /* dynamic signal r, (16); mixes rad^2 and (rad/s)^2, so unitless [-] */
+    tt_real theta_norm; /* Frobenius norm of the NN weights Theta_hat  [N m]     */
 } tt_output;
 
 #ifdef __cplusplus
