@@ -12,6 +12,7 @@ SOURCES := $(shell find core src scenarios -type f \( -name '*.c' -o -name '*.h'
 
 paper: $(STAMP)
 	$(VENV)/bin/tiltri paper --out out/paper
+	$(VENV)/bin/tiltri cases --out out/cases
 
 test: test-core test-py
 

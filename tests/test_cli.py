@@ -75,3 +75,21 @@ def test_divergence_exits_3_with_time_and_state(tmp_path):
 
 def test_unknown_controller_is_a_usage_error():
     assert tiltri("run", PAPER, "--controller", "lqr").returncode == 2
+
+
+def test_cases_table2_and_figures(tmp_path):
+    proc = tiltri("cases", "--out", tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    rows = list(csv.DictReader((tmp_path / "table2.csv").open()))
+    assert list(rows[0]) == ["case", "controller", "ise_rad2s", "ise_deg2s", "iae", "itae", "energy", "chattering"]
+    assert [(r["case"], r["controller"]) for r in rows] == [
+        (c, k) for c in ("case1", "case2", "case3") for k in ("rastc", "rastc_nocuc", "smc")]
+    ise = {(r["case"], r["controller"]): float(r["ise_rad2s"]) for r in rows}
+    # the angles oscillate more as the case grows (Figs 10-12), and RASTC stays the best law
+    assert ise["case1", "rastc"] < ise["case2", "rastc"] < ise["case3", "rastc"]
+    for case in ("case1", "case2", "case3"):
+        assert ise[case, "rastc"] == min(ise[case, k] for k in ("rastc", "rastc_nocuc", "smc"))
+    assert ise["case1", "rastc"] == pytest.approx(2.142277e-3, rel=1e-5)  # case 1 is the paper scenario
+    for stem in ("fig10_roll_cases", "fig11_pitch_cases", "fig12_yaw_cases"):
+        assert (tmp_path / f"{stem}.png").read_bytes()[:4] == b"\x89PNG"
+        assert (tmp_path / f"{stem}.pdf").read_bytes()[:4] == b"%PDF"

@@ -27,7 +27,22 @@ tt_status tt_plant_params_check(const tt_plant_params *p)
         if (!(p->K_u[i] > 0) || !(p->K_u[i] <= 1)) return TT_ERR_PARAM;
     }
     if (!(p->zeta_decay > 0)) return TT_ERR_PARAM;
+    if (p->n_faults < 0 || p->n_faults > TT_FAULT_MAX_EVENTS) return TT_ERR_PARAM;
+    for (a = 0; a < p->n_faults; ++a) {
+        if (!isfinite(p->fault_t[a]) || (a > 0 && !(p->fault_t[a] > p->fault_t[a - 1]))) return TT_ERR_PARAM;
+        if (!finite_n(p->fault_tau_f[a], 3)) return TT_ERR_PARAM;
+        for (i = 0; i < 3; ++i)
+            if (!(p->fault_K_u[a][i] > 0) || !(p->fault_K_u[a][i] <= 1)) return TT_ERR_PARAM;
+    }
     return TT_OK;
+}
+
+void tt_plant_faults(const tt_plant_params *p, double t, const double **K_u, const double **tau_f)
+{
+    int k = 0;
+    while (k < p->n_faults && t >= p->fault_t[k]) ++k;
+    *K_u = k ? p->fault_K_u[k - 1] : p->K_u;
+    *tau_f = k ? p->fault_tau_f[k - 1] : p->tau_f;
 }
 
 void tt_plant_exogenous(const tt_plant_params *p, double t, tt_plant_exo *e)
@@ -86,8 +101,17 @@ static void trig_stage(const double x[TT_PLANT_NX], const att_trig *t0, const do
     shift_trig(t0->sth, t0->cth, xs[1], xs[1] - x[1], &tr->sth, &tr->cth);
 }
 
+/* The actuator side of (3), fixed over a step: tau = K_u u + tau_f. */
+static void applied_torque(const tt_plant_params *p, double t, const double u[3], double tau[3])
+{
+    const double *K_u, *tau_f;
+    int i;
+    tt_plant_faults(p, t, &K_u, &tau_f);
+    for (i = 0; i < 3; ++i) tau[i] = K_u[i] * u[i] + tau_f[i]; /* (3) */
+}
+
 static void deriv(const tt_plant_params *p, const double Jinv[3], const tt_plant_exo *e,
-                  const double x[TT_PLANT_NX], const att_trig *tr, const double u[3], double dx[TT_PLANT_NX])
+                  const double x[TT_PLANT_NX], const att_trig *tr, const double tau[3], double dx[TT_PLANT_NX])
 {
     const double *Z = x, *W = x + 3, zeta = x[6];
     const double sphi = tr->sphi, cphi = tr->cphi, sth = tr->sth, cth = tr->cth;
@@ -106,21 +130,22 @@ static void deriv(const tt_plant_params *p, const double Jinv[3], const tt_plant
     cross[2] = W[0] * JW[1] - W[1] * JW[0];
 
     for (i = 0; i < 3; ++i) {
-        const double tau = p->K_u[i] * u[i] + p->tau_f[i];                                  /* (3) */
         const double lam = -p->lambda_coef * Z[i] * e->sin_lambda + p->lambda_zeta * zeta * (Z[i] + W[i]); /* (67) */
-        dx[3 + i] = (tau + lam - e->d_tau[i] - cross[i]) * Jinv[i];                          /* (3) */
+        dx[3 + i] = (tau[i] + lam - e->d_tau[i] - cross[i]) * Jinv[i];                       /* (3) */
         rho += Z[i] * Z[i] + W[i] * W[i];
     }
     dx[6] = -p->zeta_decay * zeta + p->zeta_gain * rho + e->zeta_forcing; /* NOTES 4 */
 }
 
-void tt_plant_deriv(const tt_plant_params *p, const tt_plant_exo *e, const double x[TT_PLANT_NX],
-                    const double u[3], double dx[TT_PLANT_NX])
+void tt_plant_deriv(const tt_plant_params *p, double t_fault, const tt_plant_exo *e,
+                    const double x[TT_PLANT_NX], const double u[3], double dx[TT_PLANT_NX])
 {
     const double Jinv[3] = {1.0 / p->J[0], 1.0 / p->J[1], 1.0 / p->J[2]};
+    double tau[3];
     att_trig tr;
+    applied_torque(p, t_fault, u, tau);
     trig_libm(x, &tr);
-    deriv(p, Jinv, e, x, &tr, u, dx);
+    deriv(p, Jinv, e, x, &tr, tau, dx);
 }
 
 tt_status tt_plant_rk4_step(const tt_plant_params *p, double t, double h, const double u[3],
@@ -128,23 +153,25 @@ tt_status tt_plant_rk4_step(const tt_plant_params *p, double t, double h, const 
 {
     double k1[TT_PLANT_NX], k2[TT_PLANT_NX], k3[TT_PLANT_NX], k4[TT_PLANT_NX], xs[TT_PLANT_NX];
     const double Jinv[3] = {1.0 / p->J[0], 1.0 / p->J[1], 1.0 / p->J[2]};
+    double tau[3];
     tt_plant_exo em;
     att_trig t0, ts;
     int i;
 
+    applied_torque(p, t, u, tau); /* faults in force at the start of the step hold over it */
     trig_libm(x, &t0);
-    deriv(p, Jinv, e0, x, &t0, u, k1);
+    deriv(p, Jinv, e0, x, &t0, tau, k1);
     tt_plant_exogenous(p, t + 0.5 * h, &em);
     for (i = 0; i < TT_PLANT_NX; ++i) xs[i] = x[i] + 0.5 * h * k1[i];
     trig_stage(x, &t0, xs, &ts);
-    deriv(p, Jinv, &em, xs, &ts, u, k2);
+    deriv(p, Jinv, &em, xs, &ts, tau, k2);
     for (i = 0; i < TT_PLANT_NX; ++i) xs[i] = x[i] + 0.5 * h * k2[i];
     trig_stage(x, &t0, xs, &ts);
-    deriv(p, Jinv, &em, xs, &ts, u, k3);
+    deriv(p, Jinv, &em, xs, &ts, tau, k3);
     tt_plant_exogenous(p, t + h, e1);
     for (i = 0; i < TT_PLANT_NX; ++i) xs[i] = x[i] + h * k3[i];
     trig_stage(x, &t0, xs, &ts);
-    deriv(p, Jinv, e1, xs, &ts, u, k4);
+    deriv(p, Jinv, e1, xs, &ts, tau, k4);
     for (i = 0; i < TT_PLANT_NX; ++i) x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
     return finite_n(x, TT_PLANT_NX) ? TT_OK : TT_ERR_PLANT_NONFINITE;
 }

@@ -78,7 +78,7 @@ static void test_deriv_hand(void)
     double dx[TT_PLANT_NX];
     paper_plant(&p);
     tt_plant_exogenous(&p, 0.0, &e); /* d_tau(0) = [0, 0.5, 0], sin(0) = 0 */
-    tt_plant_deriv(&p, &e, x, u, dx);
+    tt_plant_deriv(&p, 0.0, &e, x, u, dx);
     CHECK_CLOSE(dx[3], (0.9 * 1 + 0.15) / 0.1, 1e-12);
     CHECK_CLOSE(dx[4], (0.9 * 2 + 0.15 - 0.5) / 0.2, 1e-12);
     CHECK_CLOSE(dx[5], (0.9 * 3 + 0.15) / 0.1, 1e-12);

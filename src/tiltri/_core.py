@@ -94,9 +94,15 @@ class Types:
                 setattr(self, name, cls)
 
 
+FAULT_MAX_EVENTS = 16
+
+
 class PlantParams(C.Structure):
-    _fields_ = [(n, _arr(C.c_double, 3)) for n in
-                ("J", "K_u", "tau_f", "dist_amp", "dist_freq", "dist_phase", "dist_offset")] + \
+    _fields_ = [(n, _arr(C.c_double, 3)) for n in ("J", "K_u", "tau_f")] + [
+                ("n_faults", C.c_int), ("fault_t", _arr(C.c_double, FAULT_MAX_EVENTS)),
+                ("fault_K_u", _arr(C.c_double, FAULT_MAX_EVENTS, 3)),
+                ("fault_tau_f", _arr(C.c_double, FAULT_MAX_EVENTS, 3))] + \
+               [(n, _arr(C.c_double, 3)) for n in ("dist_amp", "dist_freq", "dist_phase", "dist_offset")] + \
                [(n, C.c_double) for n in ("lambda_coef", "lambda_freq", "lambda_zeta", "zeta_decay",
                                           "zeta_gain", "zeta_forcing_amp", "zeta_forcing_freq")]
 
@@ -151,7 +157,7 @@ class Core:
             "tt_controller_smc": (None, [C.POINTER(T.Controller), C.POINTER(T.SmcParams), C.POINTER(T.SmcState)]),
             "tt_sim_run": (C.c_int, [C.POINTER(SimParams), C.POINTER(PlantParams), C.POINTER(C.c_double),
                                      C.POINTER(T.Controller), C.POINTER(Log), C.POINTER(Report)]),
-            "tt_plant_deriv": (None, [C.POINTER(PlantParams), C.c_void_p, C.POINTER(C.c_double),
+            "tt_plant_deriv": (None, [C.POINTER(PlantParams), C.c_double, C.c_void_p, C.POINTER(C.c_double),
                                       C.POINTER(C.c_double), C.POINTER(C.c_double)]),
             "tt_plant_exogenous": (None, [C.POINTER(PlantParams), C.c_double, C.c_void_p]),
         }
@@ -188,10 +194,20 @@ class Core:
 def plant_params(s: Scenario) -> PlantParams:
     """The plant struct of a scenario (SI)."""
     f, d, lam, z = s.actuator_fault, s.disturbance, s.uncertainty, s.unmodeled_dynamics
-    return PlantParams(s.vehicle.inertia_kg_m2, f.effectiveness, f.bias_torque_n_m, d.amplitude_n_m,
-                       d.frequency_rad_s, tuple(np.deg2rad(d.phase_deg)), d.offset_n_m,
-                       lam.coefficient, lam.frequency_rad_s, lam.zeta_coupling,
-                       z.decay_1_s, z.state_gain, z.forcing_amplitude, z.forcing_frequency_rad_s)
+    pp = PlantParams()
+    pp.J, pp.K_u, pp.tau_f = s.vehicle.inertia_kg_m2, f.effectiveness, f.bias_torque_n_m
+    schedule = s.fault_schedule
+    pp.n_faults = len(schedule)
+    for k, (t, K_u, tau_f) in enumerate(schedule):
+        pp.fault_t[k] = t
+        pp.fault_K_u[k][:] = K_u
+        pp.fault_tau_f[k][:] = tau_f
+    pp.dist_amp, pp.dist_freq, pp.dist_phase, pp.dist_offset = (
+        d.amplitude_n_m, d.frequency_rad_s, tuple(np.deg2rad(d.phase_deg)), d.offset_n_m)
+    pp.lambda_coef, pp.lambda_freq, pp.lambda_zeta = lam.coefficient, lam.frequency_rad_s, lam.zeta_coupling
+    pp.zeta_decay, pp.zeta_gain = z.decay_1_s, z.state_gain
+    pp.zeta_forcing_amp, pp.zeta_forcing_freq = z.forcing_amplitude, z.forcing_frequency_rad_s
+    return pp
 
 
 def sim_params(s: Scenario) -> SimParams:

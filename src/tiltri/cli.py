@@ -22,11 +22,12 @@ EXIT_OK, EXIT_BAD_INPUT, EXIT_DIVERGED = 0, 2, 3
 
 
 def _print_table(rows: list[dict], title: str, key: str = "controller") -> None:
+    keys = (key, "controller") if key != "controller" else (key,)
     table = Table(title=title)
-    for col in (key, *METRIC_NAMES):
-        table.add_column(col, justify="left" if col == key else "right")
+    for col in (*keys, *METRIC_NAMES):
+        table.add_column(col, justify="left" if col in keys else "right")
     for row in rows:
-        table.add_row(*[str(row[key])] + [f"{row[m]:.5g}" for m in METRIC_NAMES])
+        table.add_row(*[str(row[k]) for k in keys] + [f"{row[m]:.5g}" for m in METRIC_NAMES])
     console = Console()
     if not console.is_terminal:
         console = Console(width=120)  # logs and pipes: never truncate the numbers
@@ -42,6 +43,18 @@ def _cmd_paper(args) -> int:
     bad = [r for r in results.values() if r.status != "completed"]
     for r in bad:
         print(f"error: {r.controller} diverged: {r.diverged_message}", file=sys.stderr)
+    return EXIT_DIVERGED if bad else EXIT_OK
+
+
+def _cmd_cases(args) -> int:
+    from .study import run_cases
+
+    results, rows = run_cases(args.out)
+    _print_table(rows, "Table 2: the three controllers under cases 1-3", key="case")
+    print(f"wrote {args.out}/table2.csv, table2.md and figures fig10-fig12 (PNG, PDF)")
+    bad = [(k, r) for k, r in results.items() if r.status != "completed"]
+    for (case, name), r in bad:
+        print(f"error: {case}/{name} diverged: {r.diverged_message}", file=sys.stderr)
     return EXIT_DIVERGED if bad else EXIT_OK
 
 
@@ -72,6 +85,10 @@ def build_parser() -> argparse.ArgumentParser:
     pp.add_argument("--scenario", type=Path, default=None, help="scenario file (default: the bundled paper.toml)")
     pp.add_argument("--out", type=Path, default=Path("out/paper"), help="output folder (default: out/paper)")
     pp.set_defaults(func=_cmd_paper)
+
+    pc = sub.add_parser("cases", help="the robustness cases: Table 2 and Figs 10-12")
+    pc.add_argument("--out", type=Path, default=Path("out/cases"), help="output folder (default: out/cases)")
+    pc.set_defaults(func=_cmd_cases)
 
     pr = sub.add_parser("run", help="one controller on one scenario; prints the metrics")
     pr.add_argument("scenario", type=Path)

@@ -22,9 +22,11 @@ __all__ = ["attitude_figure", "torque_figure", "weights_figure", "r_zeta_figure"
            "cases_figure", "save", "AXES"]
 
 AXES = (("roll", r"$\phi$"), ("pitch", r"$\theta$"), ("yaw", r"$\psi$"))
-_LABELS = {"rastc": "RASTC", "rastc_nocuc": "RASTC without CUC", "smc": "SMC"}
+_LABELS = {"rastc": "RASTC", "rastc_nocuc": "RASTC without CUC", "smc": "SMC",
+           "case1": "Case 1", "case2": "Case 2", "case3": "Case 3"}
 _STYLE = {"rastc": dict(color="C0", lw=1.6), "rastc_nocuc": dict(color="C2", lw=1.2, ls="--"),
-          "smc": dict(color="C3", lw=1.0, ls="-.")}
+          "smc": dict(color="C3", lw=1.0, ls="-."), "case1": dict(color="C0", lw=1.6),
+          "case2": dict(color="C1", lw=1.2, ls="--"), "case3": dict(color="C3", lw=1.0, ls="-.")}
 
 
 def _label(name: str) -> str:
@@ -53,8 +55,8 @@ def attitude_figure(results: Mapping[str, Result], axis: int, title: str | None 
 
 
 def cases_figure(results: Mapping[str, Result], axis: int):
-    """One angle of the same law under several cases (Figs 10-12)."""
-    return attitude_figure(results, axis, title=f"{AXES[axis][0].capitalize()} angle {AXES[axis][1]} under the cases")
+    """One angle of RASTC under several cases (Figs 10-12)."""
+    return attitude_figure(results, axis, title=f"RASTC: {AXES[axis][0]} angle {AXES[axis][1]} under the cases")
 
 
 def torque_figure(res: Result):

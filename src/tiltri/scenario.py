@@ -14,15 +14,16 @@ from __future__ import annotations
 import math
 import tomllib
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Annotated, Any, Literal
 
 import numpy as np
-from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field, ValidationError
+from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field, ValidationError, model_validator
 
 __all__ = ["Scenario", "ScenarioError", "load_scenario", "parse_scenario"]
 
 _MAX_RBF_NODES = 16  # TT_RBF_MAX_NODES of the core
 _MAX_COMMAND_STEPS = 64  # TT_CMD_MAX_STEPS of the core
+_MAX_FAULT_TIMES = 16  # TT_FAULT_MAX_EVENTS of the core
 
 
 class ScenarioError(ValueError):
@@ -117,9 +118,45 @@ class Vehicle(_Model):
     initial_rate_deg_s: _vec3(Real) = (0.0, 0.0, 0.0)
 
 
+_AXES = {"roll": 0, "pitch": 1, "yaw": 2}
+
+
+class FaultEvent(_Model):
+    """From ``time_s`` on, one axis's effectiveness and/or additive fault take new values."""
+
+    time_s: NonNegative
+    axis: Literal["roll", "pitch", "yaw"]
+    effectiveness: Effectiveness | None = None
+    bias_torque_n_m: Real | None = None
+
+    @model_validator(mode="after")
+    def _changes_something(self):
+        if self.effectiveness is None and self.bias_torque_n_m is None:
+            raise ValueError("a fault event must set effectiveness, bias_torque_n_m or both")
+        return self
+
+
 class ActuatorFault(_Model):
     effectiveness: _vec3(Effectiveness) = (1.0, 1.0, 1.0)
     bias_torque_n_m: _vec3(Real) = (0.0, 0.0, 0.0)
+    events: Annotated[tuple[FaultEvent, ...], BeforeValidator(_as_tuple)] = ()
+
+    @property
+    def schedule(self) -> list[tuple[float, tuple[float, ...], tuple[float, ...]]]:
+        """Piecewise-constant faults: [(onset [s], K_u (3,), tau_f (3,) from then on)], by time."""
+        K_u, tau_f = list(self.effectiveness), list(self.bias_torque_n_m)
+        out: list = []
+        for ev in sorted(self.events, key=lambda e: e.time_s):
+            i = _AXES[ev.axis]
+            if ev.effectiveness is not None:
+                K_u[i] = ev.effectiveness
+            if ev.bias_torque_n_m is not None:
+                tau_f[i] = ev.bias_torque_n_m
+            if out and out[-1][0] == ev.time_s:
+                out[-1] = (ev.time_s, tuple(K_u), tuple(tau_f))
+            else:
+                out.append((ev.time_s, tuple(K_u), tuple(tau_f)))
+        return out
 
 
 class Disturbance(_Model):
@@ -212,6 +249,11 @@ class Scenario(_Model):
                                [self.unmodeled_dynamics.initial]])
 
     @property
+    def fault_schedule(self) -> list[tuple[float, tuple[float, ...], tuple[float, ...]]]:
+        """In-flight fault changes, see :attr:`ActuatorFault.schedule`."""
+        return self.actuator_fault.schedule
+
+    @property
     def command_values(self) -> np.ndarray:
         """Commanded attitudes, shape (steps + 1, 3) [rad]."""
         return np.deg2rad(np.array(self.command.values_deg, dtype=float))
@@ -269,6 +311,10 @@ def _cross_checks(s: Scenario, source: str) -> None:
     if abs(samples - round(samples)) > 1e-9 * samples or round(samples) < 1:
         raise ScenarioError(source, "simulation.duration_s", sim.duration_s,
                             f"must be a whole number (>= 1) of controller periods of {sim.controller_period_s:g} s")
+    n_fault_times = len({ev.time_s for ev in s.actuator_fault.events})
+    if n_fault_times > _MAX_FAULT_TIMES:
+        raise ScenarioError(source, "actuator_fault.events", n_fault_times,
+                            f"at most {_MAX_FAULT_TIMES} distinct onset times")
     times = s.command.step_times_s
     if len(s.command.values_deg) != len(times) + 1:
         raise ScenarioError(source, "command.values_deg", len(s.command.values_deg),
@@ -293,13 +339,18 @@ def parse_scenario(data: dict, source: str = "<string>") -> Scenario:
     return s
 
 
-def load_scenario(path: str | Path) -> Scenario:
-    """Read and validate a scenario TOML file.
+def merge(base: dict, over: dict) -> dict:
+    """Recursive merge of two parsed TOML documents: tables merge, everything else replaces."""
+    out = dict(base)
+    for key, value in over.items():
+        out[key] = merge(out[key], value) if isinstance(value, dict) and isinstance(out.get(key), dict) else value
+    return out
 
-    Raises
-    ------
-    ScenarioError
-        If the file cannot be read, is not valid TOML, or any entry is invalid.
+
+def read_toml(path: str | Path, _seen: tuple[Path, ...] = ()) -> dict:
+    """Parse a TOML file, following ``extends = "other.toml"`` (relative to the file) recursively.
+
+    A file that extends another holds only what differs from it.
     """
     path = Path(path)
     try:
@@ -310,4 +361,23 @@ def load_scenario(path: str | Path) -> Scenario:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(str(path), "<toml>", None, f"is not valid TOML: {exc}") from None
-    return parse_scenario(data, str(path))
+    parent = data.pop("extends", None)
+    if parent is None:
+        return data
+    if not isinstance(parent, str):
+        raise ScenarioError(str(path), "extends", parent, "must be the path of another scenario file")
+    base_path = (path.parent / parent).resolve()
+    if base_path in _seen:
+        raise ScenarioError(str(path), "extends", parent, "forms a cycle of files extending each other")
+    return merge(read_toml(base_path, _seen + (path.resolve(),)), data)
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Read and validate a scenario TOML file (following ``extends``).
+
+    Raises
+    ------
+    ScenarioError
+        If the file cannot be read, is not valid TOML, or any entry is invalid.
+    """
+    return parse_scenario(read_toml(path), str(path))

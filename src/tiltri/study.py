@@ -17,9 +17,11 @@ from .metrics import METRIC_NAMES
 from .scenario import Scenario, load_scenario
 from .simulate import Result, simulate
 
-__all__ = ["bundled_scenario", "run_paper", "metrics_table_csv", "metrics_table_md"]
+__all__ = ["bundled_scenario", "run_paper", "run_cases", "metrics_table_csv", "metrics_table_md"]
 
 TABLE_COLUMNS = ("controller",) + METRIC_NAMES
+CASES_COLUMNS = ("case",) + TABLE_COLUMNS
+CASES = ("case1", "case2", "case3")
 
 
 def bundled_scenario(name: str) -> Path:
@@ -80,4 +82,26 @@ def run_paper(scenario: Scenario | str | Path | None = None, out_dir: str | Path
     plots.save(plots.weights_figure(rastc), out, "fig07_nn_weights")
     plots.save(plots.r_zeta_figure(rastc), out, "fig08_r_zeta")
     plots.save(plots.gains_figure(rastc), out, "fig09_st_gains")
+    return results, rows
+
+
+def run_cases(out_dir: str | Path = "out/cases", cases: tuple[str, ...] = CASES):
+    """The robustness cases (Table 2, Figs 10-12): every case with every controller.
+
+    Returns
+    -------
+    results : dict[tuple[str, str], Result]
+        Keyed by (case, controller).
+    rows : list[dict]
+        Table 2 rows (case, controller and metrics).
+    """
+    out = Path(out_dir)
+    scenarios = {case: load_scenario(bundled_scenario(case)) for case in cases}
+    results = {(case, name): simulate(sc, name) for case, sc in scenarios.items() for name in CORE_CONTROLLERS}
+    rows = [{"case": case, "controller": name, **res.metrics.as_dict()} for (case, name), res in results.items()]
+    write_text(out / "table2.csv", metrics_table_csv(rows, CASES_COLUMNS))
+    write_text(out / "table2.md", metrics_table_md(rows, CASES_COLUMNS, title="Table 2: the three laws under cases 1-3"))
+    rastc = {case: results[(case, "rastc")] for case in cases}
+    for i, stem in enumerate(("fig10_roll_cases", "fig11_pitch_cases", "fig12_yaw_cases")):
+        plots.save(plots.cases_figure(rastc, i), out, stem)
     return results, rows

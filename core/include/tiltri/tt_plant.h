@@ -21,11 +21,19 @@ extern "C" {
 #endif
 
 #define TT_PLANT_NX 7 /* [Z (3) rad, Omega (3) rad/s, zeta (1)] */
+#define TT_FAULT_MAX_EVENTS 16 /* fault changes in flight */
 
 typedef struct {
     double J[3];            /* inertia diag(J) > 0                         [kg m^2] */
-    double K_u[3];          /* actuator effectiveness K_u in (0, 1]        [-]      */
-    double tau_f[3];        /* additive actuator fault tau_f               [N m]    */
+    double K_u[3];          /* actuator effectiveness K_u in (0, 1] from t = 0   [-]  */
+    double tau_f[3];        /* additive actuator fault tau_f from t = 0         [N m] */
+    /* Faults that start in flight: from fault_t[k] on, K_u and tau_f are fault_K_u[k]
+     * and fault_tau_f[k] (full vectors; k ascending in time). A change applies from the
+     * first plant step that starts at or after fault_t[k]: faults are constant over a step. */
+    int n_faults;                               /* 0..TT_FAULT_MAX_EVENTS            */
+    double fault_t[TT_FAULT_MAX_EVENTS];        /* onset times, increasing   [s]     */
+    double fault_K_u[TT_FAULT_MAX_EVENTS][3];   /* effectiveness from then   [-]     */
+    double fault_tau_f[TT_FAULT_MAX_EVENTS][3]; /* additive fault from then  [N m]   */
     double dist_amp[3];     /* disturbance amplitude                       [N m]    */
     double dist_freq[3];    /* disturbance angular frequency               [rad/s]  */
     double dist_phase[3];   /* disturbance phase                           [rad]    */
@@ -46,15 +54,19 @@ typedef struct {
     double zeta_forcing;    /* F sin(w_z t)                                [1/s]    */
 } tt_plant_exo;
 
-/* Check parameters: J > 0, K_u in (0, 1], zeta_decay > 0, everything finite. */
+/* Check parameters: J > 0, K_u in (0, 1] (also in every fault change), fault times
+ * increasing, zeta_decay > 0, everything finite. */
 tt_status tt_plant_params_check(const tt_plant_params *p);
 
 /* The time-only inputs at time t [s]. */
 void tt_plant_exogenous(const tt_plant_params *p, double t, tt_plant_exo *e);
 
-/* dx/dt at state x with torque command u [N m] held. */
-void tt_plant_deriv(const tt_plant_params *p, const tt_plant_exo *e, const double x[TT_PLANT_NX],
-                    const double u[3], double dx[TT_PLANT_NX]);
+/* The effectiveness and additive fault in force at time t [s]. */
+void tt_plant_faults(const tt_plant_params *p, double t, const double **K_u, const double **tau_f);
+
+/* dx/dt at state x with torque command u [N m] held, faults as in force at t_fault [s]. */
+void tt_plant_deriv(const tt_plant_params *p, double t_fault, const tt_plant_exo *e,
+                    const double x[TT_PLANT_NX], const double u[3], double dx[TT_PLANT_NX]);
 
 /* One classic RK4 step of size h [s] from time t [s], u held.
  * e0 holds the exogenous inputs at t; on return *e1 holds them at t + h (e0 == e1 allowed).
