@@ -26,6 +26,7 @@ test-py: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) benchmarks/bench_paper.py
+	$(PY) benchmarks/bench_campaign.py
 
 $(PY):
 	$(PYTHON) -m venv $(VENV)

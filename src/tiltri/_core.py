@@ -232,19 +232,25 @@ def load(precision: str = "float64") -> Core:
     return Core(path, C.c_double if precision == "float64" else C.c_float)
 
 
+_VECTORS = ("Z", "Omega", "y_d", "u", "e1", "e2", "v")
+_SCALARS = ("t", "zeta", "th1_hat", "th2_hat", "r", "theta_norm")
+
+
 def run(s: Scenario, make_controller: Callable[[Core], tuple[Any, int]], precision: str = "float64",
-        record_weights: bool = False):
+        record_weights: bool = False, fields: tuple[str, ...] | None = None):
     """Run the closed loop. make_controller(core) returns (tt_controller struct, n_weights); the
     struct keeps whatever it points to alive (its ``_keep`` attribute).
 
     Returns (arrays: dict[str, ndarray], report: Report); arrays are cut to the rows written.
     With record_weights, ``arrays["weights"]`` holds the logged NN weights, (rows, n_weights).
+    ``fields`` limits the log to those signals (the core skips the others).
     """
     core = load(precision)
     ctrl, n_weights = make_controller(core)
     rows = s.simulation.n_samples + 1
-    out = {n: np.empty((rows, 3)) for n in ("Z", "Omega", "y_d", "u", "e1", "e2", "v")}
-    out.update({n: np.empty(rows) for n in ("t", "zeta", "th1_hat", "th2_hat", "r", "theta_norm")})
+    keep = set(_VECTORS + _SCALARS) if fields is None else set(fields)
+    out = {n: np.empty((rows, 3)) for n in _VECTORS if n in keep}
+    out.update({n: np.empty(rows) for n in _SCALARS if n in keep})
     if record_weights and n_weights:
         out["weights"] = np.empty((rows, n_weights))
     log = Log(**{n: out[n].ctypes.data_as(_dp) for n in out})

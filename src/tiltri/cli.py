@@ -58,6 +58,19 @@ def _cmd_cases(args) -> int:
     return EXIT_DIVERGED if bad else EXIT_OK
 
 
+def _cmd_campaign(args) -> int:
+    from .campaign import load_campaign, run_campaign
+
+    plan = load_campaign(args.file, samples=args.samples)
+    if args.workers is not None and args.workers < 1:
+        raise ScenarioError("--workers", "--workers", args.workers, "must be a positive integer")
+    out = args.out or Path("out/campaign") / plan.campaign.name
+    run_campaign(plan, out, workers=args.workers, scheduler=args.scheduler)
+    print((out / "summary.csv").read_text(), end="")
+    print(f"wrote {out}/results (Parquet), summary.csv, ise_cdf and ise_vs_min_effectiveness (PNG, PDF)")
+    return EXIT_OK
+
+
 def _cmd_run(args) -> int:
     from .simulate import simulate
 
@@ -89,6 +102,14 @@ def build_parser() -> argparse.ArgumentParser:
     pc = sub.add_parser("cases", help="the robustness cases: Table 2 and Figs 10-12")
     pc.add_argument("--out", type=Path, default=Path("out/cases"), help="output folder (default: out/cases)")
     pc.set_defaults(func=_cmd_cases)
+
+    pm = sub.add_parser("campaign", help="Monte Carlo campaign over a fault and disturbance envelope")
+    pm.add_argument("file", type=Path, help="campaign file (see scenarios/campaign_envelope.toml)")
+    pm.add_argument("--out", type=Path, default=None, help="output folder (default: out/campaign/NAME)")
+    pm.add_argument("--workers", type=int, default=None, help="local worker processes (default: every core)")
+    pm.add_argument("--scheduler", default=None, help="run on a Dask cluster, e.g. tcp://HOST:8786")
+    pm.add_argument("--samples", type=int, default=None, help="override the file's sample count")
+    pm.set_defaults(func=_cmd_campaign)
 
     pr = sub.add_parser("run", help="one controller on one scenario; prints the metrics")
     pr.add_argument("scenario", type=Path)

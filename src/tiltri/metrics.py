@@ -58,14 +58,15 @@ def compute_metrics(t: np.ndarray, e1: np.ndarray, u: np.ndarray) -> Metrics:
     if len(t) < 2:
         nan = float("nan")
         return Metrics(nan, nan, nan, nan, nan, nan)
-    ise = float(np.trapezoid(np.sum(e1 * e1, axis=1), t))
-    abs_e = np.sum(np.abs(e1), axis=1)
+    # row sums over the 3 axes by einsum / matmul: numpy's axis-1 reductions of (n, 3) arrays are slow
+    ise = float(np.trapezoid(np.einsum("ij,ij->i", e1, e1), t))
+    abs_e = np.abs(e1) @ np.ones(e1.shape[1])
     duration = float(t[-1] - t[0])
     return Metrics(
         ise_rad2s=ise,
         ise_deg2s=ise * (180.0 / np.pi) ** 2,
         iae=float(np.trapezoid(abs_e, t)),
         itae=float(np.trapezoid(t * abs_e, t)),
-        energy=float(np.trapezoid(np.sum(u * u, axis=1), t)),
-        chattering=float(np.sum(np.abs(np.diff(u, axis=0))) / duration),
+        energy=float(np.trapezoid(np.einsum("ij,ij->i", u, u), t)),
+        chattering=float(np.abs(np.diff(u, axis=0)).sum() / duration),
     )

@@ -131,3 +131,50 @@ def save(fig, out_dir: str | Path, stem: str, dpi: int = 150) -> list[Path]:
         paths.append(path)
     plt.close(fig)
     return paths
+
+
+def _campaign_arrays(table):
+    ctrl = np.asarray(table.column("controller").to_pylist())
+    ok = np.asarray(table.column("status").to_pylist()) == "completed"
+    return ctrl, ok, table.column("ise_rad2s").to_numpy(), table.column("min_effectiveness").to_numpy()
+
+
+def campaign_cdf_figure(table):
+    """Empirical CDF of ISE per controller over a campaign's completed runs."""
+    ctrl, ok, ise, _ = _campaign_arrays(table)
+    fig, ax = plt.subplots(figsize=(7.0, 4.2))
+    for name in dict.fromkeys(ctrl):
+        x = np.sort(ise[(ctrl == name) & ok])
+        n = int(np.sum(ctrl == name))
+        if len(x):
+            ax.step(x, np.arange(1, len(x) + 1) / n, where="post", label=f"{_label(name)} ({len(x)}/{n} completed)",
+                    **{k: v for k, v in _STYLE.get(name, {}).items() if k != "lw"})
+    ax.set_xscale("log")
+    ax.set_xlabel(r"ISE [rad$^2$ s]")
+    ax.set_ylabel("fraction of runs")
+    ax.set_title("ISE over the campaign (diverged runs never reach 1)")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
+def campaign_min_effectiveness_figure(table):
+    """ISE of each run against the smallest actuator effectiveness of its sample."""
+    ctrl, ok, ise, kmin = _campaign_arrays(table)
+    fig, ax = plt.subplots(figsize=(7.0, 4.2))
+    for name in dict.fromkeys(ctrl):
+        m = (ctrl == name) & ok
+        ax.scatter(kmin[m], ise[m], s=8, alpha=0.6, label=_label(name), color=_STYLE.get(name, {}).get("color"))
+        bad = (ctrl == name) & ~ok
+        if bad.any():
+            ax.scatter(kmin[bad], np.full(bad.sum(), np.nanmax(ise[ok]) if ok.any() else 1.0), marker="x",
+                       color=_STYLE.get(name, {}).get("color"), label=f"{_label(name)} diverged")
+    ax.set_yscale("log")
+    ax.set_xlabel(r"smallest actuator effectiveness min $K_u$ [-]")
+    ax.set_ylabel(r"ISE [rad$^2$ s]")
+    ax.set_title("ISE against the worst actuator")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    return fig

@@ -12,7 +12,7 @@ from .controllers import CORE_CONTROLLERS, Controller, core_controller, python_c
 from .metrics import Metrics, compute_metrics
 from .scenario import Scenario
 
-__all__ = ["Result", "simulate"]
+__all__ = ["Result", "simulate", "run_metrics"]
 
 _DIVERGED = {5, 6, 7}  # gimbal lock, non-finite control output, non-finite plant state
 _STATE_NAMES = ("phi", "theta", "psi", "p", "q", "r", "zeta")
@@ -66,6 +66,32 @@ class Result:
         return f"{self.reason} at t = {self.t_stop:.6g} s (state: {state})"
 
 
+def _resolve(scenario: Scenario, controller: str | Controller):
+    """(factory for _core.run, display name, error box of a Python controller or None)."""
+    if isinstance(controller, str):
+        if controller not in CORE_CONTROLLERS:
+            raise ValueError(f"unknown controller {controller!r}; choose one of {', '.join(CORE_CONTROLLERS)}")
+        return core_controller(controller, scenario), controller, None
+    if isinstance(controller, Controller):
+        make, box = python_controller(controller)
+        return make, type(controller).__name__, box
+    raise TypeError("controller must be a name or an object with init() and step(state, meas, ref, dt)")
+
+
+def _run(scenario, controller, precision, record_weights=False, fields=None):
+    make, name, box = _resolve(scenario, controller)
+    arrays, rep = _core.run(scenario, make, precision, record_weights, fields)
+    if box is not None and box["error"] is not None:
+        raise box["error"]
+    if rep.status == _core.TT_ERR_PARAM:
+        raise ValueError(f"{scenario.name}: the core rejected the scenario parameters")
+    if rep.status not in _DIVERGED and rep.status != _core.TT_OK:
+        raise RuntimeError(f"simulation stopped: {_core.STATUS.get(rep.status, rep.status)}")
+    status = "completed" if rep.status == _core.TT_OK else "diverged"
+    reason = "" if status == "completed" else _core.STATUS[rep.status]
+    return name, arrays, rep, status, reason
+
+
 def simulate(scenario: Scenario, controller: str | Controller = "rastc", *, precision: str = "float64",
              record_weights: bool = False) -> Result:
     """Run the digital closed loop of a scenario.
@@ -93,26 +119,29 @@ def simulate(scenario: Scenario, controller: str | Controller = "rastc", *, prec
     Exception
         Whatever a Python controller raised, unchanged.
     """
-    box = None
-    if isinstance(controller, str):
-        if controller not in CORE_CONTROLLERS:
-            raise ValueError(f"unknown controller {controller!r}; choose one of {', '.join(CORE_CONTROLLERS)}")
-        make, name = core_controller(controller, scenario), controller
-    elif isinstance(controller, Controller):
-        (make, box), name = python_controller(controller), type(controller).__name__
-    else:
-        raise TypeError("controller must be a name or an object with init() and step(state, meas, ref, dt)")
-
-    arrays, rep = _core.run(scenario, make, precision, record_weights)
-    if box is not None and box["error"] is not None:
-        raise box["error"]
-    if rep.status == _core.TT_ERR_PARAM:
-        raise ValueError(f"{scenario.name}: the core rejected the scenario parameters")
+    name, arrays, rep, status, reason = _run(scenario, controller, precision, record_weights)
     weights = arrays.pop("weights", None)
     theta = None if weights is None else weights.reshape(len(weights), -1, 3)
-    status = "completed" if rep.status == _core.TT_OK else "diverged"
-    if rep.status not in _DIVERGED and rep.status != _core.TT_OK:
-        raise RuntimeError(f"simulation stopped: {_core.STATUS.get(rep.status, rep.status)}")
-    return Result(scenario=scenario.name, controller=name, Theta_hat=theta, status=status,
-                  reason="" if status == "completed" else _core.STATUS[rep.status],
+    return Result(scenario=scenario.name, controller=name, Theta_hat=theta, status=status, reason=reason,
                   t_stop=rep.t_stop, x_stop=np.array(rep.x_stop[:]), **arrays)
+
+
+def run_metrics(scenario: Scenario, controller: str | Controller = "rastc", *,
+                precision: str = "float64") -> tuple[Metrics, str, float, str]:
+    """Metrics of one run without keeping its time series (the core logs only t, e1, u).
+
+    Returns
+    -------
+    metrics : Metrics
+        All NaN for a run that diverged.
+    status : str
+        ``"completed"`` or ``"diverged"``.
+    t_stop : float
+        When the run ended [s].
+    reason : str
+        Why a diverged run stopped ("" otherwise).
+    """
+    _, arrays, rep, status, reason = _run(scenario, controller, precision, fields=("t", "e1", "u"))
+    metrics = compute_metrics(arrays["t"], arrays["e1"], arrays["u"]) if status == "completed" else \
+        compute_metrics(arrays["t"][:0], arrays["e1"][:0], arrays["u"][:0])
+    return metrics, status, rep.t_stop, reason
