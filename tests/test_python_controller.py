@@ -91,8 +91,8 @@ def test_python_controller_divergence_is_reported(paper):
 
     res = tiltri.simulate(paper, Runaway(paper.vehicle.inertia_kg_m2))
     assert res.status == "diverged"
-    assert 0 < res.t_stop < 20.0
-    assert not np.all(np.isfinite(res.x_stop))
+    assert res.t_stop == 0.0  # 1e200 N m: the very first step blows up; x_stop is the last finite state
+    assert np.all(np.isfinite(res.x_stop)) and "p" in res.nonfinite
     assert "t = " in res.diverged_message and "phi=" in res.diverged_message
 
 

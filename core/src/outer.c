@@ -30,7 +30,28 @@ tt_status tt_outer_params_check(const tt_outer_params *p)
     if (!p) return TT_ERR_NULL;
     if (!positive3(p->J) || !positive3(p->k0) || !positive3(p->k1) || !positive3(p->k2))
         return TT_ERR_PARAM;
+    if (!tt_all_finite(p->u_max, 3) || p->u_max[0] < 0 || p->u_max[1] < 0 || p->u_max[2] < 0)
+        return TT_ERR_PARAM;
+    if (p->anti_windup != 0 && p->anti_windup != 1) return TT_ERR_PARAM;
     return TT_OK;
+}
+
+int tt_saturate(const tt_outer_params *p, tt_real u[3], int sat[3])
+{
+    int i, any = 0;
+    for (i = 0; i < 3; ++i) {
+        const tt_real m = p->u_max[i];
+        sat[i] = 0;
+        if (m > 0 && u[i] > m) {
+            u[i] = m;
+            sat[i] = 1;
+        } else if (m > 0 && u[i] < -m) {
+            u[i] = -m;
+            sat[i] = -1;
+        }
+        any |= sat[i] != 0;
+    }
+    return any;
 }
 
 tt_status tt_outer_eval(const tt_outer_params *p, const tt_real e0[3], const tt_meas *m,

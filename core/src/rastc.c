@@ -105,6 +105,7 @@ tt_status tt_rastc_step(const tt_rastc_params *p, tt_rastc_state *s, const tt_me
     tt_outer_terms o;
     tt_real chi1[3], chi2[3], phi[TT_RBF_MAX_NODES], ge2[3], th2, c1, chi12, rho;
     tt_real e0n[3], zintn[3], th1n, rn, Thn[TT_RBF_MAX_NODES][3];
+    int sat[3];
     tt_status st;
     int i, j;
 
@@ -169,6 +170,25 @@ tt_status tt_rastc_step(const tt_rastc_params *p, tt_rastc_state *s, const tt_me
             Thn[j][i] = p->cuc
                 ? s->Theta_hat[j][i] + dt * p->Gamma_Theta * (phi[j] * ge2[i] - p->lambda_Theta * s->Theta_hat[j][i]) /* (27) */
                 : s->Theta_hat[j][i];
+
+    /* Torque limit, and anti-windup: hold each state whose update would push a saturated
+     * axis further (docs/model.md). Signs of the effect on u_i: e0_i enters through x2c with
+     * du_i/de0_i < 0, zint_i and th1_hat through -J v, Theta_hat[:, i] through -Theta^T Phi. */
+    if (tt_saturate(&p->outer, out->u, sat) && p->outer.anti_windup) {
+        int hold_th1 = 0;
+        for (i = 0; i < 3; ++i) {
+            if (tt_winds_up(sat, i, -o.e1[i])) e0n[i] = s->e0[i];
+            if (tt_winds_up(sat, i, -chi2[i])) zintn[i] = s->zint[i];
+            if (tt_winds_up(sat, i, -chi1[i])) hold_th1 = 1;
+            if (p->cuc) {
+                tt_real dtphi = 0; /* change of (Theta_hat^T Phi)_i */
+                for (j = 0; j < p->n_nodes; ++j) dtphi += (Thn[j][i] - s->Theta_hat[j][i]) * phi[j];
+                if (tt_winds_up(sat, i, -dtphi))
+                    for (j = 0; j < p->n_nodes; ++j) Thn[j][i] = s->Theta_hat[j][i];
+            }
+        }
+        if (hold_th1 && th1n > s->th1_hat) th1n = s->th1_hat;
+    }
 
     out->th1_hat = s->th1_hat;
     out->th2_hat = th2;

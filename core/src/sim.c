@@ -60,6 +60,7 @@ static void stop(tt_sim_report *rep, int status, long rows, double t, const doub
     rep->status = status;
     rep->rows = rows;
     rep->t_stop = t;
+    rep->nonfinite = 0;
     for (i = 0; i < TT_PLANT_NX; ++i) rep->x_stop[i] = x[i];
 }
 
@@ -123,8 +124,12 @@ tt_status tt_sim_run(const tt_sim_params *sp, const tt_plant_params *pp, const d
         {
             const double u[3] = {(double)out.u[0], (double)out.u[1], (double)out.u[2]};
             for (i = i0; i < i0 + sp->substeps; ++i) {
+                double x_prev[TT_PLANT_NX];
+                for (q = 0; q < TT_PLANT_NX; ++q) x_prev[q] = x[q];
                 if (tt_plant_rk4_step(pp, (double)i * sp->plant_dt, sp->plant_dt, u, &exo, &exo, x) != TT_OK) {
-                    stop(rep, TT_ERR_PLANT_NONFINITE, k + 1, (double)(i + 1) * sp->plant_dt, x);
+                    stop(rep, TT_ERR_PLANT_NONFINITE, k + 1, (double)i * sp->plant_dt, x_prev);
+                    for (q = 0; q < TT_PLANT_NX; ++q)
+                        if (!isfinite(x[q])) rep->nonfinite |= 1 << q;
                     return TT_ERR_PLANT_NONFINITE;
                 }
             }

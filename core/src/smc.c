@@ -31,7 +31,7 @@ tt_status tt_smc_step(const tt_smc_params *p, tt_smc_state *s, const tt_meas *m,
     tt_outer_terms o;
     tt_real e0n[3];
     tt_status st;
-    int i;
+    int i, sat[3];
 
     if (!p || !s || !m || !ref || !out) return TT_ERR_NULL;
     st = TT_OK;
@@ -55,6 +55,9 @@ tt_status tt_smc_step(const tt_smc_params *p, tt_smc_state *s, const tt_meas *m,
         out->th2_hat = 0;
         out->r = 0;
         out->theta_norm = 0;
+        if (tt_saturate(&p->outer, out->u, sat) && p->outer.anti_windup)
+            for (i = 0; i < 3; ++i)
+                if (tt_winds_up(sat, i, -o.e1[i])) e0n[i] = s->e0[i]; /* du_i/de0_i < 0 */
         if (!tt_all_finite(out->u, 3) || !tt_all_finite(e0n, 3)) st = TT_ERR_OUTPUT_NONFINITE;
     }
     if (st != TT_OK) {

@@ -219,8 +219,56 @@ static void test_x2c_dot_matches_finite_difference(void)
     }
 }
 
+/* With a torque limit the paper's start saturates every axis: the output respects the
+ * limit, and no integral or adaptive state moves in the direction that deepens a
+ * saturated axis (chi1, chi2 are positive multiples of e2, so their signs are e2's). */
+static void test_saturation_anti_windup(void)
+{
+    tt_rastc_params p;
+    tt_rastc_state s, prev;
+    tt_meas m;
+    tt_ref ref;
+    tt_output out;
+    int k, i, j, saturated = 0;
+    paper_rastc(&p, 1);
+    p.outer.u_max[0] = p.outer.u_max[1] = p.outer.u_max[2] = TT_R(0.05);
+    p.outer.anti_windup = 1;
+    CHECK(tt_rastc_init(&p, &s) == TT_OK);
+    memset(&ref, 0, sizeof ref);
+    ref.yd[0] = TT_R(0.05); ref.yd[2] = TT_R(-0.03);
+    for (k = 0; k < 3000; ++k) {
+        const double t = 1e-3 * k;
+        set_meas(&m, -0.03 + 0.01 * sin(t), 0.03 * cos(3 * t), 0.02 * sin(2 * t), 0.2 * sin(7 * t), -0.1 * cos(t), 0.05);
+        prev = s;
+        CHECK(tt_rastc_step(&p, &s, &m, &ref, TT_R(1e-3), &out) == TT_OK);
+        for (i = 0; i < 3; ++i) {
+            const int sat = out.u[i] >= p.outer.u_max[i] ? 1 : (out.u[i] <= -p.outer.u_max[i] ? -1 : 0);
+            CHECK(tt_fabs(out.u[i]) <= p.outer.u_max[i]);
+            if (!sat) continue;
+            ++saturated;
+            /* du_i/de0_i < 0, du_i/dzint_i < 0, du_i/dTheta_{j,i} = -Phi_j < 0 */
+            CHECK(!(sat * -(s.e0[i] - prev.e0[i]) > 0));
+            CHECK(!(sat * -(s.zint[i] - prev.zint[i]) > 0));
+            if (sat * -out.e2[i] > 0) CHECK(s.th1_hat <= prev.th1_hat);
+            {
+                tt_real zn[TT_RBF_INPUTS], phi[TT_RBF_MAX_NODES], dz = 0;
+                for (j = 0; j < 3; ++j) {
+                    zn[j] = m.Z[j] + m.Omega[j];
+                    zn[3 + j] = out.e2[j];
+                }
+                zn[6] = prev.r;
+                tt_rbf_phi(&p, zn, phi);
+                for (j = 0; j < p.n_nodes; ++j) dz += (s.Theta_hat[j][i] - prev.Theta_hat[j][i]) * phi[j];
+                CHECK(!(sat * -dz > 0)); /* the change of (Theta_hat^T Phi)_i */
+            }
+        }
+    }
+    CHECK(saturated > 1000);
+}
+
 int main(void)
 {
+    test_saturation_anti_windup();
     test_x2c_dot_matches_finite_difference();
     test_chi();
     test_phi_hand();

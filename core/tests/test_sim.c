@@ -79,7 +79,8 @@ static void test_divergence_reported(void)
     CHECK(tt_sim_run(&sp, &pp, x0, &c, &log, &rep) == TT_ERR_PLANT_NONFINITE);
     CHECK(rep.status == TT_ERR_PLANT_NONFINITE && rep.rows > 0 && rep.rows < ROWS);
     CHECK(rep.t_stop > 0 && rep.t_stop < 20.0);
-    CHECK(!isfinite(rep.x_stop[0]) || !isfinite(rep.x_stop[3]) || !isfinite(rep.x_stop[6]));
+    CHECK(isfinite(rep.x_stop[0]) && isfinite(rep.x_stop[3]) && isfinite(rep.x_stop[6])); /* last finite */
+    CHECK(rep.nonfinite != 0 && (rep.nonfinite & ~0x7F) == 0);
     printf("diverged at t = %.3f s after %ld rows\n", rep.t_stop, rep.rows);
 
     c.step = fails_at_third;

@@ -54,7 +54,8 @@ class Types:
         self.real = R
 
         class Outer(C.Structure):
-            _fields_ = [("J", _arr(R, 3)), ("k0", _arr(R, 3)), ("k1", _arr(R, 3)), ("k2", _arr(R, 3))]
+            _fields_ = [("J", _arr(R, 3)), ("k0", _arr(R, 3)), ("k1", _arr(R, 3)), ("k2", _arr(R, 3)),
+                        ("u_max", _arr(R, 3)), ("anti_windup", C.c_int)]
 
         class RastcParams(C.Structure):
             _fields_ = [("outer", Outer), ("ups1", R), ("ups2", R), ("kappa", R), ("eps1", R),
@@ -126,7 +127,7 @@ class Log(C.Structure):
 
 class Report(C.Structure):
     _fields_ = [("status", C.c_int), ("rows", C.c_long), ("t_stop", C.c_double),
-                ("x_stop", _arr(C.c_double, PLANT_NX))]
+                ("x_stop", _arr(C.c_double, PLANT_NX)), ("nonfinite", C.c_int)]
 
 
 class Core:
@@ -168,7 +169,8 @@ class Core:
     # ---- filling structs from a scenario -------------------------------------------------
     def outer(self, s: Scenario):
         c = s.control
-        return self.T.Outer(tuple(s.model_inertia), c.integral_gain_1_s2, c.attitude_gain_1_s, c.rate_gain_1_s)
+        return self.T.Outer(tuple(s.model_inertia), c.integral_gain_1_s2, c.attitude_gain_1_s, c.rate_gain_1_s,
+                            c.torque_limit_n_m or (0.0, 0.0, 0.0), int(c.anti_windup))
 
     def rastc_params(self, s: Scenario, cuc: bool):
         c = s.control

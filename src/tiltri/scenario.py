@@ -216,6 +216,8 @@ class Control(_Model):
     attitude_gain_1_s: _vec3(Positive)
     rate_gain_1_s: _vec3(Positive)
     model_inertia_kg_m2: _vec3(Positive) | None = None
+    torque_limit_n_m: _vec3(Positive) | None = None  # per-axis |u_i| limit; none by default (the paper)
+    anti_windup: bool = True  # with a limit: hold states that would push a saturated axis further
     super_twisting: SuperTwisting
     rbf: RBF
     dynamic_signal: DynamicSignal

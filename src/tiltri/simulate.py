@@ -31,7 +31,8 @@ class Result:
     theta_norm : (n,) Frobenius norm of the NN weights [N m] (0 without a network);
     Theta_hat : (n, nodes, 3) NN weights when recorded (``record_weights=True``), else None.
     status : "completed" or "diverged"; reason : what stopped a diverged run;
-    t_stop : [s] time the run ended; x_stop : (7,) plant state then.
+    t_stop : [s] time of the last finite state; x_stop : (7,) that plant state;
+    nonfinite : names of the plant states that became NaN/Inf in the next step (if any).
     """
 
     scenario: str
@@ -54,6 +55,7 @@ class Result:
     reason: str = ""
     t_stop: float = 0.0
     x_stop: np.ndarray = field(default_factory=lambda: np.zeros(7))
+    nonfinite: tuple[str, ...] = ()
 
     @cached_property
     def metrics(self) -> Metrics:
@@ -63,6 +65,9 @@ class Result:
     def diverged_message(self) -> str:
         """Why and when a diverged run stopped, with the plant state then."""
         state = ", ".join(f"{n}={v:.6g}" for n, v in zip(_STATE_NAMES, self.x_stop))
+        if self.nonfinite:
+            return (f"{self.reason} ({', '.join(self.nonfinite)} became non-finite) after t = {self.t_stop:.6g} s "
+                    f"(last finite state: {state})")
         return f"{self.reason} at t = {self.t_stop:.6g} s (state: {state})"
 
 
@@ -122,8 +127,9 @@ def simulate(scenario: Scenario, controller: str | Controller = "rastc", *, prec
     name, arrays, rep, status, reason = _run(scenario, controller, precision, record_weights)
     weights = arrays.pop("weights", None)
     theta = None if weights is None else weights.reshape(len(weights), -1, 3)
+    bad = tuple(n for q, n in enumerate(_STATE_NAMES) if rep.nonfinite >> q & 1)
     return Result(scenario=scenario.name, controller=name, Theta_hat=theta, status=status, reason=reason,
-                  t_stop=rep.t_stop, x_stop=np.array(rep.x_stop[:]), **arrays)
+                  t_stop=rep.t_stop, x_stop=np.array(rep.x_stop[:]), nonfinite=bad, **arrays)
 
 
 def run_metrics(scenario: Scenario, controller: str | Controller = "rastc", *,

@@ -18,6 +18,9 @@ typedef struct {
     tt_real k0[3]; /* integral gain k0 on e0, (13)              [1/s^2]  */
     tt_real k1[3]; /* proportional gain k1 on e1, (13)          [1/s]    */
     tt_real k2[3]; /* rate-error gain k2 on e2, (24)            [1/s]    */
+    tt_real u_max[3]; /* torque limit per axis, |u_i| <= u_max_i; 0: no limit      [N m] */
+    int anti_windup;  /* 1: while an axis saturates, integral and adaptive states
+                       * that would drive it further into saturation are held       */
 } tt_outer_params;
 
 /* Everything the inner loop needs from the outer loop at one sample. */
@@ -30,13 +33,24 @@ typedef struct {
     tt_real RinvT_e1[3];/* R^-T e1 (NOTES 2.2)                   [rad]     */
 } tt_outer_terms;
 
-/* Check the shared gains: J, k0, k1, k2 positive and finite. */
+/* Check the shared gains: J, k0, k1, k2 positive and finite, u_max >= 0, anti_windup 0/1. */
 tt_status tt_outer_params_check(const tt_outer_params *p);
 
 /* Evaluate the outer loop at one sample, given the integral e0 [rad s].
  * Returns TT_ERR_SINGULAR at gimbal lock (|cos theta| < TT_GIMBAL_COS_MIN). */
 tt_status tt_outer_eval(const tt_outer_params *p, const tt_real e0[3], const tt_meas *m,
                         const tt_ref *ref, tt_outer_terms *o);
+
+/* Clip u to the limits of p. sat[i] is +1 / -1 where axis i hit its upper / lower limit,
+ * 0 elsewhere. Returns 1 when any axis saturated. */
+int tt_saturate(const tt_outer_params *p, tt_real u[3], int sat[3]);
+
+/* Anti-windup test: 1 when a state change whose effect on u_i has the sign of
+ * du_sign drives the saturated axis i further into saturation. */
+static inline int tt_winds_up(const int sat[3], int i, tt_real du_sign)
+{
+    return (sat[i] > 0 && du_sign > 0) || (sat[i] < 0 && du_sign < 0);
+}
 
 /* 1 when every one of n values is finite: |x| <= max is false for NaN and +-Inf
  * (IEEE 754; the core is never built with fast-math). The comparisons are

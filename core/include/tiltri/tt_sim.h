@@ -67,8 +67,10 @@ typedef struct {
 typedef struct {
     int status;                /* tt_status of the run                              */
     long rows;                 /* log rows written                                  */
-    double t_stop;             /* time at which the run ended                 [s]   */
-    double x_stop[TT_PLANT_NX];/* plant state then [Z rad, Omega rad/s, zeta]       */
+    double t_stop;             /* time of the last finite plant state         [s]   */
+    double x_stop[TT_PLANT_NX];/* that state [Z rad, Omega rad/s, zeta]             */
+    int nonfinite;             /* TT_ERR_PLANT_NONFINITE: bit q set when state q became
+                                * NaN/Inf in the step after t_stop; 0 otherwise     */
 } tt_sim_report;
 
 /* Run the closed loop from plant state x0. The controller must be initialised. */
