@@ -65,37 +65,43 @@ void tt_rbf_phi(const tt_rastc_params *p, const tt_real zn[TT_RBF_INPUTS], tt_re
     for (i = 0; i < TT_RBF_INPUTS; ++i) var += (zn[i] - m) * (zn[i] - m);
     for (j = 0; j < p->n_nodes; ++j) {
         const tt_real dm = m - p->mu[j];
-        phi[j] = tt_exp(-(var + (tt_real)TT_RBF_INPUTS * dm * dm) * inv_s2); /* (23) */
+        const tt_real arg = -(var + (tt_real)TT_RBF_INPUTS * dm * dm) * inv_s2;
+        /* (23); an activation below TT_PHI_MIN is 0: no subnormal arithmetic downstream */
+        phi[j] = arg > TT_PHI_LOG_MIN ? tt_exp(arg) : 0;
     }
 }
 
 void tt_st_chi(tt_real ups1, tt_real ups2, const tt_real e2[3], tt_real chi1[3], tt_real chi2[3])
 {
-    /* Scale by the largest component a so that |e2| = a |e2/a| is formed without
-     * squaring a tiny or huge number: e2/|e2| = s/|s|, e2/|e2|^(1/2) = s sqrt(a/|s|). */
-    tt_real a = tt_fabs(e2[0]), hs = 0, hu = 0;
+    tt_real a = tt_fabs(e2[0]), unit[3], half[3]; /* e2/|e2| and e2/|e2|^(1/2) */
     int i;
     if (tt_fabs(e2[1]) > a) a = tt_fabs(e2[1]);
     if (tt_fabs(e2[2]) > a) a = tt_fabs(e2[2]);
-    if (a > 0) {
-        const tt_real inv_a = TT_R(1.0) / a; /* +inf only for a subnormal a: then divide */
-        tt_real s[3], ns;
-        for (i = 0; i < 3; ++i) s[i] = tt_isfinite(inv_a) ? e2[i] * inv_a : e2[i] / a;
-        ns = tt_sqrt(s[0] * s[0] + s[1] * s[1] + s[2] * s[2]); /* in [1, sqrt 3] */
-        hu = TT_R(1.0) / ns;             /* multiplies s: e2/|e2|       */
-        hs = tt_sqrt(a * hu);            /* multiplies s: e2/|e2|^(1/2) */
+    if (a > TT_CHI_DIRECT_MIN && a < TT_CHI_DIRECT_MAX) {
+        /* |e2|^2 neither underflows nor overflows: the short dependency chain */
+        const tt_real q = TT_R(1.0) / tt_sqrt(e2[0] * e2[0] + e2[1] * e2[1] + e2[2] * e2[2]);
+        const tt_real h = tt_sqrt(q);
         for (i = 0; i < 3; ++i) {
-            const tt_real unit = s[i] * hu, half = s[i] * hs;
-            chi1[i] = ups1 * half + ups2 * e2[i];                                   /* (25) */
-            chi2[i] = TT_R(0.5) * ups1 * ups1 * unit + TT_R(1.5) * ups1 * ups2 * half
-                      + ups2 * ups2 * e2[i];                                         /* (25) */
+            unit[i] = e2[i] * q;
+            half[i] = e2[i] * h;
         }
-        return;
+    } else if (a > 0) {
+        /* tiny or huge e2: scale by its largest component a, so that |e2| = a |s| with
+         * |s| in [1, sqrt 3] is formed without squaring a number outside tt_real's range */
+        tt_real sc[3], ns, h;
+        for (i = 0; i < 3; ++i) sc[i] = e2[i] / a;
+        ns = tt_sqrt(sc[0] * sc[0] + sc[1] * sc[1] + sc[2] * sc[2]);
+        h = tt_sqrt(a / ns);
+        for (i = 0; i < 3; ++i) {
+            unit[i] = sc[i] / ns;
+            half[i] = sc[i] * h;
+        }
+    } else {
+        for (i = 0; i < 3; ++i) unit[i] = half[i] = 0; /* NOTES 2.5: both terms are 0 at e2 = 0 */
     }
-    /* NOTES 2.5: at e2 = 0 the terms e2/|e2|^(1/2) and e2/|e2| are 0 */
     for (i = 0; i < 3; ++i) {
-        chi1[i] = 0;
-        chi2[i] = 0;
+        chi1[i] = ups1 * half[i] + ups2 * e2[i];                                                       /* (25) */
+        chi2[i] = TT_R(0.5) * ups1 * ups1 * unit[i] + TT_R(1.5) * ups1 * ups2 * half[i] + ups2 * ups2 * e2[i]; /* (25) */
     }
 }
 
@@ -166,10 +172,14 @@ tt_status tt_rastc_step(const tt_rastc_params *p, tt_rastc_state *s, const tt_me
     th1n = s->th1_hat + dt * (TT_R(2.0) * p->kappa * c1 * chi12 - p->gamma_th1 * c1 * s->th1_hat); /* (26) */
     rn = s->r + dt * (-p->gamma0 * s->r + rho); /* (16) */
     for (j = 0; j < p->n_nodes; ++j)
-        for (i = 0; i < 3; ++i)
-            Thn[j][i] = p->cuc
-                ? s->Theta_hat[j][i] + dt * p->Gamma_Theta * (phi[j] * ge2[i] - p->lambda_Theta * s->Theta_hat[j][i]) /* (27) */
-                : s->Theta_hat[j][i];
+        for (i = 0; i < 3; ++i) {
+            tt_real w = s->Theta_hat[j][i];
+            if (p->cuc) {
+                w += dt * p->Gamma_Theta * (phi[j] * ge2[i] - p->lambda_Theta * w); /* (27) */
+                if (tt_fabs(w) < TT_WEIGHT_FLUSH) w = 0; /* a weight decayed by the leakage: flush */
+            }
+            Thn[j][i] = w;
+        }
 
     /* Torque limit, and anti-windup: hold each state whose update would push a saturated
      * axis further (docs/model.md). Signs of the effect on u_i: e0_i enters through x2c with

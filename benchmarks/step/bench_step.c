@@ -1,0 +1,138 @@
+/*
+ * bench_step.c - wall time of one controller step (rastc, rastc_nocuc, smc), and a fixed
+ * number of rastc steps for instruction counting under callgrind.
+ *
+ *   bench_step            median ns per step of each law, over 301 batches of 1000 calls
+ *   bench_step count N    N rastc steps only (run under valgrind --tool=callgrind)
+ *
+ * Inputs are a smooth synthetic flight (attitude within a few degrees, rates within
+ * 1 rad/s) precomputed before timing, so the loop times the law alone.
+ */
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "tiltri/tiltri.h"
+
+#define BATCH 1000
+#define BATCHES 301
+
+static double now_ns(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return 1e9 * (double)ts.tv_sec + (double)ts.tv_nsec;
+}
+
+static int cmp(const void *a, const void *b)
+{
+    const double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+static tt_meas inputs[BATCH];
+
+static void make_inputs(void)
+{
+    int k, i;
+    for (k = 0; k < BATCH; ++k) {
+        const double t = 1e-3 * k;
+        for (i = 0; i < 3; ++i) {
+            inputs[k].Z[i] = (tt_real)(0.05 * sin(1.3 * t + i));
+            inputs[k].Omega[i] = (tt_real)(0.8 * cos(2.1 * t + 2 * i));
+        }
+    }
+}
+
+static void paper_outer(tt_outer_params *o)
+{
+    const tt_real k0[3] = {10, 10, 5}, k1[3] = {20, 20, 10};
+    memset(o, 0, sizeof *o);
+    o->J[0] = TT_R(0.1); o->J[1] = TT_R(0.2); o->J[2] = TT_R(0.1);
+    memcpy(o->k0, k0, sizeof k0);
+    memcpy(o->k1, k1, sizeof k1);
+    memcpy(o->k2, k0, sizeof k0);
+}
+
+static void paper_rastc(tt_rastc_params *p, int cuc)
+{
+    int j;
+    memset(p, 0, sizeof *p);
+    paper_outer(&p->outer);
+    p->ups1 = 2; p->ups2 = 1; p->kappa = 1; p->eps1 = TT_R(0.2); p->gamma_th1 = 10;
+    p->n_nodes = 10;
+    for (j = 0; j < 10; ++j) p->mu[j] = (tt_real)(j < 5 ? j - 5 : j - 4);
+    p->sigma = 1; p->Gamma_Theta = 20; p->lambda_Theta = TT_R(0.01);
+    p->gamma0 = TT_R(0.5); p->r0 = 1; p->cuc = cuc;
+}
+
+static double sink;
+
+static double time_rastc(int cuc)
+{
+    tt_rastc_params p;
+    tt_rastc_state s;
+    tt_ref ref;
+    tt_output out;
+    double per[BATCHES];
+    int b, k;
+    paper_rastc(&p, cuc);
+    memset(&ref, 0, sizeof ref);
+    if (tt_rastc_init(&p, &s) != TT_OK) return -1;
+    for (b = 0; b < BATCHES; ++b) {
+        const double t0 = now_ns();
+        for (k = 0; k < BATCH; ++k) tt_rastc_step(&p, &s, &inputs[k], &ref, TT_R(1e-3), &out);
+        per[b] = (now_ns() - t0) / BATCH;
+        sink += (double)out.u[0];
+    }
+    qsort(per, BATCHES, sizeof per[0], cmp);
+    return per[BATCHES / 2];
+}
+
+static double time_smc(void)
+{
+    tt_smc_params p;
+    tt_smc_state s;
+    tt_ref ref;
+    tt_output out;
+    double per[BATCHES];
+    int b, k;
+    memset(&p, 0, sizeof p);
+    paper_outer(&p.outer);
+    p.eta[0] = p.eta[1] = p.eta[2] = 10;
+    memset(&ref, 0, sizeof ref);
+    if (tt_smc_init(&p, &s) != TT_OK) return -1;
+    for (b = 0; b < BATCHES; ++b) {
+        const double t0 = now_ns();
+        for (k = 0; k < BATCH; ++k) tt_smc_step(&p, &s, &inputs[k], &ref, TT_R(1e-3), &out);
+        per[b] = (now_ns() - t0) / BATCH;
+        sink += (double)out.u[0];
+    }
+    qsort(per, BATCHES, sizeof per[0], cmp);
+    return per[BATCHES / 2];
+}
+
+int main(int argc, char **argv)
+{
+    const char *prec = sizeof(tt_real) == sizeof(float) ? "float" : "double";
+    make_inputs();
+    if (argc == 3 && strcmp(argv[1], "count") == 0) {
+        tt_rastc_params p;
+        tt_rastc_state s;
+        tt_ref ref;
+        tt_output out;
+        long n = atol(argv[2]), k;
+        paper_rastc(&p, 1);
+        memset(&ref, 0, sizeof ref);
+        tt_rastc_init(&p, &s);
+        for (k = 0; k < n; ++k) tt_rastc_step(&p, &s, &inputs[k % BATCH], &ref, TT_R(1e-3), &out);
+        printf("%ld rastc steps (%s), u0 = %g\n", n, prec, (double)out.u[0]);
+        return 0;
+    }
+    printf("controller step, %s, median of %d batches of %d calls\n", prec, BATCHES, BATCH);
+    printf("  rastc       %7.1f ns\n", time_rastc(1));
+    printf("  rastc_nocuc %7.1f ns\n", time_rastc(0));
+    printf("  smc         %7.1f ns\n", time_smc());
+    return sink == 12345.0;
+}
