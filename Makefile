@@ -4,29 +4,69 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.tiltri-installed
 CORE_BUILD := build/core
+CORE_ASAN := build/core-asan
+FUZZ_DIR := build/fuzz
+FUZZ_SECONDS ?= 60
+EMBEDDED_DIR := build/embedded
 JOBS ?= 2
 SOURCES := $(shell find core src scenarios -type f \( -name '*.c' -o -name '*.h' -o -name '*.py' -o -name '*.toml' -o -name CMakeLists.txt \)) \
            pyproject.toml CMakeLists.txt
 
-.PHONY: paper test test-core test-py bench clean
+.PHONY: paper test test-core test-asan test-py bench fuzz embedded clean
 
 paper: $(STAMP)
 	$(VENV)/bin/tiltri paper --out out/paper
 	$(VENV)/bin/tiltri cases --out out/cases
 
-test: test-core test-py
+test: test-core test-asan test-py
 
 test-core:
 	cmake -S core -B $(CORE_BUILD) -DCMAKE_BUILD_TYPE=Release
 	cmake --build $(CORE_BUILD) -j $(JOBS)
 	ctest --test-dir $(CORE_BUILD) --output-on-failure
 
+# the same C tests (double and float) under AddressSanitizer + UndefinedBehaviorSanitizer
+test-asan:
+	cmake -S core -B $(CORE_ASAN) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DTILTRI_SANITIZE=ON
+	cmake --build $(CORE_ASAN) -j $(JOBS)
+	ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
+	  ctest --test-dir $(CORE_ASAN) --output-on-failure
+
+# libFuzzer on the step API, double and float, FUZZ_SECONDS each (clang from Debian's packages)
+fuzz:
+	@command -v clang >/dev/null && test -n "$$(find /usr/lib/llvm-* -name 'libclang_rt.fuzzer-x86_64.a' 2>/dev/null)" \
+	  || { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq clang libclang-rt-14-dev; }
+	mkdir -p $(FUZZ_DIR)/corpus $(FUZZ_DIR)/corpus_f32
+	clang -std=c99 -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all -Icore/include \
+	  core/fuzz/fuzz_step.c core/src/*.c -lm -o $(FUZZ_DIR)/fuzz_step
+	clang -std=c99 -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all -Icore/include \
+	  -DTT_SINGLE_PRECISION core/fuzz/fuzz_step.c core/src/*.c -lm -o $(FUZZ_DIR)/fuzz_step_f32
+	$(FUZZ_DIR)/fuzz_step -max_total_time=$(FUZZ_SECONDS) -print_final_stats=1 $(FUZZ_DIR)/corpus
+	$(FUZZ_DIR)/fuzz_step_f32 -max_total_time=$(FUZZ_SECONDS) -print_final_stats=1 $(FUZZ_DIR)/corpus_f32
+
+# the controllers for a Cortex-M7 flight computer, float32, as a static library
+ARM_CFLAGS := -mcpu=cortex-m7 -mfpu=fpv5-d16 -mfloat-abi=hard -mthumb -DTT_SINGLE_PRECISION -std=c99 -O2 \
+  -fno-math-errno -ffunction-sections -fdata-sections -Wall -Wextra -Wpedantic -Wdouble-promotion -Werror -Icore/include
+CONTROLLER_SOURCES := outer rastc smc
+embedded:
+	@command -v arm-none-eabi-gcc >/dev/null && test -f /usr/lib/arm-none-eabi/include/math.h \
+	  || { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq gcc-arm-none-eabi libnewlib-arm-none-eabi; }
+	mkdir -p $(EMBEDDED_DIR)
+	for f in $(CONTROLLER_SOURCES); do arm-none-eabi-gcc $(ARM_CFLAGS) -c core/src/$$f.c -o $(EMBEDDED_DIR)/$$f.o || exit 1; done
+	arm-none-eabi-ar rcs $(EMBEDDED_DIR)/libtiltri_ctrl_m7.a $(addprefix $(EMBEDDED_DIR)/,$(addsuffix .o,$(CONTROLLER_SOURCES)))
+	$(PYTHON) benchmarks/embedded_size.py $(EMBEDDED_DIR)
+
 test-py: $(STAMP)
 	$(PY) -m pytest -q
 
-bench: $(STAMP)
+bench: $(STAMP) embedded
 	$(PY) benchmarks/bench_paper.py
 	$(PY) benchmarks/bench_campaign.py
+	cmake -S benchmarks -B build/bench -DCMAKE_BUILD_TYPE=Release
+	cmake --build build/bench -j $(JOBS)
+	build/bench/bench_step
+	build/bench/bench_step_f32
+	$(PYTHON) benchmarks/count_step.py build/bench
 
 $(PY):
 	$(PYTHON) -m venv $(VENV)

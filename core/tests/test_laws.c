@@ -266,8 +266,41 @@ static void test_saturation_anti_windup(void)
     CHECK(saturated > 1000);
 }
 
+/* A whole step with |e2| swept from 1e-1 down to 1e-30 and to 0: finite, and the torque
+ * follows the e2/|e2|^(1/2) law of (25) to the end (u / sqrt|e2| tends to a constant). */
+static void test_step_e2_sweep_to_zero(void)
+{
+    tt_rastc_params p;
+    tt_rastc_state s;
+    tt_meas m;
+    tt_ref ref;
+    tt_output out;
+    double s_e2, ratio_prev = 0;
+    int i;
+    paper_rastc(&p, 0); /* no network: u is then purely the law of e2 at this state */
+    memset(&ref, 0, sizeof ref);
+    for (s_e2 = 1e-1; s_e2 >= 1e-30; s_e2 *= 1e-1) {
+        double ratio;
+        CHECK(tt_rastc_init(&p, &s) == TT_OK);
+        s.th1_hat = 1; /* a gain on chi1 */
+        set_meas(&m, 0, 0, 0, 0.6 * s_e2, -0.8 * s_e2, 0); /* e1 = 0, e0 = 0 -> x2c = 0, e2 = Omega */
+        CHECK(tt_rastc_step(&p, &s, &m, &ref, TT_R(1e-3), &out) == TT_OK);
+        for (i = 0; i < 3; ++i) CHECK(tt_isfinite(out.u[i]) && tt_isfinite(out.v[i]));
+        CHECK_CLOSE(out.e2[0], 0.6 * s_e2, 1e-6 * s_e2);
+        ratio = (double)out.u[0] / sqrt(s_e2);
+        if (s_e2 < 1e-12) CHECK_CLOSE(ratio, ratio_prev, 1e-4 * fabs(ratio_prev)); /* the sqrt law holds */
+        ratio_prev = ratio;
+    }
+    CHECK(tt_rastc_init(&p, &s) == TT_OK);
+    s.th1_hat = 1;
+    set_meas(&m, 0, 0, 0, 0, 0, 0);
+    CHECK(tt_rastc_step(&p, &s, &m, &ref, TT_R(1e-3), &out) == TT_OK);
+    for (i = 0; i < 3; ++i) CHECK(out.u[i] == 0 && out.v[i] == 0);
+}
+
 int main(void)
 {
+    test_step_e2_sweep_to_zero();
     test_saturation_anti_windup();
     test_x2c_dot_matches_finite_difference();
     test_chi();

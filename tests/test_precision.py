@@ -1,0 +1,24 @@
+"""The float32 build of the laws (the flight build) against the double build."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import tiltri
+
+
+@pytest.mark.parametrize("controller", tiltri.CORE_CONTROLLERS)
+def test_float32_paper_ise_within_one_percent_of_double(paper, paper_runs, controller):
+    f32 = tiltri.simulate(paper, controller, precision="float32")
+    f64 = paper_runs[controller]
+    assert f32.status == "completed"
+    assert f32.metrics.ise_rad2s == pytest.approx(f64.metrics.ise_rad2s, rel=0.01)
+    settled = ((f32.t >= 5) & (f32.t <= 10)) | (f32.t >= 15)
+    assert np.rad2deg(np.max(np.abs(f32.e1[settled]))) < 0.5
+
+
+def test_float32_is_really_single_precision(paper, paper_runs):
+    f32 = tiltri.simulate(paper, "rastc", precision="float32")
+    diff = np.max(np.abs(f32.u - paper_runs["rastc"].u))
+    assert 1e-9 < diff < 1e-2  # not bit-identical to double, yet the same law
