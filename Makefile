@@ -37,9 +37,9 @@ fuzz:
 	@command -v clang >/dev/null && test -n "$$(find /usr/lib/llvm-* -name 'libclang_rt.fuzzer-x86_64.a' 2>/dev/null)" \
 	  || { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq clang libclang-rt-14-dev; }
 	mkdir -p $(FUZZ_DIR)/corpus $(FUZZ_DIR)/corpus_f32
-	clang -std=c99 -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all -Icore/include \
+	clang -std=c99 -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all -Icore/include -Icore/tests \
 	  core/fuzz/fuzz_step.c core/src/*.c -lm -o $(FUZZ_DIR)/fuzz_step
-	clang -std=c99 -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all -Icore/include \
+	clang -std=c99 -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all -Icore/include -Icore/tests \
 	  -DTT_SINGLE_PRECISION core/fuzz/fuzz_step.c core/src/*.c -lm -o $(FUZZ_DIR)/fuzz_step_f32
 	$(FUZZ_DIR)/fuzz_step -max_total_time=$(FUZZ_SECONDS) -print_final_stats=1 $(FUZZ_DIR)/corpus
 	$(FUZZ_DIR)/fuzz_step_f32 -max_total_time=$(FUZZ_SECONDS) -print_final_stats=1 $(FUZZ_DIR)/corpus_f32

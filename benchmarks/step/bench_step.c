@@ -14,6 +14,7 @@
 #include <time.h>
 
 #include "tiltri/tiltri.h"
+#include "paper_params.h"
 
 #define BATCH 1000
 #define BATCHES 301
@@ -43,28 +44,6 @@ static void make_inputs(void)
             inputs[k].Omega[i] = (tt_real)(0.8 * cos(2.1 * t + 2 * i));
         }
     }
-}
-
-static void paper_outer(tt_outer_params *o)
-{
-    const tt_real k0[3] = {10, 10, 5}, k1[3] = {20, 20, 10};
-    memset(o, 0, sizeof *o);
-    o->J[0] = TT_R(0.1); o->J[1] = TT_R(0.2); o->J[2] = TT_R(0.1);
-    memcpy(o->k0, k0, sizeof k0);
-    memcpy(o->k1, k1, sizeof k1);
-    memcpy(o->k2, k0, sizeof k0);
-}
-
-static void paper_rastc(tt_rastc_params *p, int cuc)
-{
-    int j;
-    memset(p, 0, sizeof *p);
-    paper_outer(&p->outer);
-    p->ups1 = 2; p->ups2 = 1; p->kappa = 1; p->eps1 = TT_R(0.2); p->gamma_th1 = 10;
-    p->n_nodes = 10;
-    for (j = 0; j < 10; ++j) p->mu[j] = (tt_real)(j < 5 ? j - 5 : j - 4);
-    p->sigma = 1; p->Gamma_Theta = 20; p->lambda_Theta = TT_R(0.01);
-    p->gamma0 = TT_R(0.5); p->r0 = 1; p->cuc = cuc;
 }
 
 static double sink;

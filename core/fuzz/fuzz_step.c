@@ -15,6 +15,7 @@
 #include <string.h>
 
 #include "tiltri/tiltri.h"
+#include "paper_params.h"
 
 typedef struct {
     const uint8_t *p;
@@ -52,22 +53,6 @@ static tt_real rd_value(reader *r, tt_real lo, tt_real hi) /* mostly plausible, 
     return rd_u8(r) < 32 ? rd_raw(r) : rd_scaled(r, lo, hi);
 }
 
-static void paper(tt_rastc_params *p)
-{
-    int j;
-    memset(p, 0, sizeof *p);
-    p->outer.J[0] = TT_R(0.1); p->outer.J[1] = TT_R(0.2); p->outer.J[2] = TT_R(0.1);
-    for (j = 0; j < 3; ++j) {
-        p->outer.k0[j] = p->outer.k2[j] = j < 2 ? 10 : 5;
-        p->outer.k1[j] = j < 2 ? 20 : 10;
-    }
-    p->ups1 = 2; p->ups2 = 1; p->kappa = 1; p->eps1 = TT_R(0.2); p->gamma_th1 = 10;
-    p->n_nodes = 10;
-    for (j = 0; j < 10; ++j) p->mu[j] = (tt_real)(j < 5 ? j - 5 : j - 4);
-    p->sigma = 1; p->Gamma_Theta = 20; p->lambda_Theta = TT_R(0.01); p->gamma0 = TT_R(0.5); p->r0 = 1;
-    p->cuc = 1;
-}
-
 static void perturb(reader *r, tt_rastc_params *p)
 {
     int i;
@@ -103,7 +88,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     tt_real last[3] = {0, 0, 0};
     int k, i;
 
-    paper(&rp);
+    paper_rastc(&rp, 1);
     if (rd_u8(&r) & 1) perturb(&r, &rp);
     rp.cuc = law == 0;
     memset(&sp, 0, sizeof sp);

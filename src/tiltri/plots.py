@@ -59,32 +59,32 @@ def cases_figure(results: Mapping[str, Result], axis: int):
     return attitude_figure(results, axis, title=f"RASTC: {AXES[axis][0]} angle {AXES[axis][1]} under the cases")
 
 
-def torque_figure(res: Result):
-    """Commanded torques u (Fig 6)."""
+def _per_axis(res: Result, title: str, ylabel: str, draw):
+    """Three stacked panels, one per body axis; draw(ax, i) plots axis i."""
     fig, axes = plt.subplots(3, 1, figsize=(7.0, 5.5), sharex=True)
     for i, ax in enumerate(axes):
-        ax.plot(res.t, res.u[:, i], color=f"C{i}", lw=1.0)
-        ax.set_ylabel(f"$u_{{{AXES[i][1][1:-1]}}}$ [N m]")
+        draw(ax, i)
+        ax.set_ylabel(ylabel.format(axis=AXES[i][1][1:-1]))
         ax.grid(alpha=0.3)
-    axes[0].set_title(f"{_label(res.controller)}: control torques")
+    axes[0].set_title(f"{_label(res.controller)}: {title}")
     axes[-1].set_xlabel("time [s]")
     fig.tight_layout()
     return fig
+
+
+def torque_figure(res: Result):
+    """Commanded torques u (Fig 6)."""
+    return _per_axis(res, "control torques", "$u_{{{axis}}}$ [N m]",
+                     lambda ax, i: ax.plot(res.t, res.u[:, i], color=f"C{i}", lw=1.0))
 
 
 def weights_figure(res: Result):
     """NN weights Theta_hat, one line per weight, one panel per output axis (Fig 7)."""
-    fig, axes = plt.subplots(3, 1, figsize=(7.0, 5.5), sharex=True)
-    theta = res.Theta_hat if res.Theta_hat is not None else np.zeros((len(res.t), 0, 3))
-    for i, ax in enumerate(axes):
-        for j in range(theta.shape[1]):
-            ax.plot(res.t, theta[:, j, i], lw=0.9)
-        ax.set_ylabel(rf"$\hat\Theta_{{\cdot,{AXES[i][1][1:-1]}}}$ [N m]")
-        ax.grid(alpha=0.3)
-    axes[0].set_title(f"{_label(res.controller)}: NN weights ({theta.shape[1]} nodes per axis)")
-    axes[-1].set_xlabel("time [s]")
-    fig.tight_layout()
-    return fig
+    if res.Theta_hat is None:
+        raise ValueError(f"{res.controller}: no weights in this result; simulate with record_weights=True")
+    theta = res.Theta_hat
+    return _per_axis(res, f"NN weights ({theta.shape[1]} nodes per axis)", r"$\hat\Theta_{{\cdot,{axis}}}$ [N m]",
+                     lambda ax, i: ax.plot(res.t, theta[:, :, i], lw=0.9))
 
 
 def r_zeta_figure(res: Result):
