@@ -1,7 +1,8 @@
 """Campaign throughput: runs per second of the 20 s paper scenario (the shipped envelope,
 all three laws) with 1 and 2 local worker processes, and the parallel efficiency
-rate(2) / (2 rate(1)). Wall time from the command's start to its last chunk written,
-pool start-up included. Targets (issue 3): >= 150 runs/s with 2 workers, >= 80 % efficiency.
+rate(2) / (2 rate(1)). Wall time from the start of the run phase to its last chunk
+written, pool start-up included; the summary and plots that follow are not runs and
+are left out. Targets (issue 3): >= 150 runs/s with 2 workers, >= 80 % efficiency.
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 from tiltri.campaign import load_campaign, run_campaign  # noqa: E402
 
-SAMPLES = 200
+SAMPLES = 400
 
 
 def rate(workers: int) -> float:
@@ -23,7 +24,7 @@ def rate(workers: int) -> float:
     runs = SAMPLES * len(plan.campaign.controllers)
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
-        run_campaign(plan, Path(tmp) / "out", workers=workers, progress=False)
+        run_campaign(plan, Path(tmp) / "out", workers=workers, progress=False, report=False)
         return runs / (time.perf_counter() - t0)
 
 

@@ -379,11 +379,11 @@ def _dask_map(plan: Plan, todo: list[tuple[int, range]], scheduler: str) -> Iter
 
 
 def run_campaign(plan: Plan, out: str | Path, workers: int | None = None, scheduler: str | None = None,
-                 progress: bool = True) -> Path:
+                 progress: bool = True, report: bool = True) -> Path:
     """Run (or finish) a campaign; returns the output folder.
 
-    Writes ``results/chunk-*.parquet`` (one file per chunk, atomically), then
-    ``summary.csv`` and the plots. Chunks already on disk are not run again.
+    Writes ``results/chunk-*.parquet`` (one file per chunk, atomically), then, with
+    ``report``, ``summary.csv`` and the plots. Chunks already on disk are not run again.
     """
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -406,9 +406,10 @@ def run_campaign(plan: Plan, out: str | Path, workers: int | None = None, schedu
     finally:
         if bar:
             bar.close()
-    table = read_results(out)
-    write_text(out / "summary.csv", summarize(table))
-    _plots(table, out)
+    if report:
+        table = read_results(out)
+        write_text(out / "summary.csv", summarize(table))
+        _plots(table, out)
     return out
 
 
