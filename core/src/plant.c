@@ -45,22 +45,94 @@ void tt_plant_faults(const tt_plant_params *p, double t, const double **K_u, con
     *tau_f = k ? p->fault_tau_f[k - 1] : p->tau_f;
 }
 
+static void exo_args(const tt_plant_params *p, double t, double arg[5])
+{
+    int i;
+    for (i = 0; i < 3; ++i) arg[i] = p->dist_freq[i] * t + p->dist_phase[i];
+    arg[3] = p->lambda_freq * t;
+    arg[4] = p->zeta_forcing_freq * t;
+}
+
+static void exo_from_sines(const tt_plant_params *p, const double val[5], tt_plant_exo *e)
+{
+    int i;
+    for (i = 0; i < 3; ++i) e->d_tau[i] = p->dist_offset[i] + p->dist_amp[i] * val[i]; /* (68) */
+    e->sin_lambda = val[3];                                                            /* (67) */
+    e->zeta_forcing = p->zeta_forcing_amp * val[4];                                    /* NOTES 4 */
+}
+
 void tt_plant_exogenous(const tt_plant_params *p, double t, tt_plant_exo *e)
 {
     /* Five sinusoids; equal arguments (common in practice: (67) and (68) share
      * frequencies) are evaluated once, which changes no result. */
     double arg[5], val[5];
     int i, j;
-    for (i = 0; i < 3; ++i) arg[i] = p->dist_freq[i] * t + p->dist_phase[i];
-    arg[3] = p->lambda_freq * t;
-    arg[4] = p->zeta_forcing_freq * t;
+    exo_args(p, t, arg);
     for (i = 0; i < 5; ++i) {
         for (j = 0; j < i && arg[j] != arg[i]; ++j) {}
         val[i] = j < i ? val[j] : sin(arg[i]);
     }
-    for (i = 0; i < 3; ++i) e->d_tau[i] = p->dist_offset[i] + p->dist_amp[i] * val[i]; /* (68) */
-    e->sin_lambda = val[3];                                                            /* (67) */
-    e->zeta_forcing = p->zeta_forcing_amp * val[4];                                    /* NOTES 4 */
+    exo_from_sines(p, val, e);
+}
+
+static void exo_freqs(const tt_plant_params *p, double w[5])
+{
+    w[0] = p->dist_freq[0];
+    w[1] = p->dist_freq[1];
+    w[2] = p->dist_freq[2];
+    w[3] = p->lambda_freq;
+    w[4] = p->zeta_forcing_freq;
+}
+
+static void exo_seq_anchor(const tt_plant_params *p, tt_plant_exo_seq *q)
+{
+    double a[5], w[5];
+    int i;
+    exo_args(p, (double)q->k * q->half, a);
+    exo_freqs(p, w);
+    for (i = 0; i < 5; ++i) {
+        const double th = w[i] * q->half;
+        q->cur[i] = sin(a[i]);
+        /* Reinsch: d_k = sin(a) - sin(a - th) = 2 cos(a - th/2) sin(th/2), without cancellation */
+        q->aux[i] = q->reinsch[i] ? 2.0 * cos(a[i] - 0.5 * th) * sin(0.5 * th) : sin(a[i] - th);
+    }
+}
+
+void tt_plant_exo_seq_init(const tt_plant_params *p, double half, tt_plant_exo_seq *q, tt_plant_exo *e)
+{
+    double w[5];
+    int i;
+    exo_freqs(p, w);
+    q->half = half;
+    q->k = 0;
+    for (i = 0; i < 5; ++i) {
+        const double th = w[i] * half, sh = sin(0.5 * th);
+        q->reinsch[i] = cos(th) >= 0;
+        q->coef[i] = q->reinsch[i] ? 4.0 * sh * sh : 2.0 * cos(th);
+    }
+    exo_seq_anchor(p, q);
+    exo_from_sines(p, q->cur, e);
+}
+
+void tt_plant_exo_seq_next(const tt_plant_params *p, tt_plant_exo_seq *q, tt_plant_exo *e)
+{
+    int i;
+    ++q->k;
+    if (q->k % TT_EXO_ANCHOR == 0) {
+        exo_seq_anchor(p, q);
+    } else {
+        for (i = 0; i < 5; ++i) {
+            if (q->reinsch[i]) {
+                q->aux[i] -= q->coef[i] * q->cur[i]; /* d_{k+1} = d_k - 4 sin^2(theta/2) s_k */
+                q->cur[i] += q->aux[i];              /* s_{k+1} = s_k + d_{k+1} */
+            } else {
+                const double next = q->coef[i] * q->cur[i] - q->aux[i]; /* 2 cos(theta) s_k - s_{k-1} */
+                q->aux[i] = q->cur[i];
+                q->cur[i] = next;
+            }
+        }
+    }
+    exo_from_sines(p, q->cur, e);
 }
 
 /* sin and cos of roll and pitch: the only transcendental functions of the state. */
@@ -148,30 +220,37 @@ void tt_plant_deriv(const tt_plant_params *p, double t_fault, const tt_plant_exo
     deriv(p, Jinv, e, x, &tr, tau, dx);
 }
 
-tt_status tt_plant_rk4_step(const tt_plant_params *p, double t, double h, const double u[3],
-                            const tt_plant_exo *e0, tt_plant_exo *e1, double x[TT_PLANT_NX])
+tt_status tt_plant_rk4_step_exo(const tt_plant_params *p, double t, double h, const double u[3],
+                                const tt_plant_exo *e0, const tt_plant_exo *em, const tt_plant_exo *e1,
+                                double x[TT_PLANT_NX])
 {
-    double k1[TT_PLANT_NX], k2[TT_PLANT_NX], k3[TT_PLANT_NX], k4[TT_PLANT_NX], xs[TT_PLANT_NX];
     const double Jinv[3] = {1.0 / p->J[0], 1.0 / p->J[1], 1.0 / p->J[2]};
+    double k1[TT_PLANT_NX], k2[TT_PLANT_NX], k3[TT_PLANT_NX], k4[TT_PLANT_NX], xs[TT_PLANT_NX];
     double tau[3];
-    tt_plant_exo em;
     att_trig t0, ts;
     int i;
 
     applied_torque(p, t, u, tau); /* faults in force at the start of the step hold over it */
     trig_libm(x, &t0);
     deriv(p, Jinv, e0, x, &t0, tau, k1);
-    tt_plant_exogenous(p, t + 0.5 * h, &em);
     for (i = 0; i < TT_PLANT_NX; ++i) xs[i] = x[i] + 0.5 * h * k1[i];
     trig_stage(x, &t0, xs, &ts);
-    deriv(p, Jinv, &em, xs, &ts, tau, k2);
+    deriv(p, Jinv, em, xs, &ts, tau, k2);
     for (i = 0; i < TT_PLANT_NX; ++i) xs[i] = x[i] + 0.5 * h * k2[i];
     trig_stage(x, &t0, xs, &ts);
-    deriv(p, Jinv, &em, xs, &ts, tau, k3);
-    tt_plant_exogenous(p, t + h, e1);
+    deriv(p, Jinv, em, xs, &ts, tau, k3);
     for (i = 0; i < TT_PLANT_NX; ++i) xs[i] = x[i] + h * k3[i];
     trig_stage(x, &t0, xs, &ts);
     deriv(p, Jinv, e1, xs, &ts, tau, k4);
     for (i = 0; i < TT_PLANT_NX; ++i) x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
     return finite_n(x, TT_PLANT_NX) ? TT_OK : TT_ERR_PLANT_NONFINITE;
+}
+
+tt_status tt_plant_rk4_step(const tt_plant_params *p, double t, double h, const double u[3],
+                            const tt_plant_exo *e0, tt_plant_exo *e1, double x[TT_PLANT_NX])
+{
+    tt_plant_exo em, e_start = *e0;
+    tt_plant_exogenous(p, t + 0.5 * h, &em);
+    tt_plant_exogenous(p, t + h, e1);
+    return tt_plant_rk4_step_exo(p, t, h, u, &e_start, &em, e1, x);
 }

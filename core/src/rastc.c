@@ -110,7 +110,7 @@ tt_status tt_rastc_step(const tt_rastc_params *p, tt_rastc_state *s, const tt_me
 {
     tt_outer_terms o;
     tt_real chi1[3], chi2[3], phi[TT_RBF_MAX_NODES], ge2[3], th2, c1, chi12, rho;
-    tt_real e0n[3], zintn[3], th1n, rn, Thn[TT_RBF_MAX_NODES][3];
+    tt_real e0n[3], zintn[3], th1n, rn, Thn[TT_RBF_MAX_NODES][3], n2[3] = {0, 0, 0};
     int sat[3];
     tt_status st;
     int i, j;
@@ -146,18 +146,29 @@ tt_status tt_rastc_step(const tt_rastc_params *p, tt_rastc_state *s, const tt_me
     }
 
     if (p->cuc) {
-        tt_real zn[TT_RBF_INPUTS];
+        /* (27) by Euler: Theta + dt Gamma (Phi (g e2)^T - lambda Theta) = keep Theta + dt Gamma Phi (g e2)^T */
+        const tt_real gain = dt * p->Gamma_Theta, keep = TT_R(1.0) - gain * p->lambda_Theta;
+        tt_real zn[TT_RBF_INPUTS], tphi[3] = {0, 0, 0};
         for (i = 0; i < 3; ++i) {
             zn[i] = m->Z[i] + m->Omega[i]; /* Z_N = [Z + Omega; e2; r], (69) and NOTES 2.3 */
             zn[3 + i] = o.e2[i];
         }
         zn[6] = s->r;
         tt_rbf_phi(p, zn, phi);
-        for (i = 0; i < 3; ++i) {
-            tt_real tphi = 0;
-            for (j = 0; j < p->n_nodes; ++j) tphi += s->Theta_hat[j][i] * phi[j];
-            out->u[i] -= tphi + TT_R(0.25) * ge2[i]; /* (24): - Theta_hat^T Phi - (1/4) g e2 */
+        /* one pass over the weights: Theta_hat^T Phi of (24), their norm, and their update */
+        for (j = 0; j < p->n_nodes; ++j) {
+            const tt_real gphi = gain * phi[j];
+            for (i = 0; i < 3; ++i) {
+                const tt_real w = s->Theta_hat[j][i], wn = keep * w + gphi * ge2[i];
+                tphi[i] += w * phi[j];
+                n2[i] += w * w;
+                Thn[j][i] = tt_fabs(wn) < TT_WEIGHT_FLUSH ? 0 : wn; /* flush a weight decayed by the leakage */
+            }
         }
+        for (i = 0; i < 3; ++i) out->u[i] -= tphi[i] + TT_R(0.25) * ge2[i]; /* (24): - Theta_hat^T Phi - (1/4) g e2 */
+    } else {
+        for (j = 0; j < p->n_nodes; ++j)
+            for (i = 0; i < 3; ++i) n2[i] += s->Theta_hat[j][i] * s->Theta_hat[j][i];
     }
 
     /* Controller states: one explicit Euler step, derivatives at the current sample. */
@@ -171,15 +182,6 @@ tt_status tt_rastc_step(const tt_rastc_params *p, tt_rastc_state *s, const tt_me
     }
     th1n = s->th1_hat + dt * (TT_R(2.0) * p->kappa * c1 * chi12 - p->gamma_th1 * c1 * s->th1_hat); /* (26) */
     rn = s->r + dt * (-p->gamma0 * s->r + rho); /* (16) */
-    for (j = 0; j < p->n_nodes; ++j)
-        for (i = 0; i < 3; ++i) {
-            tt_real w = s->Theta_hat[j][i];
-            if (p->cuc) {
-                w += dt * p->Gamma_Theta * (phi[j] * ge2[i] - p->lambda_Theta * w); /* (27) */
-                if (tt_fabs(w) < TT_WEIGHT_FLUSH) w = 0; /* a weight decayed by the leakage: flush */
-            }
-            Thn[j][i] = w;
-        }
 
     /* Torque limit, and anti-windup: hold each state whose update would push a saturated
      * axis further (docs/model.md). Signs of the effect on u_i: e0_i enters through x2c with
@@ -203,16 +205,11 @@ tt_status tt_rastc_step(const tt_rastc_params *p, tt_rastc_state *s, const tt_me
     out->th1_hat = s->th1_hat;
     out->th2_hat = th2;
     out->r = s->r;
-    {
-        tt_real n2 = 0;
-        for (j = 0; j < p->n_nodes; ++j)
-            for (i = 0; i < 3; ++i) n2 += s->Theta_hat[j][i] * s->Theta_hat[j][i];
-        out->theta_norm = tt_sqrt(n2);
-    }
+    out->theta_norm = tt_sqrt(n2[0] + n2[1] + n2[2]);
 
     /* Commit only a finite new state (PX4 practice): otherwise hold and report. */
     if (!tt_all_finite(out->u, 3) || !tt_all_finite(e0n, 3) || !tt_all_finite(zintn, 3)
-        || !tt_isfinite(th1n) || !tt_isfinite(rn) || !tt_all_finite(&Thn[0][0], 3 * p->n_nodes)) {
+        || !tt_isfinite(th1n) || !tt_isfinite(rn) || (p->cuc && !tt_all_finite(&Thn[0][0], 3 * p->n_nodes))) {
         hold(s->u_last, out);
         return TT_ERR_OUTPUT_NONFINITE;
     }
@@ -223,7 +220,8 @@ tt_status tt_rastc_step(const tt_rastc_params *p, tt_rastc_state *s, const tt_me
     }
     s->th1_hat = th1n;
     s->r = rn;
-    for (j = 0; j < p->n_nodes; ++j)
-        for (i = 0; i < 3; ++i) s->Theta_hat[j][i] = Thn[j][i];
+    if (p->cuc)
+        for (j = 0; j < p->n_nodes; ++j)
+            for (i = 0; i < 3; ++i) s->Theta_hat[j][i] = Thn[j][i];
     return TT_OK;
 }

@@ -68,7 +68,8 @@ tt_status tt_sim_run(const tt_sim_params *sp, const tt_plant_params *pp, const d
                      const tt_controller *c, const tt_log *log, tt_sim_report *rep)
 {
     double x[TT_PLANT_NX], ctrl_dt;
-    tt_plant_exo exo;
+    tt_plant_exo exo, exo_mid, exo_end;
+    tt_plant_exo_seq seq;
     tt_meas meas;
     tt_ref ref;
     tt_output out;
@@ -86,7 +87,7 @@ tt_status tt_sim_run(const tt_sim_params *sp, const tt_plant_params *pp, const d
         if (!isfinite(x[q])) return TT_ERR_PARAM;
 
     ctrl_dt = sp->substeps * sp->plant_dt;
-    tt_plant_exogenous(pp, 0.0, &exo);
+    tt_plant_exo_seq_init(pp, 0.5 * sp->plant_dt, &seq, &exo); /* the RK4 stage times */
     for (k = 0; k <= sp->n_samples; ++k) {
         const long i0 = k * sp->substeps;
         const double t = (double)i0 * sp->plant_dt;
@@ -126,12 +127,16 @@ tt_status tt_sim_run(const tt_sim_params *sp, const tt_plant_params *pp, const d
             for (i = i0; i < i0 + sp->substeps; ++i) {
                 double x_prev[TT_PLANT_NX];
                 for (q = 0; q < TT_PLANT_NX; ++q) x_prev[q] = x[q];
-                if (tt_plant_rk4_step(pp, (double)i * sp->plant_dt, sp->plant_dt, u, &exo, &exo, x) != TT_OK) {
+                tt_plant_exo_seq_next(pp, &seq, &exo_mid);
+                tt_plant_exo_seq_next(pp, &seq, &exo_end);
+                if (tt_plant_rk4_step_exo(pp, (double)i * sp->plant_dt, sp->plant_dt, u, &exo, &exo_mid, &exo_end, x)
+                    != TT_OK) {
                     stop(rep, TT_ERR_PLANT_NONFINITE, k + 1, (double)i * sp->plant_dt, x_prev);
                     for (q = 0; q < TT_PLANT_NX; ++q)
                         if (!isfinite(x[q])) rep->nonfinite |= 1 << q;
                     return TT_ERR_PLANT_NONFINITE;
                 }
+                exo = exo_end;
             }
         }
     }

@@ -1,4 +1,6 @@
 /* test_plant.c - the plant and its RK4 against physics invariants and analytic solutions. */
+#include <float.h>
+
 #include "tt_test.h"
 
 static void quiet_plant(tt_plant_params *p, double J0, double J1, double J2)
@@ -90,8 +92,38 @@ static void test_deriv_hand(void)
     CHECK(tt_plant_params_check(&p) == TT_ERR_PARAM);
 }
 
+/* The recurrence of tt_plant_exo_seq stays on sin() over long runs, slow and fast tones. */
+static void test_exo_sequence_matches_sin(void)
+{
+    const double halves[2] = {5e-4, 5e-2};
+    int c;
+    for (c = 0; c < 2; ++c) {
+        tt_plant_params p;
+        tt_plant_exo_seq q;
+        tt_plant_exo a, b;
+        double worst = 0;
+        long k;
+        int i;
+        paper_plant(&p);
+        p.dist_freq[2] = 37.0; /* w half up to 1.85 rad */
+        p.dist_offset[0] = 0.3;
+        tt_plant_exo_seq_init(&p, halves[c], &q, &a);
+        for (k = 1; k <= 200000; ++k) {
+            tt_plant_exo_seq_next(&p, &q, &a);
+            tt_plant_exogenous(&p, (double)k * halves[c], &b);
+            for (i = 0; i < 3; ++i) worst = fmax(worst, fabs(a.d_tau[i] - b.d_tau[i]));
+            worst = fmax(worst, fabs(a.sin_lambda - b.sin_lambda));
+            worst = fmax(worst, fabs(a.zeta_forcing - b.zeta_forcing));
+        }
+        /* sin() itself is only as exact as its argument w t + phase, whose rounding grows with t */
+        printf("exo sequence, half step %g s: worst deviation from sin() %.2e\n", halves[c], worst);
+        CHECK(worst < 1e-14 + 4 * DBL_EPSILON * 37.0 * 200000 * halves[c]);
+    }
+}
+
 int main(void)
 {
+    test_exo_sequence_matches_sin();
     test_torque_free_invariants();
     test_rk4_order();
     test_zeta_analytic();

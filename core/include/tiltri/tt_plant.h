@@ -61,6 +61,29 @@ tt_status tt_plant_params_check(const tt_plant_params *p);
 /* The time-only inputs at time t [s]. */
 void tt_plant_exogenous(const tt_plant_params *p, double t, tt_plant_exo *e);
 
+/* The time-only inputs on the grid t_k = k * half [s], k = 0, 1, 2, ..., for a fixed-step
+ * integrator (half = h / 2 for RK4). Each of the five sinusoids, with step angle
+ * theta = w half, follows the exact recurrence sin(a + theta) = 2 cos(theta) sin(a) - sin(a - theta)
+ * in Reinsch's form s_{k+1} = s_k + d_{k+1}, d_{k+1} = d_k - 4 sin^2(theta/2) s_k where
+ * cos(theta) >= 0 (well conditioned for the small theta of a fine grid), and in the plain form
+ * otherwise; both are re-anchored on libm every TT_EXO_ANCHOR samples. The values agree with
+ * sin() to the rounding of its argument w t + phase (tested), at two multiply-adds per sinusoid
+ * and sample instead of a sin(). */
+#define TT_EXO_ANCHOR 32
+typedef struct {
+    double half;        /* grid spacing                                    [s]   */
+    long k;             /* index of the current sample                           */
+    double coef[5];     /* 4 sin^2(theta/2) (Reinsch) or 2 cos(theta) (plain)    */
+    int reinsch[5];     /* which form                                            */
+    double cur[5];      /* sin(w t_k + phase)                                    */
+    double aux[5];      /* Reinsch: d_k = s_k - s_{k-1}; plain: s_{k-1}          */
+} tt_plant_exo_seq;
+
+/* Start the grid at t = 0; *e receives the inputs at t = 0. */
+void tt_plant_exo_seq_init(const tt_plant_params *p, double half, tt_plant_exo_seq *q, tt_plant_exo *e);
+/* Advance to the next grid time; *e receives the inputs there. */
+void tt_plant_exo_seq_next(const tt_plant_params *p, tt_plant_exo_seq *q, tt_plant_exo *e);
+
 /* The effectiveness and additive fault in force at time t [s]. */
 void tt_plant_faults(const tt_plant_params *p, double t, const double **K_u, const double **tau_f);
 
@@ -73,6 +96,11 @@ void tt_plant_deriv(const tt_plant_params *p, double t_fault, const tt_plant_exo
  * Returns TT_ERR_PLANT_NONFINITE if the new state is not finite (x is still overwritten). */
 tt_status tt_plant_rk4_step(const tt_plant_params *p, double t, double h, const double u[3],
                             const tt_plant_exo *e0, tt_plant_exo *e1, double x[TT_PLANT_NX]);
+
+/* The same step with the exogenous inputs at t, t + h/2 and t + h supplied by the caller. */
+tt_status tt_plant_rk4_step_exo(const tt_plant_params *p, double t, double h, const double u[3],
+                                const tt_plant_exo *e0, const tt_plant_exo *em, const tt_plant_exo *e1,
+                                double x[TT_PLANT_NX]);
 
 #ifdef __cplusplus
 }
