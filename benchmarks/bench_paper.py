@@ -51,7 +51,9 @@ def main() -> int:
         print(f"  core {name:<12} median {med[name] * 1e3:8.3f} ms   (min {min(core[name]) * 1e3:.3f})")
     print(f"  numpy rastc        median {statistics.median(ref) * 1e3:8.1f} ms   (min {min(ref) * 1e3:.1f})")
     ratio = statistics.median(ref) / med["rastc"]
-    print(f"  ratio numpy / core (rastc): {ratio:.0f}x   [target >= 500x; core target <= 10 ms]")
+    best = min(ref) / min(core["rastc"])
+    print(f"  ratio numpy / core (rastc): {ratio:.0f}x of medians, {best:.0f}x of minima"
+          "   [target >= 500x; core target <= 10 ms]")
     return 0
 
 

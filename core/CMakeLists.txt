@@ -32,6 +32,11 @@ function(tiltri_core_library name type)
   target_compile_options(${name} PRIVATE ${TILTRI_WARNINGS} -fno-math-errno
     $<$<C_COMPILER_ID:GNU>:-fno-semantic-interposition> $<$<CONFIG:Release>:-fno-tree-vectorize>)
   set_target_properties(${name} PROPERTIES POSITION_INDEPENDENT_CODE ON C_VISIBILITY_PRESET default)
+  if(type STREQUAL "SHARED" AND CMAKE_C_COMPILER_ID MATCHES "GNU|Clang" AND NOT APPLE)
+    # calls between the library's own functions bind locally (no PLT), libm calls skip the PLT
+    target_compile_options(${name} PRIVATE -fno-plt)
+    target_link_options(${name} PRIVATE -Wl,-Bsymbolic-functions)
+  endif()
   if(NOT WIN32)
     target_link_libraries(${name} PUBLIC m)
   endif()
