@@ -69,7 +69,8 @@ def test_divergence_exits_3_with_time_and_state(tmp_path):
     bad.write_text(PAPER.read_text().replace("coefficient = 2.0", "coefficient = 2000.0", 1))
     proc = tiltri("run", bad, "--controller", "smc", "--json")
     assert proc.returncode == 3, proc.stdout + proc.stderr
-    assert json.loads(proc.stdout)["status"] == "diverged"
+    record = json.loads(proc.stdout)
+    assert record["status"] == "diverged" and record["ise_rad2s"] is None
     assert "diverged" in proc.stderr and "t = " in proc.stderr and "theta=" in proc.stderr
 
 

@@ -94,6 +94,7 @@ def test_python_controller_divergence_is_reported(paper):
     assert res.t_stop == 0.0  # 1e200 N m: the very first step blows up; x_stop is the last finite state
     assert np.all(np.isfinite(res.x_stop)) and "p" in res.nonfinite
     assert "t = " in res.diverged_message and "phi=" in res.diverged_message
+    assert np.isnan(res.metrics.ise_rad2s)  # no indices for a run that stopped early
 
 
 def test_example_runs():

@@ -33,7 +33,8 @@ STATUS = {
     7: "non-finite plant state",
     8: "external controller failed",
 }
-TT_OK, TT_ERR_PARAM, TT_ERR_CALLBACK = 0, 2, 8
+TT_OK, TT_ERR_PARAM, TT_ERR_SINGULAR, TT_ERR_OUTPUT_NONFINITE, TT_ERR_PLANT_NONFINITE, TT_ERR_CALLBACK = 0, 2, 5, 6, 7, 8
+DIVERGED = frozenset({TT_ERR_SINGULAR, TT_ERR_OUTPUT_NONFINITE, TT_ERR_PLANT_NONFINITE})
 
 _LIBS = {"float64": "libtiltri_core.so", "float32": "libtiltri_core_f32.so"}
 

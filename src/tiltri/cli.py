@@ -76,7 +76,8 @@ def _cmd_run(args) -> int:
 
     scenario = load_scenario(args.scenario)
     res = simulate(scenario, args.controller, precision=args.precision)
-    record = {**res.metrics.as_dict(), "status": res.status}
+    # JSON has no NaN: the indices of a diverged run are null
+    record = {k: (v if v == v else None) for k, v in res.metrics.as_dict().items()} | {"status": res.status}
     if res.status != "completed":
         record.update(reason=res.reason, t_stop=res.t_stop)
     if args.json:

@@ -8,13 +8,12 @@ from functools import cached_property
 import numpy as np
 
 from . import _core
-from .controllers import CORE_CONTROLLERS, Controller, core_controller, python_controller
+from .controllers import Controller, core_controller, python_controller
 from .metrics import Metrics, compute_metrics
 from .scenario import Scenario
 
 __all__ = ["Result", "simulate", "run_metrics"]
 
-_DIVERGED = {5, 6, 7}  # gimbal lock, non-finite control output, non-finite plant state
 _STATE_NAMES = ("phi", "theta", "psi", "p", "q", "r", "zeta")
 
 
@@ -59,6 +58,9 @@ class Result:
 
     @cached_property
     def metrics(self) -> Metrics:
+        """Indices over the whole run; all NaN for a diverged run (its rows stop early)."""
+        if self.status != "completed":
+            return compute_metrics(self.t[:0], self.e1[:0], self.u[:0])
         return compute_metrics(self.t, self.e1, self.u)
 
     @property
@@ -74,8 +76,6 @@ class Result:
 def _resolve(scenario: Scenario, controller: str | Controller):
     """(factory for _core.run, display name, error box of a Python controller or None)."""
     if isinstance(controller, str):
-        if controller not in CORE_CONTROLLERS:
-            raise ValueError(f"unknown controller {controller!r}; choose one of {', '.join(CORE_CONTROLLERS)}")
         return core_controller(controller, scenario), controller, None
     if isinstance(controller, Controller):
         make, box = python_controller(controller)
@@ -90,7 +90,7 @@ def _run(scenario, controller, precision, record_weights=False, fields=None):
         raise box["error"]
     if rep.status == _core.TT_ERR_PARAM:
         raise ValueError(f"{scenario.name}: the core rejected the scenario parameters")
-    if rep.status not in _DIVERGED and rep.status != _core.TT_OK:
+    if rep.status not in _core.DIVERGED and rep.status != _core.TT_OK:
         raise RuntimeError(f"simulation stopped: {_core.STATUS.get(rep.status, rep.status)}")
     status = "completed" if rep.status == _core.TT_OK else "diverged"
     reason = "" if status == "completed" else _core.STATUS[rep.status]
@@ -148,6 +148,6 @@ def run_metrics(scenario: Scenario, controller: str | Controller = "rastc", *,
         Why a diverged run stopped ("" otherwise).
     """
     _, arrays, rep, status, reason = _run(scenario, controller, precision, fields=("t", "e1", "u"))
-    metrics = compute_metrics(arrays["t"], arrays["e1"], arrays["u"]) if status == "completed" else \
-        compute_metrics(arrays["t"][:0], arrays["e1"][:0], arrays["u"][:0])
-    return metrics, status, rep.t_stop, reason
+    if status != "completed":
+        arrays = {k: v[:0] for k, v in arrays.items()}  # no indices for a run that stopped early
+    return compute_metrics(arrays["t"], arrays["e1"], arrays["u"]), status, rep.t_stop, reason
