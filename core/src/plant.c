@@ -150,14 +150,15 @@ static void trig_libm(const double x[TT_PLANT_NX], att_trig *tr)
 
 /* sin, cos of a + d from s = sin a, c = cos a. For |d| <= 2^-7 (every RK4 stage of
  * an attitude loop: d = stage fraction * h * angle rate) by the addition formulas with
- * Taylor polynomials of sin d (to d^7) and cos d (to d^8), whose truncation error is
- * below 1e-22 relative, far under rounding; otherwise from libm at a + d. */
+ * Taylor polynomials of sin d (to d^5) and cos d (to d^6): the first omitted terms,
+ * d^7/5040 <= 4.5e-17 |d| and d^8/40320 <= 1.4e-21, are under half an ulp; otherwise
+ * from libm at a + d. */
 static void shift_trig(double s, double c, double a_plus_d, double d, double *s_out, double *c_out)
 {
     if (fabs(d) <= 0x1p-7) {
         const double d2 = d * d;
-        const double sd = d * (1.0 - d2 * (1.0 / 6.0) * (1.0 - d2 * (1.0 / 20.0) * (1.0 - d2 * (1.0 / 42.0))));
-        const double cd = 1.0 - d2 * 0.5 * (1.0 - d2 * (1.0 / 12.0) * (1.0 - d2 * (1.0 / 30.0) * (1.0 - d2 * (1.0 / 56.0))));
+        const double sd = d * (1.0 - d2 * (1.0 / 6.0) * (1.0 - d2 * (1.0 / 20.0)));
+        const double cd = 1.0 - d2 * 0.5 * (1.0 - d2 * (1.0 / 12.0) * (1.0 - d2 * (1.0 / 30.0)));
         *s_out = s * cd + c * sd;
         *c_out = c * cd - s * sd;
     } else {

@@ -110,7 +110,7 @@ tt_status tt_rastc_step(const tt_rastc_params *p, tt_rastc_state *s, const tt_me
 {
     tt_outer_terms o;
     tt_real chi1[3], chi2[3], phi[TT_RBF_MAX_NODES], ge2[3], th2, c1, chi12, rho;
-    tt_real e0n[3], zintn[3], th1n, rn, Thn[TT_RBF_MAX_NODES][3], n2[3] = {0, 0, 0};
+    tt_real e0n[3], zintn[3], th1n, rn, Thn[TT_RBF_MAX_NODES][3], n2[3] = {0, 0, 0}, nan_probe[3] = {0, 0, 0};
     int sat[3];
     tt_status st;
     int i, j;
@@ -155,13 +155,15 @@ tt_status tt_rastc_step(const tt_rastc_params *p, tt_rastc_state *s, const tt_me
         }
         zn[6] = s->r;
         tt_rbf_phi(p, zn, phi);
-        /* one pass over the weights: Theta_hat^T Phi of (24), their norm, and their update */
+        /* one pass over the weights: Theta_hat^T Phi of (24), their norm, their update, and a
+         * finite check of the update (x * 0 is 0 for finite x, NaN otherwise) */
         for (j = 0; j < p->n_nodes; ++j) {
             const tt_real gphi = gain * phi[j];
             for (i = 0; i < 3; ++i) {
                 const tt_real w = s->Theta_hat[j][i], wn = keep * w + gphi * ge2[i];
                 tphi[i] += w * phi[j];
                 n2[i] += w * w;
+                nan_probe[i] += wn * 0;
                 Thn[j][i] = tt_fabs(wn) < TT_WEIGHT_FLUSH ? 0 : wn; /* flush a weight decayed by the leakage */
             }
         }
@@ -209,7 +211,7 @@ tt_status tt_rastc_step(const tt_rastc_params *p, tt_rastc_state *s, const tt_me
 
     /* Commit only a finite new state (PX4 practice): otherwise hold and report. */
     if (!tt_all_finite(out->u, 3) || !tt_all_finite(e0n, 3) || !tt_all_finite(zintn, 3)
-        || !tt_isfinite(th1n) || !tt_isfinite(rn) || (p->cuc && !tt_all_finite(&Thn[0][0], 3 * p->n_nodes))) {
+        || !tt_isfinite(th1n) || !tt_isfinite(rn) || nan_probe[0] + nan_probe[1] + nan_probe[2] != 0) {
         hold(s->u_last, out);
         return TT_ERR_OUTPUT_NONFINITE;
     }
