@@ -21,6 +21,16 @@ from .scenario import ScenarioError, load_scenario
 EXIT_OK, EXIT_BAD_INPUT, EXIT_DIVERGED = 0, 2, 3
 
 
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be a positive integer, not {text!r}")
+    return value
+
+
 def _print_table(rows: list[dict], title: str, key: str = "controller") -> None:
     keys = (key, "controller") if key != "controller" else (key,)
     table = Table(title=title)
@@ -62,8 +72,6 @@ def _cmd_campaign(args) -> int:
     from .campaign import load_campaign, run_campaign
 
     plan = load_campaign(args.file, samples=args.samples)
-    if args.workers is not None and args.workers < 1:
-        raise ScenarioError("--workers", "--workers", args.workers, "must be a positive integer")
     out = args.out or Path("out/campaign") / plan.campaign.name
     run_campaign(plan, out, workers=args.workers, scheduler=args.scheduler)
     print((out / "summary.csv").read_text(), end="")
@@ -107,9 +115,9 @@ def build_parser() -> argparse.ArgumentParser:
     pm = sub.add_parser("campaign", help="Monte Carlo campaign over a fault and disturbance envelope")
     pm.add_argument("file", type=Path, help="campaign file (see scenarios/campaign_envelope.toml)")
     pm.add_argument("--out", type=Path, default=None, help="output folder (default: out/campaign/NAME)")
-    pm.add_argument("--workers", type=int, default=None, help="local worker processes (default: every core)")
+    pm.add_argument("--workers", type=_positive_int, default=None, help="local worker processes (default: every core)")
     pm.add_argument("--scheduler", default=None, help="run on a Dask cluster, e.g. tcp://HOST:8786")
-    pm.add_argument("--samples", type=int, default=None, help="override the file's sample count")
+    pm.add_argument("--samples", type=_positive_int, default=None, help="override the file's sample count")
     pm.set_defaults(func=_cmd_campaign)
 
     pr = sub.add_parser("run", help="one controller on one scenario; prints the metrics")
