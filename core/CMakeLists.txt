@@ -23,6 +23,11 @@ set(TILTRI_CORE_SOURCES
 # Warnings are errors in the core. Never -ffast-math: the finite checks must hold.
 set(TILTRI_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wdouble-promotion -Werror)
 
+# Link-time optimisation lets the laws inline the shared outer loop and the plant its
+# helpers across files (about 7 % off a paper run, make bench).
+include(CheckIPOSupported)
+check_ipo_supported(RESULT TILTRI_IPO OUTPUT TILTRI_IPO_WHY LANGUAGES C)
+
 function(tiltri_core_library name type)
   add_library(${name} ${type} ${TILTRI_CORE_SOURCES})
   target_include_directories(${name} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
@@ -32,6 +37,9 @@ function(tiltri_core_library name type)
   target_compile_options(${name} PRIVATE ${TILTRI_WARNINGS} -fno-math-errno
     $<$<C_COMPILER_ID:GNU>:-fno-semantic-interposition> $<$<CONFIG:Release>:-fno-tree-vectorize>)
   set_target_properties(${name} PROPERTIES POSITION_INDEPENDENT_CODE ON C_VISIBILITY_PRESET default)
+  if(TILTRI_IPO AND NOT TILTRI_SANITIZE)
+    set_target_properties(${name} PROPERTIES INTERPROCEDURAL_OPTIMIZATION_RELEASE ON)
+  endif()
   if(type STREQUAL "SHARED" AND CMAKE_C_COMPILER_ID MATCHES "GNU|Clang" AND NOT APPLE)
     # calls between the library's own functions bind locally (no PLT), libm calls skip the PLT
     target_compile_options(${name} PRIVATE -fno-plt)
