@@ -117,6 +117,19 @@ static void test_hardening(void)
     CHECK(tt_rastc_step(&p, &s, &m, &ref, (tt_real)NAN, &out) == TT_ERR_DT);
     CHECK(memcmp(&before, &s, sizeof s) == 0);
     for (i = 0; i < 3; ++i) CHECK(out.u[i] == last[i]);
+    /* absurd but finite: a rate whose square (in f of (4)) overflows tt_real */
+#ifdef TT_SINGLE_PRECISION
+    m.Omega[0] = (tt_real)1e30;
+    m.Omega[2] = (tt_real)-1e30;
+#else
+    m.Omega[0] = 1e200;
+    m.Omega[2] = -1e200;
+#endif
+    CHECK(tt_rastc_step(&p, &s, &m, &ref, TT_R(1e-3), &out) == TT_ERR_OUTPUT_NONFINITE);
+    CHECK(memcmp(&before, &s, sizeof s) == 0);
+    for (i = 0; i < 3; ++i) CHECK(out.u[i] == last[i]);
+    m.Omega[0] = TT_R(0.1);
+    m.Omega[2] = TT_R(-0.1);
     m.Z[1] = (tt_real)(3.14159265358979323846 / 2); /* gimbal lock */
     CHECK(tt_rastc_step(&p, &s, &m, &ref, TT_R(1e-3), &out) == TT_ERR_SINGULAR);
     CHECK(memcmp(&before, &s, sizeof s) == 0);
