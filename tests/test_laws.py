@@ -67,8 +67,11 @@ def test_phi_against_hand_values(paper):
     core.lib.tt_rbf_phi(C.byref(p), zn, phi)
     z = np.array(zn[:])
     for j, mu in enumerate(paper.control.rbf.centers):
-        # relative error ~ eps * |argument|: the argument reaches 193 at mu = -5
-        assert phi[j] == pytest.approx(np.exp(-np.sum((z - mu) ** 2)), rel=1e-13)
+        arg = -np.sum((z - mu) ** 2)
+        if arg <= -40.0:  # the floor of tt_rastc.h: activations below 4.2e-18 are exactly 0
+            assert phi[j] == 0.0
+        else:  # relative error ~ eps * |argument|
+            assert phi[j] == pytest.approx(np.exp(arg), rel=1e-13, abs=0)
     assert abs(phi[5] - np.exp(-(0.25 + 1.44 + 0.81 + 1 + 0.49 + 1 + 0))) < 1e-16  # mu = 1, by hand
 
 

@@ -22,18 +22,18 @@ extern "C" {
 #define TT_RBF_MAX_NODES 16 /* capacity of the hidden layer                  */
 #define TT_RBF_INPUTS 7     /* Z_N = [Z + Omega (3); e2 (3); r (1)], NOTES 2.3 */
 
-/* Numerical floors that keep the law out of subnormal arithmetic (slow on x86 and on
- * some FPUs) without changing its result beyond the precision of tt_real: an activation
- * exp(arg) with arg <= TT_PHI_LOG_MIN is 0 and a weight below TT_WEIGHT_FLUSH [N m] is 0,
- * chosen so that the products Theta Phi and Theta^2 stay normal numbers; |e2|^2 is formed
- * directly only for max|e2_i| inside (TT_CHI_DIRECT_MIN, TT_CHI_DIRECT_MAX) [rad/s]. */
+/* Numerical floors that keep the law out of work and arithmetic that cannot change its
+ * result: an activation exp(arg) with arg <= TT_PHI_LOG_MIN (4.2e-18: below the resolution of
+ * either precision next to the O(1) terms it is added to) is 0 without calling exp(), and a
+ * weight below TT_WEIGHT_FLUSH [N m] is 0, so that no product is a subnormal number (slow on
+ * x86 and on some FPUs). |e2|^2 is formed directly only for max|e2_i| inside
+ * (TT_CHI_DIRECT_MIN, TT_CHI_DIRECT_MAX) [rad/s], scaled outside. */
+#define TT_PHI_LOG_MIN TT_R(-40.0) /* exp(-40) = 4.2e-18 */
 #ifdef TT_SINGLE_PRECISION
-#define TT_PHI_LOG_MIN TT_R(-40.0)      /* exp(-40) = 4.2e-18, far below float's 6e-8 */
 #define TT_WEIGHT_FLUSH TT_R(1e-18)
 #define TT_CHI_DIRECT_MIN TT_R(1e-15)
 #define TT_CHI_DIRECT_MAX TT_R(1e15)
 #else
-#define TT_PHI_LOG_MIN TT_R(-300.0)     /* exp(-300) = 5.1e-131 */
 #define TT_WEIGHT_FLUSH TT_R(1e-150)
 #define TT_CHI_DIRECT_MIN TT_R(1e-120)
 #define TT_CHI_DIRECT_MAX TT_R(1e120)
