@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import ctypes as C
 import functools
+import math
 from importlib import resources
 from pathlib import Path
 from typing import Any, Callable
@@ -258,13 +259,13 @@ def run(s: Scenario, make_controller: Callable[[Core], tuple[Any, int]], precisi
         shapes["weights"] = (rows, n_weights)
     # One block for every signal: a single large allocation is backed by huge pages, and
     # touching it costs a few page faults instead of one per 4 KiB (8x faster, make bench).
-    block = np.empty(sum(int(np.prod(sh)) for sh in shapes.values()))
-    out, offset = {}, 0
-    for n, sh in shapes.items():
-        size = int(np.prod(sh))
+    sizes = [math.prod(sh) for sh in shapes.values()]
+    block = np.empty(sum(sizes))
+    base, out, log, offset = block.ctypes.data, {}, Log(), 0
+    for (n, sh), size in zip(shapes.items(), sizes):
         out[n] = block[offset:offset + size].reshape(sh)
+        setattr(log, n, C.cast(base + 8 * offset, _dp))
         offset += size
-    log = Log(**{n: out[n].ctypes.data_as(_dp) for n in out})
     rep = Report()
     x0 = np.ascontiguousarray(s.initial_state, dtype=float)
     core.lib.tt_sim_run(C.byref(sim_params(s)), C.byref(plant_params(s)), x0.ctypes.data_as(_dp),
