@@ -31,27 +31,27 @@ void tt_controller_smc(tt_controller *c, const tt_smc_params *p, tt_smc_state *s
     c->n_weights = 0;
 }
 
-static void put3(double *dst, long row, const tt_real src[3])
+static void put3(double *dst, long at, const tt_real src[3])
 {
     if (dst) {
-        dst[3 * row] = (double)src[0];
-        dst[3 * row + 1] = (double)src[1];
-        dst[3 * row + 2] = (double)src[2];
+        dst[at] = (double)src[0];
+        dst[at + 1] = (double)src[1];
+        dst[at + 2] = (double)src[2];
     }
 }
 
-static void put3d(double *dst, long row, const double src[3])
+static void put3d(double *dst, long at, const double src[3])
 {
     if (dst) {
-        dst[3 * row] = src[0];
-        dst[3 * row + 1] = src[1];
-        dst[3 * row + 2] = src[2];
+        dst[at] = src[0];
+        dst[at + 1] = src[1];
+        dst[at + 2] = src[2];
     }
 }
 
-static void put1(double *dst, long row, double v)
+static void put1(double *dst, long at, double v)
 {
-    if (dst) dst[row] = v;
+    if (dst) dst[at] = v;
 }
 
 static void stop(tt_sim_report *rep, int status, long rows, double t, const double x[TT_PLANT_NX])
@@ -100,26 +100,30 @@ tt_status tt_sim_run(const tt_sim_params *sp, const tt_plant_params *pp, const d
         tt_command_eval(&sp->command, t, &ref);
         /* the row logs the controller state before this sample's update */
         if (log->weights)
-            for (j = 0; j < c->n_weights; ++j) log->weights[k * c->n_weights + j] = (double)c->weights[j];
+            for (j = 0; j < c->n_weights; ++j)
+                log->weights[k * (log->stride ? log->stride : c->n_weights) + j] = (double)c->weights[j];
         st = c->step(c->params, c->state, &meas, &ref, (tt_real)ctrl_dt, &out);
         if (st != TT_OK) {
             stop(rep, st, k, t, x);
             return st;
         }
 
-        put1(log->t, k, t);
-        put3d(log->Z, k, x);
-        put3d(log->Omega, k, x + 3);
-        put1(log->zeta, k, x[6]);
-        put3(log->y_d, k, ref.yd);
-        put3(log->u, k, out.u);
-        put3(log->e1, k, out.e1);
-        put3(log->e2, k, out.e2);
-        put3(log->v, k, out.v);
-        put1(log->th1_hat, k, out.th1_hat);
-        put1(log->th2_hat, k, out.th2_hat);
-        put1(log->r, k, out.r);
-        put1(log->theta_norm, k, out.theta_norm);
+        {
+            const long r1 = k * (log->stride ? log->stride : 1), r3 = k * (log->stride ? log->stride : 3);
+            put1(log->t, r1, t);
+            put3d(log->Z, r3, x);
+            put3d(log->Omega, r3, x + 3);
+            put1(log->zeta, r1, x[6]);
+            put3(log->y_d, r3, ref.yd);
+            put3(log->u, r3, out.u);
+            put3(log->e1, r3, out.e1);
+            put3(log->e2, r3, out.e2);
+            put3(log->v, r3, out.v);
+            put1(log->th1_hat, r1, out.th1_hat);
+            put1(log->th2_hat, r1, out.th2_hat);
+            put1(log->r, r1, out.r);
+            put1(log->theta_norm, r1, out.theta_norm);
+        }
 
         if (k == sp->n_samples) break;
         {

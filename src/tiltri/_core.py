@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import ctypes as C
 import functools
-import math
 from importlib import resources
 from pathlib import Path
 from typing import Any, Callable
@@ -124,7 +123,7 @@ LOG_FIELDS = ("t", "Z", "Omega", "zeta", "y_d", "u", "e1", "e2", "v", "th1_hat",
 
 
 class Log(C.Structure):
-    _fields_ = [(n, _dp) for n in LOG_FIELDS]
+    _fields_ = [("stride", C.c_long)] + [(n, _dp) for n in LOG_FIELDS]
 
 
 class Report(C.Structure):
@@ -259,13 +258,15 @@ def run(s: Scenario, make_controller: Callable[[Core], tuple[Any, int]], precisi
         shapes["weights"] = (rows, n_weights)
     # One block for every signal: a single large allocation is backed by huge pages, and
     # touching it costs a few page faults instead of one per 4 KiB (8x faster, make bench).
-    sizes = [math.prod(sh) for sh in shapes.values()]
-    block = np.empty(sum(sizes))
-    base, out, log, offset = block.ctypes.data, {}, Log(), 0
-    for (n, sh), size in zip(shapes.items(), sizes):
-        out[n] = block[offset:offset + size].reshape(sh)
-        setattr(log, n, C.cast(base + 8 * offset, _dp))
-        offset += size
+    # One row-major table of every signal: the core writes a single memory stream, and the
+    # block is large enough to be backed by huge pages. Each signal is a strided view into it.
+    widths = [1 if len(sh) == 1 else sh[1] for sh in shapes.values()]
+    block = np.empty((rows, sum(widths)))
+    base, out, log, col = block.ctypes.data, {}, Log(stride=block.shape[1]), 0
+    for (n, sh), w in zip(shapes.items(), widths):
+        out[n] = block[:, col] if len(sh) == 1 else block[:, col:col + w]
+        setattr(log, n, C.cast(base + 8 * col, _dp))
+        col += w
     rep = Report()
     x0 = np.ascontiguousarray(s.initial_state, dtype=float)
     core.lib.tt_sim_run(C.byref(sim_params(s)), C.byref(plant_params(s)), x0.ctypes.data_as(_dp),

@@ -19,7 +19,9 @@ _STATE_NAMES = ("phi", "theta", "psi", "p", "q", "r", "zeta")
 
 @dataclass(eq=False)
 class Result:
-    """One closed-loop run. Arrays have one row per controller sample (n rows).
+    """One closed-loop run. Arrays have one row per controller sample (n rows); they are views
+    into one row-major table written by the core (use ``np.ascontiguousarray`` where a packed
+    copy is needed).
 
     Attributes
     ----------

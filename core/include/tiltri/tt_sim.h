@@ -46,8 +46,12 @@ typedef struct {
     tt_command command; /* attitude command                                      */
 } tt_sim_params;
 
-/* Caller-owned output buffers, row-major; any pointer may be NULL to skip it. */
+/* Caller-owned output buffers; any pointer may be NULL to skip it. Row k of a signal starts
+ * at ptr + k * stride (stride 0: packed, i.e. 3 for vectors, 1 for scalars, n_weights for the
+ * weights); a stride that interleaves every signal in one row-major table writes a single
+ * memory stream, which is faster than many. */
 typedef struct {
+    long stride;     /* doubles from one row to the next; 0: packed        */
     double *t;       /* (rows)        sample time                [s]     */
     double *Z;       /* (rows, 3)     attitude                   [rad]   */
     double *Omega;   /* (rows, 3)     body rate                  [rad/s] */
