@@ -44,7 +44,7 @@ def main() -> int:
     ref: list[float] = []
     for _ in range(3):
         for name in tiltri.CORE_CONTROLLERS:
-            core[name] += _median_time(lambda: tiltri.simulate(scenario, name), 17)[1]
+            core[name] += _median_time(lambda law=name: tiltri.simulate(scenario, law), 17)[1]
         ref += _median_time(lambda: simulate_reference(cfg, "rastc"), 1)[1]
     med = {name: statistics.median(ts) for name, ts in core.items()}
     for name in tiltri.CORE_CONTROLLERS:

@@ -73,5 +73,7 @@ def test_missing_section_is_named():
 
 
 def test_scenario_is_frozen(paper):
-    with pytest.raises(Exception):
+    from pydantic import ValidationError
+
+    with pytest.raises(ValidationError, match="frozen"):
         paper.simulation.duration_s = 3.0  # type: ignore[misc]

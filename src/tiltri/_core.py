@@ -263,7 +263,7 @@ def run(s: Scenario, make_controller: Callable[[Core], tuple[Any, int]], precisi
     widths = [1 if len(sh) == 1 else sh[1] for sh in shapes.values()]
     block = np.empty((rows, sum(widths)))
     base, out, log, col = block.ctypes.data, {}, Log(stride=block.shape[1]), 0
-    for (n, sh), w in zip(shapes.items(), widths):
+    for (n, sh), w in zip(shapes.items(), widths, strict=True):
         out[n] = block[:, col] if len(sh) == 1 else block[:, col:col + w]
         setattr(log, n, C.cast(base + 8 * col, _dp))
         col += w

@@ -373,7 +373,7 @@ def _dask_map(plan: Plan, todo: list[tuple[int, range]], scheduler: str) -> Iter
         plan_f = client.scatter(plan, broadcast=True)
         futures = [client.submit(run_chunk, plan_f, chunk, key=f"tiltri-{plan.digest[:12]}-chunk-{k}",
                                  pure=False) for k, chunk in todo]
-        index = {f.key: k for f, (k, _) in zip(futures, todo)}
+        index = {f.key: k for f, (k, _) in zip(futures, todo, strict=True)}
         for fut in dask_completed(futures):
             yield index[fut.key], fut.result()
 

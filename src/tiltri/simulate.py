@@ -68,7 +68,7 @@ class Result:
     @property
     def diverged_message(self) -> str:
         """Why and when a diverged run stopped, with the plant state then."""
-        state = ", ".join(f"{n}={v:.6g}" for n, v in zip(_STATE_NAMES, self.x_stop))
+        state = ", ".join(f"{n}={v:.6g}" for n, v in zip(_STATE_NAMES, self.x_stop, strict=True))
         if self.nonfinite:
             return (f"{self.reason} ({', '.join(self.nonfinite)} became non-finite) after t = {self.t_stop:.6g} s "
                     f"(last finite state: {state})")
