@@ -17,6 +17,7 @@ from .scenario import ScenarioError as ScenarioError
 from .scenario import load_scenario as load_scenario
 from .scenario import parse_scenario as parse_scenario
 from .simulate import Result as Result
+from .simulate import run_metrics as run_metrics
 from .simulate import simulate as simulate
 
 __version__ = "0.1.0"

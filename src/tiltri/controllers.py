@@ -43,15 +43,16 @@ class Reference:
     yd_ddot: np.ndarray  #: its second derivative, shape (3,) [rad/s^2]
 
 
-_Z3 = np.zeros(3)
+def _zeros3() -> np.ndarray:
+    return np.zeros(3)
 
 
 @dataclass(frozen=True)
 class ControlOutput:
     u: np.ndarray                                             #: torque, shape (3,) [N m]
-    e1: np.ndarray = field(default_factory=lambda: _Z3)      #: attitude error [rad]
-    e2: np.ndarray = field(default_factory=lambda: _Z3)      #: rate error [rad/s]
-    v: np.ndarray = field(default_factory=lambda: _Z3)       #: robust term [rad/s^2]
+    e1: np.ndarray = field(default_factory=_zeros3)      #: attitude error [rad]
+    e2: np.ndarray = field(default_factory=_zeros3)      #: rate error [rad/s]
+    v: np.ndarray = field(default_factory=_zeros3)       #: robust term [rad/s^2]
     th1_hat: float = 0.0
     th2_hat: float = 0.0
     r: float = 0.0
