@@ -48,20 +48,17 @@ static void make_inputs(void)
 
 static double sink;
 
-static double time_rastc(int cuc)
+/* median ns per step of an initialised controller, called as the simulation loop calls it */
+static double time_law(const tt_controller *c)
 {
-    tt_rastc_params p;
-    tt_rastc_state s;
     tt_ref ref;
     tt_output out;
     double per[BATCHES];
     int b, k;
-    paper_rastc(&p, cuc);
     memset(&ref, 0, sizeof ref);
-    if (tt_rastc_init(&p, &s) != TT_OK) return -1;
     for (b = 0; b < BATCHES; ++b) {
         const double t0 = now_ns();
-        for (k = 0; k < BATCH; ++k) tt_rastc_step(&p, &s, &inputs[k], &ref, TT_R(1e-3), &out);
+        for (k = 0; k < BATCH; ++k) c->step(c->params, c->state, &inputs[k], &ref, TT_R(1e-3), &out);
         per[b] = (now_ns() - t0) / BATCH;
         sink += (double)out.u[0];
     }
@@ -69,27 +66,28 @@ static double time_rastc(int cuc)
     return per[BATCHES / 2];
 }
 
+static double time_rastc(int cuc)
+{
+    tt_rastc_params p;
+    tt_rastc_state s;
+    tt_controller c;
+    paper_rastc(&p, cuc);
+    if (tt_rastc_init(&p, &s) != TT_OK) return -1;
+    tt_controller_rastc(&c, &p, &s);
+    return time_law(&c);
+}
+
 static double time_smc(void)
 {
     tt_smc_params p;
     tt_smc_state s;
-    tt_ref ref;
-    tt_output out;
-    double per[BATCHES];
-    int b, k;
+    tt_controller c;
     memset(&p, 0, sizeof p);
     paper_outer(&p.outer);
     p.eta[0] = p.eta[1] = p.eta[2] = 10;
-    memset(&ref, 0, sizeof ref);
     if (tt_smc_init(&p, &s) != TT_OK) return -1;
-    for (b = 0; b < BATCHES; ++b) {
-        const double t0 = now_ns();
-        for (k = 0; k < BATCH; ++k) tt_smc_step(&p, &s, &inputs[k], &ref, TT_R(1e-3), &out);
-        per[b] = (now_ns() - t0) / BATCH;
-        sink += (double)out.u[0];
-    }
-    qsort(per, BATCHES, sizeof per[0], cmp);
-    return per[BATCHES / 2];
+    tt_controller_smc(&c, &p, &s);
+    return time_law(&c);
 }
 
 int main(int argc, char **argv)

@@ -36,6 +36,15 @@ tt_status tt_outer_params_check(const tt_outer_params *p)
     return TT_OK;
 }
 
+tt_status tt_inputs_check(const tt_meas *m, const tt_ref *ref, tt_real dt)
+{
+    if (!(dt > 0) || !tt_isfinite(dt)) return TT_ERR_DT;
+    if (!tt_all_finite(m->Z, 3) || !tt_all_finite(m->Omega, 3) || !tt_all_finite(ref->yd, 3)
+        || !tt_all_finite(ref->yd_dot, 3) || !tt_all_finite(ref->yd_ddot, 3))
+        return TT_ERR_INPUT_NONFINITE;
+    return TT_OK;
+}
+
 int tt_saturate(const tt_outer_params *p, tt_real u[3], int sat[3])
 {
     int i, any = 0;

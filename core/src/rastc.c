@@ -7,12 +7,6 @@
  */
 #include "tiltri/tt_rastc.h"
 
-static void hold(const tt_real u_last[3], tt_output *out)
-{
-    int i;
-    for (i = 0; i < 3; ++i) out->u[i] = u_last[i];
-}
-
 tt_status tt_rastc_init(const tt_rastc_params *p, tt_rastc_state *s)
 {
     int j, c;
@@ -116,18 +110,10 @@ tt_status tt_rastc_step(const tt_rastc_params *p, tt_rastc_state *s, const tt_me
     int i, j;
 
     if (!p || !s || !m || !ref || !out) return TT_ERR_NULL;
-    if (!(dt > 0) || !tt_isfinite(dt)) {
-        hold(s->u_last, out);
-        return TT_ERR_DT;
-    }
-    if (!tt_all_finite(m->Z, 3) || !tt_all_finite(m->Omega, 3) || !tt_all_finite(ref->yd, 3)
-        || !tt_all_finite(ref->yd_dot, 3) || !tt_all_finite(ref->yd_ddot, 3)) {
-        hold(s->u_last, out);
-        return TT_ERR_INPUT_NONFINITE;
-    }
-    st = tt_outer_eval(&p->outer, s->e0, m, ref, &o);
+    st = tt_inputs_check(m, ref, dt);
+    if (st == TT_OK) st = tt_outer_eval(&p->outer, s->e0, m, ref, &o);
     if (st != TT_OK) {
-        hold(s->u_last, out);
+        tt_hold(s->u_last, out);
         return st;
     }
 
@@ -212,7 +198,7 @@ tt_status tt_rastc_step(const tt_rastc_params *p, tt_rastc_state *s, const tt_me
     /* Commit only a finite new state (PX4 practice): otherwise hold and report. */
     if (!tt_all_finite(out->u, 3) || !tt_all_finite(e0n, 3) || !tt_all_finite(zintn, 3)
         || !tt_isfinite(th1n) || !tt_isfinite(rn) || nan_probe[0] + nan_probe[1] + nan_probe[2] != 0) {
-        hold(s->u_last, out);
+        tt_hold(s->u_last, out);
         return TT_ERR_OUTPUT_NONFINITE;
     }
     for (i = 0; i < 3; ++i) {

@@ -34,13 +34,8 @@ tt_status tt_smc_step(const tt_smc_params *p, tt_smc_state *s, const tt_meas *m,
     int i, sat[3];
 
     if (!p || !s || !m || !ref || !out) return TT_ERR_NULL;
-    st = TT_OK;
-    if (!(dt > 0) || !tt_isfinite(dt)) st = TT_ERR_DT;
-    else if (!tt_all_finite(m->Z, 3) || !tt_all_finite(m->Omega, 3) || !tt_all_finite(ref->yd, 3)
-             || !tt_all_finite(ref->yd_dot, 3) || !tt_all_finite(ref->yd_ddot, 3))
-        st = TT_ERR_INPUT_NONFINITE;
-    else
-        st = tt_outer_eval(&p->outer, s->e0, m, ref, &o);
+    st = tt_inputs_check(m, ref, dt);
+    if (st == TT_OK) st = tt_outer_eval(&p->outer, s->e0, m, ref, &o);
 
     if (st == TT_OK) {
         for (i = 0; i < 3; ++i) {
@@ -61,7 +56,7 @@ tt_status tt_smc_step(const tt_smc_params *p, tt_smc_state *s, const tt_meas *m,
         if (!tt_all_finite(out->u, 3) || !tt_all_finite(e0n, 3)) st = TT_ERR_OUTPUT_NONFINITE;
     }
     if (st != TT_OK) {
-        for (i = 0; i < 3; ++i) out->u[i] = s->u_last[i];
+        tt_hold(s->u_last, out);
         return st;
     }
     for (i = 0; i < 3; ++i) {

@@ -33,6 +33,18 @@ typedef struct {
     tt_real RinvT_e1[3];/* R^-T e1 (NOTES 2.2)                   [rad]     */
 } tt_outer_terms;
 
+/* The checks every law makes before it computes: TT_ERR_DT for dt <= 0 or non-finite,
+ * TT_ERR_INPUT_NONFINITE for NaN/Inf in the measurement or the reference, else TT_OK. */
+tt_status tt_inputs_check(const tt_meas *m, const tt_ref *ref, tt_real dt);
+
+/* On a failed step: the output holds the last valid torque. */
+static inline void tt_hold(const tt_real u_last[3], tt_output *out)
+{
+    out->u[0] = u_last[0];
+    out->u[1] = u_last[1];
+    out->u[2] = u_last[2];
+}
+
 /* Check the shared gains: J, k0, k1, k2 positive and finite, u_max >= 0, anti_windup 0/1. */
 tt_status tt_outer_params_check(const tt_outer_params *p);
 
