@@ -16,6 +16,7 @@ The file format is documented in docs/campaigns.md.
 
 from __future__ import annotations
 
+import copy
 import hashlib
 import json
 import math
@@ -33,7 +34,7 @@ from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, ValidationEr
 from ._io import atomic_path, write_text
 from .controllers import CORE_CONTROLLERS
 from .metrics import METRIC_NAMES
-from .scenario import Scenario, ScenarioError, parse_scenario, read_toml
+from .scenario import Scenario, ScenarioError, _as_tuple, parse_scenario, read_toml
 from .simulate import run_metrics
 
 __all__ = ["Campaign", "CampaignError", "load_campaign", "run_campaign", "read_results", "summarize"]
@@ -41,10 +42,6 @@ __all__ = ["Campaign", "CampaignError", "load_campaign", "run_campaign", "read_r
 
 class CampaignError(ScenarioError):
     """A campaign file that cannot be run; names the file, the entry, the value and what is allowed."""
-
-
-def _as_tuple(v: Any) -> Any:
-    return tuple(v) if isinstance(v, list) else v
 
 
 class Parameter(BaseModel):
@@ -193,7 +190,7 @@ class Plan:
     def _check_range(self, par: Parameter, targets: list[_Target], entry: str) -> None:
         for t in targets:
             for x in par.extremes():
-                d = _deep_copy(self.base)
+                d = copy.deepcopy(self.base)
                 value = self._value(par, t, x)
                 self._apply(d, t, value)
                 try:
@@ -206,7 +203,7 @@ class Plan:
     def sample(self, i: int) -> tuple[dict[str, float], Scenario]:
         """Sample i: its drawn values by column, and the scenario it defines."""
         rng = np.random.default_rng([self.campaign.seed, i])
-        d = _deep_copy(self.base)
+        d = copy.deepcopy(self.base)
         values: dict[str, float] = {}
         for par, targets in self.targets:
             for t in targets:
@@ -219,14 +216,6 @@ class Plan:
     def chunks(self) -> list[range]:
         n, cs = self.campaign.samples, self.campaign.chunk_size
         return [range(a, min(a + cs, n)) for a in range(0, n, cs)]
-
-
-def _deep_copy(d: Any) -> Any:
-    if isinstance(d, dict):
-        return {k: _deep_copy(v) for k, v in d.items()}
-    if isinstance(d, (list, tuple)):
-        return [_deep_copy(v) for v in d]
-    return d
 
 
 def load_campaign(path: str | Path, samples: int | None = None) -> Plan:
@@ -260,7 +249,6 @@ def load_campaign(path: str | Path, samples: int | None = None) -> Plan:
     base = base_scenario.model_dump(mode="python")
     # the laws keep the base scenario's model inertia when the vehicle's inertia is sampled
     base["control"]["model_inertia_kg_m2"] = list(base_scenario.model_inertia)
-    base = _deep_copy(base)
     digest = hashlib.sha256(json.dumps([campaign.model_dump(mode="json"), base], sort_keys=True,
                                        default=str).encode()).hexdigest()
     return Plan(campaign, base, source, digest)
