@@ -82,9 +82,7 @@ static double time_smc(void)
     tt_smc_params p;
     tt_smc_state s;
     tt_controller c;
-    memset(&p, 0, sizeof p);
-    paper_outer(&p.outer);
-    p.eta[0] = p.eta[1] = p.eta[2] = 10;
+    paper_smc(&p);
     if (tt_smc_init(&p, &s) != TT_OK) return -1;
     tt_controller_smc(&c, &p, &s);
     return time_law(&c);

@@ -47,6 +47,14 @@ static inline void paper_rastc(tt_rastc_params *p, int cuc)
     p->gamma0 = TT_R(0.5); p->r0 = 1; p->cuc = cuc;
 }
 
+/* The traditional SMC baseline: eta = 10 rad/s^2 on each axis (NOTES 4). */
+static inline void paper_smc(tt_smc_params *p)
+{
+    memset(p, 0, sizeof *p);
+    paper_outer(&p->outer);
+    p->eta[0] = p->eta[1] = p->eta[2] = 10;
+}
+
 static inline void paper_sim(tt_sim_params *sp, double duration)
 {
     memset(sp, 0, sizeof *sp);

@@ -168,9 +168,7 @@ static void test_smc_sign(void)
     tt_meas m;
     tt_ref ref;
     tt_output out;
-    memset(&q, 0, sizeof q);
-    paper_outer(&q.outer);
-    q.eta[0] = q.eta[1] = q.eta[2] = 10;
+    paper_smc(&q);
     CHECK(tt_smc_init(&q, &qs) == TT_OK);
     memset(&ref, 0, sizeof ref);
     set_meas(&m, 0, 0, 0, 0, 0, 0);
