@@ -63,15 +63,10 @@ static void exo_from_sines(const tt_plant_params *p, const double val[5], tt_pla
 
 void tt_plant_exogenous(const tt_plant_params *p, double t, tt_plant_exo *e)
 {
-    /* Five sinusoids; equal arguments (common in practice: (67) and (68) share
-     * frequencies) are evaluated once, which changes no result. */
     double arg[5], val[5];
-    int i, j;
+    int i;
     exo_args(p, t, arg);
-    for (i = 0; i < 5; ++i) {
-        for (j = 0; j < i && arg[j] != arg[i]; ++j) {}
-        val[i] = j < i ? val[j] : sin(arg[i]);
-    }
+    for (i = 0; i < 5; ++i) val[i] = sin(arg[i]);
     exo_from_sines(p, val, e);
 }
 

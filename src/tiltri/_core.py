@@ -252,19 +252,16 @@ def run(s: Scenario, make_controller: Callable[[Core], tuple[Any, int]], precisi
     ctrl, n_weights = make_controller(core)
     rows = s.simulation.n_samples + 1
     keep = set(_VECTORS + _SCALARS) if fields is None else set(fields)
-    shapes = {n: (rows, 3) for n in _VECTORS if n in keep}
-    shapes.update({n: (rows,) for n in _SCALARS if n in keep})
+    widths = {n: 3 for n in _VECTORS if n in keep}  # columns per signal; scalars have 1
+    widths.update({n: 1 for n in _SCALARS if n in keep})
     if record_weights and n_weights:
-        shapes["weights"] = (rows, n_weights)
-    # One block for every signal: a single large allocation is backed by huge pages, and
-    # touching it costs a few page faults instead of one per 4 KiB (8x faster, make bench).
+        widths["weights"] = n_weights
     # One row-major table of every signal: the core writes a single memory stream, and the
     # block is large enough to be backed by huge pages. Each signal is a strided view into it.
-    widths = [1 if len(sh) == 1 else sh[1] for sh in shapes.values()]
-    block = np.empty((rows, sum(widths)))
+    block = np.empty((rows, sum(widths.values())))
     base, out, log, col = block.ctypes.data, {}, Log(stride=block.shape[1]), 0
-    for (n, sh), w in zip(shapes.items(), widths, strict=True):
-        out[n] = block[:, col] if len(sh) == 1 else block[:, col:col + w]
+    for n, w in widths.items():
+        out[n] = block[:, col] if n in _SCALARS else block[:, col:col + w]
         setattr(log, n, C.cast(base + 8 * col, _dp))
         col += w
     rep = Report()

@@ -47,7 +47,7 @@ typedef struct {
     double zeta_forcing_freq;  /* w_z                                      [rad/s]  */
 } tt_plant_params;
 
-/* Time-only inputs of the plant at one instant (computed once per distinct RK4 stage time). */
+/* Time-only inputs of the plant at one instant. */
 typedef struct {
     double d_tau[3];        /* disturbance torque                          [N m]    */
     double sin_lambda;      /* sin(w_L t)                                  [-]      */
