@@ -29,12 +29,12 @@ from pathlib import Path
 from typing import Annotated, Any, Iterator, Literal
 
 import numpy as np
-from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, ValidationError, model_validator
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, model_validator
 
 from ._io import atomic_path, write_text
 from .controllers import CORE_CONTROLLERS
 from .metrics import METRIC_NAMES
-from .scenario import Scenario, ScenarioError, _as_tuple, parse_scenario, read_toml
+from .scenario import Scenario, ScenarioError, _as_tuple, parse_scenario, read_toml, validate
 from .simulate import run_metrics
 
 __all__ = ["Campaign", "CampaignError", "load_campaign", "run_campaign", "read_results", "summarize"]
@@ -233,14 +233,7 @@ def load_campaign(path: str | Path, samples: int | None = None) -> Plan:
         if isinstance(samples, bool) or not isinstance(samples, int) or samples < 1:
             raise CampaignError(source, "--samples", samples, "must be a positive integer")
         raw["samples"] = samples
-    try:
-        campaign = Campaign.model_validate(raw)
-    except ValidationError as exc:
-        err = exc.errors()[0]
-        loc = ".".join(str(p) if not isinstance(p, int) else f"[{p}]" for p in err["loc"]).replace(".[", "[")
-        msg = err["msg"].removeprefix("Value error, ")
-        raise CampaignError(source, loc or "<file>", None if err["type"] == "missing" else err.get("input"),
-                            "unknown key" if err["type"] == "extra_forbidden" else msg) from None
+    campaign = validate(Campaign, raw, source, CampaignError)
     base_path = (path.parent / campaign.base).resolve()
     try:
         base_scenario = parse_scenario(read_toml(base_path), str(base_path))
@@ -255,9 +248,6 @@ def load_campaign(path: str | Path, samples: int | None = None) -> Plan:
 
 
 # ---- running -------------------------------------------------------------------------------
-
-ROW_FIXED = ("sample", "controller", "status", "t_stop", "reason", "min_effectiveness")
-
 
 def run_chunk(plan: Plan, samples: range) -> list[dict]:
     """Every controller on every sample of one chunk; one row per (sample, controller)."""

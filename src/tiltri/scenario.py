@@ -273,9 +273,9 @@ def _field_path(loc: tuple) -> str:
     return out
 
 
-def _model_at(loc: tuple) -> type[BaseModel] | None:
-    """The model class that holds the last key of loc, walking Scenario's fields."""
-    model: Any = Scenario
+def _model_at(root: type[BaseModel], loc: tuple) -> type[BaseModel] | None:
+    """The model class that holds the last key of loc, walking root's fields."""
+    model: Any = root
     for part in loc[:-1]:
         field = model.model_fields.get(part) if isinstance(part, str) else None
         if field is None:
@@ -288,10 +288,10 @@ def _model_at(loc: tuple) -> type[BaseModel] | None:
     return model
 
 
-def _allowed(err: dict) -> str:
+def _allowed(root: type[BaseModel], err: dict) -> str:
     kind, msg, loc = err["type"], err["msg"], err["loc"]
     if kind == "extra_forbidden":
-        model = _model_at(loc)
+        model = _model_at(root, loc)
         keys = f" (allowed: {', '.join(model.model_fields)})" if model else ""
         return f"unknown key{keys}"
     if kind == "missing":
@@ -328,17 +328,23 @@ def _cross_checks(s: Scenario, source: str) -> None:
 
 def parse_scenario(data: dict, source: str = "<string>") -> Scenario:
     """Validate a scenario given as a dict (the parsed TOML). Raises :class:`ScenarioError`."""
+    s = validate(Scenario, data, source)
+    _cross_checks(s, source)
+    return s
+
+
+def validate(model: type[BaseModel], data: dict, source: str, error: type[ScenarioError] = ScenarioError):
+    """model.model_validate(data), turning the first validation error into ``error`` naming the
+    file, the field, the value and what is allowed (shared by scenario and campaign files)."""
     try:
-        s = Scenario.model_validate(data)
+        return model.model_validate(data)
     except ValidationError as exc:
         err = exc.errors()[0]
         loc = err["loc"]
         value = None if err["type"] == "missing" else err.get("input")
         if err["type"] == "missing" and loc and isinstance(loc[-1], int):
             loc = loc[:-1]
-        raise ScenarioError(source, _field_path(loc), value, _allowed(err)) from None
-    _cross_checks(s, source)
-    return s
+        raise error(source, _field_path(loc) or "<file>", value, _allowed(model, err)) from None
 
 
 def merge(base: dict, over: dict) -> dict:
