@@ -15,7 +15,7 @@ from ._io import write_text
 from .controllers import CORE_CONTROLLERS
 from .metrics import METRIC_NAMES
 from .scenario import Scenario, load_scenario
-from .simulate import Result, simulate
+from .simulate import simulate
 
 __all__ = ["bundled_scenario", "run_paper", "run_cases", "metrics_table_csv", "metrics_table_md"]
 
@@ -30,10 +30,6 @@ def bundled_scenario(name: str) -> Path:
     if not path.exists():
         raise FileNotFoundError(f"no bundled scenario named {name!r}")
     return path
-
-
-def _rows(results: dict[str, Result], key: str = "controller") -> list[dict]:
-    return [{key: name, **res.metrics.as_dict()} for name, res in results.items()]
 
 
 def metrics_table_csv(rows: list[dict], columns: tuple[str, ...] = TABLE_COLUMNS) -> str:
@@ -72,7 +68,7 @@ def run_paper(scenario: Scenario | str | Path | None = None, out_dir: str | Path
         scenario = load_scenario(scenario)
     out = Path(out_dir)
     results = {name: simulate(scenario, name, record_weights=(name == "rastc")) for name in CORE_CONTROLLERS}
-    rows = _rows(results)
+    rows = [{"controller": name, **res.metrics.as_dict()} for name, res in results.items()]
     write_text(out / "table1.csv", metrics_table_csv(rows))
     write_text(out / "table1.md", metrics_table_md(rows, title="Table 1: performance of the three controllers"))
     for i, stem in enumerate(("fig03_roll", "fig04_pitch", "fig05_yaw")):
