@@ -46,7 +46,7 @@ def test_weights_are_logged_only_on_request(paper):
 def _rastc(core, paper, cuc=True):
     p = core.rastc_params(paper, cuc)
     s = core.T.RastcState()
-    assert core.lib.tt_rastc_init(C.byref(p), C.byref(s)) == _core.TT_OK
+    assert core.lib.tt_rastc_init(C.byref(p), C.byref(s)) == _core.Status.OK
     return p, s
 
 
@@ -79,7 +79,7 @@ def test_zero_rate_error_gives_finite_torque(paper):
     core = _core.load()
     p, s = _rastc(core, paper)
     status, u, out = _step(core, p, s, Z=(0.05, 0.0, -0.03), Omega=(0, 0, 0), yd=(0.05, 0.0, -0.03))
-    assert status == _core.TT_OK
+    assert status == _core.Status.OK
     assert np.all(np.array(out.e2[:]) == 0) and np.all(np.isfinite(u))
 
 
@@ -93,5 +93,5 @@ def test_any_finite_input_gives_finite_torque(paper, Z, W, yd, precision):
     p, s = _rastc(core, paper)
     for _ in range(3):
         status, u, _ = _step(core, p, s, Z, W, yd)
-        assert status == _core.TT_OK
+        assert status == _core.Status.OK
         assert np.all(np.isfinite(u))

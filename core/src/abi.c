@@ -1,22 +1,82 @@
-/* abi.c - struct sizes for bindings to check their layout mirrors against. */
+/* abi.c - the layout of every public struct (size, and offset and size of each member), so that
+ * a binding can check its mirrors member by member instead of trusting a matching total size. */
+#include <stddef.h>
+#include <string.h>
+
 #include "tiltri/tiltri.h"
 
-unsigned long tt_abi_sizeof(int which)
+typedef struct {
+    const char *type;
+    unsigned long size;
+} abi_type;
+
+#define T(t) {#t, sizeof(t)}
+static const abi_type types[] = {
+    T(tt_outer_params), T(tt_rastc_params), T(tt_rastc_state), T(tt_smc_params), T(tt_smc_state),
+    T(tt_meas), T(tt_ref), T(tt_output), T(tt_controller), T(tt_plant_params), T(tt_command),
+    T(tt_sim_params), T(tt_log), T(tt_sim_report), T(tt_law_info), T(tt_limit_info), T(tt_plant_info),
+    T(tt_real),
+};
+#undef T
+
+#define F(t, f) {#t, #f, offsetof(t, f), sizeof(((t *)0)->f)}
+static const tt_abi_member fields[] = {
+    F(tt_outer_params, J), F(tt_outer_params, k0), F(tt_outer_params, k1), F(tt_outer_params, k2),
+    F(tt_outer_params, u_max), F(tt_outer_params, anti_windup),
+
+    F(tt_rastc_params, outer), F(tt_rastc_params, ups1), F(tt_rastc_params, ups2), F(tt_rastc_params, kappa),
+    F(tt_rastc_params, eps1), F(tt_rastc_params, gamma_th1), F(tt_rastc_params, th1_0),
+    F(tt_rastc_params, n_nodes), F(tt_rastc_params, mu), F(tt_rastc_params, sigma),
+    F(tt_rastc_params, Gamma_Theta), F(tt_rastc_params, lambda_Theta), F(tt_rastc_params, Theta0),
+    F(tt_rastc_params, gamma0), F(tt_rastc_params, r0), F(tt_rastc_params, cuc),
+
+    F(tt_rastc_state, e0), F(tt_rastc_state, th1_hat), F(tt_rastc_state, zint), F(tt_rastc_state, Theta_hat),
+    F(tt_rastc_state, r), F(tt_rastc_state, u_last),
+
+    F(tt_smc_params, outer), F(tt_smc_params, eta),
+    F(tt_smc_state, e0), F(tt_smc_state, u_last),
+
+    F(tt_meas, Z), F(tt_meas, Omega),
+    F(tt_ref, yd), F(tt_ref, yd_dot), F(tt_ref, yd_ddot),
+    F(tt_output, u), F(tt_output, e1), F(tt_output, e2), F(tt_output, v), F(tt_output, th1_hat),
+    F(tt_output, th2_hat), F(tt_output, r), F(tt_output, theta_norm),
+    F(tt_controller, step), F(tt_controller, params), F(tt_controller, state), F(tt_controller, weights),
+    F(tt_controller, n_weights),
+
+    F(tt_plant_params, J), F(tt_plant_params, K_u), F(tt_plant_params, tau_f), F(tt_plant_params, n_faults),
+    F(tt_plant_params, fault_t), F(tt_plant_params, fault_K_u), F(tt_plant_params, fault_tau_f),
+    F(tt_plant_params, dist_amp), F(tt_plant_params, dist_freq), F(tt_plant_params, dist_phase),
+    F(tt_plant_params, dist_offset), F(tt_plant_params, lambda_coef), F(tt_plant_params, lambda_freq),
+    F(tt_plant_params, lambda_zeta), F(tt_plant_params, zeta_decay), F(tt_plant_params, zeta_gain),
+    F(tt_plant_params, zeta_forcing_amp), F(tt_plant_params, zeta_forcing_freq),
+
+    F(tt_command, n_steps), F(tt_command, t_step), F(tt_command, value),
+    F(tt_sim_params, plant_dt), F(tt_sim_params, substeps), F(tt_sim_params, n_samples),
+    F(tt_sim_params, command),
+    F(tt_log, stride), F(tt_log, t), F(tt_log, Z), F(tt_log, Omega), F(tt_log, zeta), F(tt_log, y_d),
+    F(tt_log, u), F(tt_log, e1), F(tt_log, e2), F(tt_log, v), F(tt_log, th1_hat), F(tt_log, th2_hat),
+    F(tt_log, r), F(tt_log, theta_norm), F(tt_log, weights),
+    F(tt_sim_report, status), F(tt_sim_report, rows), F(tt_sim_report, t_stop), F(tt_sim_report, x_stop),
+    F(tt_sim_report, nonfinite),
+
+    F(tt_law_info, name), F(tt_law_info, summary), F(tt_law_info, params_type), F(tt_law_info, state_type),
+    F(tt_law_info, params_size), F(tt_law_info, state_size), F(tt_law_info, setup),
+    F(tt_limit_info, name), F(tt_limit_info, value), F(tt_limit_info, what),
+    F(tt_plant_info, name), F(tt_plant_info, nx), F(tt_plant_info, state_names), F(tt_plant_info, state_units)
+};
+#undef F
+
+#define COUNT(a) ((int)(sizeof(a) / sizeof((a)[0])))
+
+unsigned long tt_abi_sizeof(const char *type)
 {
-    switch (which) {
-    case 0: return sizeof(tt_rastc_params);
-    case 1: return sizeof(tt_rastc_state);
-    case 2: return sizeof(tt_smc_params);
-    case 3: return sizeof(tt_smc_state);
-    case 4: return sizeof(tt_plant_params);
-    case 5: return sizeof(tt_sim_params);
-    case 6: return sizeof(tt_log);
-    case 7: return sizeof(tt_sim_report);
-    case 8: return sizeof(tt_output);
-    case 9: return sizeof(tt_meas);
-    case 10: return sizeof(tt_ref);
-    case 11: return sizeof(tt_controller);
-    case 12: return sizeof(tt_real);
-    default: return 0;
-    }
+    int i;
+    if (!type) return 0;
+    for (i = 0; i < COUNT(types); ++i)
+        if (strcmp(types[i].type, type) == 0) return types[i].size;
+    return 0;
 }
+
+int tt_abi_field_count(void) { return COUNT(fields); }
+
+const tt_abi_member *tt_abi_field(int i) { return i >= 0 && i < COUNT(fields) ? &fields[i] : 0; }

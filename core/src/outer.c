@@ -4,20 +4,30 @@
  */
 #include "tiltri/tt_outer.h"
 
+/* One row per tt_status, indexed by its code: the enum's name and what it means. */
+static const struct {
+    const char *name;
+    const char *text;
+} status_table[TT_STATUS_COUNT] = {
+    {"TT_OK", "ok"},
+    {"TT_ERR_NULL", "null pointer"},
+    {"TT_ERR_PARAM", "invalid parameter"},
+    {"TT_ERR_DT", "invalid time step"},
+    {"TT_ERR_INPUT_NONFINITE", "non-finite measurement or reference"},
+    {"TT_ERR_SINGULAR", "attitude at gimbal lock"},
+    {"TT_ERR_OUTPUT_NONFINITE", "non-finite control output"},
+    {"TT_ERR_PLANT_NONFINITE", "non-finite plant state"},
+    {"TT_ERR_CALLBACK", "external controller failed"},
+};
+
 const char *tt_status_str(int status)
 {
-    switch (status) {
-    case TT_OK: return "ok";
-    case TT_ERR_NULL: return "null pointer";
-    case TT_ERR_PARAM: return "invalid parameter";
-    case TT_ERR_DT: return "invalid time step";
-    case TT_ERR_INPUT_NONFINITE: return "non-finite measurement or reference";
-    case TT_ERR_SINGULAR: return "attitude at gimbal lock";
-    case TT_ERR_OUTPUT_NONFINITE: return "non-finite control output";
-    case TT_ERR_PLANT_NONFINITE: return "non-finite plant state";
-    case TT_ERR_CALLBACK: return "external controller failed";
-    default: return "unknown status";
-    }
+    return status >= 0 && status < TT_STATUS_COUNT ? status_table[status].text : "unknown status";
+}
+
+const char *tt_status_name(int status)
+{
+    return status >= 0 && status < TT_STATUS_COUNT ? status_table[status].name : 0;
 }
 
 static int positive3(const tt_real v[3])
@@ -25,14 +35,22 @@ static int positive3(const tt_real v[3])
     return tt_all_finite(v, 3) && v[0] > 0 && v[1] > 0 && v[2] > 0;
 }
 
-tt_status tt_outer_params_check(const tt_outer_params *p)
+tt_status tt_reject(const char **field, const char *name)
+{
+    if (field) *field = name;
+    return TT_ERR_PARAM;
+}
+
+tt_status tt_outer_params_check(const tt_outer_params *p, const char **field)
 {
     if (!p) return TT_ERR_NULL;
-    if (!positive3(p->J) || !positive3(p->k0) || !positive3(p->k1) || !positive3(p->k2))
-        return TT_ERR_PARAM;
+    if (!positive3(p->J)) return tt_reject(field, "outer.J");
+    if (!positive3(p->k0)) return tt_reject(field, "outer.k0");
+    if (!positive3(p->k1)) return tt_reject(field, "outer.k1");
+    if (!positive3(p->k2)) return tt_reject(field, "outer.k2");
     if (!tt_all_finite(p->u_max, 3) || p->u_max[0] < 0 || p->u_max[1] < 0 || p->u_max[2] < 0)
-        return TT_ERR_PARAM;
-    if (p->anti_windup != 0 && p->anti_windup != 1) return TT_ERR_PARAM;
+        return tt_reject(field, "outer.u_max");
+    if (p->anti_windup != 0 && p->anti_windup != 1) return tt_reject(field, "outer.anti_windup");
     return TT_OK;
 }
 
@@ -94,7 +112,7 @@ tt_status tt_outer_eval(const tt_outer_params *p, const tt_real e0[3], const tt_
     x2c[2] = -sphi * w[1] + cth * cphi * w[2];
 
     /* x2c_dot = R_dot w + R w_dot, R_dot = dR/dphi phi_dot + dR/dtheta theta_dot
-     * (NOTES 4: exact chain rule, no numerical differentiation) */
+     * (docs/model.md V: exact chain rule, no numerical differentiation) */
     {
         const tt_real pd = Zdot[0], td = Zdot[1];
         o->x2c_dot[0] = -cth * td * w[2] + (wdot[0] - sth * wdot[2]);
@@ -115,7 +133,7 @@ tt_status tt_outer_eval(const tt_outer_params *p, const tt_real e0[3], const tt_
     o->f[1] = -(W[2] * JW[0] - W[0] * JW[2]) * o->g[1];
     o->f[2] = -(W[0] * JW[1] - W[1] * JW[0]) * o->g[2];
 
-    /* NOTES 2.2: the cross term of (37) is cancelled by R^-T e1 = (R^-1)^T e1 */
+    /* docs/model.md D2: the cross term of (37) is cancelled by R^-T e1 = (R^-1)^T e1 */
     o->RinvT_e1[0] = o->e1[0];
     o->RinvT_e1[1] = sphi * tth * o->e1[0] + cphi * o->e1[1] + sphi * secth * o->e1[2];
     o->RinvT_e1[2] = cphi * tth * o->e1[0] - sphi * o->e1[1] + cphi * secth * o->e1[2];

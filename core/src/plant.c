@@ -58,7 +58,7 @@ static void exo_from_sines(const tt_plant_params *p, const double val[5], tt_pla
     int i;
     for (i = 0; i < 3; ++i) e->d_tau[i] = p->dist_offset[i] + p->dist_amp[i] * val[i]; /* (68) */
     e->sin_lambda = val[3];                                                            /* (67) */
-    e->zeta_forcing = p->zeta_forcing_amp * val[4];                                    /* NOTES 4 */
+    e->zeta_forcing = p->zeta_forcing_amp * val[4];                                    /* docs/model.md V */
 }
 
 void tt_plant_exogenous(const tt_plant_params *p, double t, tt_plant_exo *e)
@@ -202,7 +202,7 @@ static void deriv(const tt_plant_params *p, const double Jinv[3], const tt_plant
         dx[3 + i] = (tau[i] + lam - e->d_tau[i] - cross[i]) * Jinv[i];                       /* (3) */
         rho += Z[i] * Z[i] + W[i] * W[i];
     }
-    dx[6] = -p->zeta_decay * zeta + p->zeta_gain * rho + e->zeta_forcing; /* NOTES 4 */
+    dx[6] = -p->zeta_decay * zeta + p->zeta_gain * rho + e->zeta_forcing; /* docs/model.md V */
 }
 
 void tt_plant_deriv(const tt_plant_params *p, double t_fault, const tt_plant_exo *e,

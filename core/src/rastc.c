@@ -7,26 +7,39 @@
  */
 #include "tiltri/tt_rastc.h"
 
-tt_status tt_rastc_init(const tt_rastc_params *p, tt_rastc_state *s)
+tt_status tt_rastc_check(const tt_rastc_params *p, const char **field)
 {
     int j, c;
     tt_status st;
-    if (!p || !s) return TT_ERR_NULL;
-    st = tt_outer_params_check(&p->outer);
+    if (!p) return TT_ERR_NULL;
+    st = tt_outer_params_check(&p->outer, field);
     if (st != TT_OK) return st;
-    if (!(p->ups1 > 0) || !(p->ups2 > 0) || !(p->kappa > 0) || !(p->eps1 > 0)) return TT_ERR_PARAM;
-    if (!(p->gamma_th1 >= 0) || !(p->th1_0 >= 0) || !(p->sigma > 0)) return TT_ERR_PARAM;
-    if (!(p->Gamma_Theta > 0) || !(p->lambda_Theta >= 0) || !(p->gamma0 > 0) || !(p->r0 >= 0))
-        return TT_ERR_PARAM;
-    if (p->n_nodes < 1 || p->n_nodes > TT_RBF_MAX_NODES) return TT_ERR_PARAM;
-    if (!tt_all_finite(p->mu, p->n_nodes)) return TT_ERR_PARAM;
+    if (!(p->ups1 > 0) || !tt_isfinite(p->ups1)) return tt_reject(field, "ups1");
+    if (!(p->ups2 > 0) || !tt_isfinite(p->ups2)) return tt_reject(field, "ups2");
+    if (!(p->kappa > 0) || !tt_isfinite(p->kappa)) return tt_reject(field, "kappa");
+    if (!(p->eps1 > 0) || !tt_isfinite(p->eps1)) return tt_reject(field, "eps1");
+    if (!(p->gamma_th1 >= 0) || !tt_isfinite(p->gamma_th1)) return tt_reject(field, "gamma_th1");
+    if (!(p->th1_0 >= 0) || !tt_isfinite(p->th1_0)) return tt_reject(field, "th1_0");
+    if (p->n_nodes < 1 || p->n_nodes > TT_RBF_MAX_NODES) return tt_reject(field, "n_nodes");
+    if (!tt_all_finite(p->mu, p->n_nodes)) return tt_reject(field, "mu");
+    if (!(p->sigma > 0) || !tt_isfinite(p->sigma)) return tt_reject(field, "sigma");
+    if (!(p->Gamma_Theta > 0) || !tt_isfinite(p->Gamma_Theta)) return tt_reject(field, "Gamma_Theta");
+    if (!(p->lambda_Theta >= 0) || !tt_isfinite(p->lambda_Theta)) return tt_reject(field, "lambda_Theta");
     for (j = 0; j < p->n_nodes; ++j)
         for (c = 0; c < 3; ++c)
-            if (!tt_isfinite(p->Theta0[j][c])) return TT_ERR_PARAM;
-    if (!tt_isfinite(p->ups1 + p->ups2 + p->kappa + p->eps1 + p->gamma_th1 + p->th1_0 + p->sigma
-                     + p->Gamma_Theta + p->lambda_Theta + p->gamma0 + p->r0))
-        return TT_ERR_PARAM;
-    if (p->cuc != 0 && p->cuc != 1) return TT_ERR_PARAM;
+            if (!tt_isfinite(p->Theta0[j][c])) return tt_reject(field, "Theta0");
+    if (!(p->gamma0 > 0) || !tt_isfinite(p->gamma0)) return tt_reject(field, "gamma0");
+    if (!(p->r0 >= 0) || !tt_isfinite(p->r0)) return tt_reject(field, "r0");
+    if (p->cuc != 0 && p->cuc != 1) return tt_reject(field, "cuc");
+    return TT_OK;
+}
+
+tt_status tt_rastc_init(const tt_rastc_params *p, tt_rastc_state *s)
+{
+    tt_status st;
+    if (!p || !s) return TT_ERR_NULL;
+    st = tt_rastc_check(p, 0);
+    if (st != TT_OK) return st;
     tt_rastc_reset(p, s);
     return TT_OK;
 }
@@ -48,7 +61,7 @@ void tt_rastc_reset(const tt_rastc_params *p, tt_rastc_state *s)
 
 void tt_rbf_phi(const tt_rastc_params *p, const tt_real zn[TT_RBF_INPUTS], tt_real phi[TT_RBF_MAX_NODES])
 {
-    /* NOTES 2.3: node j has the scalar centre mu_j on all 7 inputs, so
+    /* docs/model.md D3: node j has the scalar centre mu_j on all 7 inputs, so
      * |Z_N - mu_j 1|^2 = sum_i (zn_i - m)^2 + 7 (m - mu_j)^2 with m the mean of Z_N:
      * an exact identity of two non-negative terms (no cancellation), O(7 + n). */
     const tt_real inv_s2 = TT_R(1.0) / (p->sigma * p->sigma);
@@ -60,7 +73,7 @@ void tt_rbf_phi(const tt_rastc_params *p, const tt_real zn[TT_RBF_INPUTS], tt_re
     for (j = 0; j < p->n_nodes; ++j) {
         const tt_real dm = m - p->mu[j];
         const tt_real arg = -(var + (tt_real)TT_RBF_INPUTS * dm * dm) * inv_s2;
-        /* (23); an activation below TT_PHI_MIN is 0: no subnormal arithmetic downstream */
+        /* (23); an activation with exponent at or below TT_PHI_LOG_MIN is 0: no subnormal arithmetic downstream */
         phi[j] = arg > TT_PHI_LOG_MIN ? tt_exp(arg) : 0;
     }
 }
@@ -91,7 +104,7 @@ void tt_st_chi(tt_real ups1, tt_real ups2, const tt_real e2[3], tt_real chi1[3],
             half[i] = sc[i] * h;
         }
     } else {
-        for (i = 0; i < 3; ++i) unit[i] = half[i] = 0; /* NOTES 2.5: both terms are 0 at e2 = 0 */
+        for (i = 0; i < 3; ++i) unit[i] = half[i] = 0; /* docs/model.md D5: both terms are 0 at e2 = 0 */
     }
     for (i = 0; i < 3; ++i) {
         chi1[i] = ups1 * half[i] + ups2 * e2[i];                                                       /* (25) */
@@ -118,7 +131,7 @@ tt_status tt_rastc_step(const tt_rastc_params *p, tt_rastc_state *s, const tt_me
     }
 
     tt_st_chi(p->ups1, p->ups2, o.e2, chi1, chi2);
-    /* NOTES 2.1: th2_hat follows th1_hat algebraically (Shtessel, Taleb, Plestan 2012) */
+    /* docs/model.md D1: th2_hat follows th1_hat algebraically (Shtessel, Taleb, Plestan 2012) */
     th2 = p->kappa + TT_R(4.0) * p->eps1 * p->eps1 + TT_R(2.0) * p->eps1 * s->th1_hat;
 
     for (i = 0; i < 3; ++i) {
@@ -127,7 +140,7 @@ tt_status tt_rastc_step(const tt_rastc_params *p, tt_rastc_state *s, const tt_me
         out->e2[i] = o.e2[i];
         out->v[i] = s->th1_hat * chi1[i] + s->zint[i]; /* (24) v */
         ge2[i] = o.g[i] * o.e2[i];                     /* g e2 = J^-1 e2 */
-        /* (24): u = g^-1 [-v - k2 e2 - R^-T e1 - f + x2c_dot] ... (NOTES 2.2) */
+        /* (24): u = g^-1 [-v - k2 e2 - R^-T e1 - f + x2c_dot] ... (docs/model.md D2) */
         out->u[i] = J[i] * (-out->v[i] - p->outer.k2[i] * o.e2[i] - o.RinvT_e1[i] - o.f[i] + o.x2c_dot[i]);
     }
 
@@ -136,7 +149,7 @@ tt_status tt_rastc_step(const tt_rastc_params *p, tt_rastc_state *s, const tt_me
         const tt_real gain = dt * p->Gamma_Theta, keep = TT_R(1.0) - gain * p->lambda_Theta;
         tt_real zn[TT_RBF_INPUTS], tphi[3] = {0, 0, 0};
         for (i = 0; i < 3; ++i) {
-            zn[i] = m->Z[i] + m->Omega[i]; /* Z_N = [Z + Omega; e2; r], (69) and NOTES 2.3 */
+            zn[i] = m->Z[i] + m->Omega[i]; /* Z_N = [Z + Omega; e2; r], (69) and docs/model.md D3 */
             zn[3 + i] = o.e2[i];
         }
         zn[6] = s->r;

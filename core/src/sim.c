@@ -103,6 +103,9 @@ tt_status tt_sim_run(const tt_sim_params *sp, const tt_plant_params *pp, const d
             for (j = 0; j < c->n_weights; ++j)
                 log->weights[k * (log->stride ? log->stride : c->n_weights) + j] = (double)c->weights[j];
         st = c->step(c->params, c->state, &meas, &ref, (tt_real)ctrl_dt, &out);
+        /* the loop, not each law, guarantees that no non-finite torque reaches the plant:
+         * a controller from outside the core may return TT_OK with NaN in u */
+        if (st == TT_OK && !tt_all_finite(out.u, 3)) st = TT_ERR_OUTPUT_NONFINITE;
         if (st != TT_OK) {
             stop(rep, st, k, t, x);
             return st;

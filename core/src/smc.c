@@ -1,14 +1,23 @@
 /* smc.c - first-order sliding-mode baseline on s = e2 (docs/model.md). */
 #include "tiltri/tt_smc.h"
 
+tt_status tt_smc_check(const tt_smc_params *p, const char **field)
+{
+    tt_status st;
+    if (!p) return TT_ERR_NULL;
+    st = tt_outer_params_check(&p->outer, field);
+    if (st != TT_OK) return st;
+    if (!tt_all_finite(p->eta, 3) || !(p->eta[0] > 0) || !(p->eta[1] > 0) || !(p->eta[2] > 0))
+        return tt_reject(field, "eta");
+    return TT_OK;
+}
+
 tt_status tt_smc_init(const tt_smc_params *p, tt_smc_state *s)
 {
     tt_status st;
     if (!p || !s) return TT_ERR_NULL;
-    st = tt_outer_params_check(&p->outer);
+    st = tt_smc_check(p, 0);
     if (st != TT_OK) return st;
-    if (!tt_all_finite(p->eta, 3) || !(p->eta[0] > 0) || !(p->eta[1] > 0) || !(p->eta[2] > 0))
-        return TT_ERR_PARAM;
     tt_smc_reset(p, s);
     return TT_OK;
 }

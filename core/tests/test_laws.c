@@ -41,10 +41,132 @@ static void test_phi_hand(void)
     tt_rbf_phi(&p, zn, phi);
     CHECK_CLOSE(phi[4], exp(-7.0), RTOL * exp(-7.0)); /* mu = -1 */
     CHECK_CLOSE(phi[5], exp(-7.0), RTOL * exp(-7.0)); /* mu = +1 */
-    CHECK_CLOSE(phi[9], exp(-175.0), RTOL * exp(-175.0) + 1e-45); /* mu = 5 */
+    CHECK(phi[9] == 0); /* mu = 5: exponent -175 is below TT_PHI_LOG_MIN = -40, exactly 0 */
     zn[0] = 1; zn[6] = 2;
     tt_rbf_phi(&p, zn, phi);
     CHECK_CLOSE(phi[5], exp(-(0.0 + 5 * 1.0 + 1.0)), RTOL); /* (1-1)^2 + 5 (0-1)^2 + (2-1)^2 */
+}
+
+/* Either side of the activation floor TT_PHI_LOG_MIN: exp() above it, exactly 0 at and below. */
+static void test_phi_floor(void)
+{
+    tt_rastc_params p;
+    tt_real zn[TT_RBF_INPUTS], phi[TT_RBF_MAX_NODES];
+    const double args[4] = {-39.5, -39.99, -40.01, -60.0};
+    int k, i;
+    paper_rastc(&p, 1);
+    for (k = 0; k < 4; ++k) {
+        /* every input equal to z: |Z_N - mu_9|^2 = 7 (z - 5)^2 = -args[k] */
+        const tt_real z = (tt_real)(5.0 - sqrt(-args[k] / 7.0));
+        double arg;
+        for (i = 0; i < TT_RBF_INPUTS; ++i) zn[i] = z;
+        tt_rbf_phi(&p, zn, phi);
+        arg = -7.0 * ((double)z - 5.0) * ((double)z - 5.0);
+        if (arg > (double)TT_PHI_LOG_MIN + 1e-3) CHECK_CLOSE(phi[9], exp(arg), 1e3 * RTOL * exp(arg));
+        else if (arg < (double)TT_PHI_LOG_MIN - 1e-3) CHECK(phi[9] == 0);
+        CHECK(k < 2 ? phi[9] > 0 : phi[9] == 0);
+    }
+}
+
+/* reset returns a state that has run to the state init gave, byte for byte. */
+static void test_reset_restores_the_initial_state(void)
+{
+    tt_rastc_params p;
+    tt_rastc_state s, fresh;
+    tt_smc_params q;
+    tt_smc_state qs, qfresh;
+    tt_meas m;
+    tt_ref ref;
+    tt_output out;
+    int k;
+    paper_rastc(&p, 1);
+    p.th1_0 = TT_R(0.3);
+    p.r0 = TT_R(2.0);
+    p.Theta0[2][1] = TT_R(0.125);
+    paper_smc(&q);
+    memset(&s, 0x5a, sizeof s);
+    memset(&fresh, 0xa5, sizeof fresh);
+    memset(&qs, 0x5a, sizeof qs);
+    memset(&qfresh, 0xa5, sizeof qfresh);
+    CHECK(tt_rastc_init(&p, &fresh) == TT_OK && tt_rastc_init(&p, &s) == TT_OK);
+    CHECK(tt_smc_init(&q, &qfresh) == TT_OK && tt_smc_init(&q, &qs) == TT_OK);
+    memset(&ref, 0, sizeof ref);
+    ref.yd[0] = TT_R(0.05);
+    for (k = 0; k < 200; ++k) {
+        set_meas(&m, 0.01 * sin(0.01 * k), -0.02, 0.01, 0.3, -0.1 * cos(0.02 * k), 0.05);
+        CHECK(tt_rastc_step(&p, &s, &m, &ref, TT_R(1e-3), &out) == TT_OK);
+        CHECK(tt_smc_step(&q, &qs, &m, &ref, TT_R(1e-3), &out) == TT_OK);
+    }
+    CHECK(memcmp(&s, &fresh, sizeof s) != 0 && memcmp(&qs, &qfresh, sizeof qs) != 0); /* they moved */
+    tt_rastc_reset(&p, &s);
+    tt_smc_reset(&q, &qs);
+    CHECK(memcmp(&s, &fresh, sizeof s) == 0);
+    CHECK(memcmp(&qs, &qfresh, sizeof qs) == 0);
+    CHECK(s.th1_hat == TT_R(0.3) && s.r == TT_R(2.0) && s.Theta_hat[2][1] == TT_R(0.125));
+}
+
+/* The parameter checks name the member they reject. */
+static void test_checks_name_the_member(void)
+{
+    tt_rastc_params p;
+    tt_smc_params q;
+    const char *field = 0;
+    paper_rastc(&p, 1);
+    CHECK(tt_rastc_check(&p, &field) == TT_OK && field == 0);
+    p.kappa = -1;
+    CHECK(tt_rastc_check(&p, &field) == TT_ERR_PARAM && strcmp(field, "kappa") == 0);
+    paper_rastc(&p, 1);
+    p.outer.k1[2] = 0;
+    CHECK(tt_rastc_check(&p, &field) == TT_ERR_PARAM && strcmp(field, "outer.k1") == 0);
+    paper_rastc(&p, 1);
+    p.Gamma_Theta = (tt_real)INFINITY;
+    CHECK(tt_rastc_check(&p, &field) == TT_ERR_PARAM && strcmp(field, "Gamma_Theta") == 0);
+    paper_rastc(&p, 1);
+    p.Theta0[3][2] = (tt_real)NAN;
+    CHECK(tt_rastc_check(&p, &field) == TT_ERR_PARAM && strcmp(field, "Theta0") == 0);
+    paper_smc(&q);
+    q.eta[1] = 0;
+    CHECK(tt_smc_check(&q, &field) == TT_ERR_PARAM && strcmp(field, "eta") == 0);
+    CHECK(tt_smc_check(&q, 0) == TT_ERR_PARAM); /* field may be NULL */
+}
+
+/* SMC under a torque limit: with anti-windup e0 never moves deeper into saturation; without
+ * it, it does (so the check below can fail). */
+static int smc_windup_moves(int anti_windup)
+{
+    tt_smc_params q;
+    tt_smc_state s, prev;
+    tt_meas m;
+    tt_ref ref;
+    tt_output out;
+    int k, i, deeper = 0, saturated = 0;
+    paper_smc(&q);
+    q.outer.u_max[0] = q.outer.u_max[1] = q.outer.u_max[2] = TT_R(0.05);
+    q.outer.anti_windup = anti_windup;
+    CHECK(tt_smc_init(&q, &s) == TT_OK);
+    memset(&ref, 0, sizeof ref);
+    ref.yd[0] = TT_R(0.05); ref.yd[2] = TT_R(-0.03);
+    for (k = 0; k < 3000; ++k) {
+        const double t = 1e-3 * k;
+        set_meas(&m, -0.03 + 0.01 * sin(t), 0.03 * cos(3 * t), 0.02 * sin(2 * t), 0.2 * sin(7 * t), -0.1 * cos(t), 0.05);
+        prev = s;
+        CHECK(tt_smc_step(&q, &s, &m, &ref, TT_R(1e-3), &out) == TT_OK);
+        for (i = 0; i < 3; ++i) {
+            const int sat = out.u[i] >= q.outer.u_max[i] ? 1 : (out.u[i] <= -q.outer.u_max[i] ? -1 : 0);
+            CHECK(tt_fabs(out.u[i]) <= q.outer.u_max[i]);
+            if (!sat) continue;
+            ++saturated;
+            if (sat * -(s.e0[i] - prev.e0[i]) > 0) ++deeper; /* du_i/de0_i < 0 */
+        }
+    }
+    CHECK(saturated > 1000);
+    return deeper;
+}
+
+static void test_smc_anti_windup(void)
+{
+    CHECK(smc_windup_moves(1) == 0);
+    CHECK(smc_windup_moves(0) > 100);
 }
 
 static void test_rastc_zero_error(void)
@@ -316,6 +438,10 @@ int main(void)
     test_x2c_dot_matches_finite_difference();
     test_chi();
     test_phi_hand();
+    test_phi_floor();
+    test_reset_restores_the_initial_state();
+    test_checks_name_the_member();
+    test_smc_anti_windup();
     test_rastc_zero_error();
     test_th2_relation_and_r();
     test_hardening();

@@ -92,8 +92,73 @@ static void test_divergence_reported(void)
     CHECK(tt_sim_run(&sp, &pp, x0, &c, &log, &rep) == TT_ERR_PARAM);
 }
 
+/* The registry names every law once; setup applies the law's fixed settings and validates. */
+static void test_registry(void)
+{
+    tt_rastc_params p;
+    tt_rastc_state s;
+    tt_smc_params q;
+    tt_smc_state qs;
+    tt_controller c;
+    const char *field = 0;
+    int i;
+    CHECK(tt_law_count() == 3);
+    CHECK(tt_law_find("rastc") == 0 && tt_law_find("rastc_nocuc") == 1 && tt_law_find("smc") == 2);
+    CHECK(tt_law_find("lqr") == -1 && tt_law_find(0) == -1 && tt_law(3) == 0 && tt_law(-1) == 0);
+    for (i = 0; i < tt_law_count(); ++i) CHECK(tt_law_find(tt_law(i)->name) == i);
+    paper_rastc(&p, 1);
+    CHECK(tt_law(1)->setup(&p, &s, &c, &field) == TT_OK && p.cuc == 0 && c.n_weights == 3 * p.n_nodes);
+    CHECK(tt_law(0)->setup(&p, &s, &c, &field) == TT_OK && p.cuc == 1 && c.state == &s);
+    CHECK(tt_law(0)->params_size == sizeof p && tt_law(0)->state_size == sizeof s);
+    paper_smc(&q);
+    q.eta[2] = -1;
+    CHECK(tt_law(2)->setup(&q, &qs, &c, &field) == TT_ERR_PARAM && strcmp(field, "eta") == 0);
+    CHECK(tt_law(2)->setup(0, &qs, &c, &field) == TT_ERR_NULL);
+    for (i = 0; i < TT_STATUS_COUNT; ++i) CHECK(tt_status_name(i) != 0 && strncmp(tt_status_name(i), "TT_", 3) == 0);
+    CHECK(tt_status_name(TT_STATUS_COUNT) == 0 && strcmp(tt_status_str(99), "unknown status") == 0);
+    CHECK(strcmp(tt_status_name(TT_ERR_SINGULAR), "TT_ERR_SINGULAR") == 0);
+    CHECK(tt_limit_count() == 4 && tt_plant(0)->nx == TT_PLANT_NX && strcmp(tt_plant(0)->state_names[5], "yaw_rate") == 0);
+}
+
+/* A controller from outside the core that returns TT_OK with a NaN torque: the loop stops with
+ * TT_ERR_OUTPUT_NONFINITE before the torque reaches the plant. */
+static tt_status nan_after_10(const void *params, void *state, const tt_meas *m, const tt_ref *ref, tt_real dt,
+                              tt_output *out)
+{
+    int *k = (int *)state;
+    (void)params; (void)m; (void)ref; (void)dt;
+    memset(out, 0, sizeof *out);
+    if ((*k)++ >= 10) out->u[1] = (tt_real)NAN;
+    return TT_OK;
+}
+
+static void test_nonfinite_output_of_any_controller(void)
+{
+    tt_sim_params sp;
+    tt_plant_params pp;
+    tt_controller c;
+    tt_log log;
+    tt_sim_report rep;
+    double x0[TT_PLANT_NX] = {0}, t[20];
+    int k = 0;
+    paper_plant(&pp);
+    paper_sim(&sp, 0.019);
+    memset(&log, 0, sizeof log);
+    log.t = t;
+    c.step = nan_after_10;
+    c.params = 0;
+    c.state = &k;
+    c.weights = 0;
+    c.n_weights = 0;
+    CHECK(tt_sim_run(&sp, &pp, x0, &c, &log, &rep) == TT_ERR_OUTPUT_NONFINITE);
+    CHECK(rep.status == TT_ERR_OUTPUT_NONFINITE && rep.rows == 10);
+    CHECK_CLOSE(rep.t_stop, 0.010, 1e-15);
+}
+
 int main(void)
 {
+    test_registry();
+    test_nonfinite_output_of_any_controller();
     test_paper_rastc_tracks();
     test_divergence_reported();
     TEST_MAIN_END();

@@ -2,49 +2,122 @@
 
 The binding only mirrors the core's structs, fills them from a validated
 :class:`~tiltri.scenario.Scenario`, allocates the output arrays and calls
-``tt_sim_run``. All of the math is in C. At load time the mirrors are checked
-against the sizes the library reports (``tt_abi_sizeof``).
+``tt_sim_run``. All of the math is in C. What the core defines is read from it,
+never re-typed here: the status codes and their meanings (``tt_status_name``,
+``tt_status_str``), the laws (``tt_law``), the capacity limits (``tt_limit``) and
+the names of the plant states (``tt_plant``). At load time every mirror is checked
+against the layout the library reports, member by member (``tt_abi_field``).
 """
 
 from __future__ import annotations
 
 import ctypes as C
+import enum
 import functools
+from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
-from typing import Any, Callable
+from typing import TYPE_CHECKING, Any, Callable
 
 import numpy as np
 
-from .scenario import Scenario
-
-RBF_MAX_NODES = 16
-CMD_MAX_STEPS = 64
-PLANT_NX = 7
-
-STATUS = {
-    0: "ok",
-    1: "null pointer",
-    2: "invalid parameter",
-    3: "invalid time step",
-    4: "non-finite measurement or reference",
-    5: "attitude at gimbal lock",
-    6: "non-finite control output",
-    7: "non-finite plant state",
-    8: "external controller failed",
-}
-TT_OK, TT_ERR_PARAM, TT_ERR_SINGULAR, TT_ERR_OUTPUT_NONFINITE, TT_ERR_PLANT_NONFINITE, TT_ERR_CALLBACK = 0, 2, 5, 6, 7, 8
-DIVERGED = frozenset({TT_ERR_SINGULAR, TT_ERR_OUTPUT_NONFINITE, TT_ERR_PLANT_NONFINITE})
+if TYPE_CHECKING:
+    from .scenario import Scenario
 
 _LIBS = {"float64": "libtiltri_core.so", "float32": "libtiltri_core_f32.so"}
 
 _dp = C.POINTER(C.c_double)
 
 
+def _lib_path(precision: str) -> Path:
+    if precision not in _LIBS:
+        raise ValueError(f"precision must be one of {sorted(_LIBS)}, not {precision!r}")
+    return Path(str(resources.files("tiltri") / "_lib" / _LIBS[precision]))
+
+
 def _arr(t, *shape):
     for n in reversed(shape):
         t = t * n
     return t
+
+
+# ---- the registry of the core (tt_registry.h, tt_config.h) ------------------------------------
+
+class LawInfo(C.Structure):
+    _c_name_ = "tt_law_info"
+    _fields_ = [("name", C.c_char_p), ("summary", C.c_char_p), ("params_type", C.c_char_p),
+                ("state_type", C.c_char_p), ("params_size", C.c_ulong), ("state_size", C.c_ulong),
+                ("setup", C.CFUNCTYPE(C.c_int, C.c_void_p, C.c_void_p, C.c_void_p, C.POINTER(C.c_char_p)))]
+
+
+class LimitInfo(C.Structure):
+    _c_name_ = "tt_limit_info"
+    _fields_ = [("name", C.c_char_p), ("value", C.c_long), ("what", C.c_char_p)]
+
+
+class PlantInfo(C.Structure):
+    _c_name_ = "tt_plant_info"
+    _fields_ = [("name", C.c_char_p), ("nx", C.c_int), ("state_names", C.POINTER(C.c_char_p)),
+                ("state_units", C.POINTER(C.c_char_p))]
+
+
+class AbiMember(C.Structure):
+    _fields_ = [("type", C.c_char_p), ("field", C.c_char_p), ("offset", C.c_ulong), ("size", C.c_ulong)]
+
+
+def _declare_registry(lib: C.CDLL) -> None:
+    for name, res, args in (("tt_status_name", C.c_char_p, [C.c_int]), ("tt_status_str", C.c_char_p, [C.c_int]),
+                            ("tt_law_count", C.c_int, []), ("tt_law", C.POINTER(LawInfo), [C.c_int]),
+                            ("tt_limit_count", C.c_int, []), ("tt_limit", C.POINTER(LimitInfo), [C.c_int]),
+                            ("tt_plant_count", C.c_int, []), ("tt_plant", C.POINTER(PlantInfo), [C.c_int]),
+                            ("tt_abi_sizeof", C.c_ulong, [C.c_char_p]), ("tt_abi_field_count", C.c_int, []),
+                            ("tt_abi_field", C.POINTER(AbiMember), [C.c_int])):
+        fn = getattr(lib, name)
+        fn.restype, fn.argtypes = res, args
+
+
+@dataclass(frozen=True)
+class Limit:
+    """A fixed capacity of the core's structs (tt_registry.h)."""
+
+    name: str   #: the C macro, e.g. ``TT_CMD_MAX_STEPS``
+    value: int
+    what: str   #: what it bounds, in words
+
+
+def _read_registry():
+    lib = C.CDLL(str(_lib_path("float64")))
+    _declare_registry(lib)
+    codes = {}
+    for code in range(256):
+        name = lib.tt_status_name(code)
+        if name is None:
+            break
+        codes[name.decode().removeprefix("TT_")] = code
+    texts = {code: lib.tt_status_str(code).decode() for code in codes.values()}
+    laws = tuple(lib.tt_law(i).contents.name.decode() for i in range(lib.tt_law_count()))
+    limits = {}
+    for i in range(lib.tt_limit_count()):
+        info = lib.tt_limit(i).contents
+        limits[info.name.decode()] = Limit(info.name.decode(), int(info.value), info.what.decode())
+    plant = lib.tt_plant(0).contents
+    states = tuple(plant.state_names[q].decode() for q in range(plant.nx))
+    units = tuple(plant.state_units[q].decode() for q in range(plant.nx))
+    return codes, texts, laws, limits, states, units
+
+
+_CODES, STATUS, LAWS, LIMITS, PLANT_STATES, PLANT_UNITS = _read_registry()
+
+#: The core's status codes by name (``Status.OK``, ``Status.ERR_PARAM``, ...), read from tt_status_name.
+Status = enum.IntEnum("Status", _CODES)
+#: Meaning of each code, read from tt_status_str.
+STATUS: dict[int, str]
+DIVERGED = frozenset({Status.ERR_SINGULAR, Status.ERR_OUTPUT_NONFINITE, Status.ERR_PLANT_NONFINITE})
+
+RBF_MAX_NODES = LIMITS["TT_RBF_MAX_NODES"].value
+CMD_MAX_STEPS = LIMITS["TT_CMD_MAX_STEPS"].value
+FAULT_MAX_EVENTS = LIMITS["TT_FAULT_MAX_EVENTS"].value
+PLANT_NX = LIMITS["TT_PLANT_NX"].value
 
 
 class Types:
@@ -55,32 +128,40 @@ class Types:
         self.real = R
 
         class Outer(C.Structure):
+            _c_name_ = "tt_outer_params"
             _fields_ = [("J", _arr(R, 3)), ("k0", _arr(R, 3)), ("k1", _arr(R, 3)), ("k2", _arr(R, 3)),
                         ("u_max", _arr(R, 3)), ("anti_windup", C.c_int)]
 
         class RastcParams(C.Structure):
+            _c_name_ = "tt_rastc_params"
             _fields_ = [("outer", Outer), ("ups1", R), ("ups2", R), ("kappa", R), ("eps1", R),
                         ("gamma_th1", R), ("th1_0", R), ("n_nodes", C.c_int), ("mu", _arr(R, RBF_MAX_NODES)),
                         ("sigma", R), ("Gamma_Theta", R), ("lambda_Theta", R),
                         ("Theta0", _arr(R, RBF_MAX_NODES, 3)), ("gamma0", R), ("r0", R), ("cuc", C.c_int)]
 
         class RastcState(C.Structure):
+            _c_name_ = "tt_rastc_state"
             _fields_ = [("e0", _arr(R, 3)), ("th1_hat", R), ("zint", _arr(R, 3)),
                         ("Theta_hat", _arr(R, RBF_MAX_NODES, 3)), ("r", R), ("u_last", _arr(R, 3))]
 
         class SmcParams(C.Structure):
+            _c_name_ = "tt_smc_params"
             _fields_ = [("outer", Outer), ("eta", _arr(R, 3))]
 
         class SmcState(C.Structure):
+            _c_name_ = "tt_smc_state"
             _fields_ = [("e0", _arr(R, 3)), ("u_last", _arr(R, 3))]
 
         class Meas(C.Structure):
+            _c_name_ = "tt_meas"
             _fields_ = [("Z", _arr(R, 3)), ("Omega", _arr(R, 3))]
 
         class Ref(C.Structure):
+            _c_name_ = "tt_ref"
             _fields_ = [("yd", _arr(R, 3)), ("yd_dot", _arr(R, 3)), ("yd_ddot", _arr(R, 3))]
 
         class Output(C.Structure):
+            _c_name_ = "tt_output"
             _fields_ = [("u", _arr(R, 3)), ("e1", _arr(R, 3)), ("e2", _arr(R, 3)), ("v", _arr(R, 3)),
                         ("th1_hat", R), ("th2_hat", R), ("r", R), ("theta_norm", R)]
 
@@ -88,18 +169,20 @@ class Types:
                              C.POINTER(Output))
 
         class Controller(C.Structure):
+            _c_name_ = "tt_controller"
             _fields_ = [("step", StepFn), ("params", C.c_void_p), ("state", C.c_void_p),
                         ("weights", C.POINTER(R)), ("n_weights", C.c_int)]
 
+        self.by_c_name: dict[str, type] = {}
         for name, cls in list(locals().items()):
             if isinstance(cls, type) and name[0].isupper():
                 setattr(self, name, cls)
-
-
-FAULT_MAX_EVENTS = 16
+                if hasattr(cls, "_c_name_"):
+                    self.by_c_name[cls._c_name_] = cls
 
 
 class PlantParams(C.Structure):
+    _c_name_ = "tt_plant_params"
     _fields_ = [(n, _arr(C.c_double, 3)) for n in ("J", "K_u", "tau_f")] + [
                 ("n_faults", C.c_int), ("fault_t", _arr(C.c_double, FAULT_MAX_EVENTS)),
                 ("fault_K_u", _arr(C.c_double, FAULT_MAX_EVENTS, 3)),
@@ -110,11 +193,13 @@ class PlantParams(C.Structure):
 
 
 class Command(C.Structure):
+    _c_name_ = "tt_command"
     _fields_ = [("n_steps", C.c_int), ("t_step", _arr(C.c_double, CMD_MAX_STEPS)),
                 ("value", _arr(C.c_double, CMD_MAX_STEPS + 1, 3))]
 
 
 class SimParams(C.Structure):
+    _c_name_ = "tt_sim_params"
     _fields_ = [("plant_dt", C.c_double), ("substeps", C.c_int), ("n_samples", C.c_long), ("command", Command)]
 
 
@@ -123,12 +208,42 @@ LOG_FIELDS = ("t", "Z", "Omega", "zeta", "y_d", "u", "e1", "e2", "v", "th1_hat",
 
 
 class Log(C.Structure):
+    _c_name_ = "tt_log"
     _fields_ = [("stride", C.c_long)] + [(n, _dp) for n in LOG_FIELDS]
 
 
 class Report(C.Structure):
+    _c_name_ = "tt_sim_report"
     _fields_ = [("status", C.c_int), ("rows", C.c_long), ("t_stop", C.c_double),
                 ("x_stop", _arr(C.c_double, PLANT_NX)), ("nonfinite", C.c_int)]
+
+
+def check_layout(lib: C.CDLL, mirrors: list[type], real: type, path: Path) -> None:
+    """Every mirror against the library's layout: its size, and each member's offset and size.
+
+    Raises ImportError naming the first mismatch (a binding out of step with its library)."""
+    members: dict[str, dict[str, tuple[int, int]]] = {}
+    for i in range(lib.tt_abi_field_count()):
+        m = lib.tt_abi_field(i).contents
+        members.setdefault(m.type.decode(), {})[m.field.decode()] = (int(m.offset), int(m.size))
+
+    def fail(what: str) -> None:
+        raise ImportError(f"{path}: {what}; rebuild tiltri")
+
+    if lib.tt_abi_sizeof(b"tt_real") != C.sizeof(real):
+        fail(f"tt_real has {lib.tt_abi_sizeof(b'tt_real')} bytes, the binding expects {C.sizeof(real)}")
+    for m in mirrors:
+        name = m._c_name_
+        if C.sizeof(m) != lib.tt_abi_sizeof(name.encode()):
+            fail(f"mirror of {name} has size {C.sizeof(m)}, the library says {lib.tt_abi_sizeof(name.encode())}")
+        want = members.get(name, {})
+        have = {f[0]: (getattr(m, f[0]).offset, getattr(m, f[0]).size) for f in m._fields_}
+        if set(have) != set(want):
+            fail(f"mirror of {name} has members {sorted(have)}, the library {sorted(want)}")
+        for field, (off, size) in want.items():
+            if have[field] != (off, size):
+                fail(f"{name}.{field} is at offset {have[field][0]} with {have[field][1]} bytes in the mirror, "
+                     f"at {off} with {size} in the library")
 
 
 class Core:
@@ -139,24 +254,19 @@ class Core:
         self.lib = C.CDLL(str(path))
         self.T = Types(real)
         T, lib = self.T, self.lib
-        lib.tt_abi_sizeof.restype = C.c_ulong
-        lib.tt_abi_sizeof.argtypes = [C.c_int]
-        mirrors = [T.RastcParams, T.RastcState, T.SmcParams, T.SmcState, PlantParams, SimParams, Log, Report,
-                   T.Output, T.Meas, T.Ref, T.Controller, real]
-        for i, m in enumerate(mirrors):
-            if C.sizeof(m) != lib.tt_abi_sizeof(i):
-                raise ImportError(f"{path}: binding mirror {getattr(m, '__name__', m)} has size {C.sizeof(m)}, "
-                                  f"the library says {lib.tt_abi_sizeof(i)}; rebuild tiltri")
+        _declare_registry(lib)
+        check_layout(lib, [*T.by_c_name.values(), PlantParams, Command, SimParams, Log, Report, LawInfo,
+                           LimitInfo, PlantInfo], real, path)
         sig = {
             "tt_rastc_init": (C.c_int, [C.POINTER(T.RastcParams), C.POINTER(T.RastcState)]),
+            "tt_rastc_reset": (None, [C.POINTER(T.RastcParams), C.POINTER(T.RastcState)]),
             "tt_smc_init": (C.c_int, [C.POINTER(T.SmcParams), C.POINTER(T.SmcState)]),
+            "tt_smc_reset": (None, [C.POINTER(T.SmcParams), C.POINTER(T.SmcState)]),
             "tt_rastc_step": (C.c_int, [C.POINTER(T.RastcParams), C.POINTER(T.RastcState), C.POINTER(T.Meas),
                                         C.POINTER(T.Ref), real, C.POINTER(T.Output)]),
             "tt_smc_step": (C.c_int, [C.POINTER(T.SmcParams), C.POINTER(T.SmcState), C.POINTER(T.Meas),
                                       C.POINTER(T.Ref), real, C.POINTER(T.Output)]),
             "tt_rbf_phi": (None, [C.POINTER(T.RastcParams), C.POINTER(real), C.POINTER(real)]),
-            "tt_controller_rastc": (None, [C.POINTER(T.Controller), C.POINTER(T.RastcParams), C.POINTER(T.RastcState)]),
-            "tt_controller_smc": (None, [C.POINTER(T.Controller), C.POINTER(T.SmcParams), C.POINTER(T.SmcState)]),
             "tt_sim_run": (C.c_int, [C.POINTER(SimParams), C.POINTER(PlantParams), C.POINTER(C.c_double),
                                      C.POINTER(T.Controller), C.POINTER(Log), C.POINTER(Report)]),
             "tt_plant_deriv": (None, [C.POINTER(PlantParams), C.c_double, C.c_void_p, C.POINTER(C.c_double),
@@ -166,6 +276,13 @@ class Core:
         for name, (res, args) in sig.items():
             fn = getattr(lib, name)
             fn.restype, fn.argtypes = res, args
+        self.laws = {}
+        for i in range(lib.tt_law_count()):
+            info = lib.tt_law(i).contents
+            self.laws[info.name.decode()] = info
+        # how to fill each kind of params struct from a scenario
+        self._fillers: dict[str, Callable[[Scenario], Any]] = {
+            "tt_rastc_params": self.rastc_params, "tt_smc_params": self.smc_params}
 
     # ---- filling structs from a scenario -------------------------------------------------
     def outer(self, s: Scenario):
@@ -173,7 +290,7 @@ class Core:
         return self.T.Outer(tuple(s.model_inertia), c.integral_gain_1_s2, c.attitude_gain_1_s, c.rate_gain_1_s,
                             c.torque_limit_n_m or (0.0, 0.0, 0.0), int(c.anti_windup))
 
-    def rastc_params(self, s: Scenario, cuc: bool):
+    def rastc_params(self, s: Scenario, cuc: bool = True):
         c = s.control
         st, rbf, ds = c.super_twisting, c.rbf, c.dynamic_signal
         p = self.T.RastcParams()
@@ -192,6 +309,33 @@ class Core:
 
     def smc_params(self, s: Scenario):
         return self.T.SmcParams(self.outer(s), s.control.smc.switching_gain_rad_s2)
+
+    def setup_law(self, name: str, s: Scenario):
+        """Build law ``name`` of the registry for scenario s: (tt_controller, n_weights).
+
+        The struct keeps its params and state alive (``_keep``). A parameter the core's check
+        rejects raises ScenarioError naming the scenario field it came from."""
+        from .scenario import ScenarioError, scenario_field_of
+
+        info = self.laws.get(name)
+        if info is None:
+            raise ValueError(f"unknown controller {name!r}; the core has {', '.join(self.laws)}")
+        params = self._fillers[info.params_type.decode()](s)
+        state = self.T.by_c_name[info.state_type.decode()]()
+        ctrl, field = self.T.Controller(), C.c_char_p()
+        status = info.setup(C.addressof(params), C.addressof(state), C.addressof(ctrl), C.byref(field))
+        if status != Status.OK:
+            member = field.value.decode() if field.value else "?"
+            path = scenario_field_of(member, s)
+            value: Any = s
+            for part in path.split("."):
+                value = getattr(value, part, None)
+            raise ScenarioError(s.source, path, value,
+                                f"rejected by the core's {name} check ({member}: {STATUS.get(status, status)}); "
+                                f"in {'float32' if self.T.real is C.c_float else 'float64'} it must be finite "
+                                "and in its documented range")
+        ctrl._keep = (params, state)  # the struct holds raw pointers into these
+        return ctrl, ctrl.n_weights
 
 
 def plant_params(s: Scenario) -> PlantParams:
@@ -229,14 +373,18 @@ def sim_params(s: Scenario) -> SimParams:
 @functools.cache
 def load(precision: str = "float64") -> Core:
     """The core library for 'float64' or 'float32' controllers (cached)."""
-    if precision not in _LIBS:
-        raise ValueError(f"precision must be one of {sorted(_LIBS)}, not {precision!r}")
-    path = Path(str(resources.files("tiltri") / "_lib" / _LIBS[precision]))
-    return Core(path, C.c_double if precision == "float64" else C.c_float)
+    return Core(_lib_path(precision), C.c_double if precision == "float64" else C.c_float)
 
 
-_VECTORS = ("Z", "Omega", "y_d", "u", "e1", "e2", "v")
-_SCALARS = ("t", "zeta", "th1_hat", "th2_hat", "r", "theta_norm")
+LOG_VECTORS = ("Z", "Omega", "y_d", "u", "e1", "e2", "v")
+LOG_SCALARS = ("t", "zeta", "th1_hat", "th2_hat", "r", "theta_norm")
+#: bytes per value in the log (double)
+LOG_ITEM_BYTES = 8
+
+
+def log_columns(n_weights: int = 0) -> int:
+    """Columns of the full log table: every signal, plus n_weights logged weights."""
+    return 3 * len(LOG_VECTORS) + len(LOG_SCALARS) + n_weights
 
 
 def run(s: Scenario, make_controller: Callable[[Core], tuple[Any, int]], precision: str = "float64",
@@ -251,9 +399,9 @@ def run(s: Scenario, make_controller: Callable[[Core], tuple[Any, int]], precisi
     core = load(precision)
     ctrl, n_weights = make_controller(core)
     rows = s.simulation.n_samples + 1
-    keep = set(_VECTORS + _SCALARS) if fields is None else set(fields)
-    widths = {n: 3 for n in _VECTORS if n in keep}  # columns per signal; scalars have 1
-    widths.update({n: 1 for n in _SCALARS if n in keep})
+    keep = set(LOG_VECTORS + LOG_SCALARS) if fields is None else set(fields)
+    widths = {n: 3 for n in LOG_VECTORS if n in keep}  # columns per signal; scalars have 1
+    widths.update({n: 1 for n in LOG_SCALARS if n in keep})
     if record_weights and n_weights:
         widths["weights"] = n_weights
     # One row-major table of every signal: the core writes a single memory stream, and the
@@ -261,11 +409,14 @@ def run(s: Scenario, make_controller: Callable[[Core], tuple[Any, int]], precisi
     block = np.empty((rows, sum(widths.values())))
     base, out, log, col = block.ctypes.data, {}, Log(stride=block.shape[1]), 0
     for n, w in widths.items():
-        out[n] = block[:, col] if n in _SCALARS else block[:, col:col + w]
-        setattr(log, n, C.cast(base + 8 * col, _dp))
+        out[n] = block[:, col] if n in LOG_SCALARS else block[:, col:col + w]
+        setattr(log, n, C.cast(base + LOG_ITEM_BYTES * col, _dp))
         col += w
     rep = Report()
     x0 = np.ascontiguousarray(s.initial_state, dtype=float)
-    core.lib.tt_sim_run(C.byref(sim_params(s)), C.byref(plant_params(s)), x0.ctypes.data_as(_dp),
-                        C.byref(ctrl), C.byref(log), C.byref(rep))
+    status = core.lib.tt_sim_run(C.byref(sim_params(s)), C.byref(plant_params(s)), x0.ctypes.data_as(_dp),
+                                 C.byref(ctrl), C.byref(log), C.byref(rep))
+    if status != rep.status:  # e.g. a NULL argument: the report was never filled
+        raise RuntimeError(f"tt_sim_run returned {STATUS.get(status, status)!r} but reported "
+                           f"{STATUS.get(rep.status, rep.status)!r}")
     return {n: a[: rep.rows] for n, a in out.items()}, rep

@@ -1,4 +1,4 @@
-"""Controllers: the three laws of the C core by name, and the protocol a law
+"""Controllers: the laws of the C core by name, and the protocol a law
 written in Python follows to run in the same loop.
 
 A Python controller is an object with
@@ -16,7 +16,6 @@ This is the same explicit-state protocol as the C core's ``tt_*_init`` /
 
 from __future__ import annotations
 
-import ctypes as C
 from dataclasses import dataclass, field
 from typing import Any, Protocol, runtime_checkable
 
@@ -27,7 +26,8 @@ from .scenario import Scenario
 
 __all__ = ["CORE_CONTROLLERS", "Controller", "ControlOutput", "Measurement", "Reference"]
 
-CORE_CONTROLLERS = ("rastc", "rastc_nocuc", "smc")
+#: The laws of the C core, by name, in the order of its registry (tt_registry.h).
+CORE_CONTROLLERS: tuple[str, ...] = _core.LAWS
 
 
 @dataclass(frozen=True)
@@ -67,25 +67,12 @@ class Controller(Protocol):
 
 
 def core_controller(name: str, scenario: Scenario):
-    """A factory for _core.run that builds one of the C laws from the scenario."""
+    """A factory for _core.run that builds law ``name`` of the core's registry from the scenario."""
     if name not in CORE_CONTROLLERS:
         raise ValueError(f"unknown controller {name!r}; choose one of {', '.join(CORE_CONTROLLERS)}")
 
     def make(core: _core.Core):
-        T = core.T
-        ctrl = T.Controller()
-        if name == "smc":
-            p, s = core.smc_params(scenario), T.SmcState()
-            status = core.lib.tt_smc_init(C.byref(p), C.byref(s))
-            core.lib.tt_controller_smc(C.byref(ctrl), C.byref(p), C.byref(s))
-        else:
-            p, s = core.rastc_params(scenario, cuc=(name == "rastc")), T.RastcState()
-            status = core.lib.tt_rastc_init(C.byref(p), C.byref(s))
-            core.lib.tt_controller_rastc(C.byref(ctrl), C.byref(p), C.byref(s))
-        if status != _core.TT_OK:
-            raise ValueError(f"controller {name}: the core rejected its parameters ({_core.STATUS[status]})")
-        ctrl._keep = (p, s)  # the struct holds raw pointers into these
-        return ctrl, ctrl.n_weights
+        return core.setup_law(name, scenario)
 
     return make
 
@@ -115,10 +102,10 @@ def python_controller(controller: Controller):
                         raise ValueError(f"controller output {name} must have shape (3,), got {vec.shape}")
                     getattr(oc, name)[:] = tuple(vec)
                 oc.th1_hat, oc.th2_hat, oc.r, oc.theta_norm = o.th1_hat, o.th2_hat, o.r, o.theta_norm
-                return _core.TT_OK
+                return _core.Status.OK
             except BaseException as exc:  # noqa: BLE001 - carried across the C frame, re-raised there
                 box["error"] = exc
-                return _core.TT_ERR_CALLBACK
+                return _core.Status.ERR_CALLBACK
 
         cb = T.StepFn(step)
         ctrl = T.Controller(cb, None, None, None, 0)

@@ -10,16 +10,26 @@
 #include "tt_plant.h"
 #include "tt_command.h"
 #include "tt_sim.h"
+#include "tt_registry.h"
 
 #ifdef __cplusplus
 extern "C" {
 #endif
 
-/* Sizes of the public structs, so that a binding can check its mirror of them.
- * which: 0 tt_rastc_params, 1 tt_rastc_state, 2 tt_smc_params, 3 tt_smc_state,
- * 4 tt_plant_params, 5 tt_sim_params, 6 tt_log, 7 tt_sim_report, 8 tt_output,
- * 9 tt_meas, 10 tt_ref, 11 tt_controller, 12 sizeof(tt_real). Returns 0 otherwise. */
-unsigned long tt_abi_sizeof(int which);
+/* The layout of the public structs, so that a binding can check its mirrors of them:
+ * tt_abi_sizeof("tt_rastc_params") is the size of a type (0 for a name it does not know;
+ * "tt_real" is the controllers' real type), and tt_abi_field(i), i in 0..tt_abi_field_count()-1,
+ * gives the offset and size of every member of every struct. */
+typedef struct {
+    const char *type;     /* the struct, e.g. "tt_rastc_params" */
+    const char *field;    /* the member, e.g. "kappa"           */
+    unsigned long offset; /* offsetof                   [bytes] */
+    unsigned long size;   /* sizeof the member          [bytes] */
+} tt_abi_member;
+
+unsigned long tt_abi_sizeof(const char *type);
+int tt_abi_field_count(void);
+const tt_abi_member *tt_abi_field(int i);
 
 #ifdef __cplusplus
 }

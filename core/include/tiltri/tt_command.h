@@ -1,7 +1,7 @@
 /*
  * tt_command.h - piecewise-constant attitude commands as in (69).
  * value[0] holds from the start; value[n] holds for t > t_step[n-1].
- * Derivatives are zero (NOTES 4: the impulse at a step is not applied).
+ * Derivatives are zero (docs/model.md V: the impulse at a step is not applied).
  */
 #ifndef TILTRI_TT_COMMAND_H
 #define TILTRI_TT_COMMAND_H

@@ -53,11 +53,16 @@ typedef enum {
     TT_ERR_SINGULAR = 5,         /* attitude at gimbal lock, |cos(theta)| tiny */
     TT_ERR_OUTPUT_NONFINITE = 6, /* the law produced NaN/Inf; state not committed */
     TT_ERR_PLANT_NONFINITE = 7,  /* the simulated plant state became NaN/Inf */
-    TT_ERR_CALLBACK = 8          /* a controller supplied from outside the core failed */
+    TT_ERR_CALLBACK = 8,         /* a controller supplied from outside the core failed */
+    TT_STATUS_COUNT = 9          /* number of codes above (not a status)              */
 } tt_status;
 
-/* Human-readable name of a status code (static string, never NULL). */
+/* Human-readable meaning of a status code (static string, never NULL). */
 const char *tt_status_str(int status);
+
+/* The enum name of a status code ("TT_ERR_PARAM"), or NULL outside 0..TT_STATUS_COUNT-1:
+ * bindings read the codes from here instead of re-typing them. */
+const char *tt_status_name(int status);
 
 #ifdef __cplusplus
 }

@@ -30,7 +30,7 @@ typedef struct {
     tt_real x2c_dot[3]; /* exact d/dt of x2c (chain rule)        [rad/s^2] */
     tt_real f[3];       /* -J^-1 (Omega x J Omega), (4)          [rad/s^2] */
     tt_real g[3];       /* g = J^-1, diagonal, (4)               [1/(kg m^2)] */
-    tt_real RinvT_e1[3];/* R^-T e1 (NOTES 2.2)                   [rad]     */
+    tt_real RinvT_e1[3];/* R^-T e1 (docs/model.md D2)                   [rad]     */
 } tt_outer_terms;
 
 /* The checks every law makes before it computes: TT_ERR_DT for dt <= 0 or non-finite,
@@ -45,8 +45,12 @@ static inline void tt_hold(const tt_real u_last[3], tt_output *out)
     out->u[2] = u_last[2];
 }
 
-/* Check the shared gains: J, k0, k1, k2 positive and finite, u_max >= 0, anti_windup 0/1. */
-tt_status tt_outer_params_check(const tt_outer_params *p);
+/* Check the shared gains: J, k0, k1, k2 positive and finite, u_max >= 0, anti_windup 0/1.
+ * On TT_ERR_PARAM, *field (when field is not NULL) names the rejected member, e.g. "outer.k1". */
+tt_status tt_outer_params_check(const tt_outer_params *p, const char **field);
+
+/* Set *field (when not NULL) to name and return TT_ERR_PARAM: the parameter checks' exit. */
+tt_status tt_reject(const char **field, const char *name);
 
 /* Evaluate the outer loop at one sample, given the integral e0 [rad s].
  * Returns TT_ERR_SINGULAR at gimbal lock (|cos theta| < TT_GIMBAL_COS_MIN). */

@@ -1,13 +1,13 @@
 /*
  * tt_plant.h - the simulated tilt tri-rotor attitude dynamics, eqs (1)-(5) and
- * (66)-(68) of Chao et al. (2024), with the unmodeled dynamics of NOTES 4:
+ * (66)-(68) of Chao et al. (2024), with the unmodeled dynamics of docs/model.md V:
  *
  *   tau       = K_u u + tau_f                                   (3) actuator faults
  *   J Omega_dot = tau + Lambda - Omega x J Omega - d_tau         (3)
  *   Z_dot     = R(Z)^-1 Omega                                    (1)-(2)
  *   Lambda    = -c_L Z sin(w_L t) + c_z zeta (Z + Omega)         (67), coefficients as parameters
  *   d_tau_i   = offset_i + amp_i sin(freq_i t + phase_i)         (68) is one instance
- *   zeta_dot  = -a zeta + b (Z^T Z + Omega^T Omega) + F sin(w_z t)   NOTES 4
+ *   zeta_dot  = -a zeta + b (Z^T Z + Omega^T Omega) + F sin(w_z t)   docs/model.md V
  *
  * The plant always integrates in double, whatever tt_real is.
  */

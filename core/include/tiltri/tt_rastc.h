@@ -20,7 +20,7 @@ extern "C" {
 #endif
 
 #define TT_RBF_MAX_NODES 16 /* capacity of the hidden layer                  */
-#define TT_RBF_INPUTS 7     /* Z_N = [Z + Omega (3); e2 (3); r (1)], NOTES 2.3 */
+#define TT_RBF_INPUTS 7     /* Z_N = [Z + Omega (3); e2 (3); r (1)], docs/model.md D3 */
 
 /* Numerical floors that keep the law out of work and arithmetic that cannot change its
  * result: an activation exp(arg) with arg <= TT_PHI_LOG_MIN (4.2e-18: below the resolution of
@@ -70,7 +70,11 @@ typedef struct {
     tt_real u_last[3];      /* last valid torque, held when a step fails      [N m]     */
 } tt_rastc_state;
 
-/* Validate params; on success set *s to the initial state. */
+/* Validate params: TT_OK, or TT_ERR_PARAM with *field (when field is not NULL) naming the
+ * first rejected member ("kappa", "outer.k1", ...). */
+tt_status tt_rastc_check(const tt_rastc_params *p, const char **field);
+
+/* Validate params (tt_rastc_check); on success set *s to the initial state. */
 tt_status tt_rastc_init(const tt_rastc_params *p, tt_rastc_state *s);
 
 /* Back to the initial state of p (p assumed validated by tt_rastc_init). */

@@ -1,5 +1,5 @@
 /*
- * tt_smc.h - the paper's "traditional SMC" baseline (docs/model.md, NOTES 4):
+ * tt_smc.h - the paper's "traditional SMC" baseline (docs/model.md, "Values the paper leaves open"):
  * same x2c and e2 as RASTC, sliding variable s = e2,
  *   u = J (x2c_dot - f - k2 e2 - R^-T e1 - eta sign(e2)),  sign(0) = 0.
  */
@@ -22,6 +22,8 @@ typedef struct {
     tt_real u_last[3];     /* last valid torque                       [N m]      */
 } tt_smc_state;
 
+/* Validate params: TT_OK, or TT_ERR_PARAM with *field (when not NULL) naming the member. */
+tt_status tt_smc_check(const tt_smc_params *p, const char **field);
 tt_status tt_smc_init(const tt_smc_params *p, tt_smc_state *s);
 void tt_smc_reset(const tt_smc_params *p, tt_smc_state *s);
 /* One sample; e0 advanced by one Euler step of dt [s]. On error: state untouched, last torque held. */

@@ -1,0 +1,86 @@
+/* registry.c - the table of laws, plants and capacity limits (tt_registry.h). */
+#include "tiltri/tt_registry.h"
+
+#include <string.h>
+
+static tt_status rastc_setup_cuc(void *params, void *state, tt_controller *c, const char **field, int cuc)
+{
+    tt_rastc_params *p = (tt_rastc_params *)params;
+    tt_status st;
+    if (!p || !state || !c) return TT_ERR_NULL;
+    p->cuc = cuc;
+    st = tt_rastc_check(p, field);
+    if (st != TT_OK) return st;
+    tt_rastc_reset(p, (tt_rastc_state *)state);
+    tt_controller_rastc(c, p, (tt_rastc_state *)state);
+    return TT_OK;
+}
+
+static tt_status rastc_setup(void *params, void *state, tt_controller *c, const char **field)
+{
+    return rastc_setup_cuc(params, state, c, field, 1);
+}
+
+static tt_status rastc_nocuc_setup(void *params, void *state, tt_controller *c, const char **field)
+{
+    return rastc_setup_cuc(params, state, c, field, 0);
+}
+
+static tt_status smc_setup(void *params, void *state, tt_controller *c, const char **field)
+{
+    tt_smc_params *p = (tt_smc_params *)params;
+    tt_status st;
+    if (!p || !state || !c) return TT_ERR_NULL;
+    st = tt_smc_check(p, field);
+    if (st != TT_OK) return st;
+    tt_smc_reset(p, (tt_smc_state *)state);
+    tt_controller_smc(c, p, (tt_smc_state *)state);
+    return TT_OK;
+}
+
+static const tt_law_info laws[] = {
+    {"rastc", "NN-based robust adaptive super-twisting FTC, (24)-(27)", "tt_rastc_params", "tt_rastc_state",
+     sizeof(tt_rastc_params), sizeof(tt_rastc_state), rastc_setup},
+    {"rastc_nocuc", "RASTC without coupled-uncertainty compensation", "tt_rastc_params", "tt_rastc_state",
+     sizeof(tt_rastc_params), sizeof(tt_rastc_state), rastc_nocuc_setup},
+    {"smc", "first-order sliding mode on s = e2 (the paper's traditional SMC)", "tt_smc_params", "tt_smc_state",
+     sizeof(tt_smc_params), sizeof(tt_smc_state), smc_setup},
+};
+
+#define COUNT(a) ((int)(sizeof(a) / sizeof((a)[0])))
+
+int tt_law_count(void) { return COUNT(laws); }
+
+const tt_law_info *tt_law(int i) { return i >= 0 && i < COUNT(laws) ? &laws[i] : 0; }
+
+int tt_law_find(const char *name)
+{
+    int i;
+    if (!name) return -1;
+    for (i = 0; i < COUNT(laws); ++i)
+        if (strcmp(laws[i].name, name) == 0) return i;
+    return -1;
+}
+
+static const tt_limit_info limits[] = {
+    {"TT_CMD_MAX_STEPS", TT_CMD_MAX_STEPS, "steps of an attitude command"},
+    {"TT_FAULT_MAX_EVENTS", TT_FAULT_MAX_EVENTS, "distinct onset times of in-flight actuator faults"},
+    {"TT_RBF_MAX_NODES", TT_RBF_MAX_NODES, "hidden nodes of the RBF network"},
+    {"TT_PLANT_NX", TT_PLANT_NX, "states of the attitude plant"},
+};
+
+int tt_limit_count(void) { return COUNT(limits); }
+
+const tt_limit_info *tt_limit(int i) { return i >= 0 && i < COUNT(limits) ? &limits[i] : 0; }
+
+static const char *const attitude_names[TT_PLANT_NX] = {"phi", "theta", "psi", "roll_rate", "pitch_rate",
+                                                         "yaw_rate", "zeta"};
+static const char *const attitude_units[TT_PLANT_NX] = {"rad", "rad", "rad", "rad/s", "rad/s", "rad/s", "-"};
+
+static const tt_plant_info plants[] = {
+    {"attitude", TT_PLANT_NX, attitude_names, attitude_units},
+};
+
+int tt_plant_count(void) { return COUNT(plants); }
+
+const tt_plant_info *tt_plant(int i) { return i >= 0 && i < COUNT(plants) ? &plants[i] : 0; }
