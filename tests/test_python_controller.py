@@ -92,13 +92,20 @@ def test_python_controller_divergence_is_reported(paper):
     res = tiltri.simulate(paper, Runaway(paper.vehicle.inertia_kg_m2))
     assert res.status == "diverged"
     assert res.t_stop == 0.0  # 1e200 N m: the very first step blows up; x_stop is the last finite state
-    assert np.all(np.isfinite(res.x_stop)) and "p" in res.nonfinite
+    assert np.all(np.isfinite(res.x_stop)) and "roll_rate" in res.nonfinite
     assert "t = " in res.diverged_message and "phi=" in res.diverged_message
     assert np.isnan(res.metrics.ise_rad2s)  # no indices for a run that stopped early
 
 
-def test_example_runs():
+def test_example_prints_the_pd_and_rastc_indices(capsys, paper):
     import runpy
     from helpers import ROOT
 
     runpy.run_path(str(ROOT / "examples" / "python_pd.py"), run_name="__main__")
+    lines = capsys.readouterr().out.splitlines()
+    assert [ln.split(":")[0].strip() for ln in lines] == ["PD", "rastc"]
+    printed = [float(ln.split("=")[1].split()[0]) for ln in lines]
+    # the example's PD law has the gains of the PD class above: its ISE is that run's, and RASTC's is Table 1's
+    expected_pd = tiltri.simulate(paper, PD(paper.model_inertia)).metrics.ise_deg2s
+    assert printed == [pytest.approx(expected_pd, abs=5e-4), pytest.approx(7.033, abs=5e-4)]
+    assert all(ln.endswith("(completed)") for ln in lines)

@@ -39,7 +39,7 @@ def _replace(tmp_path, old, new):
     ("width = 1.0", "width = 1.0\nheight = 2.0", "control.rbf.height", "unknown key"),
     ("plant_step_s = 0.001", "plant_step_s = 0.0003", "simulation.controller_period_s", "whole number"),
     ("decay_1_s = 0.5", "decay_1_s = 'fast'", "control.dynamic_signal.decay_1_s", "valid number"),
-    ("step_times_s = [10.0]", "step_times_s = [10.0, 12.0]", "command.values_deg", "one row more"),
+    ("step_times_s = [10.0]", "step_times_s = [10.0, 12.0]", "command.values_deg", "expected 3 rows (one more than"),
     ("initial_attitude_deg = [-2.0, 2.0, 0.0]", "initial_attitude_deg = [-2.0, 95.0, 0.0]",
      "vehicle.initial_attitude_deg", "(-90, 90)"),
 ])

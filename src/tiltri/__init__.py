@@ -14,8 +14,10 @@ from .metrics import Metrics as Metrics
 from .metrics import compute_metrics as compute_metrics
 from .scenario import Scenario as Scenario
 from .scenario import ScenarioError as ScenarioError
+from .scenario import ScenarioWarning as ScenarioWarning
 from .scenario import load_scenario as load_scenario
 from .scenario import parse_scenario as parse_scenario
+from .simulate import STATE_NAMES as STATE_NAMES
 from .simulate import Result as Result
 from .simulate import run_metrics as run_metrics
 from .simulate import simulate as simulate

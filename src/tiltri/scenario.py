@@ -12,18 +12,29 @@ The layout is documented field by field in ``scenarios/paper.toml`` and in
 from __future__ import annotations
 
 import math
+import os
 import tomllib
+import warnings
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import numpy as np
-from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field, ValidationError, model_validator
+from pydantic import (AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field, PrivateAttr, ValidationError,
+                      model_validator)
 
-__all__ = ["Scenario", "ScenarioError", "load_scenario", "parse_scenario"]
+from . import _core
 
-_MAX_RBF_NODES = 16  # TT_RBF_MAX_NODES of the core
-_MAX_COMMAND_STEPS = 64  # TT_CMD_MAX_STEPS of the core
-_MAX_FAULT_TIMES = 16  # TT_FAULT_MAX_EVENTS of the core
+__all__ = ["Scenario", "ScenarioError", "ScenarioWarning", "RunLimits", "run_limits", "check_precision",
+           "load_scenario", "parse_scenario"]
+
+
+def _show(value: Any) -> str:
+    """A value for a message: in full when short, summarised when long (never a 29 kB array)."""
+    if isinstance(value, (list, tuple)) and len(value) > 6:
+        return f"<{len(value)} entries: {value[0]!r}, {value[1]!r}, ..., {value[-1]!r}>"
+    text = repr(value)
+    return text if len(text) <= 120 else text[:100] + f"... ({len(text)} characters)"
 
 
 class ScenarioError(ValueError):
@@ -43,8 +54,34 @@ class ScenarioError(ValueError):
 
     def __init__(self, source: str, field: str, value: Any, allowed: str):
         self.source, self.field, self.value, self.allowed = source, field, value, allowed
-        shown = "" if value is None else f" = {value!r}"
+        shown = "" if value is None else f" = {_show(value)}"
         super().__init__(f"{source}: {field}{shown}: {allowed}")
+
+
+class ScenarioWarning(UserWarning):
+    """A setting that is accepted but probably not meant (outside the paper's stated range, or
+    without effect); same attributes as :class:`ScenarioError`."""
+
+    def __init__(self, source: str, field: str, value: Any, note: str):
+        self.source, self.field, self.value, self.note = source, field, value, note
+        super().__init__(f"{source}: {field} = {_show(value)}: {note}")
+
+
+def _warn(source: str, field: str, value: Any, note: str) -> None:
+    warnings.warn(ScenarioWarning(source, field, value, note), stacklevel=4)
+
+
+def _capacity(limit: str, noun: str):
+    """A length check against one of the core's capacity limits, with the limit in the message."""
+    cap = _core.LIMITS[limit]
+
+    def check(v: tuple) -> tuple:
+        if len(v) > cap.value:
+            raise ValueError(f"has {len(v)} {noun}; the core holds at most {cap.value} ({cap.what}: {cap.name}, "
+                             "docs/scenarios.md)")
+        return v
+
+    return AfterValidator(check)
 
 
 class _Interval:
@@ -181,7 +218,8 @@ class UnmodeledDynamics(_Model):
 
 
 class Command(_Model):
-    step_times_s: Annotated[tuple[NonNegative, ...], BeforeValidator(_as_tuple), Field(max_length=_MAX_COMMAND_STEPS)] = ()
+    step_times_s: Annotated[tuple[NonNegative, ...], BeforeValidator(_as_tuple),
+                            _capacity("TT_CMD_MAX_STEPS", "step times")] = ()
     values_deg: Annotated[tuple[Attitude, ...], BeforeValidator(_as_tuple), Field(min_length=1)]
 
 
@@ -195,7 +233,8 @@ class SuperTwisting(_Model):
 
 
 class RBF(_Model):
-    centers: Annotated[tuple[Real, ...], BeforeValidator(_as_tuple), Field(min_length=1, max_length=_MAX_RBF_NODES)]
+    centers: Annotated[tuple[Real, ...], BeforeValidator(_as_tuple), Field(min_length=1),
+                       _capacity("TT_RBF_MAX_NODES", "centres")]
     width: Positive
     learning_rate: Positive
     weight_leakage: NonNegative
@@ -237,6 +276,12 @@ class Scenario(_Model):
     unmodeled_dynamics: UnmodeledDynamics = UnmodeledDynamics()
     command: Command
     control: Control
+    _source: str = PrivateAttr("<string>")
+
+    @property
+    def source(self) -> str:
+        """The file the scenario was read from (``"<string>"`` for one built from a dict)."""
+        return self._source
 
     @property
     def model_inertia(self) -> np.ndarray:
@@ -303,6 +348,63 @@ def _allowed(root: type[BaseModel], err: dict) -> str:
     return msg
 
 
+@dataclass(frozen=True)
+class RunLimits:
+    """The largest run a scenario may ask for, so that a typo in a duration or a step size is an
+    error at load, not an allocation of petabytes or a run of days.
+
+    Each limit is raised by the environment variable of the same name (a positive integer).
+    """
+
+    log_rows: int = 50_000_000          #: TILTRI_MAX_LOG_ROWS: controller samples logged, t = 0 included
+    log_bytes: int = 8 * 2**30          #: TILTRI_MAX_LOG_BYTES: the full log (every signal and NN weight)
+    plant_steps: int = 2_000_000_000    #: TILTRI_MAX_PLANT_STEPS: RK4 steps of one run
+
+    ENV = {"log_rows": "TILTRI_MAX_LOG_ROWS", "log_bytes": "TILTRI_MAX_LOG_BYTES",
+           "plant_steps": "TILTRI_MAX_PLANT_STEPS"}
+
+
+def run_limits() -> RunLimits:
+    """The limits in force: the defaults of :class:`RunLimits`, or the environment's values."""
+    values = {}
+    for key, var in RunLimits.ENV.items():
+        text = os.environ.get(var)
+        if text is None:
+            continue
+        try:
+            values[key] = int(text)
+        except ValueError:
+            values[key] = 0
+        if values[key] < 1:
+            raise ScenarioError("environment", var, text, "must be a positive integer")
+    return RunLimits(**values)
+
+
+_INT_MAX = 2**31 - 1  # substeps is a C int
+
+
+def _size_checks(s: Scenario, source: str) -> None:
+    sim, lim = s.simulation, run_limits()
+    if sim.substeps > _INT_MAX:
+        raise ScenarioError(source, "simulation.plant_step_s", sim.plant_step_s,
+                            f"gives {sim.substeps:.4g} plant steps per controller period of "
+                            f"{sim.controller_period_s:g} s; at most {_INT_MAX}")
+    rows = sim.n_samples + 1
+    n_bytes = rows * _core.log_columns(3 * len(s.control.rbf.centers)) * _core.LOG_ITEM_BYTES
+    if rows > lim.log_rows or n_bytes > lim.log_bytes:
+        raise ScenarioError(source, "simulation.duration_s", sim.duration_s,
+                            f"with simulation.controller_period_s = {sim.controller_period_s:g} s the log would "
+                            f"have {rows:,} rows and {n_bytes / 2**30:.4g} GiB; the limits are "
+                            f"{lim.log_rows:,} rows and {lim.log_bytes / 2**30:.4g} GiB (raise them with "
+                            f"{RunLimits.ENV['log_rows']} and {RunLimits.ENV['log_bytes']})")
+    steps = sim.n_samples * sim.substeps
+    if steps > lim.plant_steps:
+        raise ScenarioError(source, "simulation.plant_step_s", sim.plant_step_s,
+                            f"with simulation.duration_s = {sim.duration_s:g} s the run takes {steps:,} RK4 "
+                            f"steps; the limit is {lim.plant_steps:,} (raise it with "
+                            f"{RunLimits.ENV['plant_steps']})")
+
+
 def _cross_checks(s: Scenario, source: str) -> None:
     sim = s.simulation
     ratio = sim.controller_period_s / sim.plant_step_s
@@ -313,23 +415,92 @@ def _cross_checks(s: Scenario, source: str) -> None:
     if abs(samples - round(samples)) > 1e-9 * samples or round(samples) < 1:
         raise ScenarioError(source, "simulation.duration_s", sim.duration_s,
                             f"must be a whole number (>= 1) of controller periods of {sim.controller_period_s:g} s")
+    _size_checks(s, source)
     n_fault_times = len({ev.time_s for ev in s.actuator_fault.events})
-    if n_fault_times > _MAX_FAULT_TIMES:
-        raise ScenarioError(source, "actuator_fault.events", n_fault_times,
-                            f"at most {_MAX_FAULT_TIMES} distinct onset times")
+    cap = _core.LIMITS["TT_FAULT_MAX_EVENTS"]
+    if n_fault_times > cap.value:
+        raise ScenarioError(source, "actuator_fault.events", f"<{len(s.actuator_fault.events)} events>",
+                            f"have {n_fault_times} distinct onset times; the core holds at most {cap.value} "
+                            f"({cap.what}: {cap.name}, docs/scenarios.md)")
     times = s.command.step_times_s
     if len(s.command.values_deg) != len(times) + 1:
-        raise ScenarioError(source, "command.values_deg", len(s.command.values_deg),
-                            f"must have one row more than command.step_times_s ({len(times) + 1} rows)")
+        raise ScenarioError(source, "command.values_deg", None,
+                            f"expected {len(times) + 1} rows (one more than the {len(times)} entries of "
+                            f"command.step_times_s), got {len(s.command.values_deg)}")
     for i in range(1, len(times)):
         if not times[i] > times[i - 1]:
             raise ScenarioError(source, f"command.step_times_s[{i}]", times[i], "must be strictly increasing")
+    # accepted, but probably not meant: a warning on stderr, not an error
+    gamma0 = s.control.dynamic_signal.decay_1_s
+    if not gamma0 < 1.0:
+        _warn(source, "control.dynamic_signal.decay_1_s", gamma0,
+              "outside the range (0, 1) the paper states for the decay rate gamma0 of the dynamic signal (16)")
+    for k, ev in enumerate(s.actuator_fault.events):
+        if ev.time_s >= sim.duration_s:
+            _warn(source, f"actuator_fault.events[{k}].time_s", ev.time_s,
+                  f"at or after the end of the run ({sim.duration_s:g} s): the fault never acts")
+
+
+def check_precision(s: Scenario, precision: str) -> None:
+    """Refuse a scenario whose controller settings do not fit the laws' arithmetic.
+
+    Every number the C laws receive (the ``control`` section and the model inertia) must be
+    representable in ``precision``: for ``"float32"`` a finite value beyond 3.4e38 would become
+    infinite and one below 1.2e-38 (other than 0) would lose its precision or become 0.
+    Raises :class:`ScenarioError` naming the field; a no-op for ``"float64"``.
+    """
+    if precision == "float64":
+        return
+    if precision != "float32":
+        raise ValueError(f"precision must be 'float64' or 'float32', not {precision!r}")
+    info = np.finfo(np.float32)
+    fields = {"control": s.control.model_dump()}
+    if s.control.model_inertia_kg_m2 is None:
+        fields["vehicle.inertia_kg_m2"] = s.vehicle.inertia_kg_m2
+
+    def walk(path: str, v: Any) -> None:
+        if isinstance(v, dict):
+            for k, x in v.items():
+                walk(f"{path}.{k}", x)
+        elif isinstance(v, (list, tuple)):
+            for i, x in enumerate(v):
+                walk(f"{path}[{i}]", x)
+        elif isinstance(v, float) and v != 0.0 and not (float(info.tiny) <= abs(v) <= float(info.max)):
+            raise ScenarioError(s.source, path, v, f"is outside the float32 range of the laws (--precision float32): "
+                                f"|x| must be 0 or in [{float(info.tiny):.7g}, {float(info.max):.7g}]")
+
+    for path, v in fields.items():
+        walk(path, v)
+
+
+#: Where each member of the core's params structs comes from in a scenario file.
+_MEMBER_FIELDS = {
+    "outer.k0": "control.integral_gain_1_s2", "outer.k1": "control.attitude_gain_1_s",
+    "outer.k2": "control.rate_gain_1_s", "outer.u_max": "control.torque_limit_n_m",
+    "outer.anti_windup": "control.anti_windup",
+    "ups1": "control.super_twisting.upsilon1", "ups2": "control.super_twisting.upsilon2",
+    "kappa": "control.super_twisting.kappa", "eps1": "control.super_twisting.epsilon1",
+    "gamma_th1": "control.super_twisting.gain_leakage_1_s", "th1_0": "control.super_twisting.initial_gain",
+    "n_nodes": "control.rbf.centers", "mu": "control.rbf.centers", "sigma": "control.rbf.width",
+    "Gamma_Theta": "control.rbf.learning_rate", "lambda_Theta": "control.rbf.weight_leakage",
+    "Theta0": "control.rbf.initial_weight", "gamma0": "control.dynamic_signal.decay_1_s",
+    "r0": "control.dynamic_signal.initial", "eta": "control.smc.switching_gain_rad_s2",
+}
+
+
+def scenario_field_of(member: str, s: Scenario | None = None) -> str:
+    """The scenario field a member of a core params struct ("kappa", "outer.J") is filled from."""
+    if member == "outer.J":
+        explicit = s is None or s.control.model_inertia_kg_m2 is not None
+        return "control.model_inertia_kg_m2" if explicit else "vehicle.inertia_kg_m2"
+    return _MEMBER_FIELDS.get(member, f"control (core member {member})")
 
 
 def parse_scenario(data: dict, source: str = "<string>") -> Scenario:
     """Validate a scenario given as a dict (the parsed TOML). Raises :class:`ScenarioError`."""
     s = validate(Scenario, data, source)
     _cross_checks(s, source)
+    s._source = source
     return s
 
 
@@ -362,9 +533,14 @@ def read_toml(path: str | Path, _seen: tuple[Path, ...] = ()) -> dict:
     """
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        raw = path.read_bytes()
     except OSError as exc:
         raise ScenarioError(str(path), "<file>", None, f"cannot be read ({exc.strerror})") from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(str(path), "<file>", None, f"is not UTF-8 text: byte 0x{raw[exc.start]:02x} at offset "
+                            f"{exc.start} ({exc.reason})") from None
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass, field
 from functools import cached_property
 
@@ -10,11 +11,13 @@ import numpy as np
 from . import _core
 from .controllers import Controller, core_controller, python_controller
 from .metrics import Metrics, compute_metrics
-from .scenario import Scenario
+from .scenario import Scenario, ScenarioError, check_precision, load_scenario
 
-__all__ = ["Result", "simulate", "run_metrics"]
+__all__ = ["Result", "simulate", "run_metrics", "STATE_NAMES"]
 
-_STATE_NAMES = ("phi", "theta", "psi", "p", "q", "r", "zeta")
+#: Names of the plant states in messages and ``Result.nonfinite``, from the core's registry:
+#: phi, theta, psi [rad], roll_rate, pitch_rate, yaw_rate [rad/s], zeta [-].
+STATE_NAMES: tuple[str, ...] = _core.PLANT_STATES
 
 
 @dataclass(eq=False)
@@ -32,8 +35,9 @@ class Result:
     theta_norm : (n,) Frobenius norm of the NN weights [N m] (0 without a network);
     Theta_hat : (n, nodes, 3) NN weights when recorded (``record_weights=True``), else None.
     status : "completed" or "diverged"; reason : what stopped a diverged run;
-    t_stop : [s] time of the last finite state; x_stop : (7,) that plant state;
-    nonfinite : names of the plant states that became NaN/Inf in the next step (if any).
+    t_stop : [s] time of the last finite state; x_stop : (7,) that plant state, in the order of
+    :data:`STATE_NAMES`; nonfinite : names (from :data:`STATE_NAMES`) of the plant states that
+    became NaN/Inf in the next step (if any).
     """
 
     scenario: str
@@ -68,11 +72,21 @@ class Result:
     @property
     def diverged_message(self) -> str:
         """Why and when a diverged run stopped, with the plant state then."""
-        state = ", ".join(f"{n}={v:.6g}" for n, v in zip(_STATE_NAMES, self.x_stop, strict=True))
+        state = ", ".join(f"{n}={v:.6g}" for n, v in zip(STATE_NAMES, self.x_stop, strict=True))
         if self.nonfinite:
             return (f"{self.reason} ({', '.join(self.nonfinite)} became non-finite) after t = {self.t_stop:.6g} s "
                     f"(last finite state: {state})")
         return f"{self.reason} at t = {self.t_stop:.6g} s (state: {state})"
+
+
+def _scenario(scenario) -> Scenario:
+    """A Scenario, or a path to load one from."""
+    if isinstance(scenario, Scenario):
+        return scenario
+    if isinstance(scenario, (str, os.PathLike)):
+        return load_scenario(scenario)
+    raise TypeError(f"scenario must be a tiltri.Scenario (from tiltri.load_scenario) or the path of a scenario "
+                    f"file, not {type(scenario).__name__}")
 
 
 def _resolve(scenario: Scenario, controller: str | Controller):
@@ -86,29 +100,33 @@ def _resolve(scenario: Scenario, controller: str | Controller):
 
 
 def _run(scenario, controller, precision, record_weights=False, fields=None):
+    scenario = _scenario(scenario)
+    if isinstance(controller, str):
+        check_precision(scenario, precision)
     make, name, box = _resolve(scenario, controller)
     arrays, rep = _core.run(scenario, make, precision, record_weights, fields)
     if box is not None and box["error"] is not None:
         raise box["error"]
-    if rep.status == _core.TT_ERR_PARAM:
-        raise ValueError(f"{scenario.name}: the core rejected the scenario parameters")
-    if rep.status not in _core.DIVERGED and rep.status != _core.TT_OK:
+    if rep.status == _core.Status.ERR_PARAM:
+        raise ScenarioError(scenario.source, "<scenario>", None, "rejected by the core's plant or loop check")
+    if rep.status not in _core.DIVERGED and rep.status != _core.Status.OK:
         raise RuntimeError(f"simulation stopped: {_core.STATUS.get(rep.status, rep.status)}")
-    status = "completed" if rep.status == _core.TT_OK else "diverged"
+    status = "completed" if rep.status == _core.Status.OK else "diverged"
     reason = "" if status == "completed" else _core.STATUS[rep.status]
-    return name, arrays, rep, status, reason
+    return scenario, name, arrays, rep, status, reason
 
 
-def simulate(scenario: Scenario, controller: str | Controller = "rastc", *, precision: str = "float64",
+def simulate(scenario: Scenario | str | os.PathLike, controller: str | Controller = "rastc", *, precision: str = "float64",
              record_weights: bool = False) -> Result:
     """Run the digital closed loop of a scenario.
 
     Parameters
     ----------
-    scenario : Scenario
-        From :func:`tiltri.load_scenario`.
+    scenario : Scenario or path
+        From :func:`tiltri.load_scenario`, or the path of a scenario file (loaded here).
     controller : str or Controller
-        ``"rastc"``, ``"rastc_nocuc"``, ``"smc"`` (the C laws), or an object following the
+        A law of the C core by name (:data:`tiltri.CORE_CONTROLLERS`: ``"rastc"``,
+        ``"rastc_nocuc"``, ``"smc"``), or an object following the
         :class:`~tiltri.controllers.Controller` protocol (runs in the same C loop, slower).
     precision : str
         ``"float64"`` or ``"float32"``: the arithmetic of the C laws (the plant is always double).
@@ -123,18 +141,23 @@ def simulate(scenario: Scenario, controller: str | Controller = "rastc", *, prec
 
     Raises
     ------
+    ScenarioError
+        A scenario file that cannot be used, or a setting the chosen precision or the core's
+        parameter check refuses (names the field).
+    TypeError
+        ``scenario`` is neither a Scenario nor a path.
     Exception
         Whatever a Python controller raised, unchanged.
     """
-    name, arrays, rep, status, reason = _run(scenario, controller, precision, record_weights)
+    scenario, name, arrays, rep, status, reason = _run(scenario, controller, precision, record_weights)
     weights = arrays.pop("weights", None)
     theta = None if weights is None else weights.reshape(len(weights), -1, 3)
-    bad = tuple(n for q, n in enumerate(_STATE_NAMES) if rep.nonfinite >> q & 1)
+    bad = tuple(n for q, n in enumerate(STATE_NAMES) if rep.nonfinite >> q & 1)
     return Result(scenario=scenario.name, controller=name, Theta_hat=theta, status=status, reason=reason,
                   t_stop=rep.t_stop, x_stop=np.array(rep.x_stop[:]), nonfinite=bad, **arrays)
 
 
-def run_metrics(scenario: Scenario, controller: str | Controller = "rastc", *,
+def run_metrics(scenario: Scenario | str | os.PathLike, controller: str | Controller = "rastc", *,
                 precision: str = "float64") -> tuple[Metrics, str, float, str]:
     """Metrics of one run without keeping its time series (the core logs only t, e1, u).
 
@@ -149,7 +172,7 @@ def run_metrics(scenario: Scenario, controller: str | Controller = "rastc", *,
     reason : str
         Why a diverged run stopped ("" otherwise).
     """
-    _, arrays, rep, status, reason = _run(scenario, controller, precision, fields=("t", "e1", "u"))
+    _, _, arrays, rep, status, reason = _run(scenario, controller, precision, fields=("t", "e1", "u"))
     if status != "completed":
         arrays = {k: v[:0] for k, v in arrays.items()}  # no indices for a run that stopped early
     return compute_metrics(arrays["t"], arrays["e1"], arrays["u"]), status, rep.t_stop, reason
