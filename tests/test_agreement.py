@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import tiltri
-from reference.numpy_loop import simulate_reference
+from reference.numpy_loop import _self_test, simulate_reference
 
 from helpers import reference_cfg, scenario_with
 
@@ -23,7 +23,7 @@ def short():
     return scenario_with(simulation={"duration_s": 2.0})
 
 
-@pytest.mark.parametrize("controller", ["rastc", "rastc_nocuc"])
+@pytest.mark.parametrize("controller", ["rastc", "rastc_nocuc", "smc"])
 def test_core_matches_numpy_every_state(short, controller):
     ref = simulate_reference(reference_cfg(short), controller)
     res = tiltri.simulate(short, controller, record_weights=True)
@@ -31,19 +31,25 @@ def test_core_matches_numpy_every_state(short, controller):
     np.testing.assert_array_equal(res.t, ref["t"])
     for name in STATES:
         assert _rel(getattr(res, name), ref[name]) < 1e-9, name
-    assert _rel(res.Theta_hat, ref["Theta_hat"]) < 1e-9 if controller == "rastc" else True
+
+
+def test_core_matches_numpy_nn_weights(short):
+    """RASTC's weights agree; without CUC both implementations keep them at exactly 0; SMC has none."""
+    ref = simulate_reference(reference_cfg(short), "rastc")
+    res = tiltri.simulate(short, "rastc", record_weights=True)
+    assert np.max(np.abs(ref["Theta_hat"])) > 1e-3  # the weights really move
+    assert _rel(res.Theta_hat, ref["Theta_hat"]) < 1e-9
     np.testing.assert_allclose(res.theta_norm, np.sqrt(np.sum(ref["Theta_hat"] ** 2, axis=(1, 2))),
                                rtol=1e-9, atol=1e-300)
-    if controller == "rastc_nocuc":
-        assert np.all(res.Theta_hat == 0.0)
+    ref0 = simulate_reference(reference_cfg(short), "rastc_nocuc")
+    res0 = tiltri.simulate(short, "rastc_nocuc", record_weights=True)
+    assert np.all(res0.Theta_hat == 0.0) and np.all(ref0["Theta_hat"] == 0.0)
+    assert tiltri.simulate(short, "smc", record_weights=True).Theta_hat is None
 
 
-def test_smc_metrics_match_numpy(short):
-    ref = simulate_reference(reference_cfg(short), "smc")
-    res = tiltri.simulate(short, "smc")
-    m_ref = tiltri.compute_metrics(ref["t"], ref["e1"], ref["u"]).as_dict()
-    for key, value in res.metrics.as_dict().items():
-        assert value == pytest.approx(m_ref[key], rel=1e-6), key
+def test_numpy_transcription_self_test():
+    """The transcription's own checks (R^-1, dR/dZ and x2c_dot by finite differences, chi at 0)."""
+    assert _self_test() is True
 
 
 def test_agreement_with_substeps_and_steps():

@@ -9,11 +9,12 @@ import tiltri
 
 
 @pytest.mark.parametrize("controller", tiltri.CORE_CONTROLLERS)
-def test_float32_paper_ise_within_one_percent_of_double(paper, paper_runs, controller):
+def test_float32_paper_ise_within_the_documented_bound_of_double(paper, paper_runs, controller):
     f32 = tiltri.simulate(paper, controller, precision="float32")
     f64 = paper_runs[controller]
     assert f32.status == "completed"
-    assert f32.metrics.ise_rad2s == pytest.approx(f64.metrics.ise_rad2s, rel=0.01)
+    # docs/embedded.md, "Numerics of the float build": within 1e-5 relative for every law
+    assert f32.metrics.ise_rad2s == pytest.approx(f64.metrics.ise_rad2s, rel=1e-5)
     settled = ((f32.t >= 5) & (f32.t <= 10)) | (f32.t >= 15)
     assert np.rad2deg(np.max(np.abs(f32.e1[settled]))) < 0.5
 

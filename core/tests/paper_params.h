@@ -1,4 +1,4 @@
-/* paper_params.h - the paper scenario of NOTES.md sections 3-4 as C structs, shared by the
+/* paper_params.h - the paper scenario of docs/model.md ("Values the paper leaves open") as C structs, shared by the
  * core's tests, the step benchmark and the fuzz target (examples/embedded spells it out). */
 #ifndef TT_PAPER_PARAMS_H
 #define TT_PAPER_PARAMS_H
@@ -9,7 +9,7 @@
 
 #define DEG (3.14159265358979323846 / 180.0)
 
-/* The paper scenario of NOTES.md sections 3-4. */
+/* The paper scenario of docs/model.md ("Values the paper leaves open"). */
 static inline void paper_plant(tt_plant_params *p)
 {
     int i;
@@ -47,7 +47,7 @@ static inline void paper_rastc(tt_rastc_params *p, int cuc)
     p->gamma0 = TT_R(0.5); p->r0 = 1; p->cuc = cuc;
 }
 
-/* The traditional SMC baseline: eta = 10 rad/s^2 on each axis (NOTES 4). */
+/* The traditional SMC baseline: eta = 10 rad/s^2 on each axis (docs/model.md V). */
 static inline void paper_smc(tt_smc_params *p)
 {
     memset(p, 0, sizeof *p);

@@ -1,8 +1,9 @@
 """Independent plain-numpy reference of the closed-loop attitude simulation.
 
 Transcribed from L. Chao et al., The Aeronautical Journal (2024), eqs. (1)-(27) and
-Section 4, with the resolutions of shared/paper/NOTES.md section 2 (cited as N2.x)
-and the fixed values of NOTES sections 3-4 (N3, N4).  All quantities in SI.
+Section 4, with the resolutions of docs/model.md, "Departures from the printed equations"
+(cited as D1..D7), and the values of its table "Values the paper leaves open, fixed here"
+(cited as V).  All quantities in SI.
 Digital loop: plant by fixed-step RK4, controller sampled with zero-order hold and
 its states advanced by one explicit Euler step per sample.
 """
@@ -59,7 +60,7 @@ def uncertainty(cfg, t, Z, Om, zeta):
 
 def zeta_rate(cfg, t, Z, Om, zeta):
     return -cfg['zeta_decay'] * zeta + cfg['zeta_gain'] * (Z @ Z + Om @ Om) \
-        + cfg['zeta_forcing_amp'] * np.sin(cfg['zeta_forcing_freq'] * t)         # (3),(5), N4
+        + cfg['zeta_forcing_amp'] * np.sin(cfg['zeta_forcing_freq'] * t)         # (3),(5), V
 
 
 def plant_rhs(cfg, t, X, u):
@@ -83,7 +84,7 @@ def rk4_step(cfg, t, X, u, h):
 # ----------------------------------------------------------------------- reference
 def command(cfg, t):
     n = int(np.sum(t > cfg['step_times']))                                       # (69), strict t > s
-    return cfg['step_values'][n].copy(), np.zeros(3), np.zeros(3)                # N4: y_d_dot = y_d_ddot = 0
+    return cfg['step_values'][n].copy(), np.zeros(3), np.zeros(3)                # V: y_d_dot = y_d_ddot = 0
 
 
 # ----------------------------------------------------------------------- controller pieces
@@ -100,7 +101,7 @@ def virtual_control_rate(cfg, Z, Om, w, e1, yd_dot, yd_ddot):
     Z_dot = rot_R_inv(Z) @ Om                                                    # (5)
     w_dot = -cfg['k0'] * e1 - cfg['k1'] * (Z_dot - yd_dot) + yd_ddot            # d/dt (13), e0_dot = e1, (12)
     dR_dphi, dR_dth = rot_R_partials(Z)
-    return (dR_dphi * Z_dot[0] + dR_dth * Z_dot[1]) @ w + rot_R(Z) @ w_dot       # d/dt (13), N4
+    return (dR_dphi * Z_dot[0] + dR_dth * Z_dot[1]) @ w + rot_R(Z) @ w_dot       # d/dt (13), V
 
 
 def f_and_g(cfg, Om):
@@ -109,23 +110,23 @@ def f_and_g(cfg, Om):
 
 
 def rbf(cfg, Z, Om, e2, r):
-    Z_N = np.concatenate([Z + Om, e2, [r]])                                      # (22), N2.3
+    Z_N = np.concatenate([Z + Om, e2, [r]])                                      # (22), D3
     d2 = np.sum((Z_N[None, :] - cfg['mu'][:, None]) ** 2, axis=1)                # (23), scalar mu_j on all 7
     return np.exp(-d2 / cfg['sigma'] ** 2)                                       # (23)
 
 
 def super_twisting_terms(cfg, e2):
     a, b = cfg['ups1'], cfg['ups2']
-    n = np.sqrt(e2 @ e2)                                                         # N2.5, Euclidean norm
-    s_half = e2 / np.sqrt(n) if n > 0.0 else np.zeros(3)                         # N2.5
-    s_one = e2 / n if n > 0.0 else np.zeros(3)                                   # N2.5
+    n = np.sqrt(e2 @ e2)                                                         # D5, Euclidean norm
+    s_half = e2 / np.sqrt(n) if n > 0.0 else np.zeros(3)                         # D5
+    s_one = e2 / n if n > 0.0 else np.zeros(3)                                   # D5
     chi1 = a * s_half + b * e2                                                   # (25)
     chi2 = 0.5 * a ** 2 * s_one + 1.5 * a * b * s_half + b ** 2 * e2             # (25)
     return chi1, chi2
 
 
 def th2_algebraic(cfg, th1):
-    return cfg['kappa'] + 4.0 * cfg['eps1'] ** 2 + 2.0 * cfg['eps1'] * th1       # (26), N2.1
+    return cfg['kappa'] + 4.0 * cfg['eps1'] ** 2 + 2.0 * cfg['eps1'] * th1       # (26), D1
 
 
 def th1_rate(cfg, th1, chi1, chi2):
@@ -134,7 +135,7 @@ def th1_rate(cfg, th1, chi1, chi2):
 
 
 def theta_rate(cfg, Theta, Phi, g, e2):
-    return cfg['Gamma_Theta'] * (np.outer(Phi, g * e2) - cfg['lambda_Theta'] * Theta)  # (27), N2.6
+    return cfg['Gamma_Theta'] * (np.outer(Phi, g * e2) - cfg['lambda_Theta'] * Theta)  # (27), D6
 
 
 def r_rate(cfg, r, Z, Om):
@@ -149,25 +150,25 @@ def controller_step(cfg, ctrl, s, Z, Om, t):
     e2 = Om - x2c                                                                # text before (13)
     x2c_dot = virtual_control_rate(cfg, Z, Om, w, e1, yd_dot, yd_ddot)
     f, g = f_and_g(cfg, Om)                                                      # (4)
-    RmT_e1 = rot_R_inv(Z).T @ e1                                                 # N2.2
+    RmT_e1 = rot_R_inv(Z).T @ e1                                                 # D2
     J, dt = cfg['J'], cfg['controller_dt']
     new = {'e0': s['e0'] + dt * e1}                                              # (28): e0_dot = e1
     if ctrl == 'smc':
-        v = cfg['eta'] * np.sign(e2)                                             # N4 SMC
-        u = J * (x2c_dot - f - cfg['k2'] * e2 - RmT_e1 - v)                      # N4 SMC
+        v = cfg['eta'] * np.sign(e2)                                             # V SMC
+        u = J * (x2c_dot - f - cfg['k2'] * e2 - RmT_e1 - v)                      # V SMC
         log = dict(v=v, th1_hat=0.0, th2_hat=0.0, r=0.0, Theta_hat=np.zeros_like(s['Theta']))
         new.update(th1=0.0, zint=s['zint'], Theta=s['Theta'], r=0.0)
         return u, e1, e2, y_d, log, new
     Phi = rbf(cfg, Z, Om, e2, s['r'])                                            # (22)-(23)
     chi1, chi2 = super_twisting_terms(cfg, e2)                                   # (25)
-    th2 = th2_algebraic(cfg, s['th1'])                                           # (26), N2.1
+    th2 = th2_algebraic(cfg, s['th1'])                                           # (26), D1
     v = s['th1'] * chi1 + s['zint']                                              # (24)
     u = J * (-v - cfg['k2'] * e2 - RmT_e1 - f + x2c_dot)                         # (24), g^-1 = J
     if ctrl == 'rastc':
         u = u - s['Theta'].T @ Phi - 0.25 * g * e2                               # (24) CUC terms
         Theta_new = s['Theta'] + dt * theta_rate(cfg, s['Theta'], Phi, g, e2)    # (27)
     else:
-        Theta_new = s['Theta']                                                   # N4: no (27) without CUC
+        Theta_new = s['Theta']                                                   # V: no (27) without CUC
     new.update(th1=s['th1'] + dt * th1_rate(cfg, s['th1'], chi1, chi2),          # (26)
                zint=s['zint'] + dt * th2 * chi2,                                 # (24) integral term
                Theta=Theta_new,
@@ -224,12 +225,12 @@ def paper_cfg():
     return {
         'duration': 20.0, 'plant_dt': 1e-3, 'controller_dt': 1e-3,
         'J': [0.1, 0.2, 0.1],                                                    # (66)
-        'Z0': list(d([-2.0, 2.0, 0.0])), 'Omega0': [0.0, 0.0, 0.0], 'zeta0': 0.0,   # Sec. 4, N4
+        'Z0': list(d([-2.0, 2.0, 0.0])), 'Omega0': [0.0, 0.0, 0.0], 'zeta0': 0.0,   # Sec. 4, V
         'K_u': [0.9, 0.9, 0.9], 'tau_f': [0.15, 0.15, 0.15],                     # Sec. 4
         'dist_amp': [0.5, 0.5, 0.5], 'dist_freq': [0.5, 0.5, 0.5],
         'dist_phase': [0.0, np.pi / 2, 0.0], 'dist_offset': [0.0, 0.0, 0.0],     # (68)
         'lambda_coef': 2.0, 'lambda_freq': 1.0, 'lambda_zeta': 1.0,              # (67)
-        'zeta_decay': 1.0, 'zeta_gain': 1.0, 'zeta_forcing_amp': 0.5, 'zeta_forcing_freq': 1.0,  # N4
+        'zeta_decay': 1.0, 'zeta_gain': 1.0, 'zeta_forcing_amp': 0.5, 'zeta_forcing_freq': 1.0,  # V
         'step_times': [10.0],
         'step_values': [list(d([3.0, 0.0, -2.0])), list(d([-3.0, 3.0, 4.0]))],   # (69)
         'k0': [10.0, 10.0, 5.0], 'k1': [20.0, 20.0, 10.0], 'k2': [10.0, 10.0, 5.0],   # (70)
@@ -237,8 +238,8 @@ def paper_cfg():
         'Gamma_Theta': 20.0, 'lambda_Theta': 0.01, 'sigma': 1.0,
         'mu': [-5.0, -4.0, -3.0, -2.0, -1.0, 1.0, 2.0, 3.0, 4.0, 5.0],
         'Theta0': np.zeros((10, 3)).tolist(),
-        'gamma0': 0.5, 'r0': 1.0,                                                # N4
-        'eta': [10.0, 10.0, 10.0],                                               # N4 SMC
+        'gamma0': 0.5, 'r0': 1.0,                                                # V
+        'eta': [10.0, 10.0, 10.0],                                               # V SMC
     }
 
 
