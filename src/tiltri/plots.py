@@ -1,13 +1,13 @@
-"""Figures of the paper (Figs 3-9) drawn from results; nothing here simulates.
+"""Figures of the paper (Figs 3-13) and of campaigns, drawn from results; nothing here simulates.
 
-Every function takes :class:`~tiltri.simulate.Result` objects and returns a
-matplotlib Figure; :func:`save` writes it as PNG and PDF atomically.
+Every function takes :class:`~tiltri.simulate.Result` objects (or a campaign's result table)
+and returns a matplotlib Figure; :func:`save` writes it as PNG and PDF atomically.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Mapping
+from typing import Mapping, Sequence
 
 import matplotlib
 
@@ -16,10 +16,12 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from ._io import atomic_path  # noqa: E402
+from .scenario import Scenario  # noqa: E402
 from .simulate import Result  # noqa: E402
 
 __all__ = ["attitude_figure", "torque_figure", "weights_figure", "r_zeta_figure", "gains_figure",
-           "cases_figure", "save", "AXES"]
+           "cases_figure", "cases_laws_figure", "case_parameters", "active_nodes", "steady_window",
+           "campaign_cdf_figure", "campaign_min_effectiveness_figure", "save", "AXES"]
 
 AXES = (("roll", r"$\phi$"), ("pitch", r"$\theta$"), ("yaw", r"$\psi$"))
 _LABELS = {"rastc": "RASTC", "rastc_nocuc": "RASTC without CUC", "smc": "SMC",
@@ -27,64 +29,383 @@ _LABELS = {"rastc": "RASTC", "rastc_nocuc": "RASTC without CUC", "smc": "SMC",
 _STYLE = {"rastc": dict(color="C0", lw=1.6), "rastc_nocuc": dict(color="C2", lw=1.2, ls="--"),
           "smc": dict(color="C3", lw=1.0, ls="-."), "case1": dict(color="C0", lw=1.6),
           "case2": dict(color="C1", lw=1.2, ls="--"), "case3": dict(color="C3", lw=1.0, ls="-.")}
+_SHORT = {"rastc_nocuc": "w/o CUC"}  # where a title has room for a few characters only
+# drawing order of the torque figure: the chattering law first, so the smooth laws stay visible on top
+_TORQUE_ORDER = ("smc", "rastc_nocuc", "rastc")
+ACTIVE_NODE_THRESHOLD = 1e-3  # a node is active when its max |weight| exceeds this fraction of the largest
 
 
 def _label(name: str) -> str:
     return _LABELS.get(name, name)
 
 
-def attitude_figure(results: Mapping[str, Result], axis: int, title: str | None = None):
-    """One attitude angle of several runs against the command, in degrees (Figs 3-5, 10-12)."""
+def _sym(axis: int) -> str:
+    """The bare TeX symbol of a body axis (``\\phi``), for subscripts."""
+    return AXES[axis][1][1:-1]
+
+
+def steady_window(res: Result) -> tuple[float, float]:
+    """Steady-state window of a run: the second half of the time after its last command step [s].
+
+    Parameters
+    ----------
+    res : Result
+        Any run; only its time ``t`` [s] and command ``y_d`` [rad] are read.
+
+    Returns
+    -------
+    (t0, t1) : tuple of float
+        ``t1`` is the last sample time; ``t0`` lies halfway between the last command step (or the
+        start of the run, without a step) and ``t1``. For the paper scenario: (15, 20) s.
+    """
+    t = np.asarray(res.t)
+    steps = np.flatnonzero(np.any(np.diff(res.y_d, axis=0) != 0.0, axis=1))
+    t_step = float(t[steps[-1]]) if len(steps) else float(t[0])  # the last sample of the old command
+    t_end = float(t[-1])
+    return 0.5 * (t_step + t_end), t_end
+
+
+def _zoom_inset(ax, series, window: tuple[float, float], width: float = 0.42, height: float = 0.38,
+                steps: bool = False):
+    """A zoomed inset of ``ax`` on a time window, placed where it covers none of ax's data.
+
+    Parameters
+    ----------
+    ax : matplotlib Axes
+        The main panel, already drawn (its autoscaled y-limits are the starting point).
+    series : sequence of (t, y, style, label)
+        The curves to repeat in the inset: times [s], values [the panel's unit], Line2D keywords
+        and a label.
+    window : (t0, t1)
+        The zoomed time window [s]; the inset's y-limits come from the data inside it.
+    width, height : float
+        Size of the inset as fractions of the panel (its tick labels take about 0.13 more).
+    steps : bool
+        Draw the curves as zero-order holds (``steps-post``), as a sampled controller outputs them.
+
+    Returns
+    -------
+    Axes
+        The inset (a child of ``ax``). It sits at the right of the panel, at the top or the bottom,
+        whichever needs the smaller widening of the panel's y-range for the curves under it to
+        stay clear of it; a grey frame on the panel marks the zoomed region.
+    """
+    from matplotlib.patches import Rectangle
+    from matplotlib.ticker import MaxNLocator
+
+    t0, t1 = window
+    x_lo, x_hi = ax.get_xlim()
+    y_lo, y_hi = ax.get_ylim()
+    left, margin, labels = 1.0 - width - 0.035, 0.03, 0.13
+    span = x_lo + left * (x_hi - x_lo)
+    under = [np.asarray(y)[(np.asarray(t) >= span) & np.isfinite(y)] for t, y, _, _ in series]
+    under = np.concatenate(under) if under else np.empty(0)
+    free = 1.0 - height - labels - 2.0 * margin  # the fraction of the panel left to the data beside the inset
+    top = bottom = 0.0
+    if len(under):
+        d_lo, d_hi = float(under.min()), float(under.max())
+        top = max(0.0, y_lo + (d_hi - y_lo) / free - y_hi)        # widen upwards, inset at the top
+        bottom = max(0.0, y_lo - (y_hi - (y_hi - d_lo) / free))   # widen downwards, inset at the bottom
+    if top <= bottom:
+        ax.set_ylim(y_lo, y_hi + top)
+        box = (left, 1.0 - margin - height, width, height)
+    else:
+        ax.set_ylim(y_lo - bottom, y_hi)
+        box = (left, margin + labels, width, height)
+    ins = ax.inset_axes(box)
+    inside = []
+    for t, y, style, label in series:
+        t, y = np.asarray(t), np.asarray(y)
+        k = (t >= t0) & (t <= t1)
+        ins.plot(t[k], y[k], label=label, drawstyle="steps-post" if steps else "default", **style)
+        inside.append(y[k][np.isfinite(y[k])])
+    vals = np.concatenate(inside) if inside else np.empty(0)
+    if len(vals):
+        lo, hi = float(vals.min()), float(vals.max())
+        pad = 0.1 * (hi - lo) if hi > lo else max(abs(hi), 1e-12) * 0.5
+        ins.set_ylim(lo - pad, hi + pad)
+        ax.add_patch(Rectangle((t0, lo - pad), t1 - t0, hi - lo + 2 * pad, fill=False, ec="0.35", lw=0.8, zorder=5))
+    ins.set_xlim(t0, t1)
+    ins.set_xticks(np.linspace(t0, t1, 3), [f"{x:.10g}" for x in np.linspace(t0, t1, 3)])
+    ins.yaxis.set_major_locator(MaxNLocator(4))
+    ins.tick_params(labelsize=7, pad=1.5)
+    ins.grid(alpha=0.3)
+    return ins
+
+
+def case_parameters(scenario: Scenario) -> str:
+    """The robustness-case parameters of a scenario as legend text (docs/model.md, Table 2).
+
+    Returns
+    -------
+    str
+        Disturbance amplitude ``|d_tau|`` [N m], effectiveness ``K_u`` [-], additive fault
+        ``tau_f`` [N m] and uncertainty coefficient ``c_Lambda``, each one number when equal on
+        the three axes, else the three values; e.g. ``|d| = 1 N m, K_u = 0.7, tau_f = 0.35 N m,
+        c_Lambda = 3`` (in TeX). In-flight fault changes are mentioned, not listed.
+    """
+    def vec(v, unit: str = "") -> str:
+        v = tuple(v)
+        s = f"{v[0]:g}" if len(set(v)) == 1 else "(" + ", ".join(f"{x:g}" for x in v) + ")"
+        return f"{s} {unit}" if unit else s
+
+    f = scenario.actuator_fault
+    text = (rf"$|d_\tau|$ = {vec(scenario.disturbance.amplitude_n_m, 'N m')}, $K_u$ = {vec(f.effectiveness)}, "
+            rf"$\tau_f$ = {vec(f.bias_torque_n_m, 'N m')}, $c_\Lambda$ = {scenario.uncertainty.coefficient:g}")
+    return text + (", faults change in flight" if f.events else "")
+
+
+def _case_label(key: str, scenarios: Mapping[str, Scenario] | None) -> str:
+    if scenarios is None or key not in scenarios:
+        return _label(key)
+    return f"{_label(key)}: {case_parameters(scenarios[key])}"
+
+
+def attitude_figure(results: Mapping[str, Result], axis: int, title: str | None = None,
+                    labels: Mapping[str, str] | None = None, zoom: tuple[float, float] | None = None,
+                    legend_below: bool = False):
+    """One attitude angle of several runs against the command, in degrees (Figs 3-5, 10-12).
+
+    Parameters
+    ----------
+    results : mapping of name -> Result
+        The runs, drawn in this order; the command is taken from the first.
+    axis : int
+        Body axis: 0 roll, 1 pitch, 2 yaw.
+    title : str, optional
+        Figure title; default names the angle.
+    labels : mapping of name -> str, optional
+        Legend text per run (default: the controller or case name).
+    zoom : (t0, t1), optional
+        Window [s] of the error panel's inset; default :func:`steady_window` of the first run.
+    legend_below : bool
+        Put the legend under the panels, one entry a line (for long labels), instead of inside
+        the angle panel.
+
+    Returns
+    -------
+    Figure
+        Upper panel: angle [deg]; lower panel: tracking error ``e1`` [deg] with a zoomed inset on
+        the steady-state window, whose y-limits come from the data in it.
+    """
     name, sym = AXES[axis]
-    fig, (ax, ax_err) = plt.subplots(2, 1, figsize=(7.0, 5.2), sharex=True, height_ratios=(2.2, 1))
+    labels = labels or {}
+    fig, (ax, ax_err) = plt.subplots(2, 1, figsize=(7.0, 6.8 if legend_below else 6.0), sharex=True,
+                                     height_ratios=(2.0, 1.4), layout="constrained")
     first = next(iter(results.values()))
     ax.plot(first.t, np.rad2deg(first.y_d[:, axis]), color="k", lw=1.0, ls=":", label="command")
+    series = []
     for key, res in results.items():
         style = _STYLE.get(key, {})
-        ax.plot(res.t, np.rad2deg(res.Z[:, axis]), label=_label(key), **style)
-        ax_err.plot(res.t, np.rad2deg(res.e1[:, axis]), **style)
+        label = labels.get(key, _label(key))
+        ax.plot(res.t, np.rad2deg(res.Z[:, axis]), label=label, **style)
+        err = np.rad2deg(res.e1[:, axis])
+        ax_err.plot(res.t, err, **style)
+        series.append((res.t, err, style, label))
     ax.set_ylabel(f"{name} {sym} [deg]")
-    ax_err.set_ylabel(f"error $e_{{1{sym[1:-1]}}}$ [deg]")
+    ax_err.set_ylabel(f"error $e_{{1{_sym(axis)}}}$ [deg]")
     ax_err.set_xlabel("time [s]")
     ax.set_title(title or f"{name.capitalize()} angle {sym}")
-    ax.legend(loc="best", fontsize=8)
+    if legend_below:
+        fig.legend(*ax.get_legend_handles_labels(), loc="outside lower center", ncol=1, fontsize=8)
+    else:
+        ax.legend(loc="best", fontsize=8)
     for a in (ax, ax_err):
         a.grid(alpha=0.3)
-    fig.tight_layout()
+    window = zoom or steady_window(first)
+    _zoom_inset(ax_err, series, window)
     return fig
 
 
-def cases_figure(results: Mapping[str, Result], axis: int):
-    """One angle of RASTC under several cases (Figs 10-12)."""
-    return attitude_figure(results, axis, title=f"RASTC: {AXES[axis][0]} angle {AXES[axis][1]} under the cases")
+def cases_figure(results: Mapping[str, Result], axis: int, scenarios: Mapping[str, Scenario] | None = None):
+    """One angle of RASTC under several cases (Figs 10-12).
+
+    Parameters
+    ----------
+    results : mapping of case name -> Result
+        RASTC's run in each case.
+    axis : int
+        Body axis: 0 roll, 1 pitch, 2 yaw.
+    scenarios : mapping of case name -> Scenario, optional
+        The cases' scenarios; each legend entry then gives the case's parameters
+        (:func:`case_parameters`).
+    """
+    labels = {key: _case_label(key, scenarios) for key in results}
+    return attitude_figure(results, axis, labels=labels, legend_below=scenarios is not None,
+                           title=f"RASTC: {AXES[axis][0]} angle {AXES[axis][1]} under the cases")
+
+
+def cases_laws_figure(results: Mapping[tuple[str, str], Result], scenarios: Mapping[str, Scenario] | None = None):
+    """The three laws' tracking errors in every case (Fig 13, the companion of Table 2).
+
+    Parameters
+    ----------
+    results : mapping of (case, controller) -> Result
+        Every law in every case, as returned by :func:`tiltri.study.run_cases`.
+    scenarios : mapping of case name -> Scenario, optional
+        The cases' scenarios; each column title then gives the case's parameters.
+
+    Returns
+    -------
+    Figure
+        One column per case, one row per body axis: error ``e1`` [deg] of each law; rows share
+        their y-range so the cases compare at a glance. Each column title gives the case, its
+        parameters and each law's ISE [deg^2 s] (Table 2).
+    """
+    cases = list(dict.fromkeys(case for case, _ in results))
+    laws = list(dict.fromkeys(law for _, law in results))
+    fig, axes = plt.subplots(3, len(cases), figsize=(3.9 * len(cases), 8.0), sharex=True, sharey="row",
+                             squeeze=False, layout="constrained")
+    for c, case in enumerate(cases):
+        ise = []
+        for law in laws:
+            res = results.get((case, law))
+            if res is None:
+                continue
+            style = _STYLE.get(law, {})
+            for i in range(3):
+                axes[i, c].plot(res.t, np.rad2deg(res.e1[:, i]), label=_label(law), **style)
+            value = res.metrics.ise_deg2s
+            short = _SHORT.get(law, _label(law))
+            ise.append(f"{short} {value:.4g}" if np.isfinite(value) else f"{short} diverged")
+        params = ""
+        if scenarios is not None and case in scenarios:
+            parts = case_parameters(scenarios[case]).split(", ")
+            params = ", ".join(parts[:2]) + "\n" + ", ".join(parts[2:])
+        axes[0, c].set_title("\n".join(filter(None, [_label(case), params, "ISE [deg$^2$ s]: " + ", ".join(ise)])),
+                             fontsize=8)
+        axes[-1, c].set_xlabel("time [s]")
+    for i in range(3):
+        axes[i, 0].set_ylabel(f"{AXES[i][0]} error $e_{{1{_sym(i)}}}$ [deg]")
+        for a in axes[i]:
+            a.grid(alpha=0.3)
+    handles, names = axes[0, 0].get_legend_handles_labels()
+    fig.legend(handles, names, loc="outside lower center", ncol=len(laws), fontsize=9)
+    fig.suptitle("Tracking errors of the three laws under the cases (Table 2)")
+    return fig
 
 
 def _per_axis(res: Result, title: str, ylabel: str, draw):
     """Three stacked panels, one per body axis; draw(ax, i) plots axis i."""
-    fig, axes = plt.subplots(3, 1, figsize=(7.0, 5.5), sharex=True)
+    fig, axes = plt.subplots(3, 1, figsize=(7.0, 6.0), sharex=True, layout="constrained")
     for i, ax in enumerate(axes):
         draw(ax, i)
-        ax.set_ylabel(ylabel.format(axis=AXES[i][1][1:-1]))
+        ax.set_ylabel(ylabel.format(axis=_sym(i)))
         ax.grid(alpha=0.3)
     axes[0].set_title(f"{_label(res.controller)}: {title}")
     axes[-1].set_xlabel("time [s]")
-    fig.tight_layout()
     return fig
 
 
-def torque_figure(res: Result):
-    """Commanded torques u (Fig 6)."""
-    return _per_axis(res, "control torques", "$u_{{{axis}}}$ [N m]",
-                     lambda ax, i: ax.plot(res.t, res.u[:, i], color=f"C{i}", lw=1.0))
+def torque_figure(results: Mapping[str, Result] | Result, zoom: tuple[float, float] | None = None):
+    """Commanded torques u of every law, one panel per body axis (Fig 6).
+
+    Parameters
+    ----------
+    results : mapping of controller -> Result, or one Result
+        The runs; SMC is drawn first so the smooth laws stay visible over its chattering.
+    zoom : (t0, t1), optional
+        Window [s] of each panel's inset; default the first 40 ms of :func:`steady_window`,
+        short enough to show each switching of SMC at the controller rate.
+
+    Returns
+    -------
+    Figure
+        Three panels of u [N m] against time [s]; each holds an inset on the zoom window where the
+        torques are drawn as the zero-order hold the plant receives.
+    """
+    if isinstance(results, Result):
+        results = {results.controller: results}
+    order = [k for k in _TORQUE_ORDER if k in results] + [k for k in results if k not in _TORQUE_ORDER]
+    first = next(iter(results.values()))
+    if zoom is None:
+        t0 = steady_window(first)[0]
+        zoom = (t0, t0 + 0.04)
+    fig, axes = plt.subplots(3, 1, figsize=(7.5, 8.0), sharex=True, layout="constrained")
+    for i, ax in enumerate(axes):
+        series = []
+        for key in order:
+            res = results[key]
+            style = dict(_STYLE.get(key, {}))
+            if key == "smc":  # a band at the scale of the run; the inset resolves it
+                style.update(lw=0.5, ls="-")
+            ax.plot(res.t, res.u[:, i], label=_label(key), alpha=0.55 if key == "smc" else 1.0, **style)
+            series.append((res.t, res.u[:, i], style, _label(key)))
+        ax.set_ylabel(f"$u_{{{_sym(i)}}}$ [N m]")
+        ax.grid(alpha=0.3)
+        _zoom_inset(ax, series, zoom, steps=True)
+    axes[-1].set_xlabel("time [s]")
+    lines = dict(zip(order, axes[0].get_lines()))
+    names = [f"{_label(k)} (chattering {results[k].metrics.chattering:.4g} N m/s)" for k in results]
+    fig.legend([lines[k] for k in results], names, loc="outside lower center", ncol=len(names), fontsize=8)
+    fig.suptitle(f"Control torques; insets: t in [{zoom[0]:g}, {zoom[1]:g}] s "
+                 f"({1e3 * (zoom[1] - zoom[0]):.0f} ms, zero-order hold)", fontsize=11)
+    return fig
 
 
-def weights_figure(res: Result):
-    """NN weights Theta_hat, one line per weight, one panel per output axis (Fig 7)."""
+def active_nodes(theta: np.ndarray, threshold: float = ACTIVE_NODE_THRESHOLD) -> np.ndarray:
+    """Indices (0-based) of the NN nodes whose weights are not negligible.
+
+    Parameters
+    ----------
+    theta : (n, nodes, 3) array [N m]
+        Recorded weights ``Theta_hat``.
+    threshold : float
+        A node is active when its largest |weight| over time and axes exceeds this fraction of the
+        largest |weight| of all nodes.
+    """
+    peak = np.nanmax(np.abs(theta), axis=(0, 2))
+    top = float(peak.max()) if peak.size else 0.0
+    return np.flatnonzero(peak > threshold * top) if top > 0 else np.empty(0, dtype=int)
+
+
+def weights_figure(res: Result, centers: Sequence[float] | None = None, threshold: float = ACTIVE_NODE_THRESHOLD):
+    """NN weights Theta_hat, one line per node, one panel per output axis (Fig 7).
+
+    Parameters
+    ----------
+    res : Result
+        A run recorded with ``record_weights=True``.
+    centers : sequence of float, optional
+        The RBF centres ``mu_j`` (``scenario.control.rbf.centers``), named in the legend.
+    threshold : float
+        Active-node threshold of :func:`active_nodes`.
+
+    Returns
+    -------
+    Figure
+        Weights [N m] against time [s]. The active nodes have their own colour and a legend entry
+        (node j, 1-based, and its centre); the others share one grey entry that gives their count
+        and their largest |weight|.
+    """
     if res.Theta_hat is None:
         raise ValueError(f"{res.controller}: no weights in this result; simulate with record_weights=True")
     theta = res.Theta_hat
-    return _per_axis(res, f"NN weights ({theta.shape[1]} nodes per axis)", r"$\hat\Theta_{{\cdot,{axis}}}$ [N m]",
-                     lambda ax, i: ax.plot(res.t, theta[:, :, i], lw=0.9))
+    nodes = theta.shape[1]
+    active = set(active_nodes(theta, threshold).tolist())
+    quiet = [j for j in range(nodes) if j not in active]
+    peak_quiet = float(np.nanmax(np.abs(theta[:, quiet, :]))) if quiet else 0.0
+
+    def node_label(j: int) -> str:
+        return f"node {j + 1}" + (rf", $\mu_{{{j + 1}}}$ = {centers[j]:g}" if centers is not None else "")
+
+    handles: list = []
+
+    def draw(ax, i):
+        quiet_lines = [ax.plot(res.t, theta[:, j, i], color="0.6", lw=0.8)[0] for j in quiet]
+        active_lines = [ax.plot(res.t, theta[:, j, i], color=f"C{n}", lw=1.2, label=node_label(j))[0]
+                        for n, j in enumerate(sorted(active))]
+        if i == 0:
+            handles.extend(active_lines)
+            if quiet_lines:
+                quiet_lines[0].set_label(f"{len(quiet)} other nodes (max |weight| {peak_quiet:.1e} N m)")
+                handles.append(quiet_lines[0])
+
+    title = (f"NN weights, {len(active)} of {nodes} nodes active\n"
+             f"({len(quiet)} nodes stay below {100 * threshold:g} % of the largest |weight|)")
+    fig = _per_axis(res, title, r"$\hat\Theta_{{\cdot,{axis}}}$ [N m]", draw)
+    fig.legend(handles=handles, loc="outside lower center", ncol=min(len(handles), 3), fontsize=8)
+    return fig
 
 
 def r_zeta_figure(res: Result):
@@ -110,7 +431,7 @@ def gains_figure(res: Result):
     a.set_ylabel("adaptive gains [-]")
     a.legend(fontsize=8)
     for i in range(3):
-        b.plot(res.t, res.v[:, i], lw=0.9, label=f"$v_{{{AXES[i][1][1:-1]}}}$")
+        b.plot(res.t, res.v[:, i], lw=0.9, label=f"$v_{{{_sym(i)}}}$")
     b.set_ylabel(r"super-twisting term $v$ [rad/s$^2$]")
     b.set_xlabel("time [s]")
     b.legend(fontsize=8)
@@ -140,41 +461,77 @@ def _campaign_arrays(table):
 
 
 def campaign_cdf_figure(table):
-    """Empirical CDF of ISE per controller over a campaign's completed runs."""
+    """Empirical CDF of ISE per controller over a campaign's completed runs.
+
+    Each curve is normalised by all the controller's runs, so it ends at the controller's success
+    rate (marked at the right edge); diverged runs keep it below the dotted line at 1.
+    """
     ctrl, ok, ise, _ = _campaign_arrays(table)
     fig, ax = plt.subplots(figsize=(7.0, 4.2))
+    finite = ise[ok & np.isfinite(ise)]
     for name in dict.fromkeys(ctrl):
         x = np.sort(ise[(ctrl == name) & ok])
         n = int(np.sum(ctrl == name))
+        style = {k: v for k, v in _STYLE.get(name, {}).items() if k != "lw"}
+        label = f"{_label(name)} ({len(x)}/{n} completed)"
         if len(x):
-            ax.step(x, np.arange(1, len(x) + 1) / n, where="post", label=f"{_label(name)} ({len(x)}/{n} completed)",
-                    **{k: v for k, v in _STYLE.get(name, {}).items() if k != "lw"})
-    ax.set_xscale("log")
+            x = np.append(x, finite.max())  # hold the final fraction to the right edge
+            y = np.append(np.arange(1, len(x)) / n, (len(x) - 1) / n)
+            ax.step(x, y, where="post", label=label, **style)
+        else:
+            ax.plot([], [], label=label, **style)
+    ax.axhline(1.0, color="k", lw=0.8, ls=":")
+    ax.set_ylim(0.0, 1.05)
+    if len(finite):
+        ax.set_xscale("log")
     ax.set_xlabel(r"ISE [rad$^2$ s]")
-    ax.set_ylabel("fraction of runs")
-    ax.set_title("ISE over the campaign (diverged runs never reach 1)")
+    ax.set_ylabel(r"fraction of runs with ISE $\leq$ x")
+    ax.set_title("ISE over the campaign (diverged runs keep a curve below 1)")
     ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(0.0, 0.93))
     fig.tight_layout()
     return fig
 
 
 def campaign_min_effectiveness_figure(table):
-    """ISE of each run against the smallest actuator effectiveness of its sample."""
+    """ISE of each run against the smallest actuator effectiveness of its sample, per controller.
+
+    Parameters
+    ----------
+    table : pyarrow Table
+        A campaign's results (:func:`tiltri.campaign.read_results`); the columns ``controller``,
+        ``status``, ``ise_rad2s`` [rad^2 s] and ``min_effectiveness`` [-] are read.
+
+    Returns
+    -------
+    Figure
+        One column per controller. The lower panel holds the completed runs (ISE, log scale,
+        shared by all columns); the thin band above it, labelled "diverged", holds the diverged
+        runs at their min K_u; the column title counts both. All panels share the x-axis.
+    """
     ctrl, ok, ise, kmin = _campaign_arrays(table)
-    fig, ax = plt.subplots(figsize=(7.0, 4.2))
-    for name in dict.fromkeys(ctrl):
-        m = (ctrl == name) & ok
-        ax.scatter(kmin[m], ise[m], s=8, alpha=0.6, label=_label(name), color=_STYLE.get(name, {}).get("color"))
+    names = list(dict.fromkeys(ctrl))
+    fig, axes = plt.subplots(2, len(names), figsize=(3.3 * len(names) + 0.8, 4.6), sharex=True, sharey="row",
+                             squeeze=False, height_ratios=(0.55, 4.0), layout="constrained")
+    for c, name in enumerate(names):
+        band, ax = axes[0, c], axes[1, c]
+        color = _STYLE.get(name, {}).get("color")
+        m = (ctrl == name) & ok & np.isfinite(ise)
         bad = (ctrl == name) & ~ok
-        if bad.any():
-            ax.scatter(kmin[bad], np.full(bad.sum(), np.nanmax(ise[ok]) if ok.any() else 1.0), marker="x",
-                       color=_STYLE.get(name, {}).get("color"), label=f"{_label(name)} diverged")
-    ax.set_yscale("log")
-    ax.set_xlabel(r"smallest actuator effectiveness min $K_u$ [-]")
-    ax.set_ylabel(r"ISE [rad$^2$ s]")
-    ax.set_title("ISE against the worst actuator")
-    ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize=8)
-    fig.tight_layout()
+        ax.scatter(kmin[m], ise[m], s=10, alpha=0.7, color=color, label=f"{_label(name)} completed")
+        band.scatter(kmin[bad], np.zeros(int(bad.sum())), marker="x", s=18, lw=0.9, color=color,
+                     label=f"{_label(name)} diverged")
+        band.set_ylim(-1.0, 1.0)
+        band.set_yticks([])
+        band.grid(alpha=0.3, axis="x")
+        band.set_title(f"{_label(name)}\n{int(m.sum())} completed, {int(bad.sum())} diverged "
+                       f"of {int((ctrl == name).sum())} runs", fontsize=9)
+        band.set_label(f"diverged:{name}")
+        ax.set_label(f"ise:{name}")
+        ax.set_yscale("log")
+        ax.grid(alpha=0.3, which="both")
+        ax.set_xlabel(r"min $K_u$ [-]")
+    axes[0, 0].set_ylabel("diverged", rotation=0, ha="right", va="center", fontsize=8)
+    axes[1, 0].set_ylabel(r"ISE [rad$^2$ s]")
+    fig.suptitle("ISE against the smallest actuator effectiveness of each sample")
     return fig

@@ -74,15 +74,15 @@ def run_paper(scenario: Scenario | str | Path | None = None, out_dir: str | Path
     for i, stem in enumerate(("fig03_roll", "fig04_pitch", "fig05_yaw")):
         plots.save(plots.attitude_figure(results, i), out, stem)
     rastc = results["rastc"]
-    plots.save(plots.torque_figure(rastc), out, "fig06_torque")
-    plots.save(plots.weights_figure(rastc), out, "fig07_nn_weights")
+    plots.save(plots.torque_figure(results), out, "fig06_torque")
+    plots.save(plots.weights_figure(rastc, centers=scenario.control.rbf.centers), out, "fig07_nn_weights")
     plots.save(plots.r_zeta_figure(rastc), out, "fig08_r_zeta")
     plots.save(plots.gains_figure(rastc), out, "fig09_st_gains")
     return results, rows
 
 
 def run_cases(out_dir: str | Path = "out/cases", cases: tuple[str, ...] = CASES):
-    """The robustness cases (Table 2, Figs 10-12): every case with every controller.
+    """The robustness cases (Table 2, Figs 10-13): every case with every controller.
 
     Returns
     -------
@@ -99,5 +99,6 @@ def run_cases(out_dir: str | Path = "out/cases", cases: tuple[str, ...] = CASES)
     write_text(out / "table2.md", metrics_table_md(rows, CASES_COLUMNS, title="Table 2: the three laws under cases 1-3"))
     rastc = {case: results[(case, "rastc")] for case in cases}
     for i, stem in enumerate(("fig10_roll_cases", "fig11_pitch_cases", "fig12_yaw_cases")):
-        plots.save(plots.cases_figure(rastc, i), out, stem)
+        plots.save(plots.cases_figure(rastc, i, scenarios=scenarios), out, stem)
+    plots.save(plots.cases_laws_figure(results, scenarios=scenarios), out, "fig13_cases_laws")
     return results, rows
