@@ -59,14 +59,21 @@ embedded:
 test-py: $(STAMP)
 	$(PY) -m pytest -q
 
-bench: $(STAMP) embedded
-	$(PY) benchmarks/bench_paper.py
-	$(PY) benchmarks/bench_campaign.py
-	cmake -S benchmarks -B build/bench -DCMAKE_BUILD_TYPE=Release
-	cmake --build build/bench -j $(JOBS)
-	build/bench/bench_step
-	build/bench/bench_step_f32
-	$(PYTHON) benchmarks/count_step.py build/bench
+# every benchmark (benchmarks/README.md) runs, even after one has missed its target; each that
+# missed a target or could not run is noted in build/bench-missed, and the target fails at the end
+BENCH_MISSED := build/bench-missed
+bench: $(STAMP)
+	@mkdir -p build && rm -f $(BENCH_MISSED)
+	$(MAKE) --no-print-directory embedded || echo embedded_size >> $(BENCH_MISSED)
+	$(PY) benchmarks/bench_paper.py || echo bench_paper >> $(BENCH_MISSED)
+	$(PY) benchmarks/bench_campaign.py || echo bench_campaign >> $(BENCH_MISSED)
+	cmake -S benchmarks -B build/bench -DCMAKE_BUILD_TYPE=Release && cmake --build build/bench -j $(JOBS) \
+	  || echo "bench_step (build)" >> $(BENCH_MISSED)
+	build/bench/bench_step || echo bench_step >> $(BENCH_MISSED)
+	build/bench/bench_step_f32 || echo bench_step_f32 >> $(BENCH_MISSED)
+	$(PYTHON) benchmarks/count_step.py build/bench || echo count_step >> $(BENCH_MISSED)
+	@if test -s $(BENCH_MISSED); then echo "bench: MISSED or not run:" $$(cat $(BENCH_MISSED)); exit 1; fi
+	@echo "bench: every target met"
 
 $(PY):
 	$(PYTHON) -m venv $(VENV)

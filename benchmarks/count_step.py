@@ -1,18 +1,22 @@
 """Instructions per RASTC step on x86, counted by valgrind's callgrind (a count, not a time).
 
 Counts everything executed inside tt_rastc_step (libm calls included) over N steps of the
-bench_step program, double and float builds. Target (issue 4): at most 5,000 per step.
+bench_step program, double and float builds. A count of one run: it does not move with the
+machine's speed or load, so one measurement is enough. Target: at most 5,000 per step in each
+build. Exits 1 and prints MISSED when one is missed (2 when valgrind is missing).
 """
 
 from __future__ import annotations
 
 import re
+import shutil
 import subprocess
 import sys
 import tempfile
 from pathlib import Path
 
 N = 20000
+TARGET = 5000
 
 
 def count(binary: Path) -> float:
@@ -29,11 +33,18 @@ def count(binary: Path) -> float:
 def main(folder: str) -> int:
     d = Path(folder)
     print(f"instructions per rastc step (callgrind, x86-64, {N} steps):")
+    if shutil.which("valgrind") is None:
+        print("  not measured: valgrind is not installed (apt-get install valgrind)")
+        return 2
     ok = True
-    for name in ("bench_step", "bench_step_f32"):
+    for name, prec in (("bench_step", "double"), ("bench_step_f32", "float")):
         n = count(d / name)
-        ok &= n <= 5000
-        print(f"  {'double' if name == 'bench_step' else 'float':<7}{n:8.0f}   [target <= 5000]")
+        print(f"  {prec:<7}{n:8.0f}   [target <= {TARGET}]")
+        if n > TARGET:
+            ok = False
+            print(f"  MISSED: {prec} {n:.0f} instructions per step > {TARGET}")
+    if ok:
+        print("  target met")
     return 0 if ok else 1
 
 

@@ -1,11 +1,14 @@
 """Section sizes of the Cortex-M7 controller objects (from `make embedded`), per controller.
 
-A controller needs its own object and outer.o (the shared attitude loop). Targets (issue 4):
-rastc at most 8 KiB of .text and no .data or .bss. Exits 1 when a target is missed.
+A controller needs its own object and outer.o (the shared attitude loop). Sizes of one build:
+deterministic, so one measurement is enough. Targets: rastc at most 8 KiB of .text and no
+.data or .bss. Exits 1 and prints MISSED when a target is missed (2 when the objects or
+arm-none-eabi-size are missing).
 """
 
 from __future__ import annotations
 
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -23,18 +26,35 @@ def sizes(obj: Path) -> dict[str, int]:
     return total
 
 
+TEXT_MAX = 8192
+
+
 def main(folder: str) -> int:
     d = Path(folder)
+    missing = [f"{name}.o" for name in ("outer", "rastc", "smc") if not (d / f"{name}.o").exists()]
+    if shutil.which("arm-none-eabi-size") is None or missing:
+        print(f"Cortex-M7 controller sizes: not measured ({', '.join(missing) or 'arm-none-eabi-size'} missing;"
+              " run `make embedded`)")
+        return 2
     per = {name: sizes(d / f"{name}.o") for name in ("outer", "rastc", "smc")}
     print("Cortex-M7 (float32, -O2) controller sizes [bytes]:")
     print(f"  {'controller':<22}{'.text':>8}{'.rodata':>9}{'.data':>7}{'.bss':>6}")
-    ok = True
+    rastc = None
     for name, parts in (("rastc (+ rastc_nocuc)", ("rastc", "outer")), ("smc", ("smc", "outer"))):
         t = {sec: sum(per[p][sec] for p in parts) for sec in per["outer"]}
         print(f"  {name:<22}{t['.text']:>8}{t['.rodata']:>9}{t['.data']:>7}{t['.bss']:>6}")
         if name.startswith("rastc"):
-            ok &= t[".text"] <= 8192 and t[".data"] == 0 and t[".bss"] == 0
-    print(f"  targets: rastc .text <= 8192 and no .data/.bss: {'met' if ok else 'MISSED'}")
+            rastc = t
+    print(f"  [target: rastc .text <= {TEXT_MAX}, .data = .bss = 0]")
+    ok = True
+    if rastc[".text"] > TEXT_MAX:
+        ok = False
+        print(f"  MISSED: rastc .text {rastc['.text']} bytes > {TEXT_MAX}")
+    if rastc[".data"] or rastc[".bss"]:
+        ok = False
+        print(f"  MISSED: rastc .data {rastc['.data']} + .bss {rastc['.bss']} bytes, want none")
+    if ok:
+        print("  targets met")
     return 0 if ok else 1
 
 
