@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 import signal
 import socket
@@ -242,3 +243,208 @@ def test_progress_is_a_bar_on_a_terminal_and_log_lines_otherwise(tmp_path):
     assert "\x1b[" not in plain and "━" not in plain
     bar = _campaign_stderr(tmp_path, tty=True)
     assert "━" in bar and "20/20" in bar and "runs/s" in bar
+
+
+def _parameter(path, **spec) -> str:
+    lines = [f'path = "{path}"'] + [f"{k} = {v!r}".replace("'", '"').replace("True", "true") for k, v in spec.items()]
+    return "\n[[parameter]]\n" + "\n".join(lines) + "\n"
+
+
+def _refusal(path) -> CampaignError:
+    with pytest.raises(CampaignError) as info:
+        load_campaign(path)
+    assert info.value.source == str(path)
+    return info.value
+
+
+def test_every_sample_is_validated_before_any_run(tmp_path):
+    # the extremes 1 s and 2 s are valid durations; the draws in between are not whole periods
+    path = write_campaign(tmp_path, extra=_parameter("simulation.duration_s", distribution="uniform", low=1.0,
+                                                     high=2.0))
+    err = _refusal(path)
+    assert err.field == "sample 0: simulation.duration_s" and 1.0 < err.value < 2.0
+    assert "whole number" in err.allowed and "0.001 s" in err.allowed
+    out = tmp_path / "out"
+    proc = subprocess.run([sys.executable, "-m", "tiltri.cli", "campaign", str(path), "--out", str(out)],
+                          capture_output=True, text=True)
+    assert proc.returncode == 2 and proc.stderr.count("\n") == 1 and "Traceback" not in proc.stderr
+    assert proc.stderr.startswith(f"error: {path}: sample 0: simulation.duration_s = ")
+    assert not out.exists()
+
+
+def test_the_first_invalid_sample_is_named(tmp_path):
+    # each value is valid alone; only the combination of 2 ms periods with 1.001 s is not
+    (tmp_path / "short.toml").write_text(f'extends = "{PAPER}"\n[simulation]\nduration_s = 2.0\n')
+    path = tmp_path / "pair.toml"
+    path.write_text('name = "pair"\nbase = "short.toml"\nsamples = 40\nseed = 3\n'
+                    + _parameter("simulation.controller_period_s", distribution="choice", values=[0.001, 0.002])
+                    + _parameter("simulation.duration_s", distribution="choice", values=[2.0, 1.001]))
+    def draws(i):  # in the order of the file, from the sample's own generator
+        rng = np.random.default_rng([3, i])
+        return [int(rng.integers(2)), int(rng.integers(2))]
+
+    first_bad = next(i for i in range(40) if draws(i) == [1, 1])
+    assert first_bad > 0
+    err = _refusal(path)
+    assert err.field == f"sample {first_bad}: simulation.duration_s" and err.value == 1.001
+    assert "controller periods of 0.002 s" in err.allowed
+
+
+@pytest.mark.parametrize("path,what", [
+    ("actuator_fault.events", "it is an empty list"),
+    ("control.anti_windup", "it is a boolean"),
+    ("description", "it is a string"),
+    ("vehicle", "it is a table"),
+    ("command.values_deg", "it is a list of lists"),
+    ("command.values_deg[0]", "that element is a list of numbers"),
+    ("control.torque_limit_n_m", "it is not set in the base scenario"),
+    ("uncertainty.coefficient[0]", "uncertainty.coefficient is a number, not a vector"),
+])
+def test_a_parameter_must_name_a_number_of_the_scenario(tmp_path, path, what):
+    err = _refusal(write_campaign(tmp_path, extra=_parameter(path, distribution="uniform", low=0.5, high=1.0)))
+    assert err.field == f"parameter[5] ({path})" and err.value == path
+    assert err.allowed.startswith("must name a number or an element of a numeric vector") and err.allowed.endswith(what)
+
+
+def test_a_list_of_fault_events_cannot_be_sampled(tmp_path):
+    path = write_campaign(tmp_path, extra=_parameter("actuator_fault.events", distribution="uniform", low=0.5,
+                                                     high=1.0))
+    (tmp_path / "short.toml").write_text(f'extends = "{PAPER}"\n[simulation]\nduration_s = 2.0\n'
+                                         '[[actuator_fault.events]]\ntime_s = 1.0\naxis = "roll"\n'
+                                         'effectiveness = 0.5\n')
+    assert _refusal(path).allowed.endswith("it is a list of tables")
+    # an element of a numeric vector the base scenario sets by default is fine
+    (tmp_path / "short.toml").write_text(f'extends = "{PAPER}"\n[simulation]\nduration_s = 2.0\n')
+    path.write_text(path.read_text().replace('"actuator_fault.events"', '"control.rbf.centers[0]"'))
+    assert "control.rbf.centers[0]" in load_campaign(path).columns
+
+
+def test_parameters_that_would_change_nothing_are_refused(tmp_path):
+    path = write_campaign(tmp_path)
+    text = path.read_text()
+    path.write_text(text[:text.index("[[parameter]]")])
+    err = _refusal(path)
+    assert err.field == "parameter" and "at least one [[parameter]]" in err.allowed
+    # a value sampled twice: the second draw would silently replace the first
+    err = _refusal(write_campaign(tmp_path, extra=_parameter("vehicle.inertia_kg_m2[1]", distribution="uniform",
+                                                             low=0.1, high=0.3)))
+    assert err.field == "parameter[5] (vehicle.inertia_kg_m2[1])"
+    assert "parameter[4] (vehicle.inertia_kg_m2)" in err.allowed
+    # relative to a base value of 0: every draw gives 0
+    err = _refusal(write_campaign(tmp_path, extra=_parameter("disturbance.offset_n_m", distribution="uniform",
+                                                             low=0.5, high=2.0, relative=True)))
+    assert err.field == "parameter[5] (disturbance.offset_n_m)" and "base value of disturbance.offset_n_m[0] is 0" \
+        in err.allowed
+
+
+@pytest.mark.parametrize("name", ["../../../escaped", "a/b", "/abs", ".", "..", ".hidden", "", "x y", "ok\n", "-x",
+                                  "caf\u00e9", "n" * 101])
+def test_a_campaign_name_is_one_safe_folder_name(tmp_path, name):
+    path = write_campaign(tmp_path)
+    path.write_text(path.read_text().replace('name = "test"', f"name = {json.dumps(name)}"))
+    err = _refusal(path)
+    assert err.field == "name" and err.value == name and "^[A-Za-z0-9][A-Za-z0-9._-]*$" in err.allowed
+
+
+def test_an_escaping_name_writes_nothing_outside(tmp_path):
+    deep = tmp_path / "a" / "b"
+    deep.mkdir(parents=True)
+    path = write_campaign(tmp_path)
+    path.write_text(path.read_text().replace('name = "test"', 'name = "../../../escaped"'))
+    proc = subprocess.run([sys.executable, "-m", "tiltri.cli", "campaign", str(path), "--workers", "1"], cwd=deep,
+                          capture_output=True, text=True)
+    assert proc.returncode == 2 and proc.stderr.count("\n") == 1 and "name = '../../../escaped'" in proc.stderr
+    assert sorted(p.name for p in tmp_path.rglob("*")) == ["a", "b", "campaign.toml", "short.toml"]
+    for good in ("envelope", "Env-2.v1_a", "7"):
+        path.write_text(path.read_text().replace(f'name = "../../../escaped"', f'name = "{good}"'))
+        assert load_campaign(path).campaign.name == good
+        path.write_text(path.read_text().replace(f'name = "{good}"', 'name = "../../../escaped"'))
+
+
+def test_controllers_are_checked_against_the_core_registry(tmp_path):
+    from tiltri.controllers import CORE_CONTROLLERS
+
+    path = write_campaign(tmp_path)
+    path.write_text(path.read_text().replace('controllers = ["rastc", "smc"]', 'controllers = ["rastc", "pid"]'))
+    err = _refusal(path)
+    assert err.field == "controllers[1]" and err.value == "pid"
+    assert err.allowed.endswith(f"(allowed: {', '.join(CORE_CONTROLLERS)})")
+    path.write_text(path.read_text().replace('["rastc", "pid"]', '["smc", "rastc", "smc"]'))
+    err = _refusal(path)
+    assert err.field == "controllers" and "smc" in err.allowed and "once" in err.allowed
+    path.write_text(path.read_text().replace('["smc", "rastc", "smc"]', json.dumps(list(CORE_CONTROLLERS))))
+    assert load_campaign(path).campaign.controllers == CORE_CONTROLLERS
+
+
+def _truncated(tmp_path, mean, std, low=None, high=None, samples=60):
+    (tmp_path / "short.toml").write_text(f'extends = "{PAPER}"\n[simulation]\nduration_s = 2.0\n')
+    bounds = {k: v for k, v in (("low", low), ("high", high)) if v is not None}
+    path = tmp_path / "tn.toml"
+    path.write_text(f'name = "tn"\nbase = "short.toml"\nsamples = {samples}\nseed = 11\n'
+                    + _parameter("uncertainty.coefficient", distribution="normal", mean=mean, std=std, **bounds))
+    return path
+
+
+def test_a_truncated_normal_window_must_hold_some_probability(tmp_path):
+    err = _refusal(_truncated(tmp_path, 0.0, 1.0, 12.0, 13.0))  # drawn by rejection, this never ended
+    assert err.field == "parameter[0] (uncertainty.coefficient)" and err.value == (12.0, 13.0)
+    assert "probability 1.78e-33" in err.allowed and "at least 1e-12" in err.allowed
+    err = _refusal(_truncated(tmp_path, 0.0, 1.0, low=7.1))
+    assert "probability 6.24e-13" in err.allowed
+    plan = load_campaign(_truncated(tmp_path, 0.0, 1.0, low=7.0, samples=500))  # 1.28e-12: drawn at once
+    x = np.array([plan.sample(i)[0]["uncertainty.coefficient"] for i in range(500)])
+    assert x.min() >= 7.0 and np.median(x) < 7.2 and x.max() < 9.0
+
+
+def test_a_truncated_normal_is_drawn_by_inverse_cdf_of_one_uniform(tmp_path):
+    from scipy.stats import truncnorm
+
+    # the shipped envelope's window first, then narrow and far-tail ones
+    for mean, std, low, high in [(2.0, 0.5, 0.0, 4.0), (2.0, 0.5, 1.5, 2.5), (0.0, 1.0, None, -3.0),
+                                 (1.0, 2.0, 1.0, None), (0.0, 1.0, 0.5, 0.5 + 1e-6), (0.0, 1.0, 6.0, None),
+                                 (0.0, 1.0, -7.0, -6.5)]:
+        plan = load_campaign(_truncated(tmp_path, mean, std, low, high))
+        a = -np.inf if low is None else (low - mean) / std
+        b = np.inf if high is None else (high - mean) / std
+        for i in range(60):
+            u = np.random.default_rng([11, i]).random() or 2.0**-53
+            want = float(truncnorm.ppf(u, a, b, loc=mean, scale=std))
+            got = plan.sample(i)[0]["uncertainty.coefficient"]
+            assert got == pytest.approx(want, rel=1e-9, abs=1e-12), (mean, std, low, high, i)
+            assert (low is None or got >= low) and (high is None or got <= high)
+
+
+@pytest.mark.parametrize("key,value", [("mean", "nan"), ("std", "inf"), ("high", "inf"), ("low", "-inf")])
+def test_distribution_numbers_must_be_finite(tmp_path, key, value):
+    spec = {"mean": "2.0", "std": "0.5", "low": "0.0", "high": "4.0"} | {key: value}
+    extra = '\n[[parameter]]\npath = "control.rbf.width"\ndistribution = "normal"\n' + \
+        "".join(f"{k} = {v}\n" for k, v in spec.items())
+    err = _refusal(write_campaign(tmp_path, extra=extra))
+    assert err.field == f"parameter[5].{key}" and "finite" in err.allowed
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="the workers must be forked with the patch")
+def test_an_error_in_a_worker_reaches_the_driver_whole(tmp_path, monkeypatch):
+    import pickle
+
+    import tiltri.campaign as campaign
+    from tiltri.scenario import ScenarioError
+
+    err = CampaignError("c.toml", "sample 3: x", 1.5, "must be small")
+    back = pickle.loads(pickle.dumps(err))
+    assert (back.source, back.field, back.value, back.allowed, str(back)) == \
+        (err.source, err.field, err.value, err.allowed, str(err))
+    real = campaign.run_metrics
+
+    def rejecting(scenario, name):  # a run-time refusal, as the core's parameter check gives
+        if scenario.name == "test#13":
+            raise ScenarioError(scenario.source, "control.smc.switching_gain_rad_s2", (1.0, 1.0, 1.0), "rejected")
+        return real(scenario, name)
+
+    monkeypatch.setattr(campaign, "run_metrics", rejecting)  # the forked workers inherit it
+    plan = load_campaign(write_campaign(tmp_path, samples=20, chunk=2, duration=0.5))
+    with pytest.raises(CampaignError) as info:
+        run_campaign(plan, tmp_path / "out", workers=2, progress=False)
+    assert info.value.source == str(tmp_path / "campaign.toml")
+    assert info.value.field == "sample 13: control.smc.switching_gain_rad_s2"
+    assert info.value.allowed == "rejected (rastc)"

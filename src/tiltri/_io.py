@@ -1,4 +1,9 @@
-"""Atomic file output: every file appears whole or not at all."""
+"""Atomic file output: every file appears whole or not at all.
+
+A file is written to a temporary file beside its destination and renamed into place. The
+temporary file is created private (mode 0600); before the rename it is given the mode that
+``open()`` would have given it, 0666 less the process's umask (0644 under the usual 022).
+"""
 
 from __future__ import annotations
 
@@ -9,15 +14,34 @@ from pathlib import Path
 from typing import Iterator
 
 
+def _read_umask() -> int:
+    """The process's umask, read without changing it where the system tells it (Linux)."""
+    try:
+        with open("/proc/self/status", encoding="ascii") as fh:
+            for line in fh:
+                if line.startswith("Umask:"):
+                    return int(line.split()[1], 8)
+    except (OSError, ValueError, IndexError):
+        pass
+    old = os.umask(0o077)  # elsewhere: set and restore; a file made meanwhile is only more private
+    os.umask(old)
+    return old
+
+
+FILE_MODE = 0o666 & ~_read_umask()  # read once, at import
+
+
 @contextmanager
 def atomic_path(path: str | Path) -> Iterator[Path]:
-    """Yield a temporary path beside ``path``; on success it replaces ``path`` atomically."""
+    """Yield a temporary path beside ``path``; on success it replaces ``path`` atomically,
+    with mode :data:`FILE_MODE`."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp" + path.suffix, dir=path.parent)
     os.close(fd)
     try:
         yield Path(tmp)
+        os.chmod(tmp, FILE_MODE)
         with open(tmp, "rb+") as fh:
             os.fsync(fh.fileno())
         os.replace(tmp, path)

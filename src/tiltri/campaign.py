@@ -5,11 +5,14 @@ a distribution for any scenario parameter. Each sample draws its parameters from
 ``numpy.random.default_rng([seed, sample])``, so a sample's values depend on nothing
 but the file: not on the number of workers, the chunking or the order of completion.
 
+Loading a campaign checks the file and then draws and validates every sample's scenario,
+so that nothing it holds can stop a run half-way.
+
 Work is cut into chunks of consecutive samples; each finished chunk is written as one
 Parquet file, atomically, under ``OUT/results/``. Running the same command again skips
 the chunks already on disk, so a campaign killed half-way completes with no row lost
-and none duplicated. Chunks run on local processes (default) or on a Dask distributed
-cluster (``scheduler="tcp://HOST:PORT"``).
+and none duplicated. Chunks run on local processes (default; they never outlive the
+process that started them) or on a Dask distributed cluster (``scheduler="tcp://HOST:PORT"``).
 
 The file format is documented in docs/campaigns.md.
 """
@@ -20,16 +23,21 @@ import copy
 import hashlib
 import json
 import math
+import multiprocessing
 import os
+import re
+import signal
 import sys
+import threading
 import time
+import warnings
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any, Iterator, Literal
 
 import numpy as np
-from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, model_validator
+from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field, model_validator
 
 from ._io import atomic_path, write_text
 from .controllers import CORE_CONTROLLERS
@@ -37,11 +45,21 @@ from .metrics import METRIC_NAMES
 from .scenario import Scenario, ScenarioError, _as_tuple, parse_scenario, read_toml, validate
 from .simulate import run_metrics
 
-__all__ = ["Campaign", "CampaignError", "load_campaign", "run_campaign", "read_results", "summarize"]
+__all__ = ["Campaign", "CampaignError", "load_campaign", "run_campaign", "read_results", "saved_samples",
+           "summarize"]
+
+NAME_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9._-]*$"
+_NAME_MAX = 100  # characters; far below any file system's limit on one name
+MIN_TRUNCATED_MASS = 1e-12  # the least probability a truncated normal's window may hold
+# what the draws are made with; a results folder written with another sampler is not resumed
+_SAMPLER = "uniform, choice, normal, truncated normal by inverse CDF"
 
 
 class CampaignError(ScenarioError):
     """A campaign file that cannot be run; names the file, the entry, the value and what is allowed."""
+
+
+Finite = Annotated[float, Field(allow_inf_nan=False)]
 
 
 class Parameter(BaseModel):
@@ -51,11 +69,11 @@ class Parameter(BaseModel):
 
     path: str
     distribution: Literal["uniform", "normal", "choice"]
-    low: float | None = None
-    high: float | None = None
-    mean: float | None = None
-    std: float | None = None
-    values: Annotated[tuple[float, ...], BeforeValidator(_as_tuple)] | None = None
+    low: Finite | None = None
+    high: Finite | None = None
+    mean: Finite | None = None
+    std: Finite | None = None
+    values: Annotated[tuple[Finite, ...], BeforeValidator(_as_tuple)] | None = None
     relative: bool = False  # the draw multiplies the base scenario's value
 
     @model_validator(mode="after")
@@ -73,17 +91,53 @@ class Parameter(BaseModel):
             raise ValueError("choice needs a non-empty list of values")
         return self
 
+    @property
+    def truncated(self) -> bool:
+        return self.distribution == "normal" and (self.low is not None or self.high is not None)
+
+    def _window(self) -> tuple[float, float, bool]:
+        """The truncation window in standard units, mirrored (third item) so that it lies mostly
+        below zero, where the normal CDF is resolved finely in floating point."""
+        a = -math.inf if self.low is None else (self.low - self.mean) / self.std
+        b = math.inf if self.high is None else (self.high - self.mean) / self.std
+        return (-b, -a, True) if a + b > 0 else (a, b, False)
+
+    def window_mass(self) -> float:
+        """The probability that the untruncated normal falls in [low, high]."""
+        from scipy.special import log_ndtr
+
+        a, b, _ = self._window()
+        la, lb = float(log_ndtr(a)), float(log_ndtr(b))
+        q = -math.expm1(la - lb)  # = mass / Phi(b), exact even for a narrow window
+        return math.exp(lb + math.log(q)) if q > 0 else 0.0
+
     def draw(self, rng: np.random.Generator) -> float:
         if self.distribution == "uniform":
             return float(rng.uniform(self.low, self.high))
         if self.distribution == "choice":
             return float(self.values[int(rng.integers(len(self.values)))])
+        if not self.truncated:
+            return float(rng.normal(self.mean, self.std))
+        # u on the generator's grid of 2**-53 in [0, 1); 0 is taken as 2**-53, so that u is in
+        # (0, 1) and a window open on one side never gives an infinite value
+        return self._inverse_cdf(float(rng.random()) or 2.0**-53)
+
+    def _inverse_cdf(self, u: float) -> float:
+        """The truncated normal's quantile at u in (0, 1): one uniform draw, no rejection, in log
+        space so that a window far in a tail is drawn as accurately as one around the mean."""
+        from scipy.special import log_ndtr, ndtri_exp
+
+        a, b, mirrored = self._window()  # b is finite: a truncated normal has a finite bound
+        w = 1.0 - u if mirrored else u  # exact on the 2**-53 grid
+        la, lb = float(log_ndtr(a)), float(log_ndtr(b))
+        q = -math.expm1(la - lb)
+        # Phi(z) = Phi(a) + w (Phi(b) - Phi(a)) = Phi(b) (1 - (1 - w) q)
+        z = float(ndtri_exp(lb + math.log1p(-(1.0 - w) * q)))
+        z = min(max(z, a), b)
+        x = self.mean + self.std * (-z if mirrored else z)
         lo = -math.inf if self.low is None else self.low
         hi = math.inf if self.high is None else self.high
-        while True:  # truncation by rejection; deterministic for a given generator
-            x = float(rng.normal(self.mean, self.std))
-            if lo <= x <= hi:
-                return x
+        return min(max(x, lo), hi)
 
     def extremes(self) -> tuple[float, ...]:
         """The values whose validity proves that every draw is valid."""
@@ -95,14 +149,34 @@ class Parameter(BaseModel):
         return (-big if self.low is None else self.low, big if self.high is None else self.high)
 
 
+def _safe_name(name: str) -> str:
+    if len(name) > _NAME_MAX or not re.fullmatch(NAME_PATTERN[1:-1], name):
+        raise ValueError(f"must be a single folder name matching {NAME_PATTERN} of at most {_NAME_MAX} "
+                         "characters (letters, digits, '.', '_', '-'; starting with a letter or a digit)")
+    return name
+
+
+def _known_controller(name: str) -> str:
+    if name not in CORE_CONTROLLERS:
+        raise ValueError(f"unknown controller (allowed: {', '.join(CORE_CONTROLLERS)})")
+    return name
+
+
+def _distinct(names: tuple[str, ...]) -> tuple[str, ...]:
+    twice = sorted({n for n in names if names.count(n) > 1})
+    if twice:
+        raise ValueError(f"names {', '.join(twice)} more than once; each controller may be listed once")
+    return names
+
+
 class Campaign(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True, strict=True)
 
-    name: str = "campaign"
+    name: Annotated[str, AfterValidator(_safe_name)] = "campaign"
     description: str = ""
     base: str
-    controllers: Annotated[tuple[Literal["rastc", "rastc_nocuc", "smc"], ...], BeforeValidator(_as_tuple),
-                           Field(min_length=1)] = CORE_CONTROLLERS
+    controllers: Annotated[tuple[Annotated[str, AfterValidator(_known_controller)], ...], BeforeValidator(_as_tuple),
+                           Field(min_length=1), AfterValidator(_distinct)] = CORE_CONTROLLERS
     samples: Annotated[int, Field(gt=0)]
     seed: Annotated[int, Field(ge=0)] = 0
     chunk_size: Annotated[int, Field(gt=0)] = 25
@@ -145,39 +219,110 @@ def _set(d: dict, keys: tuple[str, ...], value: Any) -> None:
     d[keys[-1]] = value
 
 
+def _is_real(x: Any) -> bool:
+    return isinstance(x, (int, float)) and not isinstance(x, bool)
+
+
+def _describe(x: Any) -> str:
+    """What a scenario entry is, for a message saying why it cannot be sampled."""
+    if isinstance(x, bool):
+        return "a boolean"
+    if isinstance(x, str):
+        return "a string"
+    if x is None:
+        return "not set in the base scenario"
+    if isinstance(x, dict):
+        return "a table"
+    if isinstance(x, (list, tuple)):
+        if not x:
+            return "an empty list"
+        if all(isinstance(e, dict) for e in x):
+            return "a list of tables"
+        if all(isinstance(e, (list, tuple)) for e in x):
+            return "a list of lists"
+        if all(map(_is_real, x)):
+            return "a list of numbers"
+        return "a list that is not all numbers"
+    return f"a {type(x).__name__}"
+
+
 class Plan:
-    """A validated campaign: its base scenario as data, the resolved parameters, the chunks."""
+    """A validated campaign: its base scenario as data, the resolved parameters, the chunks.
+
+    Building it checks everything a run would: each parameter names a number (or an element of
+    a numeric vector) of the base scenario, no value is sampled twice, each distribution's
+    extremes are valid values, and then every sample's scenario, drawn and validated in full.
+    """
 
     def __init__(self, campaign: Campaign, base: dict, source: str, digest: str):
         self.campaign, self.source, self.digest = campaign, source, digest
         self.base = base
         self.targets: list[tuple[Parameter, list[_Target]]] = []
+        if not campaign.parameter:
+            raise CampaignError(source, "parameter", None,
+                                "at least one [[parameter]] table is required: without one every sample is the "
+                                "same scenario (run a single scenario with `tiltri run`)")
+        owner: dict[tuple[tuple[str, ...], int | None], int] = {}
         for k, par in enumerate(campaign.parameter):
             entry = f"parameter[{k}] ({par.path})"
-            try:
-                keys, index = _parse_path(par.path)
-                current = _get(base, keys)
-            except (KeyError, ValueError):
-                raise CampaignError(source, entry, par.path, "is not a parameter of the base scenario") from None
-            if isinstance(current, (list, tuple)) and index is None:
-                targets = [_Target(keys, i, f"{par.path}[{i}]") for i in range(len(current))]
-            elif isinstance(current, (list, tuple)) and index < len(current):
-                targets = [_Target(keys, index, par.path)]
-            elif isinstance(current, (int, float)) and not isinstance(current, bool) and index is None:
-                targets = [_Target(keys, None, par.path)]
-            else:
-                raise CampaignError(source, entry, par.path, "must name a number or an element of a vector")
-            self.targets.append((par, targets))
+            targets = self._resolve(par, entry)
+            if par.relative:
+                for t in targets:
+                    if self._base_value(t) == 0:
+                        raise CampaignError(source, entry, par.path, f"relative: the base value of {t.column} is 0, "
+                                            "so every draw would leave it 0; sample it absolutely")
+            if par.truncated:
+                mass = par.window_mass()
+                if not mass >= MIN_TRUNCATED_MASS:
+                    window = (-math.inf if par.low is None else par.low, math.inf if par.high is None else par.high)
+                    raise CampaignError(source, entry, window,
+                                        f"normal(mean {par.mean:g}, std {par.std:g}) falls in the truncation "
+                                        f"window [low, high] with probability {mass:.3g}; at least "
+                                        f"{MIN_TRUNCATED_MASS:g} is required (widen the window or move the mean)")
             self._check_range(par, targets, entry)
+            for t in targets:
+                j = owner.setdefault((t.keys, t.index), k)
+                if j != k:
+                    raise CampaignError(source, entry, par.path, f"samples {t.column}, which parameter[{j}] "
+                                        f"({campaign.parameter[j].path}) samples already; sample each value once")
+            self.targets.append((par, targets))
+        self._check_samples()
+
+    def _resolve(self, par: Parameter, entry: str) -> list[_Target]:
+        """The scalar fields a parameter path names: only numbers of the base scenario can be sampled."""
+        try:
+            keys, index = _parse_path(par.path)
+            current = _get(self.base, keys)
+        except (KeyError, ValueError):
+            raise CampaignError(self.source, entry, par.path, "is not a parameter of the base scenario") from None
+        vector = isinstance(current, (list, tuple)) and len(current) > 0 and all(map(_is_real, current))
+        if index is None and _is_real(current):
+            return [_Target(keys, None, par.path)]
+        if vector and index is None:
+            return [_Target(keys, i, f"{par.path}[{i}]") for i in range(len(current))]
+        if vector and index < len(current):
+            return [_Target(keys, index, par.path)]
+        if vector:
+            why = f"it has {len(current)} elements, [0] to [{len(current) - 1}]"
+        elif index is not None and isinstance(current, (list, tuple)) and index < len(current):
+            why = f"that element is {_describe(current[index])}"
+        elif index is not None and _is_real(current):
+            why = f"{'.'.join(keys)} is a number, not a vector"
+        else:
+            why = f"it is {_describe(current)}"
+        raise CampaignError(self.source, entry, par.path,
+                            f"must name a number or an element of a numeric vector of the base scenario; {why}")
 
     @property
     def columns(self) -> list[str]:
         return [t.column for _, targets in self.targets for t in targets]
 
-    def _value(self, par: Parameter, t: _Target, draw: float) -> float:
+    def _base_value(self, t: _Target) -> float:
         cur = _get(self.base, t.keys)
-        base = cur[t.index] if t.index is not None else cur
-        return base * draw if par.relative else draw
+        return cur[t.index] if t.index is not None else cur
+
+    def _value(self, par: Parameter, t: _Target, draw: float) -> float:
+        return self._base_value(t) * draw if par.relative else draw
 
     def _apply(self, d: dict, t: _Target, value: float) -> None:
         if t.index is None:
@@ -194,14 +339,43 @@ class Plan:
                 value = self._value(par, t, x)
                 self._apply(d, t, value)
                 try:
-                    parse_scenario(d, self.source)
+                    with warnings.catch_warnings():  # the samples' own warnings are reported
+                        warnings.simplefilter("ignore")
+                        parse_scenario(d, self.source)
                 except ScenarioError as err:
                     what = "relative draw" if par.relative else par.distribution
                     raise CampaignError(self.source, entry, x,
                                         f"{what} reaches {value:g} for {err.field}, which {err.allowed}") from None
 
+    def _check_samples(self) -> None:
+        """Draw and validate every sample's scenario (no simulation). A warning is reported once
+        per field, for the first sample that gives it, with the number of samples that do."""
+        n = self.campaign.samples
+        first: dict[tuple, list] = {}
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            for i in range(n):
+                self.sample(i)
+                for w in caught:
+                    key = (w.category, getattr(w.message, "field", str(w.message)))
+                    first.setdefault(key, [i, w.message, 0])[2] += 1
+                caught.clear()
+        for i, message, count in first.values():
+            warnings.warn(self._sample_warning(message, i, f"{count} of {n} samples"), stacklevel=4)
+
+    def _sample_warning(self, message: Warning, i: int, share: str) -> Warning:
+        try:  # a ScenarioWarning: the same fields, named as a campaign error is
+            return type(message)(self.source, f"sample {i}: {message.field}", message.value,
+                                 f"{message.note} ({share})")
+        except (AttributeError, TypeError):
+            return UserWarning(f"{self.source}: sample {i}: {message} ({share})")
+
     def sample(self, i: int) -> tuple[dict[str, float], Scenario]:
-        """Sample i: its drawn values by column, and the scenario it defines."""
+        """Sample i: its drawn values by column, and the scenario it defines.
+
+        Raises :class:`CampaignError` naming the sample (``sample 3: simulation.duration_s``)
+        when the drawn scenario is not valid.
+        """
         rng = np.random.default_rng([self.campaign.seed, i])
         d = copy.deepcopy(self.base)
         values: dict[str, float] = {}
@@ -211,7 +385,10 @@ class Plan:
                 self._apply(d, t, v)
                 values[t.column] = v
         d["name"] = f"{self.campaign.name}#{i}"
-        return values, parse_scenario(d, f"{self.source} sample {i}")
+        try:  # the scenario's source names the sample in any error its run may raise
+            return values, parse_scenario(d, f"{self.source} sample {i}")
+        except ScenarioError as err:
+            raise CampaignError(self.source, f"sample {i}: {err.field}", err.value, err.allowed) from None
 
     def chunks(self) -> list[range]:
         n, cs = self.campaign.samples, self.campaign.chunk_size
@@ -242,7 +419,7 @@ def load_campaign(path: str | Path, samples: int | None = None) -> Plan:
     base = base_scenario.model_dump(mode="python")
     # the laws keep the base scenario's model inertia when the vehicle's inertia is sampled
     base["control"]["model_inertia_kg_m2"] = list(base_scenario.model_inertia)
-    digest = hashlib.sha256(json.dumps([campaign.model_dump(mode="json"), base], sort_keys=True,
+    digest = hashlib.sha256(json.dumps([campaign.model_dump(mode="json"), base, _SAMPLER], sort_keys=True,
                                        default=str).encode()).hexdigest()
     return Plan(campaign, base, source, digest)
 
@@ -253,10 +430,16 @@ def run_chunk(plan: Plan, samples: range) -> list[dict]:
     """Every controller on every sample of one chunk; one row per (sample, controller)."""
     rows = []
     for i in samples:
-        values, scenario = plan.sample(i)
+        with warnings.catch_warnings():  # reported once, when the campaign was loaded
+            warnings.simplefilter("ignore")
+            values, scenario = plan.sample(i)
         k_min = min([*scenario.actuator_fault.effectiveness, *(k for _, K, _ in scenario.fault_schedule for k in K)])
         for name in plan.campaign.controllers:
-            metrics, status, t_stop, reason = run_metrics(scenario, name)
+            try:
+                metrics, status, t_stop, reason = run_metrics(scenario, name)
+            except ScenarioError as err:  # e.g. a core check: named by sample, and picklable
+                raise CampaignError(plan.source, f"sample {i}: {err.field}", err.value,
+                                    f"{err.allowed} ({name})") from None
             rows.append({"sample": i, "controller": name, **values, **metrics.as_dict(), "status": status,
                          "t_stop": t_stop, "reason": reason, "min_effectiveness": k_min})
     return rows
@@ -324,8 +507,9 @@ class _Progress:
             self.bar.update(self.task, completed=self.done, rate=rate)
         elif time.monotonic() - self.last_log > 2.0 or self.done == self.total:
             left = (self.total - self.done) / rate if rate > 0 else float("inf")
-            print(f"campaign: {self.done}/{self.total} runs, {rate:.0f} runs/s, {left:.0f} s left",
-                  file=self.stream, flush=True)
+            # one write, newline included: an interrupt cannot leave half a line behind
+            self.stream.write(f"campaign: {self.done}/{self.total} runs, {rate:.0f} runs/s, {left:.0f} s left\n")
+            self.stream.flush()
             self.last_log = time.monotonic()
 
     def close(self) -> None:
@@ -333,15 +517,88 @@ class _Progress:
             self.bar.stop()
 
 
+_PR_SET_PDEATHSIG = 1  # linux/prctl.h
+_STOP_SIGNALS = {signal.SIGINT, signal.SIGTERM}
+
+
+def _die_with(parent: int, pdeathsig: bool = True) -> None:
+    """Make this process exit when ``parent`` (the pid of its parent) exits.
+
+    On Linux the kernel sends SIGKILL at the parent's death (``prctl(PR_SET_PDEATHSIG)``; strictly,
+    when the parent's thread that started this process ends: here the one that runs the
+    campaign and waits for its pool); the parent may have died before that took effect, so the
+    parent pid is checked after it. A thread that watches the parent pid is the fallback
+    everywhere: an orphan is re-parented, and its parent pid changes.
+    """
+    if pdeathsig and sys.platform.startswith("linux"):
+        import ctypes
+
+        try:
+            ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0)
+        except (OSError, AttributeError):
+            pass
+    if os.getppid() != parent:
+        os._exit(1)
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(0.2)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="tiltri-parent-watch", daemon=True).start()
+
+
+def _worker_init(parent: int) -> None:
+    """Start of each local worker: die with the driver, and leave Ctrl-C to it.
+
+    A terminal sends SIGINT to the whole process group; the driver stops the workers itself,
+    so a worker ignores SIGINT (and prints no traceback), and SIGTERM simply ends it (a
+    handler the driver installed is not the worker's). It was started with both blocked (see
+    :func:`_local_map`) so that neither reaches it before this.
+    """
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    if hasattr(signal, "pthread_sigmask"):
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, _STOP_SIGNALS)
+    _die_with(parent)
+
+
+def _stop_pool(pool: ProcessPoolExecutor) -> None:
+    """Stop a pool now: queued chunks are dropped, running ones killed (they are not on disk,
+    so the next run does them again)."""
+    procs = list((getattr(pool, "_processes", None) or {}).values())  # the executor's own processes
+    pool.shutdown(wait=False, cancel_futures=True)
+    for p in procs:
+        p.kill()
+    for p in procs:
+        p.join(timeout=5)
+
+
 def _local_map(plan: Plan, todo: list[tuple[int, range]], workers: int) -> Iterator[tuple[int, list[dict]]]:
     if workers == 1:
         for k, chunk in todo:
             yield k, run_chunk(plan, chunk)
         return
-    with ProcessPoolExecutor(max_workers=workers) as pool:
-        futures = {pool.submit(run_chunk, plan, chunk): k for k, chunk in todo}
+    # workers are children of this process (fork on Linux, spawn elsewhere), so that they can
+    # watch it; they start with SIGINT and SIGTERM blocked, until their initializer has run
+    context = multiprocessing.get_context("fork" if sys.platform.startswith("linux") else "spawn")
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=context, initializer=_worker_init,
+                               initargs=(os.getpid(),))
+    try:
+        masked = hasattr(signal, "pthread_sigmask")
+        if masked:
+            old = signal.pthread_sigmask(signal.SIG_BLOCK, _STOP_SIGNALS)
+        try:
+            futures = {pool.submit(run_chunk, plan, chunk): k for k, chunk in todo}  # starts the workers
+        finally:
+            if masked:
+                signal.pthread_sigmask(signal.SIG_SETMASK, old)
         for fut in as_completed(futures):
             yield futures[fut], fut.result()
+    except BaseException:  # Ctrl-C, SIGTERM, a failed chunk, or the consumer closing this generator
+        _stop_pool(pool)
+        raise
+    pool.shutdown()
 
 
 def _dask_map(plan: Plan, todo: list[tuple[int, range]], scheduler: str) -> Iterator[tuple[int, list[dict]]]:
@@ -374,14 +631,15 @@ def run_campaign(plan: Plan, out: str | Path, workers: int | None = None, schedu
     total = plan.campaign.samples * per_sample
     done = total - sum(len(c) for _, c in todo) * per_sample
     bar = _Progress(total, done) if progress else None
+    stream = _dask_map(plan, todo, scheduler) if scheduler else \
+        _local_map(plan, todo, workers or os.cpu_count() or 1)
     try:
-        stream = _dask_map(plan, todo, scheduler) if scheduler else \
-            _local_map(plan, todo, workers or os.cpu_count() or 1)
         for k, rows in stream:
             _write_chunk(out, k, rows, plan.columns)
             if bar:
                 bar.advance(len(rows))
     finally:
+        stream.close()  # on an interrupt: stops the workers now, not when the generator is collected
         if bar:
             bar.close()
     if report:
@@ -389,6 +647,11 @@ def run_campaign(plan: Plan, out: str | Path, workers: int | None = None, schedu
         write_text(out / "summary.csv", summarize(table))
         _plots(table, out)
     return out
+
+
+def saved_samples(plan: Plan, out: str | Path) -> int:
+    """How many of the plan's samples have their results on disk under ``out``."""
+    return sum(len(c) for k, c in enumerate(plan.chunks()) if _chunk_path(Path(out), k).exists())
 
 
 def read_results(out: str | Path):

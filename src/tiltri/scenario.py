@@ -57,6 +57,9 @@ class ScenarioError(ValueError):
         shown = "" if value is None else f" = {_show(value)}"
         super().__init__(f"{source}: {field}{shown}: {allowed}")
 
+    def __reduce__(self):  # travels whole between processes (a campaign's workers and its driver)
+        return type(self), (self.source, self.field, self.value, self.allowed)
+
 
 class ScenarioWarning(UserWarning):
     """A setting that is accepted but probably not meant (outside the paper's stated range, or
