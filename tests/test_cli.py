@@ -44,9 +44,20 @@ def test_run_json_has_the_table_columns_and_status():
     proc = tiltri("run", PAPER, "--controller", "smc", "--json")
     assert proc.returncode == 0, proc.stderr
     record = json.loads(proc.stdout)
-    assert set(record) == {"ise_rad2s", "ise_deg2s", "iae", "itae", "energy", "chattering", "status"}
-    assert record["status"] == "completed"
-    assert record["ise_rad2s"] == pytest.approx(2.474368e-3, rel=1e-5)
+    assert set(record) == {"status", "scenario", "controller", "precision", "metrics"}
+    assert (record["status"], record["scenario"], record["controller"]) == ("completed", str(PAPER), "smc")
+    assert set(record["metrics"]) == {"ise_rad2s", "ise_deg2s", "iae", "itae", "energy", "chattering"}
+    assert record["metrics"]["ise_rad2s"] == pytest.approx(2.474368e-3, rel=1e-5)
+
+
+def test_run_float32_on_the_command_line_is_the_single_precision_law():
+    f64 = json.loads(tiltri("run", PAPER, "--json").stdout)
+    proc = tiltri("run", PAPER, "--precision", "float32", "--json")
+    assert proc.returncode == 0, proc.stderr
+    f32 = json.loads(proc.stdout)
+    assert f32["precision"] == "float32" and f32["status"] == "completed"
+    ise32, ise64 = f32["metrics"]["ise_rad2s"], f64["metrics"]["ise_rad2s"]
+    assert ise32 != ise64 and ise32 == pytest.approx(ise64, rel=1e-5)  # docs/embedded.md: within 1e-5
 
 
 @pytest.mark.parametrize("old,new,field", [
@@ -70,8 +81,10 @@ def test_divergence_exits_3_with_time_and_state(tmp_path):
     proc = tiltri("run", bad, "--controller", "smc", "--json")
     assert proc.returncode == 3, proc.stdout + proc.stderr
     record = json.loads(proc.stdout)
-    assert record["status"] == "diverged" and record["ise_rad2s"] is None
+    assert record["status"] == "diverged" and record["metrics"] is None and record["controller"] == "smc"
+    assert record["reason"] == "non-finite plant state" and 0 < record["t_stop"] < 20 and record["nonfinite"]
     assert "diverged" in proc.stderr and "t = " in proc.stderr and "theta=" in proc.stderr
+    assert "yaw_rate=" in proc.stderr and " r=" not in proc.stderr  # r is the dynamic signal's name
 
 
 def test_unknown_controller_is_a_usage_error():
@@ -91,6 +104,6 @@ def test_cases_table2_and_figures(tmp_path):
     for case in ("case1", "case2", "case3"):
         assert ise[case, "rastc"] == min(ise[case, k] for k in ("rastc", "rastc_nocuc", "smc"))
     assert ise["case1", "rastc"] == pytest.approx(2.142277e-3, rel=1e-5)  # case 1 is the paper scenario
-    for stem in ("fig10_roll_cases", "fig11_pitch_cases", "fig12_yaw_cases"):
+    for stem in ("fig10_roll_cases", "fig11_pitch_cases", "fig12_yaw_cases", "fig13_cases_laws"):
         assert (tmp_path / f"{stem}.png").read_bytes()[:4] == b"\x89PNG"
         assert (tmp_path / f"{stem}.pdf").read_bytes()[:4] == b"%PDF"

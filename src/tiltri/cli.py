@@ -1,7 +1,10 @@
 """The ``tiltri`` command line.
 
 Exit codes: 0 done, 2 bad input (the message names the problem), 3 a
-simulation diverged (the message gives the time and the state).
+simulation diverged (the message gives the time and the state), 130 / 143 a
+campaign stopped by Ctrl-C / SIGTERM (the message says how to resume it).
+Warnings (settings accepted but probably not meant) go to stderr as
+``warning: FILE: FIELD = VALUE: ...`` lines.
 """
 
 from __future__ import annotations
@@ -9,6 +12,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import warnings
 from pathlib import Path
 
 from rich.console import Console
@@ -16,7 +20,7 @@ from rich.table import Table
 
 from .controllers import CORE_CONTROLLERS
 from .metrics import METRIC_NAMES
-from .scenario import ScenarioError, load_scenario
+from .scenario import ScenarioError, ScenarioWarning, check_precision, load_scenario
 
 EXIT_OK, EXIT_BAD_INPUT, EXIT_DIVERGED = 0, 2, 3
 
@@ -61,33 +65,97 @@ def _cmd_cases(args) -> int:
 
     results, rows = run_cases(args.out)
     _print_table(rows, "Table 2: the three controllers under cases 1-3", key="case")
-    print(f"wrote {args.out}/table2.csv, table2.md and figures fig10-fig12 (PNG, PDF)")
+    print(f"wrote {args.out}/table2.csv, table2.md and figures fig10-fig13 (PNG, PDF)")
     bad = [(k, r) for k, r in results.items() if r.status != "completed"]
     for (case, name), r in bad:
         print(f"error: {case}/{name} diverged: {r.diverged_message}", file=sys.stderr)
     return EXIT_DIVERGED if bad else EXIT_OK
 
 
-def _cmd_campaign(args) -> int:
-    from .campaign import load_campaign, run_campaign
+class _Terminated(KeyboardInterrupt):
+    """SIGTERM, stopping a campaign as Ctrl-C does."""
 
-    plan = load_campaign(args.file, samples=args.samples)
-    out = args.out or Path("out/campaign") / plan.campaign.name
-    run_campaign(plan, out, workers=args.workers, scheduler=args.scheduler)
+
+def _terminate(signum, frame):
+    raise _Terminated()
+
+
+def _campaign_command(args) -> str:
+    """The command line that runs (and so resumes) the campaign of ``args``."""
+    import os
+    import shlex
+
+    spec = getattr(sys.modules.get("__main__"), "__spec__", None)
+    if spec is not None and spec.name not in (None, "__main__"):
+        prog = [sys.executable, "-m", spec.name]
+    else:
+        prog = [sys.argv[0] if os.path.basename(sys.argv[0]).startswith("tiltri") else "tiltri"]
+    words = [*prog, "campaign", str(args.file)]
+    for option, value in (("--out", args.out), ("--workers", args.workers), ("--scheduler", args.scheduler),
+                          ("--samples", args.samples)):
+        if value is not None:
+            words += [option, str(value)]
+    return shlex.join(words)
+
+
+def _cmd_campaign(args) -> int:
+    """Run a campaign. Ctrl-C (exit 130) or SIGTERM (exit 143) stops it and its workers at once
+    and prints one line: the samples saved and the command that resumes."""
+    import signal
+    import threading
+
+    from .campaign import load_campaign, run_campaign, saved_samples
+
+    handlers = threading.current_thread() is threading.main_thread()  # only there can they be set
+    previous = (signal.getsignal(signal.SIGINT), signal.signal(signal.SIGTERM, _terminate)) if handlers else None
+    plan = out = None
+    try:
+        plan = load_campaign(args.file, samples=args.samples)
+        out = args.out or Path("out/campaign") / plan.campaign.name
+        run_campaign(plan, out, workers=args.workers, scheduler=args.scheduler)
+    except KeyboardInterrupt as stop:
+        if handlers:
+            signal.signal(signal.SIGINT, signal.SIG_IGN)  # a second Ctrl-C now would only print a traceback
+        saved = "no sample run yet" if out is None else \
+            f"{saved_samples(plan, out)} of {plan.campaign.samples} samples saved in {out}/results"
+        print(f"interrupted: {saved}; resume with: {_campaign_command(args)}", file=sys.stderr, flush=True)
+        return 143 if isinstance(stop, _Terminated) else 130
+    finally:
+        for signum, handler in zip((signal.SIGINT, signal.SIGTERM), previous or ()):
+            if handler is not None:  # None: set outside Python, cannot be restored from here
+                signal.signal(signum, handler)
     print((out / "summary.csv").read_text(), end="")
     print(f"wrote {out}/results (Parquet), summary.csv, ise_cdf and ise_vs_min_effectiveness (PNG, PDF)")
     return EXIT_OK
 
 
+def _finite_or_none(metrics: dict) -> dict:
+    return {k: (v if v == v else None) for k, v in metrics.items()}  # JSON has no NaN
+
+
+def _json_error(exc: ScenarioError | None, message: str, scenario=None, controller=None) -> str:
+    error = {"file": exc.source if exc else None, "field": exc.field if exc else None, "message": message}
+    return json.dumps({"status": "error", "scenario": scenario, "controller": controller, "metrics": None,
+                       "error": error})
+
+
 def _cmd_run(args) -> int:
     from .simulate import simulate
 
-    scenario = load_scenario(args.scenario)
-    res = simulate(scenario, args.controller, precision=args.precision)
-    # JSON has no NaN: the indices of a diverged run are null
-    record = {k: (v if v == v else None) for k, v in res.metrics.as_dict().items()} | {"status": res.status}
+    try:
+        scenario = load_scenario(args.scenario)
+        check_precision(scenario, args.precision)
+        res = simulate(scenario, args.controller, precision=args.precision)
+    except ScenarioError as exc:
+        if args.json:
+            print(_json_error(exc, str(exc), str(args.scenario), args.controller))
+        raise
+    record = {"status": res.status, "scenario": str(args.scenario), "controller": args.controller,
+              "precision": args.precision,
+              "metrics": _finite_or_none(res.metrics.as_dict()) if res.status == "completed" else None}
     if res.status != "completed":
-        record.update(reason=res.reason, t_stop=res.t_stop)
+        record.update(reason=res.reason, t_stop=res.t_stop, nonfinite=list(res.nonfinite),
+                      message=res.diverged_message)
     if args.json:
         print(json.dumps(record))
     else:
@@ -99,8 +167,21 @@ def _cmd_run(args) -> int:
     return EXIT_OK
 
 
+class _UsageError(Exception):
+    def __init__(self, parser: argparse.ArgumentParser, message: str):
+        super().__init__(message)
+        self.parser = parser
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse that raises on bad usage, so that main() answers in JSON when asked to."""
+
+    def error(self, message: str):
+        raise _UsageError(self, message)
+
+
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="tiltri", description="Fault-tolerant attitude control of tilt tri-rotor UAVs.")
+    p = _Parser(prog="tiltri", description="Fault-tolerant attitude control of tilt tri-rotor UAVs.")
     sub = p.add_subparsers(dest="command", required=True)
 
     pp = sub.add_parser("paper", help="the paper's study: Table 1 and Figs 3-9")
@@ -108,7 +189,7 @@ def build_parser() -> argparse.ArgumentParser:
     pp.add_argument("--out", type=Path, default=Path("out/paper"), help="output folder (default: out/paper)")
     pp.set_defaults(func=_cmd_paper)
 
-    pc = sub.add_parser("cases", help="the robustness cases: Table 2 and Figs 10-12")
+    pc = sub.add_parser("cases", help="the robustness cases: Table 2 and Figs 10-13")
     pc.add_argument("--out", type=Path, default=Path("out/cases"), help="output folder (default: out/cases)")
     pc.set_defaults(func=_cmd_cases)
 
@@ -130,11 +211,29 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    if issubclass(category, ScenarioWarning):
+        print(f"warning: {message}", file=sys.stderr)
+    else:
+        _default_showwarning(message, category, filename, lineno, file, line)
+
+
+_default_showwarning = warnings.showwarning
+
+
 def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
     parser = build_parser()
+    warnings.showwarning = _show_warning
     try:
         args = parser.parse_args(argv)
-    except SystemExit as exc:  # argparse exits 2 on bad usage, 0 on --help
+    except _UsageError as exc:
+        exc.parser.print_usage(sys.stderr)
+        print(f"{exc.parser.prog}: error: {exc}", file=sys.stderr)
+        if "--json" in argv:
+            print(_json_error(None, str(exc)))
+        return EXIT_BAD_INPUT
+    except SystemExit as exc:  # --help
         return int(exc.code or 0)
     try:
         return args.func(args)
