@@ -48,6 +48,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 import tiltri.campaign as campaign  # noqa: E402
 from tiltri.campaign import load_campaign, run_campaign  # noqa: E402
+from _verdict import verdict  # noqa: E402
 
 CAMPAIGN = ROOT / "scenarios" / "campaign_envelope.toml"
 SAMPLES = 400
@@ -260,16 +261,8 @@ def main() -> int:
     else:
         print("  per-chunk timings not available (workers not forked from this process): wall times only")
 
-    ok = True
-    if m_r2 < TARGET_RATE:
-        ok = False
-        print(f"  MISSED: 2-worker rate {m_r2:.1f} runs/s < {TARGET_RATE:.0f} runs/s")
-    if m_eff < TARGET_EFFICIENCY:
-        ok = False
-        print(f"  MISSED: parallel efficiency {m_eff:.0%} < {TARGET_EFFICIENCY:.0%}")
-    if ok:
-        print("  targets met")
-    return 0 if ok else 1
+    return verdict([(m_r2 >= TARGET_RATE, f"2-worker rate {m_r2:.1f} runs/s < {TARGET_RATE:.0f} runs/s"),
+                    (m_eff >= TARGET_EFFICIENCY, f"parallel efficiency {m_eff:.0%} < {TARGET_EFFICIENCY:.0%}")])
 
 
 if __name__ == "__main__":

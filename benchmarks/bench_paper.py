@@ -32,6 +32,7 @@ sys.path.insert(0, str(ROOT / "tests"))
 import tiltri  # noqa: E402
 from helpers import reference_cfg  # noqa: E402
 from reference.numpy_loop import simulate_reference  # noqa: E402
+from _verdict import verdict  # noqa: E402
 
 ROUNDS = 7  # numpy runs, one ratio each
 BATCH = 9  # core runs of each law per batch; ROUNDS + 1 batches
@@ -96,17 +97,10 @@ def main() -> int:
           f"{statistics.median([t[1] for t in ref]) * 1e3:.1f} ms / {med['rastc'] * 1e3:.3f} ms = "
           f"{statistics.median([t[1] for t in ref]) / med['rastc']:.0f}x")
 
-    ok = True
-    for name in laws:
-        if med[name] * 1e3 > TARGET_CORE_MS:
-            ok = False
-            print(f"  MISSED: core {name} {med[name] * 1e3:.3f} ms CPU > {TARGET_CORE_MS:.0f} ms")
-    if ratio < TARGET_RATIO:
-        ok = False
-        print(f"  MISSED: ratio numpy / core {ratio:.0f}x < {TARGET_RATIO:.0f}x")
-    if ok:
-        print("  targets met")
-    return 0 if ok else 1
+    checks = [(med[name] * 1e3 <= TARGET_CORE_MS,
+               f"core {name} {med[name] * 1e3:.3f} ms CPU > {TARGET_CORE_MS:.0f} ms") for name in laws]
+    checks.append((ratio >= TARGET_RATIO, f"ratio numpy / core {ratio:.0f}x < {TARGET_RATIO:.0f}x"))
+    return verdict(checks)
 
 
 if __name__ == "__main__":

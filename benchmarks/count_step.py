@@ -15,6 +15,8 @@ import sys
 import tempfile
 from pathlib import Path
 
+from _verdict import verdict
+
 N = 20000
 TARGET = 5000
 
@@ -36,16 +38,12 @@ def main(folder: str) -> int:
     if shutil.which("valgrind") is None:
         print("  not measured: valgrind is not installed (apt-get install valgrind)")
         return 2
-    ok = True
+    checks = []
     for name, prec in (("bench_step", "double"), ("bench_step_f32", "float")):
         n = count(d / name)
         print(f"  {prec:<7}{n:8.0f}   [target <= {TARGET}]")
-        if n > TARGET:
-            ok = False
-            print(f"  MISSED: {prec} {n:.0f} instructions per step > {TARGET}")
-    if ok:
-        print("  target met")
-    return 0 if ok else 1
+        checks.append((n <= TARGET, f"{prec} {n:.0f} instructions per step > {TARGET}"))
+    return verdict(checks)
 
 
 if __name__ == "__main__":

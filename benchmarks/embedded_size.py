@@ -13,6 +13,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+from _verdict import verdict
+
 
 def sizes(obj: Path) -> dict[str, int]:
     out = subprocess.run(["arm-none-eabi-size", "-A", str(obj)], capture_output=True, text=True, check=True).stdout
@@ -46,16 +48,9 @@ def main(folder: str) -> int:
         if name.startswith("rastc"):
             rastc = t
     print(f"  [target: rastc .text <= {TEXT_MAX}, .data = .bss = 0]")
-    ok = True
-    if rastc[".text"] > TEXT_MAX:
-        ok = False
-        print(f"  MISSED: rastc .text {rastc['.text']} bytes > {TEXT_MAX}")
-    if rastc[".data"] or rastc[".bss"]:
-        ok = False
-        print(f"  MISSED: rastc .data {rastc['.data']} + .bss {rastc['.bss']} bytes, want none")
-    if ok:
-        print("  targets met")
-    return 0 if ok else 1
+    return verdict([(rastc[".text"] <= TEXT_MAX, f"rastc .text {rastc['.text']} bytes > {TEXT_MAX}"),
+                    (not (rastc[".data"] or rastc[".bss"]),
+                     f"rastc .data {rastc['.data']} + .bss {rastc['.bss']} bytes, want none")])
 
 
 if __name__ == "__main__":

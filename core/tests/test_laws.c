@@ -47,6 +47,23 @@ static void test_phi_hand(void)
     CHECK_CLOSE(phi[5], exp(-(0.0 + 5 * 1.0 + 1.0)), RTOL); /* (1-1)^2 + 5 (0-1)^2 + (2-1)^2 */
 }
 
+/* The measurements of the saturation tests: a wandering attitude that keeps a 0.05 N m limit busy. */
+static void saturating_meas(int k, tt_meas *m, tt_ref *ref)
+{
+    const double t = 1e-3 * k;
+    set_meas(m, -0.03 + 0.01 * sin(t), 0.03 * cos(3 * t), 0.02 * sin(2 * t), 0.2 * sin(7 * t), -0.1 * cos(t), 0.05);
+    memset(ref, 0, sizeof *ref);
+    ref->yd[0] = TT_R(0.05);
+    ref->yd[2] = TT_R(-0.03);
+}
+
+/* +1 / -1 where u_i sits at its upper / lower limit, 0 elsewhere; checks |u_i| <= u_max_i. */
+static int saturation_of(const tt_output *out, const tt_outer_params *o, int i)
+{
+    CHECK(tt_fabs(out->u[i]) <= o->u_max[i]);
+    return out->u[i] >= o->u_max[i] ? 1 : (out->u[i] <= -o->u_max[i] ? -1 : 0);
+}
+
 /* Either side of the activation floor TT_PHI_LOG_MIN: exp() above it, exactly 0 at and below. */
 static void test_phi_floor(void)
 {
@@ -144,16 +161,12 @@ static int smc_windup_moves(int anti_windup)
     q.outer.u_max[0] = q.outer.u_max[1] = q.outer.u_max[2] = TT_R(0.05);
     q.outer.anti_windup = anti_windup;
     CHECK(tt_smc_init(&q, &s) == TT_OK);
-    memset(&ref, 0, sizeof ref);
-    ref.yd[0] = TT_R(0.05); ref.yd[2] = TT_R(-0.03);
     for (k = 0; k < 3000; ++k) {
-        const double t = 1e-3 * k;
-        set_meas(&m, -0.03 + 0.01 * sin(t), 0.03 * cos(3 * t), 0.02 * sin(2 * t), 0.2 * sin(7 * t), -0.1 * cos(t), 0.05);
+        saturating_meas(k, &m, &ref);
         prev = s;
         CHECK(tt_smc_step(&q, &s, &m, &ref, TT_R(1e-3), &out) == TT_OK);
         for (i = 0; i < 3; ++i) {
-            const int sat = out.u[i] >= q.outer.u_max[i] ? 1 : (out.u[i] <= -q.outer.u_max[i] ? -1 : 0);
-            CHECK(tt_fabs(out.u[i]) <= q.outer.u_max[i]);
+            const int sat = saturation_of(&out, &q.outer, i);
             if (!sat) continue;
             ++saturated;
             if (sat * -(s.e0[i] - prev.e0[i]) > 0) ++deeper; /* du_i/de0_i < 0 */
@@ -367,16 +380,12 @@ static void test_saturation_anti_windup(void)
     p.outer.u_max[0] = p.outer.u_max[1] = p.outer.u_max[2] = TT_R(0.05);
     p.outer.anti_windup = 1;
     CHECK(tt_rastc_init(&p, &s) == TT_OK);
-    memset(&ref, 0, sizeof ref);
-    ref.yd[0] = TT_R(0.05); ref.yd[2] = TT_R(-0.03);
     for (k = 0; k < 3000; ++k) {
-        const double t = 1e-3 * k;
-        set_meas(&m, -0.03 + 0.01 * sin(t), 0.03 * cos(3 * t), 0.02 * sin(2 * t), 0.2 * sin(7 * t), -0.1 * cos(t), 0.05);
+        saturating_meas(k, &m, &ref);
         prev = s;
         CHECK(tt_rastc_step(&p, &s, &m, &ref, TT_R(1e-3), &out) == TT_OK);
         for (i = 0; i < 3; ++i) {
-            const int sat = out.u[i] >= p.outer.u_max[i] ? 1 : (out.u[i] <= -p.outer.u_max[i] ? -1 : 0);
-            CHECK(tt_fabs(out.u[i]) <= p.outer.u_max[i]);
+            const int sat = saturation_of(&out, &p.outer, i);
             if (!sat) continue;
             ++saturated;
             /* du_i/de0_i < 0, du_i/dzint_i < 0, du_i/dTheta_{j,i} = -Phi_j < 0 */
