@@ -282,3 +282,27 @@ def test_the_binding_checks_every_member_offset():
     with pytest.raises(ImportError, match=r"tt_smc_state\.e0 is at offset 24 .* at 0"):
         _core.check_layout(core.lib, [Shifted], C.c_double, core.path)
     _core.check_layout(core.lib, list(core.T.by_c_name.values()), C.c_double, core.path)
+
+
+# ---- the run-size limits apply to every sample of a campaign ------------------------------------
+
+def test_every_campaign_sample_is_held_to_the_run_size_limits(tmp_path, monkeypatch):
+    """Each parameter alone stays within 1500 log rows; together they reach 2001 in some samples."""
+    from tiltri.campaign import CampaignError, load_campaign
+
+    (tmp_path / "base.toml").write_text(f'extends = "{PAPER}"\n[simulation]\nduration_s = 1.0\n'
+                                        'controller_period_s = 0.002\n')
+    path = tmp_path / "sizes.toml"
+    path.write_text('name = "sizes"\nbase = "base.toml"\nsamples = 40\n'
+                    '[[parameter]]\npath = "simulation.duration_s"\ndistribution = "choice"\nvalues = [1.0, 2.0]\n'
+                    '[[parameter]]\npath = "simulation.controller_period_s"\ndistribution = "choice"\n'
+                    'values = [0.002, 0.001]\n')
+    assert load_campaign(path).campaign.samples == 40  # within the default limits
+    monkeypatch.setenv("TILTRI_MAX_LOG_ROWS", "1500")
+    with pytest.raises(CampaignError) as info:
+        load_campaign(path)
+    err = info.value
+    assert err.source == str(path) and err.field.startswith("sample ") and err.field.endswith("simulation.duration_s")
+    assert "2,001 rows" in str(err) and "TILTRI_MAX_LOG_ROWS" in str(err)
+    proc = cli("campaign", path, "--out", tmp_path / "out", env={"TILTRI_MAX_LOG_ROWS": "1500"})
+    assert proc.returncode == 2 and "2,001 rows" in _one_line(proc.stderr) and not (tmp_path / "out").exists()
