@@ -15,6 +15,7 @@ static const abi_type types[] = {
     T(tt_outer_params), T(tt_rastc_params), T(tt_rastc_state), T(tt_smc_params), T(tt_smc_state),
     T(tt_meas), T(tt_ref), T(tt_output), T(tt_controller), T(tt_plant_params), T(tt_command),
     T(tt_sim_params), T(tt_log), T(tt_sim_report), T(tt_law_info), T(tt_limit_info), T(tt_plant_info),
+    T(tt_plant_model), T(tt_sim_plant), T(tt_actuation), T(tt_actuation_record), T(tt_plant_record), T(tt_attitude_work),
     T(tt_real),
 };
 #undef T
@@ -55,14 +56,25 @@ static const tt_abi_member fields[] = {
     F(tt_sim_params, command),
     F(tt_log, stride), F(tt_log, t), F(tt_log, Z), F(tt_log, Omega), F(tt_log, zeta), F(tt_log, y_d),
     F(tt_log, u), F(tt_log, e1), F(tt_log, e2), F(tt_log, v), F(tt_log, th1_hat), F(tt_log, th2_hat),
-    F(tt_log, r), F(tt_log, theta_norm), F(tt_log, weights),
+    F(tt_log, r), F(tt_log, theta_norm), F(tt_log, weights), F(tt_log, position), F(tt_log, velocity),
+    F(tt_log, rotor_speed), F(tt_log, tilt), F(tt_log, thrust), F(tt_log, wrench), F(tt_log, wrench_cmd),
+    F(tt_log, alloc_error), F(tt_log, saturated),
     F(tt_sim_report, status), F(tt_sim_report, rows), F(tt_sim_report, t_stop), F(tt_sim_report, x_stop),
     F(tt_sim_report, nonfinite),
 
     F(tt_law_info, name), F(tt_law_info, summary), F(tt_law_info, params_type), F(tt_law_info, state_type),
     F(tt_law_info, params_size), F(tt_law_info, state_size), F(tt_law_info, setup),
     F(tt_limit_info, name), F(tt_limit_info, value), F(tt_limit_info, what),
-    F(tt_plant_info, name), F(tt_plant_info, nx), F(tt_plant_info, state_names), F(tt_plant_info, state_units)
+    F(tt_plant_info, name), F(tt_plant_info, nx), F(tt_plant_info, state_names), F(tt_plant_info, state_units),
+    F(tt_plant_info, model), F(tt_plant_info, params_type),
+    F(tt_plant_model, name), F(tt_plant_model, nx), F(tt_plant_model, nu), F(tt_plant_model, work_size),
+    F(tt_plant_model, check), F(tt_plant_model, start), F(tt_plant_model, sample), F(tt_plant_model, record),
+    F(tt_plant_model, step),
+    F(tt_sim_plant, model), F(tt_sim_plant, params), F(tt_sim_plant, work),
+    F(tt_actuation, step), F(tt_actuation, params), F(tt_actuation, state),
+    F(tt_actuation_record, wrench_cmd), F(tt_actuation_record, alloc_error), F(tt_actuation_record, saturated),
+    F(tt_plant_record, position), F(tt_plant_record, velocity), F(tt_plant_record, rotor_speed),
+    F(tt_plant_record, tilt), F(tt_plant_record, thrust), F(tt_plant_record, wrench)
 };
 #undef F
 

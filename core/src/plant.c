@@ -250,3 +250,35 @@ tt_status tt_plant_rk4_step(const tt_plant_params *p, double t, double h, const 
     tt_plant_exogenous(p, t + h, e1);
     return tt_plant_rk4_step_exo(p, t, h, u, &e_start, &em, e1, x);
 }
+
+/* ---- the plant interface (tt_plant_model.h) ------------------------------------------------ */
+
+static tt_status attitude_check(const void *params, const char **field)
+{
+    const tt_status st = tt_plant_params_check((const tt_plant_params *)params);
+    if (st == TT_ERR_PARAM && field) *field = "plant";
+    return st;
+}
+
+static void attitude_start(const void *params, double h, void *work)
+{
+    tt_attitude_work *w = (tt_attitude_work *)work;
+    tt_plant_exo_seq_init((const tt_plant_params *)params, 0.5 * h, &w->seq, &w->exo); /* the RK4 stage times */
+}
+
+static tt_status attitude_step(const void *params, void *work, long i, double h, const double *input, double *x)
+{
+    const tt_plant_params *p = (const tt_plant_params *)params;
+    tt_attitude_work *w = (tt_attitude_work *)work;
+    tt_plant_exo mid, end;
+    tt_status st;
+    tt_plant_exo_seq_next(p, &w->seq, &mid);
+    tt_plant_exo_seq_next(p, &w->seq, &end);
+    st = tt_plant_rk4_step_exo(p, (double)i * h, h, input, &w->exo, &mid, &end, x);
+    w->exo = end;
+    return st;
+}
+
+const tt_plant_model tt_attitude_model = {
+    "attitude", TT_PLANT_NX, 3, sizeof(tt_attitude_work), attitude_check, attitude_start, 0, 0, attitude_step,
+};

@@ -67,6 +67,8 @@ static const tt_limit_info limits[] = {
     {"TT_FAULT_MAX_EVENTS", TT_FAULT_MAX_EVENTS, "distinct onset times of in-flight actuator faults"},
     {"TT_RBF_MAX_NODES", TT_RBF_MAX_NODES, "hidden nodes of the RBF network"},
     {"TT_PLANT_NX", TT_PLANT_NX, "states of the attitude plant"},
+    {"TT_SIM_NX_MAX", TT_SIM_NX_MAX, "states of the largest plant the loop carries"},
+    {"TT_SIM_NU_MAX", TT_SIM_NU_MAX, "inputs of the largest plant the loop carries"},
 };
 
 int tt_limit_count(void) { return COUNT(limits); }
@@ -78,7 +80,7 @@ static const char *const attitude_names[TT_PLANT_NX] = {"phi", "theta", "psi", "
 static const char *const attitude_units[TT_PLANT_NX] = {"rad", "rad", "rad", "rad/s", "rad/s", "rad/s", "-"};
 
 static const tt_plant_info plants[] = {
-    {"attitude", TT_PLANT_NX, attitude_names, attitude_units},
+    {"attitude", TT_PLANT_NX, attitude_names, attitude_units, &tt_attitude_model, "tt_plant_params"},
 };
 
 int tt_plant_count(void) { return COUNT(plants); }

@@ -54,40 +54,92 @@ static void put1(double *dst, long at, double v)
     if (dst) dst[at] = v;
 }
 
-static void stop(tt_sim_report *rep, int status, long rows, double t, const double x[TT_PLANT_NX])
+static void put4d(double *dst, long at, const double src[4])
+{
+    if (dst) {
+        dst[at] = src[0];
+        dst[at + 1] = src[1];
+        dst[at + 2] = src[2];
+        dst[at + 3] = src[3];
+    }
+}
+
+static void stop(tt_sim_report *rep, int status, long rows, double t, const double *x, int nx)
 {
     int i;
     rep->status = status;
     rep->rows = rows;
     rep->t_stop = t;
     rep->nonfinite = 0;
-    for (i = 0; i < TT_PLANT_NX; ++i) rep->x_stop[i] = x[i];
+    for (i = 0; i < TT_SIM_NX_MAX; ++i) rep->x_stop[i] = i < nx ? x[i] : 0.0;
 }
 
-tt_status tt_sim_run(const tt_sim_params *sp, const tt_plant_params *pp, const double x0[TT_PLANT_NX],
-                     const tt_controller *c, const tt_log *log, tt_sim_report *rep)
+static void log_row(const tt_log *log, long k, double t, const double *x, const tt_ref *ref, const tt_output *out,
+                    const tt_plant_record *pr, const tt_actuation_record *ar)
 {
-    double x[TT_PLANT_NX], ctrl_dt;
-    tt_plant_exo exo, exo_mid, exo_end;
-    tt_plant_exo_seq seq;
+    const long r1 = k * (log->stride ? log->stride : 1), r3 = k * (log->stride ? log->stride : 3),
+               r4 = k * (log->stride ? log->stride : 4);
+    put1(log->t, r1, t);
+    put3d(log->Z, r3, x);
+    put3d(log->Omega, r3, x + 3);
+    put1(log->zeta, r1, x[6]);
+    put3(log->y_d, r3, ref->yd);
+    put3(log->u, r3, out->u);
+    put3(log->e1, r3, out->e1);
+    put3(log->e2, r3, out->e2);
+    put3(log->v, r3, out->v);
+    put1(log->th1_hat, r1, out->th1_hat);
+    put1(log->th2_hat, r1, out->th2_hat);
+    put1(log->r, r1, out->r);
+    put1(log->theta_norm, r1, out->theta_norm);
+    put3d(log->position, r3, pr->position);
+    put3d(log->velocity, r3, pr->velocity);
+    put3d(log->rotor_speed, r3, pr->rotor_speed);
+    put3d(log->tilt, r3, pr->tilt);
+    put3d(log->thrust, r3, pr->thrust);
+    put4d(log->wrench, r4, pr->wrench);
+    put4d(log->wrench_cmd, r4, ar->wrench_cmd);
+    put4d(log->alloc_error, r4, ar->alloc_error);
+    put1(log->saturated, r1, (double)ar->saturated);
+}
+
+tt_status tt_sim_run(const tt_sim_params *sp, const tt_sim_plant *plant, const double *x0, const tt_controller *c,
+                     const tt_actuation *act, const tt_log *log, tt_sim_report *rep)
+{
+    double x[TT_SIM_NX_MAX], input[TT_SIM_NU_MAX], ctrl_dt;
+    const tt_plant_model *pm;
+    tt_plant_record prec;
+    tt_actuation_record arec;
     tt_meas meas;
     tt_ref ref;
     tt_output out;
     long k, i;
-    int j, q;
+    int j, q, nx;
 
-    if (!sp || !pp || !x0 || !c || !c->step || !log || !rep) return TT_ERR_NULL;
-    for (q = 0; q < TT_PLANT_NX; ++q) x[q] = x0[q];
-    stop(rep, TT_ERR_PARAM, 0, 0.0, x);
+    if (!sp || !plant || !plant->model || !plant->params || !plant->work || !x0 || !c || !c->step || !log || !rep
+        || (act && !act->step))
+        return TT_ERR_NULL;
+    pm = plant->model;
+    nx = pm->nx;
+    for (q = 0; q < TT_SIM_NX_MAX; ++q) x[q] = 0.0;
+    for (q = 0; q < TT_SIM_NU_MAX; ++q) input[q] = 0.0;
+    stop(rep, TT_ERR_PARAM, 0, 0.0, x, 0);
+    if (nx < TT_PLANT_NX || nx > TT_SIM_NX_MAX || pm->nu < 1 || pm->nu > TT_SIM_NU_MAX || !pm->step || !pm->check
+        || !pm->start || (!act && pm->nu != 3))
+        return TT_ERR_PARAM;
+    for (q = 0; q < nx; ++q) x[q] = x0[q];
+    stop(rep, TT_ERR_PARAM, 0, 0.0, x, nx);
     if (!(sp->plant_dt > 0) || !isfinite(sp->plant_dt) || sp->substeps < 1 || sp->n_samples < 0
         || c->n_weights < 0 || (c->n_weights > 0 && !c->weights))
         return TT_ERR_PARAM;
-    if (tt_plant_params_check(pp) != TT_OK || tt_command_check(&sp->command) != TT_OK) return TT_ERR_PARAM;
-    for (q = 0; q < TT_PLANT_NX; ++q)
+    if (pm->check(plant->params, 0) != TT_OK || tt_command_check(&sp->command) != TT_OK) return TT_ERR_PARAM;
+    for (q = 0; q < nx; ++q)
         if (!isfinite(x[q])) return TT_ERR_PARAM;
 
     ctrl_dt = sp->substeps * sp->plant_dt;
-    tt_plant_exo_seq_init(pp, 0.5 * sp->plant_dt, &seq, &exo); /* the RK4 stage times */
+    pm->start(plant->params, sp->plant_dt, plant->work);
+    for (q = 0; q < 4; ++q) arec.wrench_cmd[q] = arec.alloc_error[q] = 0.0;
+    arec.saturated = 0;
     for (k = 0; k <= sp->n_samples; ++k) {
         const long i0 = k * sp->substeps;
         const double t = (double)i0 * sp->plant_dt;
@@ -106,47 +158,35 @@ tt_status tt_sim_run(const tt_sim_params *sp, const tt_plant_params *pp, const d
         /* the loop, not each law, guarantees that no non-finite torque reaches the plant:
          * a controller from outside the core may return TT_OK with NaN in u */
         if (st == TT_OK && !tt_all_finite(out.u, 3)) st = TT_ERR_OUTPUT_NONFINITE;
+        if (st == TT_OK && act) st = act->step(act->params, act->state, t, x, &out, input, &arec);
         if (st != TT_OK) {
-            stop(rep, st, k, t, x);
+            stop(rep, st, k, t, x, nx);
             return st;
         }
-
-        {
-            const long r1 = k * (log->stride ? log->stride : 1), r3 = k * (log->stride ? log->stride : 3);
-            put1(log->t, r1, t);
-            put3d(log->Z, r3, x);
-            put3d(log->Omega, r3, x + 3);
-            put1(log->zeta, r1, x[6]);
-            put3(log->y_d, r3, ref.yd);
-            put3(log->u, r3, out.u);
-            put3(log->e1, r3, out.e1);
-            put3(log->e2, r3, out.e2);
-            put3(log->v, r3, out.v);
-            put1(log->th1_hat, r1, out.th1_hat);
-            put1(log->th2_hat, r1, out.th2_hat);
-            put1(log->r, r1, out.r);
-            put1(log->theta_norm, r1, out.theta_norm);
+        if (!act)
+            for (q = 0; q < 3; ++q) input[q] = (double)out.u[q];
+        if (pm->sample) pm->sample(plant->params, plant->work, t, input, x);
+        if (pm->record) {
+            pm->record(plant->params, plant->work, x, input, &prec);
+        } else {
+            for (q = 0; q < 3; ++q)
+                prec.position[q] = prec.velocity[q] = prec.rotor_speed[q] = prec.tilt[q] = prec.thrust[q] = 0.0;
+            for (q = 0; q < 4; ++q) prec.wrench[q] = 0.0;
         }
+        log_row(log, k, t, x, &ref, &out, &prec, &arec);
 
         if (k == sp->n_samples) break;
-        {
-            const double u[3] = {(double)out.u[0], (double)out.u[1], (double)out.u[2]};
-            for (i = i0; i < i0 + sp->substeps; ++i) {
-                double x_prev[TT_PLANT_NX];
-                for (q = 0; q < TT_PLANT_NX; ++q) x_prev[q] = x[q];
-                tt_plant_exo_seq_next(pp, &seq, &exo_mid);
-                tt_plant_exo_seq_next(pp, &seq, &exo_end);
-                if (tt_plant_rk4_step_exo(pp, (double)i * sp->plant_dt, sp->plant_dt, u, &exo, &exo_mid, &exo_end, x)
-                    != TT_OK) {
-                    stop(rep, TT_ERR_PLANT_NONFINITE, k + 1, (double)i * sp->plant_dt, x_prev);
-                    for (q = 0; q < TT_PLANT_NX; ++q)
-                        if (!isfinite(x[q])) rep->nonfinite |= 1 << q;
-                    return TT_ERR_PLANT_NONFINITE;
-                }
-                exo = exo_end;
+        for (i = i0; i < i0 + sp->substeps; ++i) {
+            double x_prev[TT_SIM_NX_MAX];
+            for (q = 0; q < nx; ++q) x_prev[q] = x[q];
+            if (pm->step(plant->params, plant->work, i, sp->plant_dt, input, x) != TT_OK) {
+                stop(rep, TT_ERR_PLANT_NONFINITE, k + 1, (double)i * sp->plant_dt, x_prev, nx);
+                for (q = 0; q < nx; ++q)
+                    if (!isfinite(x[q])) rep->nonfinite |= 1 << q;
+                return TT_ERR_PLANT_NONFINITE;
             }
         }
     }
-    stop(rep, TT_OK, sp->n_samples + 1, (double)(sp->n_samples * sp->substeps) * sp->plant_dt, x);
+    stop(rep, TT_OK, sp->n_samples + 1, (double)(sp->n_samples * sp->substeps) * sp->plant_dt, x, nx);
     return TT_OK;
 }

@@ -5,6 +5,18 @@
 
 #define ROWS 20001
 
+/* The attitude plant through the plant interface, no actuation stage. */
+static tt_status run_attitude(const tt_sim_params *sp, const tt_plant_params *pp, const double *x0,
+                              const tt_controller *c, const tt_log *log, tt_sim_report *rep)
+{
+    tt_attitude_work work;
+    tt_sim_plant plant;
+    plant.model = &tt_attitude_model;
+    plant.params = pp;
+    plant.work = &work;
+    return tt_sim_run(sp, &plant, x0, c, 0, log, rep);
+}
+
 static double Zlog[ROWS * 3], ydlog[ROWS * 3], rlog[ROWS], tlog[ROWS];
 
 static void test_paper_rastc_tracks(void)
@@ -26,7 +38,7 @@ static void test_paper_rastc_tracks(void)
     tt_controller_rastc(&c, &p, &s);
     memset(&log, 0, sizeof log);
     log.t = tlog; log.Z = Zlog; log.y_d = ydlog; log.r = rlog;
-    CHECK(tt_sim_run(&sp, &pp, x0, &c, &log, &rep) == TT_OK);
+    CHECK(run_attitude(&sp, &pp, x0, &c, &log, &rep) == TT_OK);
     CHECK(rep.status == TT_OK && rep.rows == ROWS);
     CHECK_CLOSE(rep.t_stop, 20.0, 1e-12);
     CHECK_CLOSE(tlog[ROWS - 1], 20.0, 1e-12);
@@ -76,7 +88,7 @@ static void test_divergence_reported(void)
     memset(&log, 0, sizeof log);
     log.t = tlog;
     c.step = huge_torque;
-    CHECK(tt_sim_run(&sp, &pp, x0, &c, &log, &rep) == TT_ERR_PLANT_NONFINITE);
+    CHECK(run_attitude(&sp, &pp, x0, &c, &log, &rep) == TT_ERR_PLANT_NONFINITE);
     CHECK(rep.status == TT_ERR_PLANT_NONFINITE && rep.rows > 0 && rep.rows < ROWS);
     CHECK(rep.t_stop > 0 && rep.t_stop < 20.0);
     CHECK(isfinite(rep.x_stop[0]) && isfinite(rep.x_stop[3]) && isfinite(rep.x_stop[6])); /* last finite */
@@ -85,11 +97,11 @@ static void test_divergence_reported(void)
 
     c.step = fails_at_third;
     c.state = &calls;
-    CHECK(tt_sim_run(&sp, &pp, x0, &c, &log, &rep) == TT_ERR_CALLBACK);
+    CHECK(run_attitude(&sp, &pp, x0, &c, &log, &rep) == TT_ERR_CALLBACK);
     CHECK(rep.rows == 2 && fabs(rep.t_stop - 2e-3) < 1e-15);
 
     sp.plant_dt = 0;
-    CHECK(tt_sim_run(&sp, &pp, x0, &c, &log, &rep) == TT_ERR_PARAM);
+    CHECK(run_attitude(&sp, &pp, x0, &c, &log, &rep) == TT_ERR_PARAM);
 }
 
 /* The registry names every law once; setup applies the law's fixed settings and validates. */
@@ -117,7 +129,7 @@ static void test_registry(void)
     for (i = 0; i < TT_STATUS_COUNT; ++i) CHECK(tt_status_name(i) != 0 && strncmp(tt_status_name(i), "TT_", 3) == 0);
     CHECK(tt_status_name(TT_STATUS_COUNT) == 0 && strcmp(tt_status_str(99), "unknown status") == 0);
     CHECK(strcmp(tt_status_name(TT_ERR_SINGULAR), "TT_ERR_SINGULAR") == 0);
-    CHECK(tt_limit_count() == 4 && tt_plant(0)->nx == TT_PLANT_NX && strcmp(tt_plant(0)->state_names[5], "yaw_rate") == 0);
+    CHECK(tt_limit_count() == 6 && tt_plant(0)->nx == TT_PLANT_NX && strcmp(tt_plant(0)->state_names[5], "yaw_rate") == 0);
 }
 
 /* A controller from outside the core that returns TT_OK with a NaN torque: the loop stops with
@@ -150,7 +162,7 @@ static void test_nonfinite_output_of_any_controller(void)
     c.state = &k;
     c.weights = 0;
     c.n_weights = 0;
-    CHECK(tt_sim_run(&sp, &pp, x0, &c, &log, &rep) == TT_ERR_OUTPUT_NONFINITE);
+    CHECK(run_attitude(&sp, &pp, x0, &c, &log, &rep) == TT_ERR_OUTPUT_NONFINITE);
     CHECK(rep.status == TT_ERR_OUTPUT_NONFINITE && rep.rows == 10);
     CHECK_CLOSE(rep.t_stop, 0.010, 1e-15);
 }

@@ -58,7 +58,23 @@ class LimitInfo(C.Structure):
 class PlantInfo(C.Structure):
     _c_name_ = "tt_plant_info"
     _fields_ = [("name", C.c_char_p), ("nx", C.c_int), ("state_names", C.POINTER(C.c_char_p)),
-                ("state_units", C.POINTER(C.c_char_p))]
+                ("state_units", C.POINTER(C.c_char_p)), ("model", C.c_void_p), ("params_type", C.c_char_p)]
+
+
+class PlantModel(C.Structure):
+    _c_name_ = "tt_plant_model"
+    _fields_ = [("name", C.c_char_p), ("nx", C.c_int), ("nu", C.c_int), ("work_size", C.c_ulong)] + \
+               [(n, C.c_void_p) for n in ("check", "start", "sample", "record", "step")]
+
+
+class SimPlant(C.Structure):
+    _c_name_ = "tt_sim_plant"
+    _fields_ = [("model", C.c_void_p), ("params", C.c_void_p), ("work", C.c_void_p)]
+
+
+class Actuation(C.Structure):
+    _c_name_ = "tt_actuation"
+    _fields_ = [("step", C.c_void_p), ("params", C.c_void_p), ("state", C.c_void_p)]
 
 
 class AbiMember(C.Structure):
@@ -100,13 +116,17 @@ def _read_registry():
     for i in range(lib.tt_limit_count()):
         info = lib.tt_limit(i).contents
         limits[info.name.decode()] = Limit(info.name.decode(), int(info.value), info.what.decode())
-    plant = lib.tt_plant(0).contents
-    states = tuple(plant.state_names[q].decode() for q in range(plant.nx))
-    units = tuple(plant.state_units[q].decode() for q in range(plant.nx))
-    return codes, texts, laws, limits, states, units
+    plants = {}
+    for i in range(lib.tt_plant_count()):
+        info = lib.tt_plant(i).contents
+        plants[info.name.decode()] = (tuple(info.state_names[q].decode() for q in range(info.nx)),
+                                      tuple(info.state_units[q].decode() for q in range(info.nx)))
+    return codes, texts, laws, limits, plants
 
 
-_CODES, STATUS, LAWS, LIMITS, PLANT_STATES, PLANT_UNITS = _read_registry()
+_CODES, STATUS, LAWS, LIMITS, PLANTS = _read_registry()
+#: State names and units of the paper's attitude plant (the first 7 states of every plant).
+PLANT_STATES, PLANT_UNITS = PLANTS["attitude"]
 
 #: The core's status codes by name (``Status.OK``, ``Status.ERR_PARAM``, ...), read from tt_status_name.
 Status = enum.IntEnum("Status", _CODES)
@@ -118,6 +138,7 @@ RBF_MAX_NODES = LIMITS["TT_RBF_MAX_NODES"].value
 CMD_MAX_STEPS = LIMITS["TT_CMD_MAX_STEPS"].value
 FAULT_MAX_EVENTS = LIMITS["TT_FAULT_MAX_EVENTS"].value
 PLANT_NX = LIMITS["TT_PLANT_NX"].value
+SIM_NX_MAX = LIMITS["TT_SIM_NX_MAX"].value
 
 
 class Types:
@@ -204,7 +225,8 @@ class SimParams(C.Structure):
 
 
 LOG_FIELDS = ("t", "Z", "Omega", "zeta", "y_d", "u", "e1", "e2", "v", "th1_hat", "th2_hat", "r", "theta_norm",
-              "weights")
+              "weights", "position", "velocity", "rotor_speed", "tilt", "thrust", "wrench", "wrench_cmd",
+              "alloc_error", "saturated")
 
 
 class Log(C.Structure):
@@ -215,7 +237,7 @@ class Log(C.Structure):
 class Report(C.Structure):
     _c_name_ = "tt_sim_report"
     _fields_ = [("status", C.c_int), ("rows", C.c_long), ("t_stop", C.c_double),
-                ("x_stop", _arr(C.c_double, PLANT_NX)), ("nonfinite", C.c_int)]
+                ("x_stop", _arr(C.c_double, SIM_NX_MAX)), ("nonfinite", C.c_int)]
 
 
 def check_layout(lib: C.CDLL, mirrors: list[type], real: type, path: Path) -> None:
@@ -256,7 +278,7 @@ class Core:
         T, lib = self.T, self.lib
         _declare_registry(lib)
         check_layout(lib, [*T.by_c_name.values(), PlantParams, Command, SimParams, Log, Report, LawInfo,
-                           LimitInfo, PlantInfo], real, path)
+                           LimitInfo, PlantInfo, PlantModel, SimPlant, Actuation], real, path)
         sig = {
             "tt_rastc_init": (C.c_int, [C.POINTER(T.RastcParams), C.POINTER(T.RastcState)]),
             "tt_rastc_reset": (None, [C.POINTER(T.RastcParams), C.POINTER(T.RastcState)]),
@@ -267,8 +289,9 @@ class Core:
             "tt_smc_step": (C.c_int, [C.POINTER(T.SmcParams), C.POINTER(T.SmcState), C.POINTER(T.Meas),
                                       C.POINTER(T.Ref), real, C.POINTER(T.Output)]),
             "tt_rbf_phi": (None, [C.POINTER(T.RastcParams), C.POINTER(real), C.POINTER(real)]),
-            "tt_sim_run": (C.c_int, [C.POINTER(SimParams), C.POINTER(PlantParams), C.POINTER(C.c_double),
-                                     C.POINTER(T.Controller), C.POINTER(Log), C.POINTER(Report)]),
+            "tt_sim_run": (C.c_int, [C.POINTER(SimParams), C.POINTER(SimPlant), C.POINTER(C.c_double),
+                                     C.POINTER(T.Controller), C.POINTER(Actuation), C.POINTER(Log),
+                                     C.POINTER(Report)]),
             "tt_plant_deriv": (None, [C.POINTER(PlantParams), C.c_double, C.c_void_p, C.POINTER(C.c_double),
                                       C.POINTER(C.c_double), C.POINTER(C.c_double)]),
             "tt_plant_exogenous": (None, [C.POINTER(PlantParams), C.c_double, C.c_void_p]),
@@ -276,6 +299,10 @@ class Core:
         for name, (res, args) in sig.items():
             fn = getattr(lib, name)
             fn.restype, fn.argtypes = res, args
+        self.plants = {}
+        for i in range(lib.tt_plant_count()):
+            info = lib.tt_plant(i).contents
+            self.plants[info.name.decode()] = PlantModel.from_address(info.model)
         self.laws = {}
         for i in range(lib.tt_law_count()):
             info = lib.tt_law(i).contents
@@ -413,9 +440,13 @@ def run(s: Scenario, make_controller: Callable[[Core], tuple[Any, int]], precisi
         setattr(log, n, C.cast(base + LOG_ITEM_BYTES * col, _dp))
         col += w
     rep = Report()
+    model = core.plants["attitude"]
+    pp = plant_params(s)
+    work = (C.c_double * ((model.work_size + 7) // 8))()  # 8-byte aligned
+    plant = SimPlant(C.addressof(model), C.addressof(pp), C.addressof(work))
     x0 = np.ascontiguousarray(s.initial_state, dtype=float)
-    status = core.lib.tt_sim_run(C.byref(sim_params(s)), C.byref(plant_params(s)), x0.ctypes.data_as(_dp),
-                                 C.byref(ctrl), C.byref(log), C.byref(rep))
+    status = core.lib.tt_sim_run(C.byref(sim_params(s)), C.byref(plant), x0.ctypes.data_as(_dp), C.byref(ctrl),
+                                 None, C.byref(log), C.byref(rep))
     if status != rep.status:  # e.g. a NULL argument: the report was never filled
         raise RuntimeError(f"tt_sim_run returned {STATUS.get(status, status)!r} but reported "
                            f"{STATUS.get(rep.status, rep.status)!r}")

@@ -154,7 +154,7 @@ def simulate(scenario: Scenario | str | os.PathLike, controller: str | Controlle
     theta = None if weights is None else weights.reshape(len(weights), -1, 3)
     bad = tuple(n for q, n in enumerate(STATE_NAMES) if rep.nonfinite >> q & 1)
     return Result(scenario=scenario.name, controller=name, Theta_hat=theta, status=status, reason=reason,
-                  t_stop=rep.t_stop, x_stop=np.array(rep.x_stop[:]), nonfinite=bad, **arrays)
+                  t_stop=rep.t_stop, x_stop=np.array(rep.x_stop[:len(STATE_NAMES)]), nonfinite=bad, **arrays)
 
 
 def run_metrics(scenario: Scenario | str | os.PathLike, controller: str | Controller = "rastc", *,

@@ -15,6 +15,7 @@
 #define TILTRI_TT_PLANT_H
 
 #include "tt_config.h"
+#include "tt_plant_model.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -101,6 +102,15 @@ tt_status tt_plant_rk4_step(const tt_plant_params *p, double t, double h, const 
 tt_status tt_plant_rk4_step_exo(const tt_plant_params *p, double t, double h, const double u[3],
                                 const tt_plant_exo *e0, const tt_plant_exo *em, const tt_plant_exo *e1,
                                 double x[TT_PLANT_NX]);
+
+/* The torque-level plant behind the plant interface: params tt_plant_params, input the torque
+ * command u (3) [N m], work area tt_attitude_work. */
+typedef struct {
+    tt_plant_exo_seq seq; /* the time-only inputs on the RK4 stage grid */
+    tt_plant_exo exo;     /* their values at the start of the next step */
+} tt_attitude_work;
+
+extern const tt_plant_model tt_attitude_model;
 
 #ifdef __cplusplus
 }

@@ -46,12 +46,14 @@ typedef struct {
 int tt_limit_count(void);
 const tt_limit_info *tt_limit(int i);
 
-/* A simulated plant: its state vector, by name and unit. */
+/* A simulated plant: its model, its params type, and its state vector by name and unit. */
 typedef struct {
     const char *name;                /* "attitude": the paper's torque-level plant    */
     int nx;                          /* state size                                    */
     const char *const *state_names;  /* nx names, e.g. "phi", "roll_rate"             */
     const char *const *state_units;  /* nx units, e.g. "rad", "rad/s"                 */
+    const tt_plant_model *model;     /* the functions the loop calls                  */
+    const char *params_type;         /* C type of its params, e.g. "tt_plant_params"  */
 } tt_plant_info;
 
 int tt_plant_count(void);

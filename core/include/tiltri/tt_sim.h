@@ -1,19 +1,23 @@
 /*
- * tt_sim.h - the digital closed loop: plant by fixed-step RK4, controller
- * sampled every `substeps` plant steps with zero-order hold on its torque.
+ * tt_sim.h - the digital closed loop, the one loop of the project for every plant
+ * (tt_plant_model.h): plant by fixed-step RK4, controller sampled every `substeps`
+ * plant steps with zero-order hold on the plant input.
  *
  * Sample k (k = 0..n_samples) is at t_k = k * substeps * plant_dt. At each
- * sample the controller reads the plant state and the command, returns u_k
- * and advances its own states once; row k of the log is written; then the
- * plant integrates to t_{k+1} with u_k held. The run stops early, with a
- * status and the time and plant state at the stop, when the controller
- * fails or the plant state becomes non-finite.
+ * sample the controller reads the plant's attitude block and the command,
+ * returns u_k and advances its own states once; the actuation stage (none:
+ * the plant input is u_k; the vehicle: thrust command and allocator) turns it
+ * into the plant input; row k of the log is written; then the plant integrates
+ * to t_{k+1} with that input held. The run stops early, with a status and the
+ * time and plant state at the stop, when the controller or the actuation fails
+ * or the plant state becomes non-finite.
  */
 #ifndef TILTRI_TT_SIM_H
 #define TILTRI_TT_SIM_H
 
 #include "tt_command.h"
 #include "tt_plant.h"
+#include "tt_plant_model.h"
 #include "tt_rastc.h"
 #include "tt_smc.h"
 
@@ -66,20 +70,47 @@ typedef struct {
     double *r;       /* (rows)        dynamic signal             [-]     */
     double *theta_norm; /* (rows)     |Theta_hat|_F              [N m]   */
     double *weights; /* (rows, n_weights) or NULL                        */
+    /* the plant's record (tt_plant_record) and the actuation's (tt_actuation_record) */
+    double *position;    /* (rows, 3)  NED position                  [m]      */
+    double *velocity;    /* (rows, 3)  NED velocity                  [m/s]    */
+    double *rotor_speed; /* (rows, 3)                                [rad/s]  */
+    double *tilt;        /* (rows, 3)                                [rad]    */
+    double *thrust;      /* (rows, 3)                                [N]      */
+    double *wrench;      /* (rows, 4)  [T; tau] produced             [N, N m] */
+    double *wrench_cmd;  /* (rows, 4)  [T; tau] demanded             [N, N m] */
+    double *alloc_error; /* (rows, 4)  allocated - demanded          [N, N m] */
+    double *saturated;   /* (rows)     1 when an actuator limit was active, else 0 */
 } tt_log;
 
+/* What an actuation stage reports at a sample (logged). */
 typedef struct {
-    int status;                /* tt_status of the run                              */
-    long rows;                 /* log rows written                                  */
-    double t_stop;             /* time of the last finite plant state         [s]   */
-    double x_stop[TT_PLANT_NX];/* that state [Z rad, Omega rad/s, zeta]             */
-    int nonfinite;             /* TT_ERR_PLANT_NONFINITE: bit q set when state q became
-                                * NaN/Inf in the step after t_stop; 0 otherwise     */
+    double wrench_cmd[4];  /* [T; tau] demanded of the actuators          [N, N m] */
+    double alloc_error[4]; /* the allocator's achieved - demanded wrench   [N, N m] */
+    int saturated;         /* 1 when an actuator limit was active                  */
+} tt_actuation_record;
+
+/* Between the law and the plant: from the law's output and the plant state x at time t [s] to
+ * the plant input (the plant's nu values). NULL in tt_sim_run: the input is the torque u. */
+typedef struct {
+    tt_status (*step)(const void *params, void *state, double t, const double *x, const tt_output *out,
+                      double *input, tt_actuation_record *rec);
+    const void *params;
+    void *state;
+} tt_actuation;
+
+typedef struct {
+    int status;                   /* tt_status of the run                           */
+    long rows;                    /* log rows written                               */
+    double t_stop;                /* time of the last finite plant state      [s]   */
+    double x_stop[TT_SIM_NX_MAX]; /* that state (the plant's nx values)             */
+    int nonfinite;                /* TT_ERR_PLANT_NONFINITE: bit q set when state q became
+                                   * NaN/Inf in the step after t_stop; 0 otherwise  */
 } tt_sim_report;
 
-/* Run the closed loop from plant state x0. The controller must be initialised. */
-tt_status tt_sim_run(const tt_sim_params *sp, const tt_plant_params *pp, const double x0[TT_PLANT_NX],
-                     const tt_controller *c, const tt_log *log, tt_sim_report *rep);
+/* Run the closed loop of plant from state x0 (plant->model->nx values). The controller (and the
+ * actuation, when not NULL) must be initialised; the plant's work area is started here. */
+tt_status tt_sim_run(const tt_sim_params *sp, const tt_sim_plant *plant, const double *x0, const tt_controller *c,
+                     const tt_actuation *act, const tt_log *log, tt_sim_report *rep);
 
 #ifdef __cplusplus
 }
