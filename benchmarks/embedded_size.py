@@ -1,8 +1,9 @@
 """Section sizes of the Cortex-M7 controller objects (from `make embedded`), per controller.
 
-A controller needs its own object and outer.o (the shared attitude loop). Sizes of one build:
-deterministic, so one measurement is enough. Targets: rastc at most 8 KiB of .text and no
-.data or .bss. Exits 1 and prints MISSED when a target is missed (2 when the objects or
+A controller needs its own object and outer.o (the shared attitude loop); the control allocator
+(alloc.o) stands alone and is its own row. Sizes of one build: deterministic, so one measurement
+is enough. Targets: rastc at most 8 KiB of .text, alloc at most 6 KiB, and neither with .data
+or .bss. Exits 1 and prints MISSED when a target is missed (2 when the objects or
 arm-none-eabi-size are missing).
 """
 
@@ -29,28 +30,34 @@ def sizes(obj: Path) -> dict[str, int]:
 
 
 TEXT_MAX = 8192
+ALLOC_TEXT_MAX = 6144
+OBJECTS = ("outer", "rastc", "smc", "alloc")
 
 
 def main(folder: str) -> int:
     d = Path(folder)
-    missing = [f"{name}.o" for name in ("outer", "rastc", "smc") if not (d / f"{name}.o").exists()]
+    missing = [f"{name}.o" for name in OBJECTS if not (d / f"{name}.o").exists()]
     if shutil.which("arm-none-eabi-size") is None or missing:
         print(f"Cortex-M7 controller sizes: not measured ({', '.join(missing) or 'arm-none-eabi-size'} missing;"
               " run `make embedded`)")
         return 2
-    per = {name: sizes(d / f"{name}.o") for name in ("outer", "rastc", "smc")}
+    per = {name: sizes(d / f"{name}.o") for name in OBJECTS}
     print("Cortex-M7 (float32, -O2) controller sizes [bytes]:")
     print(f"  {'controller':<22}{'.text':>8}{'.rodata':>9}{'.data':>7}{'.bss':>6}")
-    rastc = None
-    for name, parts in (("rastc (+ rastc_nocuc)", ("rastc", "outer")), ("smc", ("smc", "outer"))):
+    rows = {}
+    for name, parts in (("rastc (+ rastc_nocuc)", ("rastc", "outer")), ("smc", ("smc", "outer")),
+                        ("alloc (allocator)", ("alloc",))):
         t = {sec: sum(per[p][sec] for p in parts) for sec in per["outer"]}
         print(f"  {name:<22}{t['.text']:>8}{t['.rodata']:>9}{t['.data']:>7}{t['.bss']:>6}")
-        if name.startswith("rastc"):
-            rastc = t
-    print(f"  [target: rastc .text <= {TEXT_MAX}, .data = .bss = 0]")
+        rows[name.split()[0]] = t
+    rastc, alloc = rows["rastc"], rows["alloc"]
+    print(f"  [target: rastc .text <= {TEXT_MAX}, alloc .text <= {ALLOC_TEXT_MAX}, .data = .bss = 0]")
     return verdict([(rastc[".text"] <= TEXT_MAX, f"rastc .text {rastc['.text']} bytes > {TEXT_MAX}"),
                     (not (rastc[".data"] or rastc[".bss"]),
-                     f"rastc .data {rastc['.data']} + .bss {rastc['.bss']} bytes, want none")])
+                     f"rastc .data {rastc['.data']} + .bss {rastc['.bss']} bytes, want none"),
+                    (alloc[".text"] <= ALLOC_TEXT_MAX, f"alloc .text {alloc['.text']} bytes > {ALLOC_TEXT_MAX}"),
+                    (not (alloc[".data"] or alloc[".bss"]),
+                     f"alloc .data {alloc['.data']} + .bss {alloc['.bss']} bytes, want none")])
 
 
 if __name__ == "__main__":

@@ -1,0 +1,509 @@
+/* alloc.c - control allocation of a tilt tri-rotor: minimum-norm solution in the virtual
+ * inputs, sequential desaturation by priority (tt_alloc.h). */
+#include "tiltri/tt_alloc.h"
+#include "tiltri/tt_outer.h" /* tt_all_finite (inline) */
+
+#ifdef TT_SINGLE_PRECISION
+#define al_atan2 atan2f
+#define al_hypot hypotf
+#else
+#define al_atan2 atan2
+#define al_hypot hypot
+#endif
+#define AL_PI TT_R(3.14159265358979323846)
+
+/* B of the virtual inputs and where each rotor's inputs sit in v. */
+typedef struct {
+    tt_real B[4][TT_ALLOC_MAX_INPUTS]; /* [T; tau] per unit virtual input    [-; m] */
+    int col[TT_ALLOC_MAX_ROTORS];      /* first column of rotor i                   */
+    int nv[TT_ALLOC_MAX_ROTORS];       /* 2: tilt free, 1: fixed axis               */
+    tt_real lock[TT_ALLOC_MAX_ROTORS]; /* tilt of a fixed axis (0 or the locked servo) [rad] */
+    int m;                             /* number of virtual inputs                  */
+} al_model;
+
+/* The convex feasible set of one rotor's virtual input (tt_alloc.h, "Saturation"). */
+typedef struct {
+    tt_real tmin, tmax; /* thrust range                                   [N] */
+    tt_real n[3][2];    /* n[k] . v >= g[k]: tilt >= tilt_min, tilt <= tilt_max,
+                         * beyond the tangent to T = tmin at mid-range   [-] */
+    tt_real g[3];       /* 0, 0, tmin                                     [N] */
+} al_lim;
+
+static tt_status reject(const char **field, const char *name)
+{
+    if (field) *field = name;
+    return TT_ERR_PARAM;
+}
+
+static int has_servo(const tt_alloc_params *p, int i)
+{
+    return p->hinge[i][0] != 0 || p->hinge[i][1] != 0 || p->hinge[i][2] != 0;
+}
+
+static tt_real dot3(const tt_real a[3], const tt_real b[3]) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+
+static void cross3(const tt_real a[3], const tt_real b[3], tt_real c[3])
+{
+    c[0] = a[1] * b[2] - a[2] * b[1];
+    c[1] = a[2] * b[0] - a[0] * b[2];
+    c[2] = a[0] * b[1] - a[1] * b[0];
+}
+
+/* a_i(alpha) = cos(alpha) a0_i + sin(alpha) (h_i x a0_i); a0_i for a rotor without servo. */
+static void axis_at(const tt_alloc_params *p, int i, tt_real alpha, tt_real a[3])
+{
+    tt_real b[3];
+    int k;
+    if (!has_servo(p, i) || alpha == 0) {
+        for (k = 0; k < 3; ++k) a[k] = p->axis0[i][k];
+        return;
+    }
+    cross3(p->hinge[i], p->axis0[i], b);
+    {
+        const tt_real ca = tt_cos(alpha), sa = tt_sin(alpha);
+        for (k = 0; k < 3; ++k) a[k] = ca * p->axis0[i][k] + sa * b[k];
+    }
+}
+
+/* [T; tau] of unit thrust of rotor i along a: T = -a_z, tau = r x a - s (k_m / k_f) a. */
+static void unit_wrench(const tt_alloc_params *p, int i, const tt_real a[3], tt_real u[4])
+{
+    const tt_real c = (tt_real)p->spin[i] * (p->k_m / p->k_f);
+    int k;
+    cross3(p->pos[i], a, u + 1);
+    u[0] = -a[2];
+    for (k = 0; k < 3; ++k) u[k + 1] -= c * a[k];
+}
+
+static void column(const tt_alloc_params *p, int i, const tt_real a[3], al_model *md, int j)
+{
+    tt_real u[4];
+    int k;
+    unit_wrench(p, i, a, u);
+    for (k = 0; k < 4; ++k) md->B[k][j] = u[k];
+}
+
+static void build(const tt_alloc_params *p, al_model *md)
+{
+    int i, m = 0;
+    for (i = 0; i < p->n_rotors; ++i) {
+        tt_real a[3];
+        md->col[i] = m;
+        if (has_servo(p, i) && (p->ideal || p->tilt_max[i] > p->tilt_min[i])) {
+            md->nv[i] = 2;
+            md->lock[i] = 0;
+            column(p, i, p->axis0[i], md, m);
+            cross3(p->hinge[i], p->axis0[i], a);
+            column(p, i, a, md, m + 1);
+            m += 2;
+        } else {
+            md->nv[i] = 1;
+            md->lock[i] = has_servo(p, i) ? p->tilt_min[i] : 0;
+            axis_at(p, i, md->lock[i], a);
+            column(p, i, a, md, m);
+            m += 1;
+        }
+    }
+    md->m = m;
+}
+
+/* First axis (0 thrust, 1 roll, 2 pitch, 3 yaw) whose row of B lies in the span of the rows
+ * before it (Gram-Schmidt, TT_ALLOC_RANK_TOL), or -1 when B has full row rank. */
+static int missing_axis(const al_model *md)
+{
+    tt_real q[4][TT_ALLOC_MAX_INPUTS];
+    int k, j, c;
+    for (k = 0; k < 4; ++k) {
+        tt_real n0 = 0, n = 0;
+        for (c = 0; c < md->m; ++c) {
+            q[k][c] = md->B[k][c];
+            n0 += q[k][c] * q[k][c];
+        }
+        for (j = 0; j < k; ++j) {
+            tt_real d = 0;
+            for (c = 0; c < md->m; ++c) d += q[j][c] * q[k][c];
+            for (c = 0; c < md->m; ++c) q[k][c] -= d * q[j][c];
+        }
+        for (c = 0; c < md->m; ++c) n += q[k][c] * q[k][c];
+        n = tt_sqrt(n);
+        if (!(n > TT_ALLOC_RANK_TOL * tt_sqrt(n0))) return k;
+        for (c = 0; c < md->m; ++c) q[k][c] /= n;
+    }
+    return -1;
+}
+
+/* 1 when |a| = 1 to within TT_ALLOC_UNIT_TOL; 0 for NaN or Inf. */
+static int unit(const tt_real a[3])
+{
+    return tt_fabs(tt_sqrt(dot3(a, a)) - 1) <= TT_ALLOC_UNIT_TOL;
+}
+
+tt_status tt_alloc_check(const tt_alloc_params *p, const char **field)
+{
+    al_model md;
+    int i, miss;
+    if (!p) return TT_ERR_NULL;
+    if (p->n_rotors < 1 || p->n_rotors > TT_ALLOC_MAX_ROTORS) return reject(field, "n_rotors");
+    for (i = 0; i < p->n_rotors; ++i) {
+        const tt_real *a0 = p->axis0[i], *h = p->hinge[i], lo = p->tilt_min[i], hi = p->tilt_max[i];
+        if (!tt_all_finite(p->pos[i], 3)) return reject(field, "pos");
+        /* unit() is false for NaN and Inf, and has_servo() true */
+        if (!unit(a0)) return reject(field, "axis0");
+        if (has_servo(p, i) && (!unit(h) || !(tt_fabs(dot3(h, a0)) <= TT_ALLOC_UNIT_TOL))) return reject(field, "hinge");
+        if (p->spin[i] != 1 && p->spin[i] != -1) return reject(field, "spin");
+        if (!tt_isfinite(lo) || !(lo >= -AL_PI)) return reject(field, "tilt_min");
+        if (!(hi >= lo) || !(hi <= AL_PI) || !(hi - lo <= AL_PI)) return reject(field, "tilt_max");
+    }
+    if (!tt_isfinite(p->k_f) || !(p->k_f > 0)) return reject(field, "k_f");
+    if (!tt_isfinite(p->k_m) || !(p->k_m >= 0)) return reject(field, "k_m");
+    if (!tt_isfinite(p->w_min) || !(p->w_min >= 0)) return reject(field, "w_min");
+    if (!tt_isfinite(p->w_max) || !(p->w_max > p->w_min) || !tt_isfinite(p->k_f * p->w_max * p->w_max))
+        return reject(field, "w_max");
+    if (p->ideal != 0 && p->ideal != 1) return reject(field, "ideal");
+    build(p, &md);
+    miss = missing_axis(&md);
+    if (miss >= 0) return reject(field, miss == 0 ? "thrust" : miss == 1 ? "roll" : miss == 2 ? "pitch" : "yaw");
+    return TT_OK;
+}
+
+/* Cholesky factor L of B B^T; 0 when B B^T is not positive definite. */
+static int factor(const al_model *md, tt_real L[4][4])
+{
+    int i, j, k;
+    for (j = 0; j < 4; ++j)
+        for (i = j; i < 4; ++i) {
+            tt_real g = 0;
+            for (k = 0; k < md->m; ++k) g += md->B[i][k] * md->B[j][k];
+            for (k = 0; k < j; ++k) g -= L[i][k] * L[j][k];
+            if (i == j) {
+                if (!(g > 0) || !tt_isfinite(g)) return 0;
+                L[j][j] = tt_sqrt(g);
+            } else {
+                L[i][j] = g / L[j][j];
+            }
+        }
+    return 1;
+}
+
+/* v = B^T (L L^T)^-1 d. */
+static void solve_once(const al_model *md, tt_real L[4][4], const tt_real d[4], tt_real v[TT_ALLOC_MAX_INPUTS])
+{
+    tt_real y[4];
+    int i, k;
+    for (i = 0; i < 4; ++i) {
+        y[i] = d[i];
+        for (k = 0; k < i; ++k) y[i] -= L[i][k] * y[k];
+        y[i] /= L[i][i];
+    }
+    for (i = 3; i >= 0; --i) {
+        for (k = i + 1; k < 4; ++k) y[i] -= L[k][i] * y[k];
+        y[i] /= L[i][i];
+    }
+    for (k = 0; k < md->m; ++k) v[k] = md->B[0][k] * y[0] + md->B[1][k] * y[1] + md->B[2][k] * y[2] + md->B[3][k] * y[3];
+}
+
+/* v = B^+ d, with one step of iterative refinement: v += B^+ (d - B v). */
+static void solve(const al_model *md, tt_real L[4][4], const tt_real d[4], tt_real v[TT_ALLOC_MAX_INPUTS])
+{
+    tt_real r[4], dv[TT_ALLOC_MAX_INPUTS];
+    int i, k;
+    solve_once(md, L, d, v);
+    for (i = 0; i < 4; ++i) {
+        r[i] = d[i];
+        for (k = 0; k < md->m; ++k) r[i] -= md->B[i][k] * v[k];
+    }
+    solve_once(md, L, r, dv);
+    for (k = 0; k < md->m; ++k) v[k] += dv[k];
+}
+
+/* T_i [N] and alpha_i [rad] of the virtual inputs v, before any limit. */
+static void recover(const tt_alloc_params *p, const al_model *md, const tt_real v[TT_ALLOC_MAX_INPUTS],
+                    tt_real t[TT_ALLOC_MAX_ROTORS], tt_real a[TT_ALLOC_MAX_ROTORS])
+{
+    int i;
+    for (i = 0; i < p->n_rotors; ++i) {
+        const int j = md->col[i];
+        t[i] = v[j];
+        a[i] = md->lock[i];
+        if (md->nv[i] == 2) {
+            const int flip = p->ideal && v[j] < 0; /* ideal: |alpha| <= 90 deg, T of the sign of v1 */
+            t[i] = al_hypot(v[j], v[j + 1]);
+            a[i] = flip ? al_atan2(-v[j + 1], -v[j]) : al_atan2(v[j + 1], v[j]);
+            if (flip) t[i] = -t[i];
+        }
+    }
+}
+
+/* 1 when T_i and alpha_i meet every true limit of p (not the convex part the searches use). */
+static int within(const tt_alloc_params *p, const al_model *md, const tt_real t[TT_ALLOC_MAX_ROTORS],
+                  const tt_real a[TT_ALLOC_MAX_ROTORS])
+{
+    const tt_real tmin = p->k_f * p->w_min * p->w_min, tmax = p->k_f * p->w_max * p->w_max;
+    int i, ok = 1;
+    for (i = 0; i < p->n_rotors; ++i)
+        ok &= t[i] >= tmin && t[i] <= tmax && (md->nv[i] == 1 || (a[i] >= p->tilt_min[i] && a[i] <= p->tilt_max[i]));
+    return ok;
+}
+
+/* [lo, hi] := [lo, hi] intersected with {t : g0 + g1 t >= 0}. */
+static void cut_linear(tt_real g0, tt_real g1, tt_real *lo, tt_real *hi)
+{
+    if (g1 > 0) {
+        const tt_real t = -g0 / g1;
+        if (t > *lo) *lo = t;
+    } else if (g1 < 0) {
+        const tt_real t = -g0 / g1;
+        if (t < *hi) *hi = t;
+    } else if (!(g0 >= 0)) {
+        *lo = TT_REAL_MAX;
+        *hi = -TT_REAL_MAX;
+    }
+}
+
+/* The t for which base + t dir lies in every rotor's convex set: [*lo, *hi]; 1 when not empty. */
+static int interval(const al_model *md, const al_lim *lim, int n, const tt_real *base, const tt_real *dir,
+                    tt_real *lo, tt_real *hi)
+{
+    int i, k;
+    *lo = -TT_REAL_MAX;
+    *hi = TT_REAL_MAX;
+    for (i = 0; i < n; ++i) {
+        const al_lim *l = &lim[i];
+        const int j = md->col[i];
+        if (md->nv[i] == 1) {
+            cut_linear(base[j] - l->tmin, dir[j], lo, hi);
+            cut_linear(l->tmax - base[j], -dir[j], lo, hi);
+        } else {
+            const tt_real p0 = base[j], p1 = base[j + 1], e0 = dir[j], e1 = dir[j + 1];
+            const tt_real a = e0 * e0 + e1 * e1, b = p0 * e0 + p1 * e1, c = p0 * p0 + p1 * p1 - l->tmax * l->tmax;
+            const tt_real disc = b * b - a * c;
+            for (k = 0; k < 3; ++k) cut_linear(l->n[k][0] * p0 + l->n[k][1] * p1 - l->g[k], l->n[k][0] * e0 + l->n[k][1] * e1, lo, hi);
+            /* |p + t e|^2 <= tmax^2: a t^2 + 2 b t + c <= 0, between the roots */
+            if (a > 0 && disc >= 0) {
+                const tt_real s = tt_sqrt(disc);
+                cut_linear(-b + s, -a, lo, hi); /* t <= (-b + s) / a */
+                cut_linear(b + s, a, lo, hi);   /* t >= (-b - s) / a */
+            } else if (a > 0 || !(c <= 0)) {
+                *lo = TT_REAL_MAX;
+                *hi = -TT_REAL_MAX;
+            }
+        }
+    }
+    return *lo <= *hi;
+}
+
+static void axpy(int m, const tt_real *x, tt_real k, const tt_real *y, tt_real *out)
+{
+    int c;
+    for (c = 0; c < m; ++c) out[c] = x[c] + k * y[c];
+}
+
+/* Largest k in [0, 1] for which some t puts base + k dk + t dT in the convex sets; -1 when
+ * not even k = 0 does. */
+static tt_real largest(const al_model *md, const al_lim *lim, int n, const tt_real *base, const tt_real *dk,
+                       const tt_real *dT)
+{
+    tt_real v[TT_ALLOC_MAX_INPUTS], lo, hi, k0 = 0, k1 = 1;
+    int it;
+    axpy(md->m, base, 1, dk, v);
+    if (interval(md, lim, n, v, dT, &lo, &hi)) return 1;
+    if (!interval(md, lim, n, base, dT, &lo, &hi)) return -1;
+    for (it = 0; it < TT_ALLOC_BISECT; ++it) {
+        const tt_real k = TT_R(0.5) * (k0 + k1);
+        axpy(md->m, base, k, dk, v);
+        if (interval(md, lim, n, v, dT, &lo, &hi))
+            k0 = k;
+        else
+            k1 = k;
+    }
+    return k0;
+}
+
+static tt_real clamp(tt_real x, tt_real lo, tt_real hi) { return x < lo ? lo : (x > hi ? hi : x); }
+
+/* Sequential desaturation of the demand d (tt_alloc.h): v on return. */
+static void desaturate(const tt_alloc_params *p, const al_model *md, tt_real L[4][4], const tt_real d[4],
+                       tt_real v[TT_ALLOC_MAX_INPUTS])
+{
+    al_lim lim[TT_ALLOC_MAX_ROTORS];
+    tt_real dT[TT_ALLOC_MAX_INPUTS], dxy[TT_ALLOC_MAX_INPUTS], dz[TT_ALLOC_MAX_INPUTS];
+    tt_real base[TT_ALLOC_MAX_INPUTS], e[4], q, y, lo, hi;
+    const int n = p->n_rotors;
+    int i;
+    for (i = 0; i < n; ++i) {
+        const tt_real lo_a = p->tilt_min[i], hi_a = p->tilt_max[i], mid = TT_R(0.5) * (lo_a + hi_a);
+        al_lim *l = &lim[i];
+        l->tmin = p->k_f * p->w_min * p->w_min;
+        l->tmax = p->k_f * p->w_max * p->w_max;
+        if (md->nv[i] == 2) {
+            l->n[0][0] = -tt_sin(lo_a); /* tilt >= tilt_min */
+            l->n[0][1] = tt_cos(lo_a);
+            l->n[1][0] = tt_sin(hi_a);  /* tilt <= tilt_max */
+            l->n[1][1] = -tt_cos(hi_a);
+            l->n[2][0] = tt_cos(mid);   /* beyond the tangent to T = tmin at mid-range */
+            l->n[2][1] = tt_sin(mid);
+            l->g[0] = l->g[1] = 0;
+            l->g[2] = l->tmin;
+        }
+    }
+    e[0] = 1; e[1] = e[2] = e[3] = 0;
+    solve(md, L, e, dT);
+    e[0] = 0; e[1] = d[1]; e[2] = d[2];
+    solve(md, L, e, dxy);
+    e[1] = e[2] = 0; e[3] = d[3];
+    solve(md, L, e, dz);
+    for (i = 0; i < TT_ALLOC_MAX_INPUTS; ++i) base[i] = 0;
+
+    q = largest(md, lim, n, base, dxy, dT); /* 1. roll and pitch, thrust free */
+    if (q < 0) return;                      /* no thrust-only command is feasible: clip v */
+    axpy(md->m, base, q, dxy, base);
+    y = largest(md, lim, n, base, dz, dT);  /* 2. yaw, thrust free */
+    if (y > 0) axpy(md->m, base, y, dz, base);
+    if (!interval(md, lim, n, base, dT, &lo, &hi)) hi = lo = TT_R(0.5) * (lo + hi);
+    axpy(md->m, base, clamp(d[0], lo, hi), dT, v); /* 3. thrust nearest the demand */
+}
+
+/* alpha moved to the nearer end (around the circle) of [lo, hi] when outside it. */
+static tt_real clip_tilt(tt_real a, tt_real lo, tt_real hi)
+{
+    tt_real dlo, dhi;
+    if (a >= lo && a <= hi) return a;
+    dlo = lo - a;
+    if (dlo < 0) dlo += 2 * AL_PI;
+    dhi = a - hi;
+    if (dhi < 0) dhi += 2 * AL_PI;
+    return dlo < dhi ? lo : hi;
+}
+
+/* o from the speeds and tilts already in it: thrusts, and the wrench of the forward model. */
+static void finish(const tt_alloc_params *p, tt_alloc_output *o)
+{
+    tt_real w6[6];
+    int i;
+    for (i = 0; i < p->n_rotors; ++i) o->thrust[i] = p->k_f * o->w_cmd[i] * tt_fabs(o->w_cmd[i]);
+    tt_alloc_wrench(p, o->w_cmd, o->tilt_cmd, 0, w6);
+    o->wrench[0] = -w6[2];
+    for (i = 0; i < 3; ++i) o->wrench[i + 1] = w6[i + 3];
+}
+
+/* The command of thrusts t and tilts a (clipped to the limits unless ideal), or, with t NULL,
+ * the idle command. */
+static void actuate(const tt_alloc_params *p, const al_model *md, const tt_real *t, const tt_real *a,
+                    tt_alloc_output *o)
+{
+    int i;
+    for (i = 0; i < TT_ALLOC_MAX_ROTORS; ++i) o->w_cmd[i] = o->tilt_cmd[i] = o->thrust[i] = 0;
+    for (i = 0; i < 4; ++i) o->wrench[i] = o->error[i] = 0;
+    o->saturated = 0;
+    for (i = 0; i < p->n_rotors; ++i) {
+        const tt_real ti = t ? t[i] : 0, ai = t ? a[i] : 0;
+        if (p->ideal) {
+            const tt_real w = tt_sqrt(tt_fabs(ti) / p->k_f);
+            o->w_cmd[i] = ti < 0 ? -w : w;
+            o->tilt_cmd[i] = ai;
+        } else {
+            o->w_cmd[i] = clamp(tt_sqrt(ti > 0 ? ti / p->k_f : 0), p->w_min, p->w_max);
+            o->tilt_cmd[i] = md->nv[i] == 2 ? clip_tilt(ai, p->tilt_min[i], p->tilt_max[i]) : md->lock[i];
+        }
+    }
+    finish(p, o);
+}
+
+void tt_alloc_reset(const tt_alloc_params *p, tt_alloc_state *s)
+{
+    al_model md;
+    build(p, &md);
+    actuate(p, &md, 0, 0, &s->last);
+}
+
+tt_status tt_alloc_init(const tt_alloc_params *p, tt_alloc_state *s)
+{
+    tt_status st;
+    if (!p || !s) return TT_ERR_NULL;
+    st = tt_alloc_check(p, 0);
+    if (st != TT_OK) return st;
+    tt_alloc_reset(p, s);
+    return TT_OK;
+}
+
+/* The demand bounded to twice what the rotors can produce at all (T_i <= tmax, |a_i| = 1):
+ * thrust clipped, roll-pitch and yaw scaled down, which leaves the desaturated result as it is. */
+static void bound(const tt_alloc_params *p, const tt_real d[4], tt_real b[4])
+{
+    const tt_real tsum = 2 * (tt_real)p->n_rotors * p->k_f * p->w_max * p->w_max;
+    tt_real arm = 0, mb, rp;
+    int i;
+    for (i = 0; i < p->n_rotors; ++i) {
+        const tt_real r = tt_sqrt(dot3(p->pos[i], p->pos[i]));
+        if (r > arm) arm = r;
+    }
+    mb = tsum * (arm + p->k_m / p->k_f);
+    b[0] = clamp(d[0], -tsum, tsum);
+    rp = al_hypot(d[1], d[2]);
+    rp = rp > mb ? mb / rp : 1;
+    b[1] = d[1] * rp;
+    b[2] = d[2] * rp;
+    b[3] = clamp(d[3], -mb, mb);
+}
+
+tt_status tt_alloc_step(const tt_alloc_params *p, tt_alloc_state *s, const tt_real demand[4],
+                        tt_alloc_output *out)
+{
+    tt_alloc_output o;
+    al_model md;
+    tt_real L[4][4], v[TT_ALLOC_MAX_INPUTS], t[TT_ALLOC_MAX_ROTORS], a[TT_ALLOC_MAX_ROTORS];
+    tt_status st = TT_OK;
+    int i, sat = 0;
+
+    if (!p || !s || !demand || !out) return TT_ERR_NULL;
+    if (!tt_all_finite(demand, 4)) st = TT_ERR_INPUT_NONFINITE;
+    if (st == TT_OK) {
+        build(p, &md);
+        if (!factor(&md, L)) st = TT_ERR_PARAM;
+    }
+    if (st == TT_OK) {
+        solve(&md, L, demand, v);
+        recover(p, &md, v, t, a);
+        if (!p->ideal && !within(p, &md, t, a)) {
+            tt_real d[4];
+            sat = 1;
+            bound(p, demand, d);
+            solve(&md, L, d, v);
+            desaturate(p, &md, L, d, v);
+            recover(p, &md, v, t, a);
+        }
+        actuate(p, &md, t, a, &o);
+        o.saturated = sat;
+        for (i = 0; i < 4; ++i) o.error[i] = o.wrench[i] - demand[i];
+        /* the wrench is finite only when the speeds and tilts are, the error only with it */
+        if (!tt_all_finite(o.thrust, TT_ALLOC_MAX_ROTORS) || !tt_all_finite(o.wrench, 4)
+            || !tt_all_finite(o.error, 4))
+            st = TT_ERR_OUTPUT_NONFINITE;
+    }
+    if (st != TT_OK) {
+        *out = s->last;
+        return st;
+    }
+    s->last = o;
+    *out = o;
+    return TT_OK;
+}
+
+void tt_alloc_wrench(const tt_alloc_params *p, const tt_real w[TT_ALLOC_MAX_ROTORS],
+                     const tt_real tilt[TT_ALLOC_MAX_ROTORS], const tt_real eta[TT_ALLOC_MAX_ROTORS],
+                     tt_real wrench6[6])
+{
+    int i, k;
+    if (!p || !w || !wrench6) return;
+    for (k = 0; k < 6; ++k) wrench6[k] = 0;
+    for (i = 0; i < p->n_rotors && i < TT_ALLOC_MAX_ROTORS; ++i) {
+        const tt_real t = p->k_f * w[i] * tt_fabs(w[i]) * (eta ? eta[i] : 1);
+        tt_real a[3], u[4];
+        axis_at(p, i, tilt ? tilt[i] : 0, a);
+        unit_wrench(p, i, a, u);
+        for (k = 0; k < 3; ++k) {
+            wrench6[k] += t * a[k];
+            wrench6[k + 3] += t * u[k + 1];
+        }
+    }
+}
