@@ -16,6 +16,8 @@ static const abi_type types[] = {
     T(tt_meas), T(tt_ref), T(tt_output), T(tt_controller), T(tt_plant_params), T(tt_command),
     T(tt_sim_params), T(tt_log), T(tt_sim_report), T(tt_law_info), T(tt_limit_info), T(tt_plant_info),
     T(tt_plant_model), T(tt_sim_plant), T(tt_actuation), T(tt_actuation_record), T(tt_plant_record), T(tt_attitude_work),
+    T(tt_vehicle_params), T(tt_thrust_params), T(tt_alloc_params), T(tt_alloc_output), T(tt_alloc_state),
+    T(tt_vehicle_fcs_params), T(tt_vehicle_fcs_state),
     T(tt_real),
 };
 #undef T
@@ -74,7 +76,22 @@ static const tt_abi_member fields[] = {
     F(tt_actuation, step), F(tt_actuation, params), F(tt_actuation, state),
     F(tt_actuation_record, wrench_cmd), F(tt_actuation_record, alloc_error), F(tt_actuation_record, saturated),
     F(tt_plant_record, position), F(tt_plant_record, velocity), F(tt_plant_record, rotor_speed),
-    F(tt_plant_record, tilt), F(tt_plant_record, thrust), F(tt_plant_record, wrench)
+    F(tt_plant_record, tilt), F(tt_plant_record, thrust), F(tt_plant_record, wrench),
+    F(tt_vehicle_params, att), F(tt_vehicle_params, mass), F(tt_vehicle_params, g), F(tt_vehicle_params, n_rotors),
+    F(tt_vehicle_params, pos), F(tt_vehicle_params, axis0), F(tt_vehicle_params, hinge), F(tt_vehicle_params, spin),
+    F(tt_vehicle_params, k_f), F(tt_vehicle_params, k_m), F(tt_vehicle_params, w_min), F(tt_vehicle_params, w_max),
+    F(tt_vehicle_params, tau_up), F(tt_vehicle_params, tau_down), F(tt_vehicle_params, tilt_min),
+    F(tt_vehicle_params, tilt_max), F(tt_vehicle_params, tau_servo), F(tt_vehicle_params, rate_max),
+    F(tt_vehicle_params, ideal), F(tt_vehicle_params, n_faults), F(tt_vehicle_params, fault_t),
+    F(tt_vehicle_params, fault_eta), F(tt_vehicle_params, fault_servo), F(tt_vehicle_params, fault_servo_value),
+    F(tt_thrust_params, mass), F(tt_thrust_params, g), F(tt_thrust_params, kp), F(tt_thrust_params, kd),
+    F(tt_thrust_params, z_ref), F(tt_thrust_params, cos_min),
+    F(tt_alloc_params, n_rotors), F(tt_alloc_params, pos), F(tt_alloc_params, axis0), F(tt_alloc_params, hinge),
+    F(tt_alloc_params, spin), F(tt_alloc_params, k_f), F(tt_alloc_params, k_m), F(tt_alloc_params, w_min),
+    F(tt_alloc_params, w_max), F(tt_alloc_params, tilt_min), F(tt_alloc_params, tilt_max), F(tt_alloc_params, ideal),
+    F(tt_alloc_output, w_cmd), F(tt_alloc_output, tilt_cmd), F(tt_alloc_output, thrust), F(tt_alloc_output, wrench),
+    F(tt_alloc_output, error), F(tt_alloc_output, saturated), F(tt_alloc_state, last),
+    F(tt_vehicle_fcs_params, thrust), F(tt_vehicle_fcs_params, alloc), F(tt_vehicle_fcs_state, alloc)
 };
 #undef F
 

@@ -1,6 +1,7 @@
 /* plant.c - attitude dynamics with actuator faults, disturbance and coupled
  * unmodeled dynamics, eqs (1)-(5), (66)-(68); classic RK4. */
 #include "tiltri/tt_plant.h"
+#include "plant_internal.h"
 
 static int finite_n(const double *x, int n)
 {
@@ -130,12 +131,7 @@ void tt_plant_exo_seq_next(const tt_plant_params *p, tt_plant_exo_seq *q, tt_pla
     exo_from_sines(p, q->cur, e);
 }
 
-/* sin and cos of roll and pitch: the only transcendental functions of the state. */
-typedef struct {
-    double sphi, cphi, sth, cth;
-} att_trig;
-
-static void trig_libm(const double x[TT_PLANT_NX], att_trig *tr)
+void tt_att_trig(const double x[TT_PLANT_NX], att_trig *tr)
 {
     tr->sphi = sin(x[0]);
     tr->cphi = cos(x[0]);
@@ -163,7 +159,7 @@ static void shift_trig(double s, double c, double a_plus_d, double d, double *s_
 }
 
 /* trig of a stage state xs from the trig t0 of the step's start state x */
-static void trig_stage(const double x[TT_PLANT_NX], const att_trig *t0, const double xs[TT_PLANT_NX], att_trig *tr)
+void tt_att_trig_stage(const double x[TT_PLANT_NX], const att_trig *t0, const double xs[TT_PLANT_NX], att_trig *tr)
 {
     shift_trig(t0->sphi, t0->cphi, xs[0], xs[0] - x[0], &tr->sphi, &tr->cphi);
     shift_trig(t0->sth, t0->cth, xs[1], xs[1] - x[1], &tr->sth, &tr->cth);
@@ -178,7 +174,7 @@ static void applied_torque(const tt_plant_params *p, double t, const double u[3]
     for (i = 0; i < 3; ++i) tau[i] = K_u[i] * u[i] + tau_f[i]; /* (3) */
 }
 
-static void deriv(const tt_plant_params *p, const double Jinv[3], const tt_plant_exo *e,
+void tt_att_deriv(const tt_plant_params *p, const double Jinv[3], const tt_plant_exo *e,
                   const double x[TT_PLANT_NX], const att_trig *tr, const double tau[3], double dx[TT_PLANT_NX])
 {
     const double *Z = x, *W = x + 3, zeta = x[6];
@@ -212,8 +208,8 @@ void tt_plant_deriv(const tt_plant_params *p, double t_fault, const tt_plant_exo
     double tau[3];
     att_trig tr;
     applied_torque(p, t_fault, u, tau);
-    trig_libm(x, &tr);
-    deriv(p, Jinv, e, x, &tr, tau, dx);
+    tt_att_trig(x, &tr);
+    tt_att_deriv(p, Jinv, e, x, &tr, tau, dx);
 }
 
 tt_status tt_plant_rk4_step_exo(const tt_plant_params *p, double t, double h, const double u[3],
@@ -227,17 +223,17 @@ tt_status tt_plant_rk4_step_exo(const tt_plant_params *p, double t, double h, co
     int i;
 
     applied_torque(p, t, u, tau); /* faults in force at the start of the step hold over it */
-    trig_libm(x, &t0);
-    deriv(p, Jinv, e0, x, &t0, tau, k1);
+    tt_att_trig(x, &t0);
+    tt_att_deriv(p, Jinv, e0, x, &t0, tau, k1);
     for (i = 0; i < TT_PLANT_NX; ++i) xs[i] = x[i] + 0.5 * h * k1[i];
-    trig_stage(x, &t0, xs, &ts);
-    deriv(p, Jinv, em, xs, &ts, tau, k2);
+    tt_att_trig_stage(x, &t0, xs, &ts);
+    tt_att_deriv(p, Jinv, em, xs, &ts, tau, k2);
     for (i = 0; i < TT_PLANT_NX; ++i) xs[i] = x[i] + 0.5 * h * k2[i];
-    trig_stage(x, &t0, xs, &ts);
-    deriv(p, Jinv, em, xs, &ts, tau, k3);
+    tt_att_trig_stage(x, &t0, xs, &ts);
+    tt_att_deriv(p, Jinv, em, xs, &ts, tau, k3);
     for (i = 0; i < TT_PLANT_NX; ++i) xs[i] = x[i] + h * k3[i];
-    trig_stage(x, &t0, xs, &ts);
-    deriv(p, Jinv, e1, xs, &ts, tau, k4);
+    tt_att_trig_stage(x, &t0, xs, &ts);
+    tt_att_deriv(p, Jinv, e1, xs, &ts, tau, k4);
     for (i = 0; i < TT_PLANT_NX; ++i) x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
     return finite_n(x, TT_PLANT_NX) ? TT_OK : TT_ERR_PLANT_NONFINITE;
 }

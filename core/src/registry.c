@@ -69,6 +69,9 @@ static const tt_limit_info limits[] = {
     {"TT_PLANT_NX", TT_PLANT_NX, "states of the attitude plant"},
     {"TT_SIM_NX_MAX", TT_SIM_NX_MAX, "states of the largest plant the loop carries"},
     {"TT_SIM_NU_MAX", TT_SIM_NU_MAX, "inputs of the largest plant the loop carries"},
+    {"TT_VEHICLE_MAX_ROTORS", TT_VEHICLE_MAX_ROTORS, "rotors of a rotor-level vehicle"},
+    {"TT_VEHICLE_MAX_FAULTS", TT_VEHICLE_MAX_FAULTS, "distinct onset times of rotor and servo faults"},
+    {"TT_ALLOC_MAX_ROTORS", TT_ALLOC_MAX_ROTORS, "rotors the allocator handles"},
 };
 
 int tt_limit_count(void) { return COUNT(limits); }
@@ -79,8 +82,16 @@ static const char *const attitude_names[TT_PLANT_NX] = {"phi", "theta", "psi", "
                                                          "yaw_rate", "zeta"};
 static const char *const attitude_units[TT_PLANT_NX] = {"rad", "rad", "rad", "rad/s", "rad/s", "rad/s", "-"};
 
+static const char *const vehicle_names[TT_VEHICLE_NX] = {
+    "phi", "theta", "psi", "roll_rate", "pitch_rate", "yaw_rate", "zeta", "north", "east", "down", "v_north",
+    "v_east", "v_down", "rotor_speed_0", "rotor_speed_1", "rotor_speed_2", "tilt_0", "tilt_1", "tilt_2"};
+static const char *const vehicle_units[TT_VEHICLE_NX] = {
+    "rad", "rad", "rad", "rad/s", "rad/s", "rad/s", "-", "m", "m", "m", "m/s", "m/s", "m/s", "rad/s", "rad/s",
+    "rad/s", "rad", "rad", "rad"};
+
 static const tt_plant_info plants[] = {
     {"attitude", TT_PLANT_NX, attitude_names, attitude_units, &tt_attitude_model, "tt_plant_params"},
+    {"vehicle", TT_VEHICLE_NX, vehicle_names, vehicle_units, &tt_vehicle_model, "tt_vehicle_params"},
 };
 
 int tt_plant_count(void) { return COUNT(plants); }

@@ -11,6 +11,7 @@
 #include "tt_command.h"
 #include "tt_sim.h"
 #include "tt_registry.h"
+#include "tt_vehicle_fcs.h"
 
 #ifdef __cplusplus
 extern "C" {

@@ -9,6 +9,7 @@
 #define TILTRI_TT_REGISTRY_H
 
 #include "tt_sim.h"
+#include "tt_vehicle_fcs.h"
 
 #ifdef __cplusplus
 extern "C" {

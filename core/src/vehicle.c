@@ -1,0 +1,284 @@
+/* vehicle.c - the rotor-level tilt tri-rotor behind the plant interface (tt_vehicle.h). */
+#include "tiltri/tt_vehicle.h"
+
+#include "plant_internal.h"
+#include "tiltri/tt_outer.h"
+
+#define NR TT_VEHICLE_MAX_ROTORS
+#define IP 7  /* position block  */
+#define IV 10 /* velocity block  */
+#define IW 13 /* rotor speeds    */
+#define IA 16 /* tilt angles     */
+
+static int finite_n(const double *x, int n)
+{
+    int i;
+    for (i = 0; i < n; ++i)
+        if (!isfinite(x[i])) return 0;
+    return 1;
+}
+
+static double dot3(const double a[3], const double b[3]) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+
+static void cross3(const double a[3], const double b[3], double c[3])
+{
+    c[0] = a[1] * b[2] - a[2] * b[1];
+    c[1] = a[2] * b[0] - a[0] * b[2];
+    c[2] = a[0] * b[1] - a[1] * b[0];
+}
+
+static int has_servo(const tt_vehicle_params *p, int i) { return dot3(p->hinge[i], p->hinge[i]) > 0; }
+
+static double clip(double x, double lo, double hi) { return x < lo ? lo : (x > hi ? hi : x); }
+
+tt_status tt_vehicle_check(const tt_vehicle_params *p, const char **field)
+{
+    int i, k;
+    if (!p) return TT_ERR_NULL;
+    if (tt_plant_params_check(&p->att) != TT_OK) return tt_reject(field, "att");
+    for (i = 0; i < 3; ++i)
+        if (p->att.K_u[i] != 1.0 || p->att.tau_f[i] != 0.0) return tt_reject(field, "att.K_u");
+    if (p->att.n_faults != 0) return tt_reject(field, "att.n_faults");
+    if (!(p->mass > 0) || !isfinite(p->mass)) return tt_reject(field, "mass");
+    if (!isfinite(p->g)) return tt_reject(field, "g");
+    if (p->n_rotors < 1 || p->n_rotors > NR) return tt_reject(field, "n_rotors");
+    for (i = 0; i < p->n_rotors; ++i) {
+        const double n2 = dot3(p->axis0[i], p->axis0[i]), h2 = dot3(p->hinge[i], p->hinge[i]);
+        if (!finite_n(p->pos[i], 3)) return tt_reject(field, "pos");
+        if (!finite_n(p->axis0[i], 3) || !(fabs(n2 - 1.0) < 1e-9)) return tt_reject(field, "axis0");
+        if (!finite_n(p->hinge[i], 3) || !(h2 == 0.0 || fabs(h2 - 1.0) < 1e-9)
+            || !(fabs(dot3(p->hinge[i], p->axis0[i])) < 1e-9))
+            return tt_reject(field, "hinge");
+        if (p->spin[i] != 1.0 && p->spin[i] != -1.0) return tt_reject(field, "spin");
+        if (!(p->tilt_min[i] <= p->tilt_max[i]) || !isfinite(p->tilt_min[i]) || !isfinite(p->tilt_max[i]))
+            return tt_reject(field, "tilt_min");
+        if (!(p->rate_max[i] > 0) || !isfinite(p->rate_max[i])) return tt_reject(field, "rate_max");
+    }
+    if (!(p->k_f > 0) || !isfinite(p->k_f)) return tt_reject(field, "k_f");
+    if (!(p->k_m >= 0) || !isfinite(p->k_m)) return tt_reject(field, "k_m");
+    if (!(p->w_min >= 0) || !(p->w_min < p->w_max) || !isfinite(p->w_max)) return tt_reject(field, "w_min");
+    if (!(p->tau_up > 0) || !(p->tau_down > 0) || !isfinite(p->tau_up + p->tau_down)) return tt_reject(field, "tau_up");
+    if (!(p->tau_servo > 0) || !isfinite(p->tau_servo)) return tt_reject(field, "tau_servo");
+    if (p->ideal != 0 && p->ideal != 1) return tt_reject(field, "ideal");
+    if (p->n_faults < 0 || p->n_faults > TT_VEHICLE_MAX_FAULTS) return tt_reject(field, "n_faults");
+    for (k = 0; k < p->n_faults; ++k) {
+        if (!isfinite(p->fault_t[k]) || (k > 0 && !(p->fault_t[k] > p->fault_t[k - 1]))) return tt_reject(field, "fault_t");
+        for (i = 0; i < NR; ++i) {
+            const int mode = p->fault_servo[k][i];
+            const double v = p->fault_servo_value[k][i];
+            if (!(p->fault_eta[k][i] >= 0 && p->fault_eta[k][i] <= 1)) return tt_reject(field, "fault_eta");
+            if (mode < TT_SERVO_HEALTHY || mode > TT_SERVO_RATE || !isfinite(v) || (mode == TT_SERVO_RATE && !(v > 0)))
+                return tt_reject(field, "fault_servo");
+        }
+    }
+    return TT_OK;
+}
+
+/* the rotor axis a_i at tilt alpha: a0 cos(alpha) + (h x a0) sin(alpha) */
+static void rotor_axis(const tt_vehicle_params *p, int i, double alpha, double a[3])
+{
+    int q;
+    if (!has_servo(p, i)) {
+        for (q = 0; q < 3; ++q) a[q] = p->axis0[i][q];
+        return;
+    }
+    {
+        double b[3];
+        const double c = cos(alpha), s = sin(alpha);
+        cross3(p->hinge[i], p->axis0[i], b);
+        for (q = 0; q < 3; ++q) a[q] = c * p->axis0[i][q] + s * b[q];
+    }
+}
+
+void tt_vehicle_wrench(const tt_vehicle_params *p, const double w[3], const double alpha[3], const double *eta,
+                       double F[3], double M[3])
+{
+    int i, q;
+    for (q = 0; q < 3; ++q) F[q] = M[q] = 0.0;
+    for (i = 0; i < p->n_rotors; ++i) {
+        const double e = eta ? eta[i] : 1.0, ww = e * w[i] * fabs(w[i]);
+        const double T = p->k_f * ww, Q = p->spin[i] * p->k_m * ww; /* thrust [N], reaction torque [N m] */
+        double a[3], ra[3];
+        rotor_axis(p, i, alpha[i], a);
+        cross3(p->pos[i], a, ra);
+        for (q = 0; q < 3; ++q) {
+            F[q] += T * a[q];
+            M[q] += T * ra[q] - Q * a[q];
+        }
+    }
+}
+
+static const double ones[NR] = {1.0, 1.0, 1.0};
+
+/* rotor effectiveness in force after fault_k changes */
+static const double *fault_eta(const tt_vehicle_params *p, int fault_k)
+{
+    return fault_k ? p->fault_eta[fault_k - 1] : ones;
+}
+
+static int servo_mode(const tt_vehicle_params *p, int fault_k, int i, double *value)
+{
+    *value = fault_k ? p->fault_servo_value[fault_k - 1][i] : 0.0;
+    return fault_k ? p->fault_servo[fault_k - 1][i] : TT_SERVO_HEALTHY;
+}
+
+/* the derivative, given the trig of the attitude block */
+static void vehicle_f(const tt_vehicle_params *p, const double Jinv[3], const tt_vehicle_work *w,
+                      const tt_plant_exo *e, const double *x, const att_trig *tr, const double *u, double *dx)
+{
+    const double *eta = fault_eta(p, w->fault_k);
+    double F[3], M[3], R2[3];
+    int i;
+
+    tt_vehicle_wrench(p, x + IW, x + IA, eta, F, M);
+    tt_att_deriv(&p->att, Jinv, e, x, tr, M, dx); /* (1)-(5) with tau = M */
+
+    /* p_dot = v; v_dot = g e3 + R_nb F / m, R_nb = Rz(psi) Ry(theta) Rx(phi) */
+    {
+        const double sps = sin(x[2]), cps = cos(x[2]);
+        const double sph = tr->sphi, cph = tr->cphi, sth = tr->sth, cth = tr->cth;
+        const double Fm[3] = {F[0] / p->mass, F[1] / p->mass, F[2] / p->mass};
+        R2[0] = cth * cps * Fm[0] + (sph * sth * cps - cph * sps) * Fm[1] + (cph * sth * cps + sph * sps) * Fm[2];
+        R2[1] = cth * sps * Fm[0] + (sph * sth * sps + cph * cps) * Fm[1] + (cph * sth * sps - sph * cps) * Fm[2];
+        R2[2] = -sth * Fm[0] + sph * cth * Fm[1] + cph * cth * Fm[2];
+    }
+    for (i = 0; i < 3; ++i) {
+        dx[IP + i] = x[IV + i];
+        dx[IV + i] = R2[i] + (i == 2 ? p->g : 0.0);
+    }
+
+    for (i = 0; i < NR; ++i) {
+        dx[IW + i] = 0.0;
+        dx[IA + i] = 0.0;
+        if (p->ideal || i >= p->n_rotors) continue;
+        {
+            const double wc = clip(u[i], p->w_min, p->w_max);
+            dx[IW + i] = (wc - x[IW + i]) / (wc > x[IW + i] ? p->tau_up : p->tau_down);
+        }
+        if (has_servo(p, i)) {
+            double value, target, rate = p->rate_max[i];
+            const int mode = servo_mode(p, w->fault_k, i, &value);
+            if (mode == TT_SERVO_STUCK || mode == TT_SERVO_STUCK_AT) continue;
+            if (mode == TT_SERVO_RATE) rate = value;
+            target = clip(u[3 + i] + (mode == TT_SERVO_BIAS ? value : 0.0), p->tilt_min[i], p->tilt_max[i]);
+            dx[IA + i] = clip((target - x[IA + i]) / p->tau_servo, -rate, rate);
+        }
+    }
+}
+
+/* apply the fault changes whose onset is at or before t (the start of a plant step) */
+static void apply_faults(const tt_vehicle_params *p, tt_vehicle_work *w, double t, double *x)
+{
+    while (w->fault_k < p->n_faults && t >= p->fault_t[w->fault_k]) {
+        int i;
+        ++w->fault_k;
+        for (i = 0; i < p->n_rotors; ++i) {
+            double value;
+            const int mode = servo_mode(p, w->fault_k, i, &value);
+            if (!has_servo(p, i)) continue;
+            if (mode == TT_SERVO_STUCK) {
+                const int before = w->fault_k > 1 ? p->fault_servo[w->fault_k - 2][i] : TT_SERVO_HEALTHY;
+                if (before != TT_SERVO_STUCK) w->stuck[i] = x[IA + i]; /* its angle at onset */
+                x[IA + i] = w->stuck[i];
+            } else if (mode == TT_SERVO_STUCK_AT) {
+                w->stuck[i] = value;
+                x[IA + i] = value;
+            }
+        }
+    }
+}
+
+static tt_status vehicle_check(const void *params, const char **field)
+{
+    return tt_vehicle_check((const tt_vehicle_params *)params, field);
+}
+
+static void vehicle_start(const void *params, double h, void *work)
+{
+    const tt_vehicle_params *p = (const tt_vehicle_params *)params;
+    tt_vehicle_work *w = (tt_vehicle_work *)work;
+    int i;
+    tt_plant_exo_seq_init(&p->att, 0.5 * h, &w->att.seq, &w->att.exo);
+    w->fault_k = 0;
+    for (i = 0; i < NR; ++i) w->stuck[i] = 0.0;
+}
+
+static void vehicle_sample(const void *params, void *work, double t, const double *input, double *x)
+{
+    const tt_vehicle_params *p = (const tt_vehicle_params *)params;
+    tt_vehicle_work *w = (tt_vehicle_work *)work;
+    int i;
+    (void)t;
+    if (!p->ideal) return;
+    for (i = 0; i < p->n_rotors; ++i) { /* ideal actuators: exactly the command */
+        double value;
+        const int mode = servo_mode(p, w->fault_k, i, &value);
+        x[IW + i] = input[i];
+        if (!has_servo(p, i) || mode == TT_SERVO_STUCK || mode == TT_SERVO_STUCK_AT) continue;
+        x[IA + i] = input[3 + i] + (mode == TT_SERVO_BIAS ? value : 0.0);
+    }
+}
+
+static void vehicle_record(const void *params, const void *work, const double *x, const double *input,
+                           tt_plant_record *rec)
+{
+    const tt_vehicle_params *p = (const tt_vehicle_params *)params;
+    const tt_vehicle_work *w = (const tt_vehicle_work *)work;
+    const double *eta = fault_eta(p, w->fault_k);
+    double F[3], M[3];
+    int i;
+    (void)input;
+    tt_vehicle_wrench(p, x + IW, x + IA, eta, F, M);
+    for (i = 0; i < 3; ++i) {
+        rec->position[i] = x[IP + i];
+        rec->velocity[i] = x[IV + i];
+        rec->rotor_speed[i] = i < p->n_rotors ? x[IW + i] : 0.0;
+        rec->tilt[i] = i < p->n_rotors ? x[IA + i] : 0.0;
+        rec->thrust[i] = i < p->n_rotors ? eta[i] * p->k_f * x[IW + i] * fabs(x[IW + i]) : 0.0;
+        rec->wrench[1 + i] = M[i];
+    }
+    rec->wrench[0] = -F[2];
+}
+
+static tt_status vehicle_step(const void *params, void *work, long i, double h, const double *input, double *x)
+{
+    const tt_vehicle_params *p = (const tt_vehicle_params *)params;
+    tt_vehicle_work *w = (tt_vehicle_work *)work;
+    const double Jinv[3] = {1.0 / p->att.J[0], 1.0 / p->att.J[1], 1.0 / p->att.J[2]};
+    double k1[TT_VEHICLE_NX], k2[TT_VEHICLE_NX], k3[TT_VEHICLE_NX], k4[TT_VEHICLE_NX], xs[TT_VEHICLE_NX];
+    tt_plant_exo mid, end;
+    att_trig t0, ts;
+    int q;
+
+    apply_faults(p, w, (double)i * h, x); /* faults in force at the start of the step hold over it */
+    tt_plant_exo_seq_next(&p->att, &w->att.seq, &mid);
+    tt_plant_exo_seq_next(&p->att, &w->att.seq, &end);
+    tt_att_trig(x, &t0);
+    vehicle_f(p, Jinv, w, &w->att.exo, x, &t0, input, k1);
+    for (q = 0; q < TT_VEHICLE_NX; ++q) xs[q] = x[q] + 0.5 * h * k1[q];
+    tt_att_trig_stage(x, &t0, xs, &ts);
+    vehicle_f(p, Jinv, w, &mid, xs, &ts, input, k2);
+    for (q = 0; q < TT_VEHICLE_NX; ++q) xs[q] = x[q] + 0.5 * h * k2[q];
+    tt_att_trig_stage(x, &t0, xs, &ts);
+    vehicle_f(p, Jinv, w, &mid, xs, &ts, input, k3);
+    for (q = 0; q < TT_VEHICLE_NX; ++q) xs[q] = x[q] + h * k3[q];
+    tt_att_trig_stage(x, &t0, xs, &ts);
+    vehicle_f(p, Jinv, w, &end, xs, &ts, input, k4);
+    for (q = 0; q < TT_VEHICLE_NX; ++q) x[q] += h / 6.0 * (k1[q] + 2.0 * k2[q] + 2.0 * k3[q] + k4[q]);
+    w->att.exo = end;
+    return finite_n(x, TT_VEHICLE_NX) ? TT_OK : TT_ERR_PLANT_NONFINITE;
+}
+
+void tt_vehicle_deriv(const tt_vehicle_params *p, const tt_vehicle_work *w, const tt_plant_exo *e,
+                      const double x[TT_VEHICLE_NX], const double u[TT_VEHICLE_NU], double dx[TT_VEHICLE_NX])
+{
+    const double Jinv[3] = {1.0 / p->att.J[0], 1.0 / p->att.J[1], 1.0 / p->att.J[2]};
+    att_trig tr;
+    tt_att_trig(x, &tr);
+    vehicle_f(p, Jinv, w, e, x, &tr, u, dx);
+}
+
+const tt_plant_model tt_vehicle_model = {
+    "vehicle", TT_VEHICLE_NX, TT_VEHICLE_NU, sizeof(tt_vehicle_work), vehicle_check, vehicle_start, vehicle_sample,
+    vehicle_record, vehicle_step,
+};
