@@ -134,10 +134,16 @@ Status = enum.IntEnum("Status", _CODES)
 STATUS: dict[int, str]
 DIVERGED = frozenset({Status.ERR_SINGULAR, Status.ERR_OUTPUT_NONFINITE, Status.ERR_PLANT_NONFINITE})
 
+#: standard gravity [m/s^2]: the vehicle's g and the thrust command's
+GRAVITY = 9.80665
+
 RBF_MAX_NODES = LIMITS["TT_RBF_MAX_NODES"].value
 CMD_MAX_STEPS = LIMITS["TT_CMD_MAX_STEPS"].value
 FAULT_MAX_EVENTS = LIMITS["TT_FAULT_MAX_EVENTS"].value
 PLANT_NX = LIMITS["TT_PLANT_NX"].value
+VEHICLE_MAX_ROTORS = LIMITS["TT_VEHICLE_MAX_ROTORS"].value
+VEHICLE_MAX_FAULTS = LIMITS["TT_VEHICLE_MAX_FAULTS"].value
+ALLOC_MAX_ROTORS = LIMITS["TT_ALLOC_MAX_ROTORS"].value
 SIM_NX_MAX = LIMITS["TT_SIM_NX_MAX"].value
 
 
@@ -186,6 +192,36 @@ class Types:
             _fields_ = [("u", _arr(R, 3)), ("e1", _arr(R, 3)), ("e2", _arr(R, 3)), ("v", _arr(R, 3)),
                         ("th1_hat", R), ("th2_hat", R), ("r", R), ("theta_norm", R)]
 
+        NR = ALLOC_MAX_ROTORS
+
+        class ThrustParams(C.Structure):
+            _c_name_ = "tt_thrust_params"
+            _fields_ = [(n, R) for n in ("mass", "g", "kp", "kd", "z_ref", "cos_min")]
+
+        class AllocParams(C.Structure):
+            _c_name_ = "tt_alloc_params"
+            _fields_ = [("n_rotors", C.c_int), ("pos", _arr(R, NR, 3)), ("axis0", _arr(R, NR, 3)),
+                        ("hinge", _arr(R, NR, 3)), ("spin", _arr(C.c_int, NR)), ("k_f", R), ("k_m", R),
+                        ("w_min", R), ("w_max", R), ("tilt_min", _arr(R, NR)), ("tilt_max", _arr(R, NR)),
+                        ("ideal", C.c_int)]
+
+        class AllocOutput(C.Structure):
+            _c_name_ = "tt_alloc_output"
+            _fields_ = [("w_cmd", _arr(R, NR)), ("tilt_cmd", _arr(R, NR)), ("thrust", _arr(R, NR)),
+                        ("wrench", _arr(R, 4)), ("error", _arr(R, 4)), ("saturated", C.c_int)]
+
+        class AllocState(C.Structure):
+            _c_name_ = "tt_alloc_state"
+            _fields_ = [("last", AllocOutput)]
+
+        class FcsParams(C.Structure):
+            _c_name_ = "tt_vehicle_fcs_params"
+            _fields_ = [("thrust", ThrustParams), ("alloc", AllocParams)]
+
+        class FcsState(C.Structure):
+            _c_name_ = "tt_vehicle_fcs_state"
+            _fields_ = [("alloc", AllocState)]
+
         StepFn = C.CFUNCTYPE(C.c_int, C.c_void_p, C.c_void_p, C.POINTER(Meas), C.POINTER(Ref), R,
                              C.POINTER(Output))
 
@@ -211,6 +247,23 @@ class PlantParams(C.Structure):
                [(n, _arr(C.c_double, 3)) for n in ("dist_amp", "dist_freq", "dist_phase", "dist_offset")] + \
                [(n, C.c_double) for n in ("lambda_coef", "lambda_freq", "lambda_zeta", "zeta_decay",
                                           "zeta_gain", "zeta_forcing_amp", "zeta_forcing_freq")]
+
+
+_NRV = VEHICLE_MAX_ROTORS
+_NFV = VEHICLE_MAX_FAULTS
+
+
+class VehicleParams(C.Structure):
+    _c_name_ = "tt_vehicle_params"
+    _fields_ = [("att", PlantParams), ("mass", C.c_double), ("g", C.c_double), ("n_rotors", C.c_int),
+                ("pos", _arr(C.c_double, _NRV, 3)), ("axis0", _arr(C.c_double, _NRV, 3)),
+                ("hinge", _arr(C.c_double, _NRV, 3)), ("spin", _arr(C.c_double, _NRV))] + \
+               [(n, C.c_double) for n in ("k_f", "k_m", "w_min", "w_max", "tau_up", "tau_down")] + \
+               [("tilt_min", _arr(C.c_double, _NRV)), ("tilt_max", _arr(C.c_double, _NRV)),
+                ("tau_servo", C.c_double), ("rate_max", _arr(C.c_double, _NRV)), ("ideal", C.c_int),
+                ("n_faults", C.c_int), ("fault_t", _arr(C.c_double, _NFV)),
+                ("fault_eta", _arr(C.c_double, _NFV, _NRV)), ("fault_servo", _arr(C.c_int, _NFV, _NRV)),
+                ("fault_servo_value", _arr(C.c_double, _NFV, _NRV))]
 
 
 class Command(C.Structure):
@@ -277,8 +330,8 @@ class Core:
         self.T = Types(real)
         T, lib = self.T, self.lib
         _declare_registry(lib)
-        check_layout(lib, [*T.by_c_name.values(), PlantParams, Command, SimParams, Log, Report, LawInfo,
-                           LimitInfo, PlantInfo, PlantModel, SimPlant, Actuation], real, path)
+        check_layout(lib, [*T.by_c_name.values(), PlantParams, VehicleParams, Command, SimParams, Log, Report,
+                           LawInfo, LimitInfo, PlantInfo, PlantModel, SimPlant, Actuation], real, path)
         sig = {
             "tt_rastc_init": (C.c_int, [C.POINTER(T.RastcParams), C.POINTER(T.RastcState)]),
             "tt_rastc_reset": (None, [C.POINTER(T.RastcParams), C.POINTER(T.RastcState)]),
@@ -295,6 +348,12 @@ class Core:
             "tt_plant_deriv": (None, [C.POINTER(PlantParams), C.c_double, C.c_void_p, C.POINTER(C.c_double),
                                       C.POINTER(C.c_double), C.POINTER(C.c_double)]),
             "tt_plant_exogenous": (None, [C.POINTER(PlantParams), C.c_double, C.c_void_p]),
+            "tt_vehicle_fcs_init": (C.c_int, [C.POINTER(T.FcsParams), C.POINTER(T.FcsState),
+                                              C.POINTER(C.c_char_p)]),
+            "tt_actuation_vehicle": (None, [C.POINTER(Actuation), C.POINTER(T.FcsParams), C.POINTER(T.FcsState)]),
+            "tt_vehicle_check": (C.c_int, [C.POINTER(VehicleParams), C.POINTER(C.c_char_p)]),
+            "tt_alloc_step": (C.c_int, [C.POINTER(T.AllocParams), C.POINTER(T.AllocState), C.POINTER(real),
+                                        C.POINTER(T.AllocOutput)]),
         }
         for name, (res, args) in sig.items():
             fn = getattr(lib, name)
@@ -336,6 +395,43 @@ class Core:
 
     def smc_params(self, s: Scenario):
         return self.T.SmcParams(self.outer(s), s.control.smc.switching_gain_rad_s2)
+
+    def fcs_params(self, s: Scenario):
+        """The vehicle's flight-control actuation: thrust command and the allocator's airframe model."""
+        v, a = s.vehicle, s.vehicle.airframe
+        p = self.T.FcsParams()
+        p.thrust = self.T.ThrustParams(s.model_mass, GRAVITY, v.altitude.kp_1_s2, v.altitude.kd_1_s,
+                                       v.initial_position_m[2], 0.2)
+        q = p.alloc
+        q.n_rotors = len(a.rotors)
+        for i, r in enumerate(a.rotors):
+            q.pos[i][:], q.axis0[i][:], q.hinge[i][:] = r.position_m, r.axis, r.hinge
+            q.spin[i] = r.spin
+            q.tilt_min[i], q.tilt_max[i] = np.deg2rad(r.tilt_min_deg), np.deg2rad(r.tilt_max_deg)
+        q.k_f, q.k_m = a.k_f_n_s2, a.k_m_n_m_s2
+        q.w_min, q.w_max = a.rotor_speed_min_rad_s, a.rotor_speed_max_rad_s
+        q.ideal = int(v.actuators.ideal)
+        return p
+
+    def setup_actuation(self, s: Scenario):
+        """(tt_actuation, keep-alive) of a vehicle scenario; None for the paper's plant."""
+        from .scenario import ScenarioError
+
+        if s.plant != "vehicle":
+            return None
+        p, st, field = self.fcs_params(s), self.T.FcsState(), C.c_char_p()
+        status = self.lib.tt_vehicle_fcs_init(C.byref(p), C.byref(st), C.byref(field))
+        if status != Status.OK:
+            member = field.value.decode() if field.value else "?"
+            raise ScenarioError(s.source, "vehicle.airframe", s.vehicle.airframe.name or None,
+                                f"refused by the flight software's check ({member}): "
+                                + ("the airframe cannot produce " + member.split(".")[1] + " torque or thrust"
+                                   if member.split(".")[-1] in ("thrust", "roll", "pitch", "yaw") else
+                                   STATUS.get(status, str(status))))
+        act = Actuation()
+        self.lib.tt_actuation_vehicle(C.byref(act), C.byref(p), C.byref(st))
+        act._keep = (p, st)
+        return act
 
     def setup_law(self, name: str, s: Scenario):
         """Build law ``name`` of the registry for scenario s: (tt_controller, n_weights).
@@ -384,6 +480,30 @@ def plant_params(s: Scenario) -> PlantParams:
     return pp
 
 
+def vehicle_params(s: Scenario) -> VehicleParams:
+    """The rotor-level vehicle of a scenario with an airframe (SI)."""
+    v, a = s.vehicle, s.vehicle.airframe
+    vp = VehicleParams()
+    vp.att = plant_params(s)  # J, d_tau, Lambda, zeta; K_u = 1, tau_f = 0, no events (checked at load)
+    vp.mass, vp.g, vp.n_rotors = v.mass_kg, GRAVITY, len(a.rotors)
+    for i, r in enumerate(a.rotors):
+        vp.pos[i][:], vp.axis0[i][:], vp.hinge[i][:] = r.position_m, r.axis, r.hinge
+        vp.spin[i] = r.spin
+        vp.tilt_min[i], vp.tilt_max[i] = np.deg2rad(r.tilt_min_deg), np.deg2rad(r.tilt_max_deg)
+        vp.rate_max[i] = np.deg2rad(a.servo_rate_limit_deg_s)
+    vp.k_f, vp.k_m = a.k_f_n_s2, a.k_m_n_m_s2
+    vp.w_min, vp.w_max = a.rotor_speed_min_rad_s, a.rotor_speed_max_rad_s
+    vp.tau_up, vp.tau_down = a.motor_time_constant_up_s, a.motor_time_constant_down_s
+    vp.tau_servo = a.servo_time_constant_s
+    vp.ideal = int(v.actuators.ideal)
+    schedule = v.fault_schedule
+    vp.n_faults = len(schedule)
+    for k, (t, eta, mode, value) in enumerate(schedule):
+        vp.fault_t[k] = t
+        vp.fault_eta[k][:], vp.fault_servo[k][:], vp.fault_servo_value[k][:] = eta, mode, value
+    return vp
+
+
 def sim_params(s: Scenario) -> SimParams:
     sp = SimParams()
     sp.plant_dt = s.simulation.plant_step_s
@@ -405,6 +525,9 @@ def load(precision: str = "float64") -> Core:
 
 LOG_VECTORS = ("Z", "Omega", "y_d", "u", "e1", "e2", "v")
 LOG_SCALARS = ("t", "zeta", "th1_hat", "th2_hat", "r", "theta_norm")
+#: what the rotor-level vehicle adds to the log, with the columns of each signal
+VEHICLE_LOG = {"position": 3, "velocity": 3, "rotor_speed": 3, "tilt": 3, "thrust": 3, "wrench": 4,
+               "wrench_cmd": 4, "alloc_error": 4, "saturated": 1}
 #: bytes per value in the log (double)
 LOG_ITEM_BYTES = 8
 
@@ -431,22 +554,25 @@ def run(s: Scenario, make_controller: Callable[[Core], tuple[Any, int]], precisi
     widths.update({n: 1 for n in LOG_SCALARS if n in keep})
     if record_weights and n_weights:
         widths["weights"] = n_weights
+    if s.plant == "vehicle":
+        widths.update({n: w for n, w in VEHICLE_LOG.items() if fields is None or n in fields})
     # One row-major table of every signal: the core writes a single memory stream, and the
     # block is large enough to be backed by huge pages. Each signal is a strided view into it.
     block = np.empty((rows, sum(widths.values())))
     base, out, log, col = block.ctypes.data, {}, Log(stride=block.shape[1]), 0
     for n, w in widths.items():
-        out[n] = block[:, col] if n in LOG_SCALARS else block[:, col:col + w]
+        out[n] = block[:, col] if n in LOG_SCALARS or n == "saturated" else block[:, col:col + w]
         setattr(log, n, C.cast(base + LOG_ITEM_BYTES * col, _dp))
         col += w
     rep = Report()
-    model = core.plants["attitude"]
-    pp = plant_params(s)
+    model = core.plants[s.plant]
+    pp = vehicle_params(s) if s.plant == "vehicle" else plant_params(s)
+    act = core.setup_actuation(s)
     work = (C.c_double * ((model.work_size + 7) // 8))()  # 8-byte aligned
     plant = SimPlant(C.addressof(model), C.addressof(pp), C.addressof(work))
     x0 = np.ascontiguousarray(s.initial_state, dtype=float)
     status = core.lib.tt_sim_run(C.byref(sim_params(s)), C.byref(plant), x0.ctypes.data_as(_dp), C.byref(ctrl),
-                                 None, C.byref(log), C.byref(rep))
+                                 None if act is None else C.byref(act), C.byref(log), C.byref(rep))
     if status != rep.status:  # e.g. a NULL argument: the report was never filled
         raise RuntimeError(f"tt_sim_run returned {STATUS.get(status, status)!r} but reported "
                            f"{STATUS.get(rep.status, rep.status)!r}")

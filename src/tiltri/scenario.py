@@ -152,10 +152,138 @@ class Simulation(_Model):
         return int(round(self.duration_s / self.controller_period_s))
 
 
+def _unit(v: tuple[float, float, float]) -> tuple[float, float, float]:
+    n = math.sqrt(sum(x * x for x in v))
+    if not n > 0:
+        raise ValueError("must be a non-zero direction")
+    return tuple(x / n for x in v)
+
+
+def _direction_or_zero(v: tuple[float, float, float]) -> tuple[float, float, float]:
+    return v if not any(v) else _unit(v)
+
+
+class Rotor(_Model):
+    """One rotor of an airframe: where it is, which way it pushes, its spin and its tilt servo."""
+
+    position_m: _vec3(Real)                      #: hub position about the CG, body FRD [m]
+    axis: Annotated[_vec3(Real), AfterValidator(_unit)] = (0.0, 0.0, -1.0)  #: thrust direction at tilt 0
+    spin: Literal[1, -1]                         #: +1: turns positively about its axis
+    hinge: Annotated[_vec3(Real), AfterValidator(_direction_or_zero)] = (0.0, 0.0, 0.0)  #: servo hinge; 0: none
+    tilt_min_deg: Real = 0.0
+    tilt_max_deg: Real = 0.0
+
+    @model_validator(mode="after")
+    def _consistent(self):
+        if any(self.hinge) and abs(sum(a * b for a, b in zip(self.hinge, self.axis, strict=True))) > 1e-9:
+            raise ValueError("hinge must be perpendicular to axis")
+        if not self.tilt_min_deg <= self.tilt_max_deg:
+            raise ValueError("tilt_min_deg must not exceed tilt_max_deg")
+        return self
+
+
+class Airframe(_Model):
+    """A rotor-level airframe (presets in scenarios/airframes/, any value overridable)."""
+
+    preset: str = ""
+    name: str = ""
+    description: str = ""
+    k_f_n_s2: Positive                     #: thrust coefficient, T = k_f w |w|
+    k_m_n_m_s2: NonNegative                #: reaction torque coefficient
+    rotor_speed_min_rad_s: NonNegative
+    rotor_speed_max_rad_s: Positive
+    motor_time_constant_up_s: Positive
+    motor_time_constant_down_s: Positive
+    servo_time_constant_s: Positive
+    servo_rate_limit_deg_s: Positive
+    rotors: Annotated[tuple[Rotor, ...], BeforeValidator(_as_tuple), Field(min_length=1, max_length=3)]
+
+    @model_validator(mode="after")
+    def _speeds(self):
+        if not self.rotor_speed_min_rad_s < self.rotor_speed_max_rad_s:
+            raise ValueError("rotor_speed_min_rad_s must be below rotor_speed_max_rad_s")
+        return self
+
+
+class VehicleFault(_Model):
+    """From ``time_s`` on: a rotor loses effectiveness, or a tilt servo sticks, drifts or slows.
+
+    A rotor fault sets ``effectiveness`` (eta in [0, 1] on thrust and reaction torque; 0: lost).
+    A servo fault sets exactly one of ``stuck = true`` (at its angle at onset), ``stuck_at_deg``,
+    ``bias_deg`` (it tracks the command plus the bias) or ``rate_deg_s`` (a lower rate limit).
+    """
+
+    time_s: NonNegative
+    rotor: Annotated[int, Field(ge=0)] | None = None
+    servo: Annotated[int, Field(ge=0)] | None = None
+    effectiveness: _real(0.0, 1.0) | None = None
+    stuck: bool = False
+    stuck_at_deg: Real | None = None
+    bias_deg: Real | None = None
+    rate_deg_s: Positive | None = None
+
+    @model_validator(mode="after")
+    def _one_kind(self):
+        servo_kinds = [self.stuck, self.stuck_at_deg is not None, self.bias_deg is not None,
+                       self.rate_deg_s is not None]
+        if (self.rotor is None) == (self.servo is None):
+            raise ValueError("a vehicle fault names either a rotor or a servo (by index)")
+        if self.rotor is not None and (self.effectiveness is None or any(servo_kinds)):
+            raise ValueError("a rotor fault sets effectiveness (and nothing else)")
+        if self.servo is not None and (self.effectiveness is not None or sum(servo_kinds) != 1):
+            raise ValueError("a servo fault sets exactly one of stuck, stuck_at_deg, bias_deg, rate_deg_s")
+        return self
+
+    @property
+    def servo_mode(self) -> tuple[int, float]:
+        """(tt_servo_fault code, value in SI) of a servo fault."""
+        if self.stuck:
+            return 1, 0.0
+        if self.stuck_at_deg is not None:
+            return 2, math.radians(self.stuck_at_deg)
+        if self.bias_deg is not None:
+            return 3, math.radians(self.bias_deg)
+        return 4, math.radians(self.rate_deg_s)
+
+
+class Actuators(_Model):
+    ideal: bool = False  #: motors and servos follow their commands exactly, without limits
+
+
+class AltitudeHold(_Model):
+    """The thrust command: T = m (g + kp (z - z0) + kd v_z) / (cos phi cos theta), NED z down."""
+
+    kp_1_s2: NonNegative = 4.0
+    kd_1_s: NonNegative = 4.0
+
+
 class Vehicle(_Model):
     inertia_kg_m2: _vec3(Positive)
     initial_attitude_deg: Attitude = (0.0, 0.0, 0.0)
     initial_rate_deg_s: _vec3(Real) = (0.0, 0.0, 0.0)
+    airframe: Airframe | None = None       #: None: the paper's torque-level plant
+    mass_kg: Positive = 2.5                #: used with an airframe
+    initial_position_m: _vec3(Real) = (0.0, 0.0, 0.0)  #: NED, with an airframe
+    actuators: Actuators = Actuators()
+    altitude: AltitudeHold = AltitudeHold()
+    faults: Annotated[tuple[VehicleFault, ...], BeforeValidator(_as_tuple)] = ()
+
+    @property
+    def fault_schedule(self) -> list[tuple[float, tuple[float, ...], tuple[int, ...], tuple[float, ...]]]:
+        """Piecewise-constant actuator faults: [(onset [s], eta (3,), servo mode (3,), value (3,))]."""
+        eta, mode, value = [1.0] * 3, [0] * 3, [0.0] * 3
+        out: list = []
+        for f in sorted(self.faults, key=lambda f: f.time_s):
+            if f.rotor is not None:
+                eta[f.rotor] = f.effectiveness
+            else:
+                mode[f.servo], value[f.servo] = f.servo_mode
+            entry = (f.time_s, tuple(eta), tuple(mode), tuple(value))
+            if out and out[-1][0] == f.time_s:
+                out[-1] = entry
+            else:
+                out.append(entry)
+        return out
 
 
 _AXES = {"roll": 0, "pitch": 1, "yaw": 2}
@@ -258,6 +386,7 @@ class Control(_Model):
     attitude_gain_1_s: _vec3(Positive)
     rate_gain_1_s: _vec3(Positive)
     model_inertia_kg_m2: _vec3(Positive) | None = None
+    model_mass_kg: Positive | None = None  # mass the thrust command assumes; defaults to vehicle.mass_kg
     torque_limit_n_m: _vec3(Positive) | None = None  # per-axis |u_i| limit; none by default (the paper)
     anti_windup: bool = True  # with a limit: hold states that would push a saturated axis further
     super_twisting: SuperTwisting
@@ -292,11 +421,29 @@ class Scenario(_Model):
         return np.array(self.control.model_inertia_kg_m2 or self.vehicle.inertia_kg_m2)
 
     @property
+    def plant(self) -> str:
+        """The plant of the core that runs this scenario: ``"attitude"`` or ``"vehicle"``."""
+        return "attitude" if self.vehicle.airframe is None else "vehicle"
+
+    @property
     def initial_state(self) -> np.ndarray:
-        """Plant state at t = 0: [Z (rad), Omega (rad/s), zeta], shape (7,)."""
+        """Plant state at t = 0: [Z (rad), Omega (rad/s), zeta], shape (7,); with an airframe
+        (19,): then NED position (m), velocity (0), rotor speeds at the hover trim share
+        sqrt(m g / (n k_f)) and tilts 0."""
         v = self.vehicle
-        return np.concatenate([np.deg2rad(v.initial_attitude_deg), np.deg2rad(v.initial_rate_deg_s),
-                               [self.unmodeled_dynamics.initial]])
+        att = np.concatenate([np.deg2rad(v.initial_attitude_deg), np.deg2rad(v.initial_rate_deg_s),
+                              [self.unmodeled_dynamics.initial]])
+        if v.airframe is None:
+            return att
+        n = len(v.airframe.rotors)
+        w0 = math.sqrt(v.mass_kg * _core.GRAVITY / (n * v.airframe.k_f_n_s2))
+        w = [w0 if i < n else 0.0 for i in range(3)]
+        return np.concatenate([att, v.initial_position_m, np.zeros(3), w, np.zeros(3)])
+
+    @property
+    def model_mass(self) -> float:
+        """Mass the thrust command assumes [kg] (defaults to the vehicle's)."""
+        return self.control.model_mass_kg or self.vehicle.mass_kg
 
     @property
     def fault_schedule(self) -> list[tuple[float, tuple[float, ...], tuple[float, ...]]]:
@@ -499,9 +646,71 @@ def scenario_field_of(member: str, s: Scenario | None = None) -> str:
     return _MEMBER_FIELDS.get(member, f"control (core member {member})")
 
 
+def airframe_presets() -> dict[str, Path]:
+    """The airframe presets shipped with the package, by name (``vehicle.airframe = NAME``)."""
+    from importlib import resources
+
+    folder = Path(str(resources.files("tiltri") / "scenarios" / "airframes"))
+    return {p.stem: p for p in sorted(folder.glob("*.toml"))}
+
+
+def _resolve_airframe(data: dict, source: str) -> dict:
+    """``vehicle.airframe = "NAME"`` or ``[vehicle.airframe] preset = "NAME"`` plus overrides: the
+    preset's values, then the file's."""
+    vehicle = data.get("vehicle")
+    if not isinstance(vehicle, dict) or "airframe" not in vehicle:
+        return data
+    frame = vehicle["airframe"]
+    if isinstance(frame, str):
+        frame = {"preset": frame}
+    if not isinstance(frame, dict) or not isinstance(frame.get("preset", ""), str):
+        return data
+    name = frame.get("preset", "")
+    if name:
+        presets = airframe_presets()
+        if name not in presets:
+            raise ScenarioError(source, "vehicle.airframe", name, f"unknown preset (allowed: {', '.join(presets)})")
+        frame = merge(read_toml(presets[name]), frame)
+    data = dict(data)
+    data["vehicle"] = {**vehicle, "airframe": frame}
+    return data
+
+
+def _vehicle_checks(s: Scenario, source: str) -> None:
+    if s.vehicle.airframe is None:
+        if s.vehicle.faults:
+            raise ScenarioError(source, "vehicle.faults", None, "rotor and servo faults need a rotor-level vehicle "
+                                "(vehicle.airframe); the paper's plant takes actuator_fault")
+        return
+    rotors = s.vehicle.airframe.rotors
+    for k, f in enumerate(s.vehicle.faults):
+        index = f.rotor if f.rotor is not None else f.servo
+        kind = "rotor" if f.rotor is not None else "servo"
+        if index >= len(rotors):
+            raise ScenarioError(source, f"vehicle.faults[{k}].{kind}", index,
+                                f"the airframe has rotors 0 to {len(rotors) - 1}")
+        if kind == "servo" and not any(rotors[index].hinge):
+            raise ScenarioError(source, f"vehicle.faults[{k}].servo", index, "that rotor has no tilt servo")
+        if f.time_s >= s.simulation.duration_s:
+            _warn(source, f"vehicle.faults[{k}].time_s", f.time_s,
+                  f"at or after the end of the run ({s.simulation.duration_s:g} s): the fault never acts")
+    cap = _core.LIMITS["TT_VEHICLE_MAX_FAULTS"]
+    n_times = len({f.time_s for f in s.vehicle.faults})
+    if n_times > cap.value:
+        raise ScenarioError(source, "vehicle.faults", f"<{len(s.vehicle.faults)} faults>",
+                            f"have {n_times} distinct onset times; the core holds at most {cap.value} "
+                            f"({cap.what}: {cap.name}, docs/scenarios.md)")
+    f = s.actuator_fault
+    if f.effectiveness != (1.0, 1.0, 1.0) or f.bias_torque_n_m != (0.0, 0.0, 0.0) or f.events:
+        raise ScenarioError(source, "actuator_fault", None,
+                            "the torque-level faults K_u and tau_f belong to the paper's plant; on a rotor-level "
+                            "vehicle (vehicle.airframe) faults act on rotors and servos")
+
+
 def parse_scenario(data: dict, source: str = "<string>") -> Scenario:
     """Validate a scenario given as a dict (the parsed TOML). Raises :class:`ScenarioError`."""
-    s = validate(Scenario, data, source)
+    s = validate(Scenario, _resolve_airframe(data, source), source)
+    _vehicle_checks(s, source)
     _cross_checks(s, source)
     s._source = source
     return s

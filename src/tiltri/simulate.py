@@ -61,6 +61,22 @@ class Result:
     t_stop: float = 0.0
     x_stop: np.ndarray = field(default_factory=lambda: np.zeros(7))
     nonfinite: tuple[str, ...] = ()
+    plant: str = "attitude"
+    # the rotor-level vehicle (a scenario with vehicle.airframe); None on the paper's plant
+    position: np.ndarray | None = None      #: (n, 3) NED position [m]
+    velocity: np.ndarray | None = None      #: (n, 3) NED velocity [m/s]
+    rotor_speed: np.ndarray | None = None   #: (n, 3) [rad/s]
+    tilt: np.ndarray | None = None          #: (n, 3) tilt angles [rad], 0 where a rotor has no servo
+    thrust: np.ndarray | None = None        #: (n, 3) rotor thrusts [N]
+    wrench_cmd: np.ndarray | None = None    #: (n, 4) demanded [T; tau] [N, N m]
+    wrench: np.ndarray | None = None        #: (n, 4) produced [T; tau] [N, N m]
+    alloc_error: np.ndarray | None = None   #: (n, 4) the allocator's achieved - demanded [N, N m]
+    saturated: np.ndarray | None = None     #: (n,) 1 where an actuator limit was active
+
+    @property
+    def state_names(self) -> tuple[str, ...]:
+        """Names of the plant's states (x_stop, nonfinite), from the core's registry."""
+        return _core.PLANTS[self.plant][0]
 
     @cached_property
     def metrics(self) -> Metrics:
@@ -72,7 +88,7 @@ class Result:
     @property
     def diverged_message(self) -> str:
         """Why and when a diverged run stopped, with the plant state then."""
-        state = ", ".join(f"{n}={v:.6g}" for n, v in zip(STATE_NAMES, self.x_stop, strict=True))
+        state = ", ".join(f"{n}={v:.6g}" for n, v in zip(self.state_names, self.x_stop, strict=True))
         if self.nonfinite:
             return (f"{self.reason} ({', '.join(self.nonfinite)} became non-finite) after t = {self.t_stop:.6g} s "
                     f"(last finite state: {state})")
@@ -152,9 +168,11 @@ def simulate(scenario: Scenario | str | os.PathLike, controller: str | Controlle
     scenario, name, arrays, rep, status, reason = _run(scenario, controller, precision, record_weights)
     weights = arrays.pop("weights", None)
     theta = None if weights is None else weights.reshape(len(weights), -1, 3)
-    bad = tuple(n for q, n in enumerate(STATE_NAMES) if rep.nonfinite >> q & 1)
+    names = _core.PLANTS[scenario.plant][0]
+    bad = tuple(n for q, n in enumerate(names) if rep.nonfinite >> q & 1)
     return Result(scenario=scenario.name, controller=name, Theta_hat=theta, status=status, reason=reason,
-                  t_stop=rep.t_stop, x_stop=np.array(rep.x_stop[:len(STATE_NAMES)]), nonfinite=bad, **arrays)
+                  t_stop=rep.t_stop, x_stop=np.array(rep.x_stop[:len(names)]), nonfinite=bad, plant=scenario.plant,
+                  **arrays)
 
 
 def run_metrics(scenario: Scenario | str | os.PathLike, controller: str | Controller = "rastc", *,
