@@ -53,8 +53,8 @@ def test_bad_values_name_file_field_value_and_range(tmp_path, old, new, field, f
 
 
 def test_unknown_key_lists_the_allowed_ones(tmp_path):
-    path = _replace(tmp_path, "[vehicle]", "[vehicle]\nmass_kg = 1.5")
-    with pytest.raises(ScenarioError, match=r"vehicle\.mass_kg = 1\.5: unknown key \(allowed: inertia_kg_m2"):
+    path = _replace(tmp_path, "[vehicle]", "[vehicle]\nwingspan_m = 1.5")
+    with pytest.raises(ScenarioError, match=r"vehicle\.wingspan_m = 1\.5: unknown key \(allowed: inertia_kg_m2"):
         tiltri.load_scenario(path)
 
 
