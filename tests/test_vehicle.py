@@ -190,3 +190,27 @@ def test_vehicle_faults_are_checked_against_the_airframe():
     d["vehicle"]["faults"] = [{"time_s": 1.0, "servo": 0, "stuck": True, "bias_deg": 2.0}]
     with pytest.raises(ScenarioError, match="exactly one of stuck"):
         tiltri.parse_scenario(d, "v.toml")
+
+
+def test_vehicle_metrics_from_their_definitions():
+    from tiltri.metrics import vehicle_metrics
+
+    Z = np.zeros((5, 3))
+    pos = np.array([[0, 0, -1.0], [0, 0, -0.5], [0, 0, 0.5], [0, 0, -2.0], [0, 0, -1.0]])
+    err = np.zeros((5, 4))
+    err[2, 1:] = [0.3, 0.4, 0.0]
+    m = vehicle_metrics(Z, pos, err, np.array([0, 1, 1, 0, 0.0]))
+    assert (m.saturated_fraction, m.alloc_error_max_n_m, m.altitude_lost_m, m.crashed) == (0.4, 0.5, 1.5, False)
+    pos[2, 2] = 1.5  # 2.5 m below the start
+    assert vehicle_metrics(Z, pos, err, np.zeros(5)).crashed
+    Z[3, 1] = np.deg2rad(61.0)
+    assert vehicle_metrics(Z, np.zeros((5, 3)), err, np.zeros(5)).crashed
+    assert vehicle_metrics(np.zeros((5, 3)), np.zeros((5, 3)), err, np.zeros(5), completed=False).crashed
+
+
+def test_a_vehicle_run_reports_its_vehicle_metrics(paper):
+    res = tiltri.simulate(tiltri.parse_scenario(vehicle_dict("tilt_all", simulation={"duration_s": 2.0})), _PD())
+    vm = res.vehicle_metrics
+    assert res.status == "completed" and vm.saturated_fraction == 0.0 and not vm.crashed
+    assert vm.alloc_error_max_n_m < 1e-12 and 0.0 <= vm.altitude_lost_m < 0.05
+    assert tiltri.simulate(paper, "rastc").vehicle_metrics is None

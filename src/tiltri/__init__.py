@@ -11,7 +11,9 @@ from .controllers import ControlOutput as ControlOutput
 from .controllers import Measurement as Measurement
 from .controllers import Reference as Reference
 from .metrics import Metrics as Metrics
+from .metrics import VehicleMetrics as VehicleMetrics
 from .metrics import compute_metrics as compute_metrics
+from .metrics import vehicle_metrics as vehicle_metrics
 from .scenario import Scenario as Scenario
 from .scenario import ScenarioError as ScenarioError
 from .scenario import ScenarioWarning as ScenarioWarning

@@ -9,7 +9,8 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-__all__ = ["Metrics", "compute_metrics", "METRIC_NAMES"]
+__all__ = ["Metrics", "compute_metrics", "METRIC_NAMES", "VehicleMetrics", "vehicle_metrics", "VEHICLE_METRIC_NAMES",
+           "CRASH_ALTITUDE_LOST_M", "CRASH_TILT_DEG"]
 
 METRIC_NAMES = ("ise_rad2s", "ise_deg2s", "iae", "itae", "energy", "chattering")
 
@@ -69,4 +70,52 @@ def compute_metrics(t: np.ndarray, e1: np.ndarray, u: np.ndarray) -> Metrics:
         itae=float(np.trapezoid(t * abs_e, t)),
         energy=float(np.trapezoid(np.einsum("ij,ij->i", u, u), t)),
         chattering=float(np.abs(np.diff(u, axis=0)).sum() / duration),
+    )
+
+
+VEHICLE_METRIC_NAMES = ("saturated_fraction", "alloc_error_max_n_m", "altitude_lost_m", "crashed")
+CRASH_ALTITUDE_LOST_M = 2.0  #: more altitude lost than this [m] is a crash
+CRASH_TILT_DEG = 60.0        #: |roll| or |pitch| beyond this [deg] is a crash
+
+
+@dataclass(frozen=True)
+class VehicleMetrics:
+    """What the rotor-level vehicle adds to the indices of a run.
+
+    Attributes
+    ----------
+    saturated_fraction : float
+        Fraction of the samples at which the allocator had to desaturate: some rotor speed or
+        tilt was commanded at its limit [-].
+    alloc_error_max_n_m : float
+        Largest Euclidean norm of the allocator's torque error (achieved - demanded) [N m].
+    altitude_lost_m : float
+        Largest drop below the initial altitude, 0 if it never went lower [m].
+    crashed : bool
+        The run diverged, lost more than ``CRASH_ALTITUDE_LOST_M`` of altitude, or rolled or
+        pitched beyond ``CRASH_TILT_DEG``.
+    """
+
+    saturated_fraction: float
+    alloc_error_max_n_m: float
+    altitude_lost_m: float
+    crashed: bool
+
+    def as_dict(self) -> dict[str, float | bool]:
+        return asdict(self)
+
+
+def vehicle_metrics(Z: np.ndarray, position: np.ndarray, alloc_error: np.ndarray, saturated: np.ndarray,
+                    completed: bool = True) -> VehicleMetrics:
+    """Vehicle indices from sampled signals: Z (n, 3) [rad], position (n, 3) NED [m],
+    alloc_error (n, 4) [N, N m], saturated (n,) 0/1."""
+    Z, position = np.asarray(Z, float), np.asarray(position, float)
+    err = np.asarray(alloc_error, float)[:, 1:]
+    lost = float(max(0.0, np.max(position[:, 2] - position[0, 2]))) if len(position) else 0.0
+    tilt = float(np.rad2deg(np.max(np.abs(Z[:, :2])))) if len(Z) else 0.0
+    return VehicleMetrics(
+        saturated_fraction=float(np.mean(saturated)) if len(saturated) else float("nan"),
+        alloc_error_max_n_m=float(np.max(np.sqrt(np.einsum("ij,ij->i", err, err)))) if len(err) else float("nan"),
+        altitude_lost_m=lost,
+        crashed=bool(not completed or lost > CRASH_ALTITUDE_LOST_M or tilt > CRASH_TILT_DEG),
     )

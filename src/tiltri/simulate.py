@@ -10,7 +10,7 @@ import numpy as np
 
 from . import _core
 from .controllers import Controller, core_controller, python_controller
-from .metrics import Metrics, compute_metrics
+from .metrics import Metrics, VehicleMetrics, compute_metrics, vehicle_metrics
 from .scenario import Scenario, ScenarioError, check_precision, load_scenario
 
 __all__ = ["Result", "simulate", "run_metrics", "STATE_NAMES"]
@@ -72,6 +72,15 @@ class Result:
     wrench: np.ndarray | None = None        #: (n, 4) produced [T; tau] [N, N m]
     alloc_error: np.ndarray | None = None   #: (n, 4) the allocator's achieved - demanded [N, N m]
     saturated: np.ndarray | None = None     #: (n,) 1 where an actuator limit was active
+
+    @cached_property
+    def vehicle_metrics(self) -> VehicleMetrics | None:
+        """Saturation, allocation error, altitude lost and crash of a vehicle run (None on the
+        paper's plant); over the rows logged, so a diverged run is a crash."""
+        if self.plant != "vehicle":
+            return None
+        return vehicle_metrics(self.Z, self.position, self.alloc_error, self.saturated,
+                               completed=self.status == "completed")
 
     @property
     def state_names(self) -> tuple[str, ...]:
