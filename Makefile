@@ -67,6 +67,7 @@ bench: $(STAMP)
 	$(MAKE) --no-print-directory embedded || echo embedded_size >> $(BENCH_MISSED)
 	$(PY) benchmarks/bench_paper.py || echo bench_paper >> $(BENCH_MISSED)
 	$(PY) benchmarks/bench_campaign.py || echo bench_campaign >> $(BENCH_MISSED)
+	$(PY) benchmarks/bench_vehicle.py || echo bench_vehicle >> $(BENCH_MISSED)
 	cmake -S benchmarks -B build/bench -DCMAKE_BUILD_TYPE=Release && cmake --build build/bench -j $(JOBS) \
 	  || echo "bench_step (build)" >> $(BENCH_MISSED)
 	build/bench/bench_step || echo bench_step >> $(BENCH_MISSED)

@@ -144,7 +144,7 @@ void tt_att_trig(const double x[TT_PLANT_NX], att_trig *tr)
  * Taylor polynomials of sin d (to d^5) and cos d (to d^6): the first omitted terms,
  * d^7/5040 <= 4.5e-17 |d| and d^8/40320 <= 1.4e-21, are under half an ulp; otherwise
  * from libm at a + d. */
-static void shift_trig(double s, double c, double a_plus_d, double d, double *s_out, double *c_out)
+void tt_shift_trig(double s, double c, double a_plus_d, double d, double *s_out, double *c_out)
 {
     if (fabs(d) <= 0x1p-7) {
         const double d2 = d * d;
@@ -161,8 +161,8 @@ static void shift_trig(double s, double c, double a_plus_d, double d, double *s_
 /* trig of a stage state xs from the trig t0 of the step's start state x */
 void tt_att_trig_stage(const double x[TT_PLANT_NX], const att_trig *t0, const double xs[TT_PLANT_NX], att_trig *tr)
 {
-    shift_trig(t0->sphi, t0->cphi, xs[0], xs[0] - x[0], &tr->sphi, &tr->cphi);
-    shift_trig(t0->sth, t0->cth, xs[1], xs[1] - x[1], &tr->sth, &tr->cth);
+    tt_shift_trig(t0->sphi, t0->cphi, xs[0], xs[0] - x[0], &tr->sphi, &tr->cphi);
+    tt_shift_trig(t0->sth, t0->cth, xs[1], xs[1] - x[1], &tr->sth, &tr->cth);
 }
 
 /* The actuator side of (3), fixed over a step: tau = K_u u + tau_f. */

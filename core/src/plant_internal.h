@@ -11,6 +11,10 @@ typedef struct {
     double sphi, cphi, sth, cth;
 } att_trig;
 
+/* sin, cos of a + d from s = sin a, c = cos a: the addition formulas with Taylor polynomials of
+ * sin d and cos d for |d| <= 2^-7 (error under half an ulp), libm at a_plus_d otherwise */
+void tt_shift_trig(double s, double c, double a_plus_d, double d, double *s_out, double *c_out);
+
 /* trig of the attitude block x[0..1] by libm */
 void tt_att_trig(const double x[TT_PLANT_NX], att_trig *tr);
 /* trig of an RK4 stage state xs from the trig t0 of the step's start state x (addition formulas) */

@@ -29,6 +29,41 @@ static void cross3(const double a[3], const double b[3], double c[3])
 
 static int has_servo(const tt_vehicle_params *p, int i) { return dot3(p->hinge[i], p->hinge[i]) > 0; }
 
+/* sin and cos of every angle of the state: roll and pitch (att), yaw, and the tilts */
+typedef struct {
+    att_trig att;
+    double spsi, cpsi;
+    double sa[NR], ca[NR];
+} veh_trig;
+
+static void trig_libm(const tt_vehicle_work *w, const double *x, veh_trig *tr)
+{
+    int i;
+    tt_att_trig(x, &tr->att);
+    tr->spsi = sin(x[2]);
+    tr->cpsi = cos(x[2]);
+    for (i = 0; i < NR; ++i) { /* a rotor without servo never reads its tilt's trig */
+        tr->sa[i] = w->servo[i] ? sin(x[IA + i]) : 0.0;
+        tr->ca[i] = w->servo[i] ? cos(x[IA + i]) : 1.0;
+    }
+}
+
+/* trig of an RK4 stage state xs from that of the step's start state x (plant.c's addition formulas) */
+static void trig_stage(const tt_vehicle_work *w, const double *x, const veh_trig *t0, const double *xs, veh_trig *tr)
+{
+    int i;
+    tt_att_trig_stage(x, &t0->att, xs, &tr->att);
+    tt_shift_trig(t0->spsi, t0->cpsi, xs[2], xs[2] - x[2], &tr->spsi, &tr->cpsi);
+    for (i = 0; i < NR; ++i) {
+        if (w->servo[i]) {
+            tt_shift_trig(t0->sa[i], t0->ca[i], xs[IA + i], xs[IA + i] - x[IA + i], &tr->sa[i], &tr->ca[i]);
+        } else {
+            tr->sa[i] = 0.0;
+            tr->ca[i] = 1.0;
+        }
+    }
+}
+
 static double clip(double x, double lo, double hi) { return x < lo ? lo : (x > hi ? hi : x); }
 
 tt_status tt_vehicle_check(const tt_vehicle_params *p, const char **field)
@@ -74,8 +109,8 @@ tt_status tt_vehicle_check(const tt_vehicle_params *p, const char **field)
     return TT_OK;
 }
 
-/* the rotor axis a_i at tilt alpha: a0 cos(alpha) + (h x a0) sin(alpha) */
-static void rotor_axis(const tt_vehicle_params *p, int i, double alpha, double a[3])
+/* the rotor axis a_i at tilt alpha (s = sin alpha, c = cos alpha): a0 cos(alpha) + (h x a0) sin(alpha) */
+static void rotor_axis(const tt_vehicle_params *p, int i, double s, double c, double a[3])
 {
     int q;
     if (!has_servo(p, i)) {
@@ -84,14 +119,55 @@ static void rotor_axis(const tt_vehicle_params *p, int i, double alpha, double a
     }
     {
         double b[3];
-        const double c = cos(alpha), s = sin(alpha);
         cross3(p->hinge[i], p->axis0[i], b);
         for (q = 0; q < 3; ++q) a[q] = c * p->axis0[i][q] + s * b[q];
     }
 }
 
-void tt_vehicle_wrench(const tt_vehicle_params *p, const double w[3], const double alpha[3], const double *eta,
-                       double F[3], double M[3])
+/* the constant geometry of the rotors, for wrench_fast */
+static void geometry(const tt_vehicle_params *p, tt_vehicle_work *w)
+{
+    int i, q;
+    for (i = 0; i < NR; ++i) {
+        w->servo[i] = i < p->n_rotors && has_servo(p, i);
+        for (q = 0; q < 3; ++q) w->b[i][q] = w->ra0[i][q] = w->rb[i][q] = 0.0;
+        if (i >= p->n_rotors) continue;
+        cross3(p->pos[i], p->axis0[i], w->ra0[i]);
+        if (w->servo[i]) {
+            cross3(p->hinge[i], p->axis0[i], w->b[i]);
+            cross3(p->pos[i], w->b[i], w->rb[i]);
+        }
+    }
+}
+
+/* F, M of the rotors at speeds w with tilts of sines sa and cosines ca, from the geometry */
+static void wrench_fast(const tt_vehicle_params *p, const tt_vehicle_work *g, const double w[3], const double sa[3],
+                        const double ca[3], const double *eta, double F[3], double M[3])
+{
+    int i, q;
+    for (q = 0; q < 3; ++q) F[q] = M[q] = 0.0;
+    for (i = 0; i < p->n_rotors; ++i) {
+        const double ww = eta[i] * w[i] * fabs(w[i]);
+        const double T = p->k_f * ww, Q = p->spin[i] * p->k_m * ww; /* thrust [N], reaction torque [N m] */
+        if (g->servo[i]) {
+            const double c = ca[i], s = sa[i];
+            for (q = 0; q < 3; ++q) {
+                const double a = c * p->axis0[i][q] + s * g->b[i][q];
+                F[q] += T * a;
+                M[q] += T * (c * g->ra0[i][q] + s * g->rb[i][q]) - Q * a;
+            }
+        } else {
+            for (q = 0; q < 3; ++q) {
+                F[q] += T * p->axis0[i][q];
+                M[q] += T * g->ra0[i][q] - Q * p->axis0[i][q];
+            }
+        }
+    }
+}
+
+/* F, M of the rotors at speeds w with the tilts given by their sines and cosines */
+static void wrench_trig(const tt_vehicle_params *p, const double w[3], const double sa[3], const double ca[3],
+                        const double *eta, double F[3], double M[3])
 {
     int i, q;
     for (q = 0; q < 3; ++q) F[q] = M[q] = 0.0;
@@ -99,13 +175,25 @@ void tt_vehicle_wrench(const tt_vehicle_params *p, const double w[3], const doub
         const double e = eta ? eta[i] : 1.0, ww = e * w[i] * fabs(w[i]);
         const double T = p->k_f * ww, Q = p->spin[i] * p->k_m * ww; /* thrust [N], reaction torque [N m] */
         double a[3], ra[3];
-        rotor_axis(p, i, alpha[i], a);
+        rotor_axis(p, i, sa[i], ca[i], a);
         cross3(p->pos[i], a, ra);
         for (q = 0; q < 3; ++q) {
             F[q] += T * a[q];
             M[q] += T * ra[q] - Q * a[q];
         }
     }
+}
+
+void tt_vehicle_wrench(const tt_vehicle_params *p, const double w[3], const double alpha[3], const double *eta,
+                       double F[3], double M[3])
+{
+    double sa[NR], ca[NR];
+    int i;
+    for (i = 0; i < NR; ++i) {
+        sa[i] = sin(alpha[i]);
+        ca[i] = cos(alpha[i]);
+    }
+    wrench_trig(p, w, sa, ca, eta, F, M);
 }
 
 static const double ones[NR] = {1.0, 1.0, 1.0};
@@ -124,19 +212,19 @@ static int servo_mode(const tt_vehicle_params *p, int fault_k, int i, double *va
 
 /* the derivative, given the trig of the attitude block */
 static void vehicle_f(const tt_vehicle_params *p, const double Jinv[3], const tt_vehicle_work *w,
-                      const tt_plant_exo *e, const double *x, const att_trig *tr, const double *u, double *dx)
+                      const tt_plant_exo *e, const double *x, const veh_trig *tr, const double *u, double *dx)
 {
     const double *eta = fault_eta(p, w->fault_k);
     double F[3], M[3], R2[3];
     int i;
 
-    tt_vehicle_wrench(p, x + IW, x + IA, eta, F, M);
-    tt_att_deriv(&p->att, Jinv, e, x, tr, M, dx); /* (1)-(5) with tau = M */
+    wrench_fast(p, w, x + IW, tr->sa, tr->ca, eta, F, M);
+    tt_att_deriv(&p->att, Jinv, e, x, &tr->att, M, dx); /* (1)-(5) with tau = M */
 
     /* p_dot = v; v_dot = g e3 + R_nb F / m, R_nb = Rz(psi) Ry(theta) Rx(phi) */
     {
-        const double sps = sin(x[2]), cps = cos(x[2]);
-        const double sph = tr->sphi, cph = tr->cphi, sth = tr->sth, cth = tr->cth;
+        const double sps = tr->spsi, cps = tr->cpsi;
+        const double sph = tr->att.sphi, cph = tr->att.cphi, sth = tr->att.sth, cth = tr->att.cth;
         const double Fm[3] = {F[0] / p->mass, F[1] / p->mass, F[2] / p->mass};
         R2[0] = cth * cps * Fm[0] + (sph * sth * cps - cph * sps) * Fm[1] + (cph * sth * cps + sph * sps) * Fm[2];
         R2[1] = cth * sps * Fm[0] + (sph * sth * sps + cph * cps) * Fm[1] + (cph * sth * sps - sph * cps) * Fm[2];
@@ -155,7 +243,7 @@ static void vehicle_f(const tt_vehicle_params *p, const double Jinv[3], const tt
             const double wc = clip(u[i], p->w_min, p->w_max);
             dx[IW + i] = (wc - x[IW + i]) / (wc > x[IW + i] ? p->tau_up : p->tau_down);
         }
-        if (has_servo(p, i)) {
+        if (w->servo[i]) {
             double value, target, rate = p->rate_max[i];
             const int mode = servo_mode(p, w->fault_k, i, &value);
             if (mode == TT_SERVO_STUCK || mode == TT_SERVO_STUCK_AT) continue;
@@ -201,6 +289,7 @@ static void vehicle_start(const void *params, double h, void *work)
     tt_plant_exo_seq_init(&p->att, 0.5 * h, &w->att.seq, &w->att.exo);
     w->fault_k = 0;
     for (i = 0; i < NR; ++i) w->stuck[i] = 0.0;
+    geometry(p, w);
 }
 
 static void vehicle_sample(const void *params, void *work, double t, const double *input, double *x)
@@ -225,10 +314,14 @@ static void vehicle_record(const void *params, const void *work, const double *x
     const tt_vehicle_params *p = (const tt_vehicle_params *)params;
     const tt_vehicle_work *w = (const tt_vehicle_work *)work;
     const double *eta = fault_eta(p, w->fault_k);
-    double F[3], M[3];
+    double F[3], M[3], sa[NR], ca[NR];
     int i;
     (void)input;
-    tt_vehicle_wrench(p, x + IW, x + IA, eta, F, M);
+    for (i = 0; i < NR; ++i) {
+        sa[i] = w->servo[i] ? sin(x[IA + i]) : 0.0;
+        ca[i] = w->servo[i] ? cos(x[IA + i]) : 1.0;
+    }
+    wrench_fast(p, w, x + IW, sa, ca, eta, F, M);
     for (i = 0; i < 3; ++i) {
         rec->position[i] = x[IP + i];
         rec->velocity[i] = x[IV + i];
@@ -247,22 +340,22 @@ static tt_status vehicle_step(const void *params, void *work, long i, double h, 
     const double Jinv[3] = {1.0 / p->att.J[0], 1.0 / p->att.J[1], 1.0 / p->att.J[2]};
     double k1[TT_VEHICLE_NX], k2[TT_VEHICLE_NX], k3[TT_VEHICLE_NX], k4[TT_VEHICLE_NX], xs[TT_VEHICLE_NX];
     tt_plant_exo mid, end;
-    att_trig t0, ts;
+    veh_trig t0, ts;
     int q;
 
     apply_faults(p, w, (double)i * h, x); /* faults in force at the start of the step hold over it */
     tt_plant_exo_seq_next(&p->att, &w->att.seq, &mid);
     tt_plant_exo_seq_next(&p->att, &w->att.seq, &end);
-    tt_att_trig(x, &t0);
+    trig_libm(w, x, &t0);
     vehicle_f(p, Jinv, w, &w->att.exo, x, &t0, input, k1);
     for (q = 0; q < TT_VEHICLE_NX; ++q) xs[q] = x[q] + 0.5 * h * k1[q];
-    tt_att_trig_stage(x, &t0, xs, &ts);
+    trig_stage(w, x, &t0, xs, &ts);
     vehicle_f(p, Jinv, w, &mid, xs, &ts, input, k2);
     for (q = 0; q < TT_VEHICLE_NX; ++q) xs[q] = x[q] + 0.5 * h * k2[q];
-    tt_att_trig_stage(x, &t0, xs, &ts);
+    trig_stage(w, x, &t0, xs, &ts);
     vehicle_f(p, Jinv, w, &mid, xs, &ts, input, k3);
     for (q = 0; q < TT_VEHICLE_NX; ++q) xs[q] = x[q] + h * k3[q];
-    tt_att_trig_stage(x, &t0, xs, &ts);
+    trig_stage(w, x, &t0, xs, &ts);
     vehicle_f(p, Jinv, w, &end, xs, &ts, input, k4);
     for (q = 0; q < TT_VEHICLE_NX; ++q) x[q] += h / 6.0 * (k1[q] + 2.0 * k2[q] + 2.0 * k3[q] + k4[q]);
     w->att.exo = end;
@@ -273,8 +366,8 @@ void tt_vehicle_deriv(const tt_vehicle_params *p, const tt_vehicle_work *w, cons
                       const double x[TT_VEHICLE_NX], const double u[TT_VEHICLE_NU], double dx[TT_VEHICLE_NX])
 {
     const double Jinv[3] = {1.0 / p->att.J[0], 1.0 / p->att.J[1], 1.0 / p->att.J[2]};
-    att_trig tr;
-    tt_att_trig(x, &tr);
+    veh_trig tr;
+    trig_libm(w, x, &tr);
     vehicle_f(p, Jinv, w, e, x, &tr, u, dx);
 }
 

@@ -72,6 +72,12 @@ typedef struct {
     tt_attitude_work att;  /* the time-only inputs                                      */
     int fault_k;           /* fault changes applied so far                              */
     double stuck[TT_VEHICLE_MAX_ROTORS]; /* angle of a stuck servo                 [rad] */
+    /* the rotors' geometry, constant over a run (set by start): with b_i = h_i x a0_i,
+     * a_i = c a0_i + s b_i and r_i x a_i = c (r_i x a0_i) + s (r_i x b_i) */
+    int servo[TT_VEHICLE_MAX_ROTORS];      /* 1: rotor i has a tilt servo              */
+    double b[TT_VEHICLE_MAX_ROTORS][3];    /* h_i x a0_i                          [-]  */
+    double ra0[TT_VEHICLE_MAX_ROTORS][3];  /* r_i x a0_i                          [m]  */
+    double rb[TT_VEHICLE_MAX_ROTORS][3];   /* r_i x b_i                           [m]  */
 } tt_vehicle_work;
 
 /* Check params: TT_OK, or TT_ERR_PARAM with *field (when not NULL) naming the member. */
