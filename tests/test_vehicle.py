@@ -125,9 +125,9 @@ def test_an_airframe_that_cannot_make_an_axis_is_refused():
                                 "rotors": [{"position_m": [0.25, -0.433, 0.0], "spin": 1},
                                            {"position_m": [0.25, 0.433, 0.0], "spin": -1},
                                            {"position_m": [-0.5, 0.0, 0.0], "spin": 1}]}
-    s = tiltri.parse_scenario(d, "fixed.toml")
-    with pytest.raises(ScenarioError, match=r"fixed.toml: vehicle.airframe = 'tricopter_tail': .*cannot produce yaw"):
-        tiltri.simulate(s, "rastc")
+    with pytest.raises(ScenarioError, match=r"fixed.toml: vehicle.airframe = 'tricopter_tail': .*cannot produce yaw "
+                                            r"torque"):
+        tiltri.parse_scenario(d, "fixed.toml")  # refused at load, before any run
 
 
 def test_torque_level_faults_are_refused_on_a_vehicle():

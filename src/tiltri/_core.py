@@ -413,21 +413,27 @@ class Core:
         q.ideal = int(v.actuators.ideal)
         return p
 
-    def setup_actuation(self, s: Scenario):
-        """(tt_actuation, keep-alive) of a vehicle scenario; None for the paper's plant."""
+    def setup_actuation(self, s: Scenario, source: str | None = None):
+        """(tt_actuation, keep-alive) of a vehicle scenario; None for the paper's plant. The flight
+        software's check of the airframe (and the plant's) refuse with a ScenarioError."""
         from .scenario import ScenarioError
 
         if s.plant != "vehicle":
             return None
+        source = s.source if source is None else source
         p, st, field = self.fcs_params(s), self.T.FcsState(), C.c_char_p()
         status = self.lib.tt_vehicle_fcs_init(C.byref(p), C.byref(st), C.byref(field))
         if status != Status.OK:
             member = field.value.decode() if field.value else "?"
-            raise ScenarioError(s.source, "vehicle.airframe", s.vehicle.airframe.name or None,
-                                f"refused by the flight software's check ({member}): "
-                                + ("the airframe cannot produce " + member.split(".")[1] + " torque or thrust"
-                                   if member.split(".")[-1] in ("thrust", "roll", "pitch", "yaw") else
-                                   STATUS.get(status, str(status))))
+            axis = member.split(".")[-1]
+            why = (f"the airframe cannot produce {'thrust' if axis == 'thrust' else axis + ' torque'}"
+                   if axis in ("thrust", "roll", "pitch", "yaw") else f"{member}: {STATUS.get(status, status)}")
+            raise ScenarioError(source, "vehicle.airframe", s.vehicle.airframe.name or None,
+                                f"refused by the flight software's check: {why}")
+        vp = vehicle_params(s)
+        if self.lib.tt_vehicle_check(C.byref(vp), C.byref(field)) != Status.OK:
+            raise ScenarioError(source, "vehicle.airframe", s.vehicle.airframe.name or None,
+                                f"refused by the vehicle's check ({field.value.decode() if field.value else '?'})")
         act = Actuation()
         self.lib.tt_actuation_vehicle(C.byref(act), C.byref(p), C.byref(st))
         act._keep = (p, st)

@@ -705,6 +705,7 @@ def _vehicle_checks(s: Scenario, source: str) -> None:
         raise ScenarioError(source, "actuator_fault", None,
                             "the torque-level faults K_u and tau_f belong to the paper's plant; on a rotor-level "
                             "vehicle (vehicle.airframe) faults act on rotors and servos")
+    _core.load().setup_actuation(s, source)  # the flight software's check of the airframe, at load
 
 
 def parse_scenario(data: dict, source: str = "<string>") -> Scenario:
