@@ -1,9 +1,10 @@
 """Monte Carlo robustness campaigns over fault and disturbance envelopes.
 
 A campaign file names a base scenario, the controllers, a sample count, a seed and
-a distribution for any scenario parameter. Each sample draws its parameters from
-``numpy.random.default_rng([seed, sample])``, so a sample's values depend on nothing
-but the file: not on the number of workers, the chunking or the order of completion.
+a distribution for any scenario parameter: a number, an element of a numeric vector, or a field
+of one table of a list of tables (``vehicle.faults[0].effectiveness``). Each sample draws its
+parameters from ``numpy.random.default_rng([seed, sample])``, so a sample's values depend on
+nothing but the file: not on the number of workers, the chunking or the order of completion.
 
 Loading a campaign checks the file and then draws and validates every sample's scenario,
 so that nothing it holds can stop a run half-way.
@@ -46,7 +47,7 @@ from .scenario import Scenario, ScenarioError, _as_tuple, parse_scenario, read_t
 from .simulate import run_metrics
 
 __all__ = ["Campaign", "CampaignError", "load_campaign", "run_campaign", "read_results", "saved_samples",
-           "summarize"]
+           "summarize", "min_effectiveness"]
 
 NAME_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9._-]*$"
 _NAME_MAX = 100  # characters; far below any file system's limit on one name
@@ -183,40 +184,86 @@ class Campaign(BaseModel):
     parameter: Annotated[tuple[Parameter, ...], BeforeValidator(_as_tuple)] = ()
 
 
+_Step = str | int  # a key of a table, or an index into a list
+
+
 @dataclass(frozen=True)
 class _Target:
-    """A resolved parameter path: a scalar field, or one element of a vector field."""
+    """A resolved parameter path: the keys and indices that lead to one number of the scenario
+    (a scalar field, an element of a vector field, or a field of one table of a list of tables)."""
 
-    keys: tuple[str, ...]
-    index: int | None
+    steps: tuple[_Step, ...]
     column: str
+    integer: bool = False  # the field holds whole numbers (a rotor or servo index)
 
 
-def _parse_path(text: str) -> tuple[tuple[str, ...], int | None]:
-    index = None
-    if text.endswith("]") and "[" in text:
-        text, idx = text[:-1].split("[", 1)
-        if not idx.isdigit():
-            raise ValueError("index must be a non-negative integer")
-        index = int(idx)
-    keys = tuple(text.split("."))
-    if not all(keys):
-        raise ValueError("empty component")
-    return keys, index
+_COMPONENT = re.compile(r"([^.\[\]]+)(?:\[([^\]]*)\])?")
 
 
-def _get(d: dict, keys: tuple[str, ...]) -> Any:
-    for k in keys:
-        if not isinstance(d, dict) or k not in d:
-            raise KeyError(k)
-        d = d[k]
+def _parse_path(text: str) -> tuple[_Step, ...]:
+    """``a.b`` (a number or a vector), ``a.b[i]`` (an element of a vector) or ``a.b[i].c`` (field
+    c of table i of a list of tables), as keys and indices; at most one index per component."""
+    steps: list[_Step] = []
+    for part in text.split("."):
+        m = _COMPONENT.fullmatch(part)
+        if m is None:
+            raise ValueError("empty component" if not part else "malformed component")
+        steps.append(m.group(1))
+        if m.group(2) is not None:
+            if not m.group(2).isdigit():
+                raise ValueError("index must be a non-negative integer")
+            steps.append(int(m.group(2)))
+    return tuple(steps)
+
+
+def _show_steps(steps: tuple[_Step, ...]) -> str:
+    return "".join(f"[{s}]" if isinstance(s, int) else ("." if k else "") + s for k, s in enumerate(steps))
+
+
+class _NoElement(LookupError):
+    """A path indexes past the end of a list of tables."""
+
+    def __init__(self, where: tuple[_Step, ...], items: Any):
+        super().__init__(_show_steps(where))
+        self.where, self.items = where, items
+
+
+def _get(d: Any, steps: tuple[_Step, ...]) -> Any:
+    for k, s in enumerate(steps):
+        if isinstance(s, int):
+            if not isinstance(d, (list, tuple)):
+                raise KeyError(s)
+            if s >= len(d):
+                if k + 1 < len(steps) and all(isinstance(e, dict) for e in d):  # a table's field
+                    raise _NoElement(steps[:k], d)
+                raise IndexError(s)
+        elif not isinstance(d, dict) or s not in d:
+            raise KeyError(s)
+        d = d[s]
     return d
 
 
-def _set(d: dict, keys: tuple[str, ...], value: Any) -> None:
-    for k in keys[:-1]:
-        d = d[k]
-    d[keys[-1]] = value
+def _put(node: Any, steps: tuple[_Step, ...], value: Any) -> Any:
+    """``node`` with the entry at ``steps`` set to ``value``: tables are changed in place, a
+    tuple on the way is replaced by a list."""
+    if not steps:
+        return value
+    head, rest = steps[0], steps[1:]
+    if isinstance(node, dict):
+        node[head] = _put(node[head], rest, value)
+        return node
+    seq = list(node)
+    seq[head] = _put(seq[head], rest, value)
+    return seq
+
+
+def _is_integer(x: Any) -> bool:
+    return isinstance(x, int) and not isinstance(x, bool)
+
+
+def _whole(x: float) -> float | int:
+    """x as an int when it is a whole number (a choice's values are stored as floats)."""
+    return int(x) if float(x).is_integer() else x
 
 
 def _is_real(x: Any) -> bool:
@@ -246,11 +293,25 @@ def _describe(x: Any) -> str:
     return f"a {type(x).__name__}"
 
 
+_MUST = "must name a number or an element of a numeric vector of the base scenario"
+
+
+def _tables(x: Any) -> bool:
+    return isinstance(x, (list, tuple)) and len(x) > 0 and all(isinstance(e, dict) for e in x)
+
+
+def _field_hint(table: dict, prefix: str) -> str:
+    """How to name one number of a table: ``, or a field of one table of a list of tables, such as P.KEY``."""
+    key = next((k for k, v in table.items() if _is_real(v)), "KEY")
+    return f", or a field of one table of a list of tables, such as {prefix}.{key}"
+
+
 class Plan:
     """A validated campaign: its base scenario as data, the resolved parameters, the chunks.
 
-    Building it checks everything a run would: each parameter names a number (or an element of
-    a numeric vector) of the base scenario, no value is sampled twice, each distribution's
+    Building it checks everything a run would: each parameter names a number (an element of a
+    numeric vector, or a field of one table of a list of tables) of the base scenario, no value
+    is sampled twice, an integer field is drawn from whole numbers, each distribution's
     extremes are valid values, and then every sample's scenario, drawn and validated in full.
     """
 
@@ -262,7 +323,7 @@ class Plan:
             raise CampaignError(source, "parameter", None,
                                 "at least one [[parameter]] table is required: without one every sample is the "
                                 "same scenario (run a single scenario with `tiltri run`)")
-        owner: dict[tuple[tuple[str, ...], int | None], int] = {}
+        owner: dict[tuple[_Step, ...], int] = {}
         for k, par in enumerate(campaign.parameter):
             entry = f"parameter[{k}] ({par.path})"
             targets = self._resolve(par, entry)
@@ -279,9 +340,10 @@ class Plan:
                                         f"normal(mean {par.mean:g}, std {par.std:g}) falls in the truncation "
                                         f"window [low, high] with probability {mass:.3g}; at least "
                                         f"{MIN_TRUNCATED_MASS:g} is required (widen the window or move the mean)")
+            self._check_integers(par, targets, entry)
             self._check_range(par, targets, entry)
             for t in targets:
-                j = owner.setdefault((t.keys, t.index), k)
+                j = owner.setdefault(t.steps, k)
                 if j != k:
                     raise CampaignError(source, entry, par.path, f"samples {t.column}, which parameter[{j}] "
                                         f"({campaign.parameter[j].path}) samples already; sample each value once")
@@ -291,46 +353,102 @@ class Plan:
     def _resolve(self, par: Parameter, entry: str) -> list[_Target]:
         """The scalar fields a parameter path names: only numbers of the base scenario can be sampled."""
         try:
-            keys, index = _parse_path(par.path)
+            steps = _parse_path(par.path)
+            keys, index = (steps[:-1], steps[-1]) if isinstance(steps[-1], int) else (steps, None)
             current = _get(self.base, keys)
-        except (KeyError, ValueError):
+        except _NoElement as gap:
+            n, where = len(gap.items), _show_steps(gap.where)
+            has = f"{where} is an empty list" if not n else f"{where} has {n} table{'s' * (n > 1)}, [0] to [{n - 1}]"
+            raise CampaignError(self.source, entry, par.path,
+                                f"{_MUST}, or a field of one table of a list of tables; {has} (a campaign samples "
+                                "the fields of the base scenario's tables; it adds none)") from None
+        except (KeyError, IndexError, ValueError):
             raise CampaignError(self.source, entry, par.path, "is not a parameter of the base scenario") from None
+
+        def target(at: tuple[_Step, ...], column: str) -> _Target:
+            return _Target(at, column, _is_integer(_get(self.base, at)))
+
         vector = isinstance(current, (list, tuple)) and len(current) > 0 and all(map(_is_real, current))
         if index is None and _is_real(current):
-            return [_Target(keys, None, par.path)]
+            return [target(keys, par.path)]
         if vector and index is None:
-            return [_Target(keys, i, f"{par.path}[{i}]") for i in range(len(current))]
+            return [target(keys + (i,), f"{par.path}[{i}]") for i in range(len(current))]
         if vector and index < len(current):
-            return [_Target(keys, index, par.path)]
+            return [target(steps, par.path)]
+        must = _MUST
         if vector:
             why = f"it has {len(current)} elements, [0] to [{len(current) - 1}]"
         elif index is not None and isinstance(current, (list, tuple)) and index < len(current):
             why = f"that element is {_describe(current[index])}"
+            if isinstance(current[index], dict):
+                must += _field_hint(current[index], par.path)
         elif index is not None and _is_real(current):
-            why = f"{'.'.join(keys)} is a number, not a vector"
+            why = f"{_show_steps(keys)} is a number, not a vector"
         else:
             why = f"it is {_describe(current)}"
-        raise CampaignError(self.source, entry, par.path,
-                            f"must name a number or an element of a numeric vector of the base scenario; {why}")
+            if _tables(current) and index is None:
+                must += _field_hint(current[0], f"{par.path}[0]")
+        raise CampaignError(self.source, entry, par.path, f"{must}; {why}")
 
     @property
     def columns(self) -> list[str]:
         return [t.column for _, targets in self.targets for t in targets]
 
-    def _base_value(self, t: _Target) -> float:
-        cur = _get(self.base, t.keys)
-        return cur[t.index] if t.index is not None else cur
+    @property
+    def integer_columns(self) -> list[str]:
+        """The columns of integer fields (a rotor or servo index): whole numbers, stored as int64."""
+        return [t.column for _, targets in self.targets for t in targets if t.integer]
 
-    def _value(self, par: Parameter, t: _Target, draw: float) -> float:
-        return self._base_value(t) * draw if par.relative else draw
+    def _base_value(self, t: _Target) -> float:
+        return _get(self.base, t.steps)
+
+    def _value(self, par: Parameter, t: _Target, draw: float) -> float | int:
+        value = self._base_value(t) * draw if par.relative else draw
+        return int(value) if t.integer else value  # whole: checked by _check_integers
 
     def _apply(self, d: dict, t: _Target, value: float) -> None:
-        if t.index is None:
-            _set(d, t.keys, value)
-        else:
-            vec = list(_get(d, t.keys))
-            vec[t.index] = value
-            _set(d, t.keys, vec)
+        _put(d, t.steps, value)
+
+    def _integer_values(self, t: _Target) -> str:
+        """What an integer field accepts, for a message: the valid indices of a fault's rotor or servo."""
+        s = t.steps
+        if len(s) == 4 and s[:2] == ("vehicle", "faults") and s[3] in ("rotor", "servo"):
+            rotors = (self.base["vehicle"].get("airframe") or {}).get("rotors") or ()
+            if s[3] == "rotor":
+                what, ok = "a rotor index", list(range(len(rotors)))
+            else:
+                what, ok = "the index of a rotor with a tilt servo", [i for i, r in enumerate(rotors)
+                                                                      if any(r.get("hinge") or ())]
+            listed = ", ".join(map(str, ok)) if ok else "none on this airframe"
+            return f"{t.column} is {what} (allowed: {listed})"
+        return f"{t.column} takes whole numbers"
+
+    def _check_integers(self, par: Parameter, targets: list[_Target], entry: str) -> None:
+        """An integer field (a rotor or servo index) is drawn from whole numbers: ``choice`` only."""
+        for t in targets:
+            if not t.integer:
+                continue
+            if par.distribution != "choice":
+                raise CampaignError(self.source, entry, par.distribution,
+                                    f"{self._integer_values(t)}: draw it with distribution = \"choice\" and "
+                                    "whole-number values")
+            for x in par.values:
+                value = self._base_value(t) * x if par.relative else x
+                if not float(value).is_integer():
+                    gives = f"relative choice value {x:g} gives {value:g}, not" if par.relative else \
+                        f"choice value {x:g} is not"
+                    raise CampaignError(self.source, entry, _whole(x),
+                                        f"{gives} a whole number; {self._integer_values(t)}")
+
+    def _draw_of(self, i: int, par: Parameter, targets: list[_Target], t: _Target) -> float | int:
+        """Sample i's value of target t of ``par`` (the parameter being checked, not yet in self.targets)."""
+        rng = np.random.default_rng([self.campaign.seed, i])
+        for p, ts in [*self.targets, (par, targets)]:
+            for u in ts:
+                v = self._value(p, u, p.draw(rng))
+                if u is t:
+                    return v
+        raise AssertionError("target not found")
 
     def _check_range(self, par: Parameter, targets: list[_Target], entry: str) -> None:
         for t in targets:
@@ -344,8 +462,14 @@ class Plan:
                         parse_scenario(d, self.source)
                 except ScenarioError as err:
                     what = "relative draw" if par.relative else par.distribution
-                    raise CampaignError(self.source, entry, x,
-                                        f"{what} reaches {value:g} for {err.field}, which {err.allowed}") from None
+                    drawn = ""
+                    if par.distribution == "choice":  # a value of a choice is drawn exactly: name who draws it
+                        i = next((i for i in range(self.campaign.samples)
+                                  if self._draw_of(i, par, targets, t) == value), None)
+                        drawn = "" if i is None else f" (first drawn by sample {i})"
+                    sep = ", which " if err.allowed.startswith("must") else ": "
+                    raise CampaignError(self.source, entry, _whole(x) if t.integer else x,
+                                        f"{what} reaches {value:g} for {err.field}{drawn}{sep}{err.allowed}") from None
 
     def _check_samples(self) -> None:
         """Draw and validate every sample's scenario (no simulation). A warning is reported once
@@ -426,6 +550,15 @@ def load_campaign(path: str | Path, samples: int | None = None) -> Plan:
 
 # ---- running -------------------------------------------------------------------------------
 
+def min_effectiveness(scenario: Scenario) -> float:
+    """The smallest actuator effectiveness a scenario reaches, in-flight faults included: on the
+    paper's plant the smallest K_u, on a rotor-level vehicle the smallest rotor eta of its fault
+    schedule (1.0 when healthy; servo faults leave it unchanged)."""
+    if scenario.plant == "vehicle":
+        return min([1.0, *(e for _, eta, _, _ in scenario.vehicle.fault_schedule for e in eta)])
+    return min([*scenario.actuator_fault.effectiveness, *(k for _, K, _ in scenario.fault_schedule for k in K)])
+
+
 def run_chunk(plan: Plan, samples: range) -> list[dict]:
     """Every controller on every sample of one chunk; one row per (sample, controller)."""
     rows = []
@@ -433,7 +566,7 @@ def run_chunk(plan: Plan, samples: range) -> list[dict]:
         with warnings.catch_warnings():  # reported once, when the campaign was loaded
             warnings.simplefilter("ignore")
             values, scenario = plan.sample(i)
-        k_min = min([*scenario.actuator_fault.effectiveness, *(k for _, K, _ in scenario.fault_schedule for k in K)])
+        k_min = min_effectiveness(scenario)
         for name in plan.campaign.controllers:
             try:
                 metrics, status, t_stop, reason = run_metrics(scenario, name)
@@ -445,11 +578,11 @@ def run_chunk(plan: Plan, samples: range) -> list[dict]:
     return rows
 
 
-def _table(rows: list[dict], columns: list[str]):
+def _table(rows: list[dict], columns: list[str], integer: list[str] = ()):
     import pyarrow as pa
 
     fields = [pa.field("sample", pa.int64()), pa.field("controller", pa.string())]
-    fields += [pa.field(c, pa.float64()) for c in columns]
+    fields += [pa.field(c, pa.int64() if c in integer else pa.float64()) for c in columns]
     fields += [pa.field(m, pa.float64()) for m in METRIC_NAMES]
     fields += [pa.field("status", pa.string()), pa.field("t_stop", pa.float64()), pa.field("reason", pa.string()),
                pa.field("min_effectiveness", pa.float64())]
@@ -461,11 +594,11 @@ def _chunk_path(out: Path, k: int) -> Path:
     return out / "results" / f"chunk-{k:06d}.parquet"
 
 
-def _write_chunk(out: Path, k: int, rows: list[dict], columns: list[str]) -> None:
+def _write_chunk(out: Path, k: int, rows: list[dict], columns: list[str], integer: list[str] = ()) -> None:
     import pyarrow.parquet as pq
 
     with atomic_path(_chunk_path(out, k)) as tmp:
-        pq.write_table(_table(rows, columns), tmp)
+        pq.write_table(_table(rows, columns, integer), tmp)
 
 
 def _check_manifest(plan: Plan, out: Path) -> None:
@@ -635,7 +768,7 @@ def run_campaign(plan: Plan, out: str | Path, workers: int | None = None, schedu
         _local_map(plan, todo, workers or os.cpu_count() or 1)
     try:
         for k, rows in stream:
-            _write_chunk(out, k, rows, plan.columns)
+            _write_chunk(out, k, rows, plan.columns, plan.integer_columns)
             if bar:
                 bar.advance(len(rows))
     finally:
