@@ -17,6 +17,7 @@ SOURCES := $(shell find core src scenarios -type f \( -name '*.c' -o -name '*.h'
 paper: $(STAMP)
 	$(VENV)/bin/tiltri paper --out out/paper
 	$(VENV)/bin/tiltri cases --out out/cases
+	$(VENV)/bin/tiltri vehicle --out out/vehicle
 
 test: test-core test-asan test-py
 

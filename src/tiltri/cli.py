@@ -72,6 +72,29 @@ def _cmd_cases(args) -> int:
     return EXIT_DIVERGED if bad else EXIT_OK
 
 
+def _cmd_vehicle(args) -> int:
+    """Table 3 on the rotor-level vehicle. Diverged runs are results (a row with status "diverged"):
+    each gets a note on stderr, and the command still exits 0."""
+    from .study import VEHICLE_COLUMNS, run_vehicle
+
+    results, rows = run_vehicle(args.out)
+    keys = ("airframe", "controller", "condition", "status")
+    table = Table(title="Table 3: the three controllers on the rotor-level vehicle, faults from 8 s")
+    for col in VEHICLE_COLUMNS:
+        table.add_column(col, justify="left" if col in keys else "right")
+    for row in rows:
+        table.add_row(*[str(row[k]) if not isinstance(row[k], float) else f"{row[k]:.5g}" for k in VEHICLE_COLUMNS])
+    console = Console()
+    if not console.is_terminal:
+        console = Console(width=230)  # logs and pipes: never truncate the numbers or the names
+    console.print(table)
+    print(f"wrote {args.out}/table3.csv, table3.md and figures fig14-fig20 (PNG, PDF)")
+    for (airframe, name, condition), r in results.items():
+        if r.status != "completed":
+            print(f"note: {airframe}/{name}/{condition} diverged: {r.diverged_message}", file=sys.stderr)
+    return EXIT_OK
+
+
 class _Terminated(KeyboardInterrupt):
     """SIGTERM, stopping a campaign as Ctrl-C does."""
 
@@ -192,6 +215,10 @@ def build_parser() -> argparse.ArgumentParser:
     pc = sub.add_parser("cases", help="the robustness cases: Table 2 and Figs 10-13")
     pc.add_argument("--out", type=Path, default=Path("out/cases"), help="output folder (default: out/cases)")
     pc.set_defaults(func=_cmd_cases)
+
+    pv = sub.add_parser("vehicle", help="the paper's study on the rotor-level vehicle: Table 3 and Figs 14-20")
+    pv.add_argument("--out", type=Path, default=Path("out/vehicle"), help="output folder (default: out/vehicle)")
+    pv.set_defaults(func=_cmd_vehicle)
 
     pm = sub.add_parser("campaign", help="Monte Carlo campaign over a fault and disturbance envelope")
     pm.add_argument("file", type=Path, help="campaign file (see scenarios/campaign_envelope.toml)")

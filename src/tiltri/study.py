@@ -1,23 +1,29 @@
-"""The paper's simulation study (Section 4): Table 1 and Figs 3-9.
+"""The paper's simulation study (Section 4): Table 1 and Figs 3-9; the robustness cases (Table 2,
+Figs 10-13); the paper's study on the rotor-level vehicle (Table 3, Figs 14-20).
 
-Data flows one way: scenario -> three runs -> metrics table and figures.
+Data flows one way: scenario -> runs -> metrics table and figures.
 """
 
 from __future__ import annotations
 
+import copy
 import csv
 import io
 from importlib import resources
 from pathlib import Path
 
+import numpy as np
+
 from . import plots
 from ._io import write_text
 from .controllers import CORE_CONTROLLERS
 from .metrics import METRIC_NAMES
-from .scenario import Scenario, load_scenario
-from .simulate import simulate
+from .scenario import Scenario, load_scenario, parse_scenario, read_toml
+from .simulate import Result, simulate
 
-__all__ = ["bundled_scenario", "run_paper", "run_cases", "metrics_table_csv", "metrics_table_md"]
+__all__ = ["bundled_scenario", "run_paper", "run_cases", "run_vehicle", "vehicle_variant", "vehicle_row",
+           "vehicle_condition_title", "metrics_table_csv", "metrics_table_md", "VEHICLE_AIRFRAMES",
+           "VEHICLE_CONDITIONS", "VEHICLE_COLUMNS", "VEHICLE_ONSET_S", "VEHICLE_SERVO"]
 
 TABLE_COLUMNS = ("controller",) + METRIC_NAMES
 CASES_COLUMNS = ("case",) + TABLE_COLUMNS
@@ -43,7 +49,9 @@ def metrics_table_csv(rows: list[dict], columns: tuple[str, ...] = TABLE_COLUMNS
 
 def metrics_table_md(rows: list[dict], columns: tuple[str, ...] = TABLE_COLUMNS, title: str = "") -> str:
     units = {"ise_rad2s": "ISE [rad²·s]", "ise_deg2s": "ISE [deg²·s]", "iae": "IAE [rad·s]",
-             "itae": "ITAE [rad·s²]", "energy": "energy [N²·m²·s]", "chattering": "chattering [N·m/s]"}
+             "itae": "ITAE [rad·s²]", "energy": "energy [N²·m²·s]", "chattering": "chattering [N·m/s]",
+             "e1_max_after_onset_deg": "max ‖e1‖, t > 8 s [deg]", "saturated_fraction": "saturated [-]",
+             "alloc_error_max_n_m": "max alloc. error [N·m]", "altitude_lost_m": "altitude lost [m]"}
     head = [units.get(c, c) for c in columns]
     lines = ([f"{title}", ""] if title else []) + ["| " + " | ".join(head) + " |",
                                                     "|" + "---|" * len(columns)]
@@ -101,4 +109,114 @@ def run_cases(out_dir: str | Path = "out/cases", cases: tuple[str, ...] = CASES)
     for i, stem in enumerate(("fig10_roll_cases", "fig11_pitch_cases", "fig12_yaw_cases")):
         plots.save(plots.cases_figure(rastc, i, scenarios=scenarios), out, stem)
     plots.save(plots.cases_laws_figure(results, scenarios=scenarios), out, "fig13_cases_laws")
+    return results, rows
+
+
+# --- Table 3: the paper's study on the rotor-level vehicle (docs/vehicle.md) -------------------------
+
+VEHICLE_AIRFRAMES = ("tricopter_tail", "tilt_front", "tilt_all")
+VEHICLE_ONSET_S = 8.0  #: onset of every fault condition [s]
+VEHICLE_CONDITIONS = ("healthy", "tail_rotor_eta0.6", "front_left_rotor_eta0.6", "servo_stuck", "servo_rate_10deg_s")
+#: "the servo" of the servo conditions: the tail's on tricopter_tail and tilt_all, the front left's on
+#: tilt_front (whose tail is fixed); rotor 0 front left, 1 front right, 2 tail
+VEHICLE_SERVO = {"tricopter_tail": 2, "tilt_front": 0, "tilt_all": 2}
+VEHICLE_COLUMNS = ("airframe", "controller", "condition", "status", "ise_deg2s", "e1_max_after_onset_deg",
+                   "saturated_fraction", "alloc_error_max_n_m", "altitude_lost_m", "crashed")
+
+
+def vehicle_condition_title(airframe: str, condition: str) -> str:
+    """A condition in words, for figure titles: which rotor or servo, what fault, from when."""
+    servo = "tail" if VEHICLE_SERVO[airframe] == 2 else "front-left"
+    return {"healthy": "healthy",
+            "tail_rotor_eta0.6": rf"tail rotor $\eta$ = 0.6 from {VEHICLE_ONSET_S:g} s",
+            "front_left_rotor_eta0.6": rf"front-left rotor $\eta$ = 0.6 from {VEHICLE_ONSET_S:g} s",
+            "servo_stuck": f"{servo} servo stuck from {VEHICLE_ONSET_S:g} s",
+            "servo_rate_10deg_s": f"{servo} servo at 10 deg/s from {VEHICLE_ONSET_S:g} s"}[condition]
+
+
+def _vehicle_faults(airframe: str, condition: str) -> list[dict]:
+    """The ``[[vehicle.faults]]`` tables of a Table 3 condition."""
+    onset, servo = VEHICLE_ONSET_S, VEHICLE_SERVO[airframe]
+    faults = {
+        "healthy": [],
+        "tail_rotor_eta0.6": [{"time_s": onset, "rotor": 2, "effectiveness": 0.6}],
+        "front_left_rotor_eta0.6": [{"time_s": onset, "rotor": 0, "effectiveness": 0.6}],
+        "servo_stuck": [{"time_s": onset, "servo": servo, "stuck": True}],
+        "servo_rate_10deg_s": [{"time_s": onset, "servo": servo, "rate_deg_s": 10.0}],
+    }
+    if condition not in faults:
+        raise ValueError(f"unknown vehicle condition {condition!r} (allowed: {', '.join(VEHICLE_CONDITIONS)})")
+    return faults[condition]
+
+
+def vehicle_variant(airframe: str, condition: str, base: dict | None = None) -> Scenario:
+    """A Table 3 scenario: vehicle_paper.toml on ``airframe`` under ``condition`` (built as data,
+    no file per variant).
+
+    Parameters
+    ----------
+    airframe : str
+        One of :data:`VEHICLE_AIRFRAMES`.
+    condition : str
+        One of :data:`VEHICLE_CONDITIONS`; every fault starts at :data:`VEHICLE_ONSET_S`.
+    base : dict, optional
+        The parsed vehicle_paper.toml (``tiltri.scenario.read_toml``), to read it once for many variants.
+    """
+    data = copy.deepcopy(base if base is not None else read_toml(bundled_scenario("vehicle_paper")))
+    data["name"] = f"vehicle_paper/{airframe}/{condition}"
+    data["vehicle"]["airframe"] = airframe
+    data["vehicle"]["faults"] = _vehicle_faults(airframe, condition)
+    return parse_scenario(data, f"vehicle_paper.toml [{airframe}, {condition}]")
+
+
+def vehicle_row(airframe: str, condition: str, res: Result, onset: float = VEHICLE_ONSET_S) -> dict:
+    """One row of Table 3 from a run.
+
+    ``e1_max_after_onset_deg`` is the largest Euclidean norm of e1 over the samples after ``onset``
+    [deg]. A diverged run keeps its row: status "diverged", every index NaN, crashed true.
+    """
+    row = {"airframe": airframe, "controller": res.controller, "condition": condition, "status": res.status}
+    if res.status != "completed":
+        nan = float("nan")
+        return {**row, "ise_deg2s": nan, "e1_max_after_onset_deg": nan, "saturated_fraction": nan,
+                "alloc_error_max_n_m": nan, "altitude_lost_m": nan, "crashed": True}
+    vm = res.vehicle_metrics
+    after = res.t > onset
+    e1 = np.rad2deg(np.sqrt(np.einsum("ij,ij->i", res.e1[after], res.e1[after])))
+    return {**row, "ise_deg2s": res.metrics.ise_deg2s, "e1_max_after_onset_deg": float(e1.max()),
+            "saturated_fraction": vm.saturated_fraction, "alloc_error_max_n_m": vm.alloc_error_max_n_m,
+            "altitude_lost_m": vm.altitude_lost_m, "crashed": vm.crashed}
+
+
+def run_vehicle(out_dir: str | Path = "out/vehicle", airframes: tuple[str, ...] = VEHICLE_AIRFRAMES,
+                conditions: tuple[str, ...] = VEHICLE_CONDITIONS):
+    """The paper's study on the rotor-level vehicle (Table 3, Figs 14-20): every airframe with every
+    law under every condition, each a variant of vehicle_paper.toml.
+
+    Returns
+    -------
+    results : dict[tuple[str, str, str], Result]
+        Keyed by (airframe, controller, condition).
+    rows : list[dict]
+        Table 3 rows (:data:`VEHICLE_COLUMNS`), airframe by airframe, law by law, condition by condition.
+    """
+    out = Path(out_dir)
+    base = read_toml(bundled_scenario("vehicle_paper"))
+    variants = {(af, cond): vehicle_variant(af, cond, base) for af in airframes for cond in conditions}
+    results = {(af, law, cond): simulate(variants[af, cond], law)
+               for af in airframes for law in CORE_CONTROLLERS for cond in conditions}
+    rows = [vehicle_row(af, cond, res) for (af, _, cond), res in results.items()]
+    write_text(out / "table3.csv", metrics_table_csv(rows, VEHICLE_COLUMNS))
+    write_text(out / "table3.md", metrics_table_md(
+        rows, VEHICLE_COLUMNS, title="Table 3: the three laws on the rotor-level vehicle, faults from 8 s"))
+    shown = tuple(c for c in plots.VEHICLE_FIGURE_CONDITIONS if c in conditions) or conditions[:1]
+    for k, af in enumerate(airframes):
+        titles = {cond: vehicle_condition_title(af, cond) for cond in shown}
+        plots.save(plots.vehicle_errors_figure(results, af, shown, titles=titles, onset=VEHICLE_ONSET_S), out,
+                   f"fig{14 + k}_vehicle_errors_{af}")
+        plots.save(plots.vehicle_actuators_figure(results, af, shown, titles=titles, onset=VEHICLE_ONSET_S), out,
+                   f"fig{17 + k}_vehicle_actuators_{af}")
+    titles = {(af, cond): f"{af}: {vehicle_condition_title(af, cond)}" for af in airframes for cond in shown}
+    plots.save(plots.vehicle_alloc_error_figure(results, shown, titles=titles, onset=VEHICLE_ONSET_S), out,
+               "fig20_vehicle_alloc_error")
     return results, rows
