@@ -107,3 +107,14 @@ def test_cases_table2_and_figures(tmp_path):
     for stem in ("fig10_roll_cases", "fig11_pitch_cases", "fig12_yaw_cases", "fig13_cases_laws"):
         assert (tmp_path / f"{stem}.png").read_bytes()[:4] == b"\x89PNG"
         assert (tmp_path / f"{stem}.pdf").read_bytes()[:4] == b"%PDF"
+
+
+def test_run_on_the_vehicle_reports_its_vehicle_metrics():
+    proc = tiltri("run", PAPER.parent / "vehicle_rotor_fault.toml", "--controller", "rastc_nocuc", "--json")
+    assert proc.returncode == 0, proc.stderr
+    record = json.loads(proc.stdout)
+    vm = record["vehicle_metrics"]
+    assert set(vm) == {"saturated_fraction", "alloc_error_max_n_m", "altitude_lost_m", "crashed"}
+    assert vm["crashed"] is False and 0.4 < vm["altitude_lost_m"] < 0.8 and vm["alloc_error_max_n_m"] < 1e-9
+    assert record["metrics"]["ise_deg2s"] == pytest.approx(18.66, abs=0.01)  # Table 3's row
+    assert "vehicle_metrics" not in json.loads(tiltri("run", PAPER, "--json").stdout)

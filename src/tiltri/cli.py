@@ -179,11 +179,18 @@ def _cmd_run(args) -> int:
     if res.status != "completed":
         record.update(reason=res.reason, t_stop=res.t_stop, nonfinite=list(res.nonfinite),
                       message=res.diverged_message)
+    vm = res.vehicle_metrics
+    if vm is not None:  # the rotor-level vehicle
+        record["vehicle_metrics"] = _finite_or_none(vm.as_dict()) if res.status == "completed" else None
     if args.json:
         print(json.dumps(record))
     else:
         _print_table([{"controller": args.controller, **res.metrics.as_dict()}],
                      f"{scenario.name}: {args.controller} ({res.status})")
+        if vm is not None and res.status == "completed":
+            print(f"vehicle: saturated {vm.saturated_fraction:.3g} of the samples, largest allocation error "
+                  f"{vm.alloc_error_max_n_m:.3g} N m, altitude lost {vm.altitude_lost_m:.3g} m, "
+                  f"{'crashed' if vm.crashed else 'no crash'}")
     if res.status != "completed":
         print(f"error: {args.scenario}: {args.controller} diverged: {res.diverged_message}", file=sys.stderr)
         return EXIT_DIVERGED
