@@ -42,6 +42,8 @@ w (3) rotor speeds, alpha (3) tilt angles].
 """
 import numpy as np
 
+from . import numpy_loop
+
 G0 = 9.80665
 E3 = np.array([0.0, 0.0, 1.0])
 
@@ -69,22 +71,8 @@ def rot_nb(Z):
     return Rz @ Ry @ Rx                                                          # (E2)
 
 
-def rot_R(Z):
-    """Omega = R(Z) Z_dot.                                                       # (2)"""
-    sp, cp = np.sin(Z[0]), np.cos(Z[0])
-    st, ct = np.sin(Z[1]), np.cos(Z[1])
-    return np.array([[1.0, 0.0, -st],                                            # (2)
-                     [0.0, cp, sp * ct],                                         # (2)
-                     [0.0, -sp, cp * ct]])                                       # (2)
-
-
-def rot_R_inv(Z):
-    """Closed-form inverse of (2): Z_dot = R(Z)^-1 Omega.                        # (E3), (5)"""
-    sp, cp = np.sin(Z[0]), np.cos(Z[0])
-    st, ct = np.sin(Z[1]), np.cos(Z[1])
-    return np.array([[1.0, sp * st / ct, cp * st / ct],                          # (2)^-1
-                     [0.0, cp, -sp],                                             # (2)^-1
-                     [0.0, sp / ct, cp / ct]])                                   # (2)^-1
+# the paper's kinematics (2) and its inverse: the same transcription as the attitude plant's
+rot_R, rot_R_inv = numpy_loop.rot_R, numpy_loop.rot_R_inv
 
 
 # ----------------------------------------------------------------------- airframes
