@@ -31,7 +31,7 @@ def sizes(obj: Path) -> dict[str, int]:
 
 TEXT_MAX = 8192
 ALLOC_TEXT_MAX = 6144
-OBJECTS = ("outer", "rastc", "smc", "alloc")
+OBJECTS = ("outer", "rastc", "smc", "alloc", "thrust")
 
 
 def main(folder: str) -> int:
@@ -46,7 +46,7 @@ def main(folder: str) -> int:
     print(f"  {'controller':<22}{'.text':>8}{'.rodata':>9}{'.data':>7}{'.bss':>6}")
     rows = {}
     for name, parts in (("rastc (+ rastc_nocuc)", ("rastc", "outer")), ("smc", ("smc", "outer")),
-                        ("alloc (allocator)", ("alloc",))):
+                        ("alloc (allocator)", ("alloc",)), ("thrust (command)", ("thrust", "outer"))):
         t = {sec: sum(per[p][sec] for p in parts) for sec in per["outer"]}
         print(f"  {name:<22}{t['.text']:>8}{t['.rodata']:>9}{t['.data']:>7}{t['.bss']:>6}")
         rows[name.split()[0]] = t
