@@ -1,10 +1,11 @@
 """Section sizes of the Cortex-M7 controller objects (from `make embedded`), per controller.
 
 A controller needs its own object and outer.o (the shared attitude loop); the control allocator
-(alloc.o) stands alone and is its own row. Sizes of one build: deterministic, so one measurement
-is enough. Targets: rastc at most 8 KiB of .text, alloc at most 6 KiB, and neither with .data
-or .bss. Exits 1 and prints MISSED when a target is missed (2 when the objects or
-arm-none-eabi-size are missing).
+(alloc.o) stands alone and is its own row. The gyro low-pass (lpf.o) and the attitude estimator
+(mahony.o) take their parameter checks from outer.o and are counted with it. Sizes of one build:
+deterministic, so one measurement is enough. Targets: rastc at most 8 KiB of .text, alloc at most
+6 KiB, and none of rastc, alloc, lpf, mahony with .data or .bss. Exits 1 and prints MISSED when a
+target is missed (2 when the objects or arm-none-eabi-size are missing).
 """
 
 from __future__ import annotations
@@ -31,7 +32,7 @@ def sizes(obj: Path) -> dict[str, int]:
 
 TEXT_MAX = 8192
 ALLOC_TEXT_MAX = 6144
-OBJECTS = ("outer", "rastc", "smc", "alloc", "thrust")
+OBJECTS = ("outer", "rastc", "smc", "alloc", "thrust", "lpf", "mahony")
 
 
 def main(folder: str) -> int:
@@ -46,18 +47,23 @@ def main(folder: str) -> int:
     print(f"  {'controller':<22}{'.text':>8}{'.rodata':>9}{'.data':>7}{'.bss':>6}")
     rows = {}
     for name, parts in (("rastc (+ rastc_nocuc)", ("rastc", "outer")), ("smc", ("smc", "outer")),
-                        ("alloc (allocator)", ("alloc",)), ("thrust (command)", ("thrust", "outer"))):
+                        ("alloc (allocator)", ("alloc",)), ("thrust (command)", ("thrust", "outer")),
+                        ("lpf (gyro filter)", ("lpf", "outer")), ("mahony (estimator)", ("mahony", "outer"))):
         t = {sec: sum(per[p][sec] for p in parts) for sec in per["outer"]}
         print(f"  {name:<22}{t['.text']:>8}{t['.rodata']:>9}{t['.data']:>7}{t['.bss']:>6}")
         rows[name.split()[0]] = t
-    rastc, alloc = rows["rastc"], rows["alloc"]
+    rastc, alloc, lpf, mahony = rows["rastc"], rows["alloc"], rows["lpf"], rows["mahony"]
     print(f"  [target: rastc .text <= {TEXT_MAX}, alloc .text <= {ALLOC_TEXT_MAX}, .data = .bss = 0]")
     return verdict([(rastc[".text"] <= TEXT_MAX, f"rastc .text {rastc['.text']} bytes > {TEXT_MAX}"),
                     (not (rastc[".data"] or rastc[".bss"]),
                      f"rastc .data {rastc['.data']} + .bss {rastc['.bss']} bytes, want none"),
                     (alloc[".text"] <= ALLOC_TEXT_MAX, f"alloc .text {alloc['.text']} bytes > {ALLOC_TEXT_MAX}"),
                     (not (alloc[".data"] or alloc[".bss"]),
-                     f"alloc .data {alloc['.data']} + .bss {alloc['.bss']} bytes, want none")])
+                     f"alloc .data {alloc['.data']} + .bss {alloc['.bss']} bytes, want none"),
+                    (not (lpf[".data"] or lpf[".bss"]),
+                     f"lpf .data {lpf['.data']} + .bss {lpf['.bss']} bytes, want none"),
+                    (not (mahony[".data"] or mahony[".bss"]),
+                     f"mahony .data {mahony['.data']} + .bss {mahony['.bss']} bytes, want none")])
 
 
 if __name__ == "__main__":

@@ -1,0 +1,105 @@
+/* lpf.c - second-order Butterworth low-pass filter, bilinear transform with prewarping (tt_lpf.h). */
+#include "tiltri/tt_lpf.h"
+
+#include "tiltri/tt_outer.h"
+
+#define LPF_PI TT_R(3.14159265358979323846)
+#define LPF_SQRT2 TT_R(1.41421356237309504880)
+
+typedef struct {
+    int pass;          /* 1: cutoff <= 0, output = input */
+    tt_real b0, a1, a2; /* H(z) = b0 (1 + 2 z^-1 + z^-2) / (1 + a1 z^-1 + a2 z^-2) */
+} lpf_coef;
+
+tt_status tt_lpf_check(const tt_lpf_params *p, const char **field)
+{
+    if (!p) return TT_ERR_NULL;
+    if (!(p->sample_hz > 0) || !tt_isfinite(p->sample_hz)) return tt_reject(field, "sample_hz");
+    if (!tt_isfinite(p->cutoff_hz) || !(p->cutoff_hz < TT_R(0.5) * p->sample_hz))
+        return tt_reject(field, "cutoff_hz");
+    return TT_OK;
+}
+
+/* The coefficients of p (valid params assumed, see tt_lpf_check). */
+static void design(const tt_lpf_params *p, lpf_coef *c)
+{
+    tt_real a, w, w2, inv;
+    c->pass = !(p->cutoff_hz > 0);
+    if (c->pass) {
+        c->b0 = 1;
+        c->a1 = 0;
+        c->a2 = 0;
+        return;
+    }
+    /* W = tan(a) as sin/cos (tt_config.h's functions; a in (0, pi/2), so cos(a) > 0) */
+    a = LPF_PI * p->cutoff_hz / p->sample_hz;
+    w = tt_sin(a) / tt_cos(a);
+    w2 = w * w;
+    inv = TT_R(1.0) / (TT_R(1.0) + LPF_SQRT2 * w + w2);
+    c->b0 = w2 * inv;
+    c->a1 = TT_R(2.0) * (w2 - TT_R(1.0)) * inv;
+    c->a2 = (TT_R(1.0) - LPF_SQRT2 * w + w2) * inv;
+}
+
+tt_status tt_lpf_init(const tt_lpf_params *p, tt_lpf_state *s, const tt_real x0[3])
+{
+    return tt_lpf_reset(p, s, x0);
+}
+
+tt_status tt_lpf_reset(const tt_lpf_params *p, tt_lpf_state *s, const tt_real x0[3])
+{
+    lpf_coef c;
+    tt_real x[3], w[3];
+    tt_status st;
+    int i;
+    if (!p || !s) return TT_ERR_NULL;
+    st = tt_lpf_check(p, 0);
+    if (st != TT_OK) return st;
+    for (i = 0; i < 3; ++i) x[i] = x0 ? x0[i] : 0;
+    if (!tt_all_finite(x, 3)) return TT_ERR_INPUT_NONFINITE;
+    design(p, &c);
+    /* steady state of w = x - (a1 + a2) w: w = x/(1 + a1 + a2) = x/(b0 + b1 + b2) */
+    for (i = 0; i < 3; ++i) w[i] = c.pass ? x[i] : x[i] / (TT_R(4.0) * c.b0);
+    if (!tt_all_finite(w, 3)) return TT_ERR_OUTPUT_NONFINITE;
+    for (i = 0; i < 3; ++i) {
+        s->w1[i] = w[i];
+        s->w2[i] = w[i];
+        s->y[i] = x[i];
+    }
+    return TT_OK;
+}
+
+tt_status tt_lpf_step(const tt_lpf_params *p, tt_lpf_state *s, const tt_real in[3], tt_real out[3])
+{
+    lpf_coef c;
+    tt_real w0[3], y[3];
+    tt_status st;
+    int i;
+    if (!p || !s || !in || !out) return TT_ERR_NULL;
+    st = tt_lpf_check(p, 0);
+    if (st == TT_OK && !tt_all_finite(in, 3)) st = TT_ERR_INPUT_NONFINITE;
+    if (st == TT_OK) {
+        design(p, &c);
+        for (i = 0; i < 3; ++i) {
+            if (c.pass) {
+                w0[i] = in[i];
+                y[i] = in[i];
+            } else {
+                w0[i] = in[i] - c.a1 * s->w1[i] - c.a2 * s->w2[i];
+                y[i] = c.b0 * (w0[i] + TT_R(2.0) * s->w1[i] + s->w2[i]);
+            }
+        }
+        if (!tt_all_finite(w0, 3) || !tt_all_finite(y, 3)) st = TT_ERR_OUTPUT_NONFINITE;
+    }
+    if (st != TT_OK) {
+        for (i = 0; i < 3; ++i) out[i] = s->y[i];
+        return st;
+    }
+    for (i = 0; i < 3; ++i) {
+        s->w2[i] = c.pass ? w0[i] : s->w1[i];
+        s->w1[i] = w0[i];
+        s->y[i] = y[i];
+        out[i] = y[i];
+    }
+    return TT_OK;
+}
