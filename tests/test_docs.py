@@ -37,6 +37,9 @@ def test_every_tt_name_in_a_c_comment_is_defined():
     for path in (ROOT / "core").rglob("*.[ch]"):
         for comment in re.findall(r"/\*.*?\*/", path.read_text(), flags=re.S):
             for name in re.findall(r"\bTT_[A-Z][A-Z0-9_]+\b", comment):
+                if name.endswith("_"):  # a family, TT_SENSORS_*
+                    assert any(d.startswith(name) for d in defined), name
+                    continue
                 assert name in defined, f"{path.name} mentions {name}, which the core does not define"
 
 

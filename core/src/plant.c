@@ -275,6 +275,23 @@ static tt_status attitude_step(const void *params, void *work, long i, double h,
     return st;
 }
 
+/* The torque-level plant has no translation: its accelerometer reads the hover value -g R^T e3. */
+static void attitude_truth(const void *params, const void *work, const double *x, tt_truth *tr)
+{
+    const double g = 9.80665, sphi = sin(x[0]), cphi = cos(x[0]), sth = sin(x[1]), cth = cos(x[1]);
+    int i;
+    (void)params;
+    (void)work;
+    for (i = 0; i < 3; ++i) {
+        tr->Z[i] = x[i];
+        tr->Omega[i] = x[3 + i];
+    }
+    tr->specific_force[0] = g * sth;          /* -g (R^T e3), R^T e3 = (-sin theta, ...) */
+    tr->specific_force[1] = -g * sphi * cth;
+    tr->specific_force[2] = -g * cphi * cth;
+}
+
 const tt_plant_model tt_attitude_model = {
     "attitude", TT_PLANT_NX, 3, sizeof(tt_attitude_work), attitude_check, attitude_start, 0, 0, attitude_step,
+    attitude_truth,
 };

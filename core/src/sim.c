@@ -75,7 +75,7 @@ static void stop(tt_sim_report *rep, int status, long rows, double t, const doub
 }
 
 static void log_row(const tt_log *log, long k, double t, const double *x, const tt_ref *ref, const tt_output *out,
-                    const tt_plant_record *pr, const tt_actuation_record *ar)
+                    const tt_plant_record *pr, const tt_actuation_record *ar, const tt_sensing_record *sr)
 {
     const long r1 = k * (log->stride ? log->stride : 1), r3 = k * (log->stride ? log->stride : 3),
                r4 = k * (log->stride ? log->stride : 4);
@@ -88,10 +88,10 @@ static void log_row(const tt_log *log, long k, double t, const double *x, const 
     put3(log->e1, r3, out->e1);
     put3(log->e2, r3, out->e2);
     put3(log->v, r3, out->v);
-    put1(log->th1_hat, r1, out->th1_hat);
-    put1(log->th2_hat, r1, out->th2_hat);
-    put1(log->r, r1, out->r);
-    put1(log->theta_norm, r1, out->theta_norm);
+    put1(log->th1_hat, r1, (double)out->th1_hat);
+    put1(log->th2_hat, r1, (double)out->th2_hat);
+    put1(log->r, r1, (double)out->r);
+    put1(log->theta_norm, r1, (double)out->theta_norm);
     put3d(log->position, r3, pr->position);
     put3d(log->velocity, r3, pr->velocity);
     put3d(log->rotor_speed, r3, pr->rotor_speed);
@@ -101,15 +101,18 @@ static void log_row(const tt_log *log, long k, double t, const double *x, const 
     put4d(log->wrench_cmd, r4, ar->wrench_cmd);
     put4d(log->alloc_error, r4, ar->alloc_error);
     put1(log->saturated, r1, (double)ar->saturated);
+    put3d(log->gyro, r3, sr->gyro);
+    put3d(log->attitude_estimate, r3, sr->attitude_estimate);
 }
 
-tt_status tt_sim_run(const tt_sim_params *sp, const tt_sim_plant *plant, const double *x0, const tt_controller *c,
-                     const tt_actuation *act, const tt_log *log, tt_sim_report *rep)
+tt_status tt_sim_run(const tt_sim_params *sp, const tt_sim_plant *plant, const double *x0, const tt_sensing *sens,
+                     const tt_controller *c, const tt_actuation *act, const tt_log *log, tt_sim_report *rep)
 {
     double x[TT_SIM_NX_MAX], input[TT_SIM_NU_MAX], ctrl_dt;
     const tt_plant_model *pm;
     tt_plant_record prec;
     tt_actuation_record arec;
+    tt_sensing_record srec;
     tt_meas meas;
     tt_ref ref;
     tt_output out;
@@ -117,7 +120,7 @@ tt_status tt_sim_run(const tt_sim_params *sp, const tt_sim_plant *plant, const d
     int j, q, nx;
 
     if (!sp || !plant || !plant->model || !plant->params || !plant->work || !x0 || !c || !c->step || !log || !rep
-        || (act && !act->step))
+        || (act && !act->step) || (sens && (!sens->step || !plant->model->truth)))
         return TT_ERR_NULL;
     pm = plant->model;
     nx = pm->nx;
@@ -145,9 +148,21 @@ tt_status tt_sim_run(const tt_sim_params *sp, const tt_sim_plant *plant, const d
         const double t = (double)i0 * sp->plant_dt;
         tt_status st;
 
-        for (q = 0; q < 3; ++q) {
-            meas.Z[q] = (tt_real)x[q];
-            meas.Omega[q] = (tt_real)x[3 + q];
+        if (sens) {
+            tt_truth truth;
+            pm->truth(plant->params, plant->work, x, &truth);
+            st = sens->step(sens->params, sens->state, &truth, &meas, &srec);
+            if (st != TT_OK) {
+                stop(rep, st, k, t, x, nx);
+                return st;
+            }
+        } else {
+            for (q = 0; q < 3; ++q) {
+                meas.Z[q] = (tt_real)x[q];
+                meas.Omega[q] = (tt_real)x[3 + q];
+                srec.gyro[q] = x[3 + q];
+                srec.attitude_estimate[q] = x[q];
+            }
         }
         tt_command_eval(&sp->command, t, &ref);
         /* the row logs the controller state before this sample's update */
@@ -173,7 +188,7 @@ tt_status tt_sim_run(const tt_sim_params *sp, const tt_sim_plant *plant, const d
                 prec.position[q] = prec.velocity[q] = prec.rotor_speed[q] = prec.tilt[q] = prec.thrust[q] = 0.0;
             for (q = 0; q < 4; ++q) prec.wrench[q] = 0.0;
         }
-        log_row(log, k, t, x, &ref, &out, &prec, &arec);
+        log_row(log, k, t, x, &ref, &out, &prec, &arec, &srec);
 
         if (k == sp->n_samples) break;
         for (i = i0; i < i0 + sp->substeps; ++i) {

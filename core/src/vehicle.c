@@ -371,7 +371,26 @@ void tt_vehicle_deriv(const tt_vehicle_params *p, const tt_vehicle_work *w, cons
     vehicle_f(p, Jinv, w, e, x, &tr, u, dx);
 }
 
+/* The accelerometer reads the rotors' force over the mass (gravity is not sensed). */
+static void vehicle_truth(const void *params, const void *work, const double *x, tt_truth *tr)
+{
+    const tt_vehicle_params *p = (const tt_vehicle_params *)params;
+    const tt_vehicle_work *w = (const tt_vehicle_work *)work;
+    double F[3], M[3], sa[NR], ca[NR];
+    int i;
+    for (i = 0; i < NR; ++i) {
+        sa[i] = w->servo[i] ? sin(x[IA + i]) : 0.0;
+        ca[i] = w->servo[i] ? cos(x[IA + i]) : 1.0;
+    }
+    wrench_fast(p, w, x + IW, sa, ca, fault_eta(p, w->fault_k), F, M);
+    for (i = 0; i < 3; ++i) {
+        tr->Z[i] = x[i];
+        tr->Omega[i] = x[3 + i];
+        tr->specific_force[i] = F[i] / p->mass;
+    }
+}
+
 const tt_plant_model tt_vehicle_model = {
     "vehicle", TT_VEHICLE_NX, TT_VEHICLE_NU, sizeof(tt_vehicle_work), vehicle_check, vehicle_start, vehicle_sample,
-    vehicle_record, vehicle_step,
+    vehicle_record, vehicle_step, vehicle_truth,
 };

@@ -64,7 +64,7 @@ class PlantInfo(C.Structure):
 class PlantModel(C.Structure):
     _c_name_ = "tt_plant_model"
     _fields_ = [("name", C.c_char_p), ("nx", C.c_int), ("nu", C.c_int), ("work_size", C.c_ulong)] + \
-               [(n, C.c_void_p) for n in ("check", "start", "sample", "record", "step")]
+               [(n, C.c_void_p) for n in ("check", "start", "sample", "record", "step", "truth")]
 
 
 class SimPlant(C.Structure):
@@ -222,6 +222,19 @@ class Types:
             _c_name_ = "tt_vehicle_fcs_state"
             _fields_ = [("alloc", AllocState)]
 
+        class LpfParams(C.Structure):
+            _c_name_ = "tt_lpf_params"
+            _fields_ = [("cutoff_hz", R), ("sample_hz", R)]
+
+        class MahonyParams(C.Structure):
+            _c_name_ = "tt_mahony_params"
+            _fields_ = [("k_P", R), ("k_I", R), ("w_heading", R), ("g", R), ("accel_band", R), ("b0", _arr(R, 3))]
+
+        class SensingParams(C.Structure):
+            _c_name_ = "tt_sensing_params"
+            _fields_ = [("sensors", SensorsParams), ("lpf", LpfParams), ("mahony", MahonyParams),
+                        ("estimator", C.c_int)]
+
         StepFn = C.CFUNCTYPE(C.c_int, C.c_void_p, C.c_void_p, C.POINTER(Meas), C.POINTER(Ref), R,
                              C.POINTER(Output))
 
@@ -247,6 +260,34 @@ class PlantParams(C.Structure):
                [(n, _arr(C.c_double, 3)) for n in ("dist_amp", "dist_freq", "dist_phase", "dist_offset")] + \
                [(n, C.c_double) for n in ("lambda_coef", "lambda_freq", "lambda_zeta", "zeta_decay",
                                           "zeta_gain", "zeta_forcing_amp", "zeta_forcing_freq")]
+
+
+class Sensor3Params(C.Structure):
+    _c_name_ = "tt_sensor3_params"
+    _fields_ = [("noise_density", C.c_double), ("bias", _arr(C.c_double, 3)), ("bias_walk", C.c_double),
+                ("scale", _arr(C.c_double, 3)), ("period", C.c_int), ("delay", C.c_int), ("seed", C.c_uint64),
+                ("stream", C.c_uint64)]
+
+
+class HeadingParams(C.Structure):
+    _c_name_ = "tt_heading_params"
+    _fields_ = [("noise_density", C.c_double), ("bias", C.c_double), ("bias_walk", C.c_double),
+                ("period", C.c_int), ("delay", C.c_int), ("seed", C.c_uint64), ("stream", C.c_uint64)]
+
+
+class SensorsParams(C.Structure):
+    _c_name_ = "tt_sensors_params"
+    _fields_ = [("dt", C.c_double), ("gyro", Sensor3Params), ("accel", Sensor3Params), ("heading", HeadingParams)]
+
+
+class Truth(C.Structure):
+    _c_name_ = "tt_truth"
+    _fields_ = [("Z", _arr(C.c_double, 3)), ("Omega", _arr(C.c_double, 3)), ("specific_force", _arr(C.c_double, 3))]
+
+
+class Sensing(C.Structure):
+    _c_name_ = "tt_sensing"
+    _fields_ = [("step", C.c_void_p), ("params", C.c_void_p), ("state", C.c_void_p)]
 
 
 _NRV = VEHICLE_MAX_ROTORS
@@ -279,7 +320,7 @@ class SimParams(C.Structure):
 
 LOG_FIELDS = ("t", "Z", "Omega", "zeta", "y_d", "u", "e1", "e2", "v", "th1_hat", "th2_hat", "r", "theta_norm",
               "weights", "position", "velocity", "rotor_speed", "tilt", "thrust", "wrench", "wrench_cmd",
-              "alloc_error", "saturated")
+              "alloc_error", "saturated", "gyro", "attitude_estimate")
 
 
 class Log(C.Structure):
@@ -331,7 +372,8 @@ class Core:
         T, lib = self.T, self.lib
         _declare_registry(lib)
         check_layout(lib, [*T.by_c_name.values(), PlantParams, VehicleParams, Command, SimParams, Log, Report,
-                           LawInfo, LimitInfo, PlantInfo, PlantModel, SimPlant, Actuation], real, path)
+                           LawInfo, LimitInfo, PlantInfo, PlantModel, SimPlant, Actuation, Sensor3Params,
+                           HeadingParams, SensorsParams, Truth, Sensing], real, path)
         sig = {
             "tt_rastc_init": (C.c_int, [C.POINTER(T.RastcParams), C.POINTER(T.RastcState)]),
             "tt_rastc_reset": (None, [C.POINTER(T.RastcParams), C.POINTER(T.RastcState)]),
@@ -343,8 +385,11 @@ class Core:
                                       C.POINTER(T.Ref), real, C.POINTER(T.Output)]),
             "tt_rbf_phi": (None, [C.POINTER(T.RastcParams), C.POINTER(real), C.POINTER(real)]),
             "tt_sim_run": (C.c_int, [C.POINTER(SimParams), C.POINTER(SimPlant), C.POINTER(C.c_double),
-                                     C.POINTER(T.Controller), C.POINTER(Actuation), C.POINTER(Log),
-                                     C.POINTER(Report)]),
+                                     C.POINTER(Sensing), C.POINTER(T.Controller), C.POINTER(Actuation),
+                                     C.POINTER(Log), C.POINTER(Report)]),
+            "tt_sensing_init": (C.c_int, [C.POINTER(T.SensingParams), C.c_void_p, C.POINTER(Truth),
+                                          C.POINTER(C.c_char_p), C.POINTER(C.c_char_p)]),
+            "tt_sensing_bind": (None, [C.POINTER(Sensing), C.POINTER(T.SensingParams), C.c_void_p]),
             "tt_plant_deriv": (None, [C.POINTER(PlantParams), C.c_double, C.c_void_p, C.POINTER(C.c_double),
                                       C.POINTER(C.c_double), C.POINTER(C.c_double)]),
             "tt_plant_exogenous": (None, [C.POINTER(PlantParams), C.c_double, C.c_void_p]),
@@ -438,6 +483,47 @@ class Core:
         self.lib.tt_actuation_vehicle(C.byref(act), C.byref(p), C.byref(st))
         act._keep = (p, st)
         return act
+
+    def setup_sensing(self, s: Scenario):
+        """(tt_sensing, keep-alive) of a scenario with [sensors] or [estimator]; None: perfect sensing."""
+        from .scenario import Estimator, ScenarioError, Sensors
+
+        if s.sensors is None and s.estimator is None:
+            return None
+        sens, est = s.sensors or Sensors(), s.estimator
+        dt = s.simulation.controller_period_s
+        p = self.T.SensingParams()
+        p.sensors.dt = dt
+        g, a, h = p.sensors.gyro, p.sensors.accel, p.sensors.heading
+        g.noise_density, g.bias_walk = np.deg2rad(sens.gyro.noise_density_deg_s_sqrthz), \
+            np.deg2rad(sens.gyro.bias_walk_deg_s2_sqrthz)
+        g.bias, g.scale = tuple(np.deg2rad(sens.gyro.bias_deg_s)), tuple(1.0 + np.array(sens.gyro.scale_error))
+        a.noise_density, a.bias_walk = sens.accel.noise_density_m_s2_sqrthz, sens.accel.bias_walk_m_s3_sqrthz
+        a.bias, a.scale = sens.accel.bias_m_s2, tuple(1.0 + np.array(sens.accel.scale_error))
+        h.noise_density, h.bias = np.deg2rad(sens.heading.noise_density_deg_sqrthz), np.deg2rad(sens.heading.bias_deg)
+        h.bias_walk = np.deg2rad(sens.heading.bias_walk_deg_s_sqrthz)
+        for k, (c, m) in enumerate(((g, sens.gyro), (a, sens.accel), (h, sens.heading))):
+            c.period, c.delay, c.seed, c.stream = m.period_samples, m.delay_samples, sens.seed, k
+        p.lpf.cutoff_hz, p.lpf.sample_hz = sens.gyro_cutoff_hz, 1.0 / dt
+        e = est or Estimator()
+        p.mahony.k_P, p.mahony.k_I, p.mahony.w_heading = e.k_p_1_s, e.k_i_1_s2, e.heading_weight
+        p.mahony.g, p.mahony.accel_band = GRAVITY, e.accel_band
+        p.mahony.b0[:] = tuple(np.deg2rad(e.initial_bias_deg_s))
+        p.estimator = int(est is not None)
+        state = (C.c_double * ((self.lib.tt_abi_sizeof(b"tt_sensing_state") + 7) // 8))()
+        x0 = s.initial_state
+        truth = Truth(tuple(x0[0:3]), tuple(x0[3:6]), (0.0, 0.0, 0.0))
+        part, field = C.c_char_p(), C.c_char_p()
+        status = self.lib.tt_sensing_init(C.byref(p), state, C.byref(truth), C.byref(part), C.byref(field))
+        if status != Status.OK:
+            where = ".".join(v.value.decode() for v in (part, field) if v.value)
+            section = "estimator" if where.startswith("mahony") else "sensors"
+            raise ScenarioError(s.source, section, None, f"refused by the core's check ({where}): "
+                                f"{STATUS.get(status, status)}")
+        sn = Sensing()
+        self.lib.tt_sensing_bind(C.byref(sn), C.byref(p), state)
+        sn._keep = (p, state)
+        return sn
 
     def setup_law(self, name: str, s: Scenario):
         """Build law ``name`` of the registry for scenario s: (tt_controller, n_weights).
@@ -562,6 +648,9 @@ def run(s: Scenario, make_controller: Callable[[Core], tuple[Any, int]], precisi
         widths["weights"] = n_weights
     if s.plant == "vehicle":
         widths.update({n: w for n, w in VEHICLE_LOG.items() if fields is None or n in fields})
+    sens = core.setup_sensing(s)
+    if sens is not None:
+        widths.update({n: 3 for n in ("gyro", "attitude_estimate") if fields is None or n in fields})
     # One row-major table of every signal: the core writes a single memory stream, and the
     # block is large enough to be backed by huge pages. Each signal is a strided view into it.
     block = np.empty((rows, sum(widths.values())))
@@ -577,7 +666,8 @@ def run(s: Scenario, make_controller: Callable[[Core], tuple[Any, int]], precisi
     work = (C.c_double * ((model.work_size + 7) // 8))()  # 8-byte aligned
     plant = SimPlant(C.addressof(model), C.addressof(pp), C.addressof(work))
     x0 = np.ascontiguousarray(s.initial_state, dtype=float)
-    status = core.lib.tt_sim_run(C.byref(sim_params(s)), C.byref(plant), x0.ctypes.data_as(_dp), C.byref(ctrl),
+    status = core.lib.tt_sim_run(C.byref(sim_params(s)), C.byref(plant), x0.ctypes.data_as(_dp),
+                                 None if sens is None else C.byref(sens), C.byref(ctrl),
                                  None if act is None else C.byref(act), C.byref(log), C.byref(rep))
     if status != rep.status:  # e.g. a NULL argument: the report was never filled
         raise RuntimeError(f"tt_sim_run returned {STATUS.get(status, status)!r} but reported "

@@ -246,6 +246,70 @@ class VehicleFault(_Model):
         return 4, math.radians(self.rate_deg_s)
 
 
+_DELAY = Annotated[int, Field(ge=0, le=_core.LIMITS["TT_SENSOR_MAX_DELAY"].value)]
+_PERIOD = Annotated[int, Field(ge=1, le=1000)]
+
+
+class GyroSensor(_Model):
+    """The gyro: y = (1 + scale_error) Omega + b + N sqrt(f_s) n, b walking by K sqrt(T_s) w."""
+
+    noise_density_deg_s_sqrthz: NonNegative = 0.0   #: N, as datasheets give it
+    bias_deg_s: _vec3(Real) = (0.0, 0.0, 0.0)       #: constant bias b_0
+    bias_walk_deg_s2_sqrthz: NonNegative = 0.0      #: K of the bias random walk
+    scale_error: _vec3(_real(-1.0, lo_open=True)) = (0.0, 0.0, 0.0)
+    period_samples: _PERIOD = 1                     #: sample period, in controller samples
+    delay_samples: _DELAY = 0                       #: transport delay, in controller samples
+
+
+class AccelSensor(_Model):
+    """The accelerometer (specific force, body FRD), the same model in m/s^2."""
+
+    noise_density_m_s2_sqrthz: NonNegative = 0.0
+    bias_m_s2: _vec3(Real) = (0.0, 0.0, 0.0)
+    bias_walk_m_s3_sqrthz: NonNegative = 0.0
+    scale_error: _vec3(_real(-1.0, lo_open=True)) = (0.0, 0.0, 0.0)
+    period_samples: _PERIOD = 1
+    delay_samples: _DELAY = 0
+
+
+class HeadingSensor(_Model):
+    """The heading (yaw) sensor, the same model in degrees, without scale."""
+
+    noise_density_deg_sqrthz: NonNegative = 0.0
+    bias_deg: Real = 0.0
+    bias_walk_deg_s_sqrthz: NonNegative = 0.0
+    period_samples: _PERIOD = 1
+    delay_samples: _DELAY = 0
+
+
+class Sensors(_Model):
+    """What the laws measure (docs/sensing.md). Absent: perfect sensing."""
+
+    preset: str = ""              #: an IMU class of scenarios/sensors/ (its gyro and accel noise)
+    name: str = ""
+    seed: Annotated[int, Field(ge=0, lt=2**63)] = 0
+    gyro: GyroSensor = GyroSensor()
+    accel: AccelSensor = AccelSensor()
+    heading: HeadingSensor = HeadingSensor()
+    gyro_cutoff_hz: NonNegative = 0.0  #: second-order Butterworth low-pass of the gyro; 0: none
+
+
+class Estimator(_Model):
+    """The Mahony explicit complementary filter on gyro, accelerometer and heading."""
+
+    k_p_1_s: NonNegative = 1.0         #: proportional gain k_P
+    k_i_1_s2: NonNegative = 0.1        #: bias-estimation gain k_I
+    heading_weight: NonNegative = 1.0  #: weight of the heading correction relative to gravity's
+    accel_band: NonNegative = 0.1      #: accelerometer trusted while ||a| - g| <= band g
+    initial_bias_deg_s: _vec3(Real) = (0.0, 0.0, 0.0)
+
+    @model_validator(mode="after")
+    def _gains(self):
+        if self.k_i_1_s2 > 0 and not self.k_p_1_s > 0:
+            raise ValueError("k_p_1_s must be positive when k_i_1_s2 is")
+        return self
+
+
 class Actuators(_Model):
     ideal: bool = False  #: motors and servos follow their commands exactly, without limits
 
@@ -408,6 +472,8 @@ class Scenario(_Model):
     unmodeled_dynamics: UnmodeledDynamics = UnmodeledDynamics()
     command: Command
     control: Control
+    sensors: Sensors | None = None      #: None: perfect sensing
+    estimator: Estimator | None = None  #: None: the laws read the true attitude (with sensors: the gyro)
     _source: str = PrivateAttr("<string>")
 
     @property
@@ -654,6 +720,27 @@ def airframe_presets() -> dict[str, Path]:
     return {p.stem: p for p in sorted(folder.glob("*.toml"))}
 
 
+def sensor_presets() -> dict[str, Path]:
+    """The IMU presets shipped with the package, by name (``sensors.preset = NAME``)."""
+    from importlib import resources
+
+    folder = Path(str(resources.files("tiltri") / "scenarios" / "sensors"))
+    return {p.stem: p for p in sorted(folder.glob("*.toml"))}
+
+
+def _resolve_sensors(data: dict, source: str) -> dict:
+    sensors = data.get("sensors")
+    if not isinstance(sensors, dict) or not isinstance(sensors.get("preset", ""), str) or not sensors.get("preset"):
+        return data
+    presets = sensor_presets()
+    name = sensors["preset"]
+    if name not in presets:
+        raise ScenarioError(source, "sensors.preset", name, f"unknown preset (allowed: {', '.join(presets)})")
+    data = dict(data)
+    data["sensors"] = merge(read_toml(presets[name]), sensors)
+    return data
+
+
 def _resolve_airframe(data: dict, source: str) -> dict:
     """``vehicle.airframe = "NAME"`` or ``[vehicle.airframe] preset = "NAME"`` plus overrides: the
     preset's values, then the file's."""
@@ -710,7 +797,7 @@ def _vehicle_checks(s: Scenario, source: str) -> None:
 
 def parse_scenario(data: dict, source: str = "<string>") -> Scenario:
     """Validate a scenario given as a dict (the parsed TOML). Raises :class:`ScenarioError`."""
-    s = validate(Scenario, _resolve_airframe(data, source), source)
+    s = validate(Scenario, _resolve_sensors(_resolve_airframe(data, source), source), source)
     _vehicle_checks(s, source)
     _cross_checks(s, source)
     s._source = source

@@ -72,6 +72,12 @@ class Result:
     wrench: np.ndarray | None = None        #: (n, 4) produced [T; tau] [N, N m]
     alloc_error: np.ndarray | None = None   #: (n, 4) the allocator's achieved - demanded [N, N m]
     saturated: np.ndarray | None = None     #: (n,) 1 where an actuator limit was active
+    gyro: np.ndarray | None = None               #: (n, 3) the gyro as measured [rad/s] (Omega when perfect)
+    attitude_estimate: np.ndarray | None = None  #: (n, 3) the attitude the law received [rad] (Z when perfect)
+
+    def __post_init__(self):
+        if self.gyro is None:  # perfect sensing: the law read the plant's attitude block
+            self.gyro, self.attitude_estimate = self.Omega, self.Z
 
     @cached_property
     def vehicle_metrics(self) -> VehicleMetrics | None:

@@ -30,6 +30,14 @@ typedef struct {
     double wrench[4];      /* [T; tau] the actuators produce now           [N, N m] */
 } tt_plant_record;
 
+/* What the vehicle's sensors would measure if they were perfect (tt_sensors.h). */
+typedef struct {
+    double Z[3];              /* attitude [phi, theta, psi]                    [rad]    */
+    double Omega[3];          /* body rates                                    [rad/s]  */
+    double specific_force[3]; /* body FRD: what an accelerometer reads, (a - g) in body axes;
+                               * (0, 0, -g) at rest level                       [m/s^2]  */
+} tt_truth;
+
 typedef struct {
     const char *name;   /* the plant's name in the registry                           */
     int nx;             /* state size, 7..TT_SIM_NX_MAX; x[0..6] = [Z, Omega, zeta]    */
@@ -49,6 +57,8 @@ typedef struct {
     /* One step of h [s], plant step index i (t = i h), input held: TT_OK or TT_ERR_PLANT_NONFINITE
      * (x is still overwritten; the loop keeps the previous state). */
     tt_status (*step)(const void *params, void *work, long i, double h, const double *input, double *x);
+    /* The true signals the sensors see at state x. */
+    void (*truth)(const void *params, const void *work, const double *x, tt_truth *tr);
 } tt_plant_model;
 
 /* A plant instance: the model, its params and its work area. */

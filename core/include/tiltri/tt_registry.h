@@ -10,6 +10,7 @@
 
 #include "tt_sim.h"
 #include "tt_vehicle_fcs.h"
+#include "tt_sensing.h"
 
 #ifdef __cplusplus
 extern "C" {

@@ -18,6 +18,7 @@
 #include "tt_command.h"
 #include "tt_plant.h"
 #include "tt_plant_model.h"
+#include "tt_sensing.h"
 #include "tt_rastc.h"
 #include "tt_smc.h"
 
@@ -80,6 +81,9 @@ typedef struct {
     double *wrench_cmd;  /* (rows, 4)  [T; tau] demanded             [N, N m] */
     double *alloc_error; /* (rows, 4)  allocated - demanded          [N, N m] */
     double *saturated;   /* (rows)     1 when an actuator limit was active, else 0 */
+    /* the sensing stage's record (tt_sensing_record); without one, the truth */
+    double *gyro;              /* (rows, 3)  gyro as measured           [rad/s] */
+    double *attitude_estimate; /* (rows, 3)  attitude the law received  [rad]   */
 } tt_log;
 
 /* What an actuation stage reports at a sample (logged). */
@@ -107,10 +111,11 @@ typedef struct {
                                    * NaN/Inf in the step after t_stop; 0 otherwise  */
 } tt_sim_report;
 
-/* Run the closed loop of plant from state x0 (plant->model->nx values). The controller (and the
- * actuation, when not NULL) must be initialised; the plant's work area is started here. */
-tt_status tt_sim_run(const tt_sim_params *sp, const tt_sim_plant *plant, const double *x0, const tt_controller *c,
-                     const tt_actuation *act, const tt_log *log, tt_sim_report *rep);
+/* Run the closed loop of plant from state x0 (plant->model->nx values). The controller, and the
+ * sensing and actuation stages when not NULL, must be initialised; the plant's work area is
+ * started here. */
+tt_status tt_sim_run(const tt_sim_params *sp, const tt_sim_plant *plant, const double *x0, const tt_sensing *sens,
+                     const tt_controller *c, const tt_actuation *act, const tt_log *log, tt_sim_report *rep);
 
 #ifdef __cplusplus
 }

@@ -1,0 +1,82 @@
+"""Sensing in the loop: the simulated IMU and heading sensor, the gyro low-pass and the attitude
+estimator between the plant and the law (docs/sensing.md)."""
+
+from __future__ import annotations
+
+import copy
+
+import numpy as np
+import pytest
+
+import tiltri
+from tiltri import ScenarioError
+
+from helpers import paper_dict
+
+
+def with_sensing(duration: float = 20.0, **sections) -> tiltri.Scenario:
+    d = paper_dict()
+    d["simulation"]["duration_s"] = duration
+    d.update(copy.deepcopy(sections))
+    return tiltri.parse_scenario(d, "sensing.toml")
+
+
+@pytest.mark.parametrize("law", tiltri.CORE_CONTROLLERS)
+def test_ideal_sensors_are_bit_identical_to_perfect_sensing(paper_runs, law):
+    res = tiltri.simulate(with_sensing(sensors={"seed": 5}), law)
+    ref = paper_runs[law]
+    for name in ("Z", "Omega", "u", "e1", "e2", "th1_hat", "r"):
+        np.testing.assert_array_equal(getattr(res, name), getattr(ref, name))
+    np.testing.assert_array_equal(res.gyro, ref.Omega)
+    np.testing.assert_array_equal(res.attitude_estimate, ref.Z)
+
+
+@pytest.mark.parametrize("delay", [1, 3, 7])
+def test_a_delay_of_k_samples_shifts_the_measurement_by_exactly_k(delay):
+    res = tiltri.simulate(with_sensing(2.0, sensors={"gyro": {"delay_samples": delay}}), "rastc_nocuc")
+    np.testing.assert_array_equal(res.gyro[delay:], res.Omega[:-delay])
+    np.testing.assert_array_equal(res.gyro[:delay], np.repeat(res.Omega[:1], delay, axis=0))
+
+
+def test_gyro_noise_has_the_density_of_the_datasheet():
+    """Per-sample standard deviation N sqrt(f_s), N = 0.005 deg/s/sqrt(Hz) at 1 kHz (MPU-6000 class)."""
+    res = tiltri.simulate(with_sensing(20.0, sensors={"preset": "mpu6000", "seed": 11}), "rastc")
+    err = res.gyro - res.Omega
+    sigma = np.deg2rad(0.005) * np.sqrt(1000.0)
+    np.testing.assert_allclose(err.std(axis=0), sigma, rtol=0.02)
+    assert abs(np.corrcoef(err[1:, 0], err[:-1, 0])[0, 1]) < 0.03  # white
+    acc = tiltri.simulate(with_sensing(2.0, sensors={"preset": "icm42688p"}), "rastc")
+    assert acc.status == "completed"
+
+
+def test_the_same_seed_gives_the_same_run_and_another_seed_another():
+    a = tiltri.simulate(with_sensing(1.0, sensors={"preset": "mpu6000", "seed": 1}), "smc")
+    b = tiltri.simulate(with_sensing(1.0, sensors={"preset": "mpu6000", "seed": 1}), "smc")
+    c = tiltri.simulate(with_sensing(1.0, sensors={"preset": "mpu6000", "seed": 2}), "smc")
+    np.testing.assert_array_equal(a.u, b.u)
+    assert np.max(np.abs(a.gyro - c.gyro)) > 1e-4
+
+
+def test_a_gyro_bias_is_learnt_by_the_estimator():
+    """1 deg/s on every axis: without the estimator the laws see it; with it, the bias-corrected rate
+    returns to the truth and the attitude estimate stays within a tenth of a degree."""
+    sensors = {"gyro": {"bias_deg_s": [1.0, 1.0, 1.0]}}
+    raw = tiltri.simulate(with_sensing(sensors=sensors), "rastc")
+    est = tiltri.simulate(with_sensing(sensors=sensors, estimator={"k_p_1_s": 1.0, "k_i_1_s2": 0.3}), "rastc")
+    late = est.t >= 15.0
+    np.testing.assert_allclose(raw.gyro - raw.Omega, np.deg2rad(1.0), atol=1e-12)
+    assert np.rad2deg(np.max(np.abs(est.attitude_estimate[late] - est.Z[late]))) < 0.1
+    assert est.status == raw.status == "completed"
+
+
+@pytest.mark.parametrize("sections,field,fragment", [
+    ({"sensors": {"gyro": {"noise_density_deg_s_sqrthz": -1.0}}}, "sensors.gyro.noise_density_deg_s_sqrthz",
+     "[0, inf)"),
+    ({"sensors": {"gyro": {"delay_samples": 33}}}, "sensors.gyro.delay_samples", "32"),
+    ({"sensors": {"preset": "bmi088"}}, "sensors.preset", "icm42688p, mpu6000"),
+    ({"estimator": {"k_p_1_s": 0.0, "k_i_1_s2": 0.2}}, "estimator", "k_p_1_s must be positive"),
+])
+def test_bad_sensing_input_names_the_field(sections, field, fragment):
+    with pytest.raises(ScenarioError) as info:
+        with_sensing(**sections)
+    assert info.value.field == field and fragment in str(info.value)
