@@ -80,3 +80,58 @@ def test_bad_sensing_input_names_the_field(sections, field, fragment):
     with pytest.raises(ScenarioError) as info:
         with_sensing(**sections)
     assert info.value.field == field and fragment in str(info.value)
+
+
+def test_each_campaign_sample_draws_its_own_sensor_seed_from_seed_and_index(tmp_path):
+    from helpers import PAPER
+    from tiltri.campaign import load_campaign, run_campaign, read_results, sample_seed
+
+    (tmp_path / "noisy.toml").write_text(f'extends = "{PAPER}"\n[simulation]\nduration_s = 0.5\n'
+                                         '[sensors]\npreset = "mpu6000"\nseed = 1\n')
+    path = tmp_path / "c.toml"
+    path.write_text('name = "noisy"\nbase = "noisy.toml"\ncontrollers = ["smc"]\nsamples = 4\nseed = 9\n'
+                    'chunk_size = 2\n[[parameter]]\npath = "uncertainty.coefficient"\ndistribution = "uniform"\n'
+                    'low = 1.9\nhigh = 2.1\n')
+    plan = load_campaign(path)
+    seeds = [plan.sample(i)[1].sensors.seed for i in range(4)]
+    assert seeds == [sample_seed(9, i) for i in range(4)] and len(set(seeds)) == 4
+    a, b = tmp_path / "a", tmp_path / "b"
+    run_campaign(plan, a, workers=1, progress=False, report=False)
+    run_campaign(load_campaign(path), b, workers=2, progress=False, report=False)
+    assert read_results(a).to_pylist() == read_results(b).to_pylist()
+    # the chattering of each sample is that of its own noise: a direct run with that seed
+    s1 = plan.sample(1)[1]
+    direct = tiltri.run_metrics(s1, "smc")[0]
+    assert read_results(a).to_pylist()[1]["chattering"] == direct.chattering
+
+
+class _PD:
+    def init(self):
+        return None
+
+    def step(self, state, meas, ref, dt):
+        return state, np.array([0.1, 0.2, 0.1]) * (-100.0 * (meas.Z - ref.yd) - 20.0 * meas.Omega)
+
+
+class _PDOneLate(_PD):
+    """The same law, its torque applied one sample late by the law itself (the first one twice)."""
+
+    def init(self):
+        return None
+
+    def step(self, state, meas, ref, dt):
+        _, u = super().step(None, meas, ref, dt)
+        return u, (u if state is None else state)
+
+
+def test_a_computation_delay_applies_each_torque_one_sample_late():
+    d = paper_dict()
+    d["simulation"]["duration_s"] = 2.0
+    manual = tiltri.simulate(tiltri.parse_scenario(copy.deepcopy(d)), _PDOneLate())
+    d["simulation"]["computation_delay"] = True
+    delayed = tiltri.simulate(tiltri.parse_scenario(d), _PD())
+    np.testing.assert_array_equal(delayed.Z, manual.Z)
+    np.testing.assert_array_equal(delayed.Omega, manual.Omega)
+    prompt = tiltri.simulate(tiltri.parse_scenario({**d, "simulation": {**d["simulation"],
+                                                                           "computation_delay": False}}), _PD())
+    assert np.max(np.abs(prompt.Z - delayed.Z)) > 1e-6

@@ -57,7 +57,7 @@ static const tt_abi_member fields[] = {
 
     F(tt_command, n_steps), F(tt_command, t_step), F(tt_command, value),
     F(tt_sim_params, plant_dt), F(tt_sim_params, substeps), F(tt_sim_params, n_samples),
-    F(tt_sim_params, command),
+    F(tt_sim_params, command), F(tt_sim_params, compute_delay),
     F(tt_log, stride), F(tt_log, t), F(tt_log, Z), F(tt_log, Omega), F(tt_log, zeta), F(tt_log, y_d),
     F(tt_log, u), F(tt_log, e1), F(tt_log, e2), F(tt_log, v), F(tt_log, th1_hat), F(tt_log, th2_hat),
     F(tt_log, r), F(tt_log, theta_norm), F(tt_log, weights), F(tt_log, position), F(tt_log, velocity),

@@ -108,7 +108,7 @@ static void log_row(const tt_log *log, long k, double t, const double *x, const 
 tt_status tt_sim_run(const tt_sim_params *sp, const tt_sim_plant *plant, const double *x0, const tt_sensing *sens,
                      const tt_controller *c, const tt_actuation *act, const tt_log *log, tt_sim_report *rep)
 {
-    double x[TT_SIM_NX_MAX], input[TT_SIM_NU_MAX], ctrl_dt;
+    double x[TT_SIM_NX_MAX], input[TT_SIM_NU_MAX], next[TT_SIM_NU_MAX], ctrl_dt;
     const tt_plant_model *pm;
     tt_plant_record prec;
     tt_actuation_record arec;
@@ -125,7 +125,7 @@ tt_status tt_sim_run(const tt_sim_params *sp, const tt_sim_plant *plant, const d
     pm = plant->model;
     nx = pm->nx;
     for (q = 0; q < TT_SIM_NX_MAX; ++q) x[q] = 0.0;
-    for (q = 0; q < TT_SIM_NU_MAX; ++q) input[q] = 0.0;
+    for (q = 0; q < TT_SIM_NU_MAX; ++q) input[q] = next[q] = 0.0;
     stop(rep, TT_ERR_PARAM, 0, 0.0, x, 0);
     if (nx < TT_PLANT_NX || nx > TT_SIM_NX_MAX || pm->nu < 1 || pm->nu > TT_SIM_NU_MAX || !pm->step || !pm->check
         || !pm->start || (!act && pm->nu != 3))
@@ -133,7 +133,7 @@ tt_status tt_sim_run(const tt_sim_params *sp, const tt_sim_plant *plant, const d
     for (q = 0; q < nx; ++q) x[q] = x0[q];
     stop(rep, TT_ERR_PARAM, 0, 0.0, x, nx);
     if (!(sp->plant_dt > 0) || !isfinite(sp->plant_dt) || sp->substeps < 1 || sp->n_samples < 0
-        || c->n_weights < 0 || (c->n_weights > 0 && !c->weights))
+        || c->n_weights < 0 || (c->n_weights > 0 && !c->weights) || (sp->compute_delay != 0 && sp->compute_delay != 1))
         return TT_ERR_PARAM;
     if (pm->check(plant->params, 0) != TT_OK || tt_command_check(&sp->command) != TT_OK) return TT_ERR_PARAM;
     for (q = 0; q < nx; ++q)
@@ -173,13 +173,16 @@ tt_status tt_sim_run(const tt_sim_params *sp, const tt_sim_plant *plant, const d
         /* the loop, not each law, guarantees that no non-finite torque reaches the plant:
          * a controller from outside the core may return TT_OK with NaN in u */
         if (st == TT_OK && !tt_all_finite(out.u, 3)) st = TT_ERR_OUTPUT_NONFINITE;
-        if (st == TT_OK && act) st = act->step(act->params, act->state, t, x, &out, input, &arec);
+        if (st == TT_OK && act) st = act->step(act->params, act->state, t, x, &out, next, &arec);
         if (st != TT_OK) {
             stop(rep, st, k, t, x, nx);
             return st;
         }
         if (!act)
-            for (q = 0; q < 3; ++q) input[q] = (double)out.u[q];
+            for (q = 0; q < 3; ++q) next[q] = (double)out.u[q];
+        /* the plant input over this sample: this sample's, or with a computation delay the last one's */
+        if (!sp->compute_delay || k == 0)
+            for (q = 0; q < pm->nu; ++q) input[q] = next[q];
         if (pm->sample) pm->sample(plant->params, plant->work, t, input, x);
         if (pm->record) {
             pm->record(plant->params, plant->work, x, input, &prec);
@@ -201,6 +204,8 @@ tt_status tt_sim_run(const tt_sim_params *sp, const tt_sim_plant *plant, const d
                 return TT_ERR_PLANT_NONFINITE;
             }
         }
+        if (sp->compute_delay)
+            for (q = 0; q < pm->nu; ++q) input[q] = next[q]; /* acts over the next sample */
     }
     stop(rep, TT_OK, sp->n_samples + 1, (double)(sp->n_samples * sp->substeps) * sp->plant_dt, x, nx);
     return TT_OK;

@@ -315,7 +315,8 @@ class Command(C.Structure):
 
 class SimParams(C.Structure):
     _c_name_ = "tt_sim_params"
-    _fields_ = [("plant_dt", C.c_double), ("substeps", C.c_int), ("n_samples", C.c_long), ("command", Command)]
+    _fields_ = [("plant_dt", C.c_double), ("substeps", C.c_int), ("n_samples", C.c_long), ("command", Command),
+                ("compute_delay", C.c_int)]
 
 
 LOG_FIELDS = ("t", "Z", "Omega", "zeta", "y_d", "u", "e1", "e2", "v", "th1_hat", "th2_hat", "r", "theta_norm",
@@ -601,6 +602,7 @@ def sim_params(s: Scenario) -> SimParams:
     sp.plant_dt = s.simulation.plant_step_s
     sp.substeps = s.simulation.substeps
     sp.n_samples = s.simulation.n_samples
+    sp.compute_delay = int(s.simulation.computation_delay)
     sp.command.n_steps = len(s.command.step_times_s)
     for i, t in enumerate(s.command.step_times_s):
         sp.command.t_step[i] = t

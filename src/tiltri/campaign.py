@@ -306,6 +306,12 @@ def _field_hint(table: dict, prefix: str) -> str:
     return f", or a field of one table of a list of tables, such as {prefix}.{key}"
 
 
+def sample_seed(seed: int, i: int) -> int:
+    """The sensor-noise seed of sample i of a campaign seeded ``seed``: drawn from [seed, i] (as the
+    sample's parameters are), so it depends on nothing but the file and the sample index."""
+    return int(np.random.SeedSequence([seed, i]).generate_state(1, np.uint64)[0] >> np.uint64(1))
+
+
 class Plan:
     """A validated campaign: its base scenario as data, the resolved parameters, the chunks.
 
@@ -509,6 +515,8 @@ class Plan:
                 self._apply(d, t, v)
                 values[t.column] = v
         d["name"] = f"{self.campaign.name}#{i}"
+        if isinstance(d.get("sensors"), dict) and "sensors.seed" not in values:
+            d["sensors"]["seed"] = sample_seed(self.campaign.seed, i)  # each sample's own noise
         try:  # the scenario's source names the sample in any error its run may raise
             return values, parse_scenario(d, f"{self.source} sample {i}")
         except ScenarioError as err:

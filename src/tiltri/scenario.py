@@ -142,6 +142,7 @@ class Simulation(_Model):
     duration_s: Positive
     plant_step_s: Positive = 1e-3
     controller_period_s: Positive = 1e-3
+    computation_delay: bool = False  #: the torque computed at a sample acts from the next one
 
     @property
     def substeps(self) -> int:

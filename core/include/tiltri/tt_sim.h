@@ -49,6 +49,8 @@ typedef struct {
     int substeps;       /* plant steps per controller sample, >= 1                */
     long n_samples;     /* samples after t = 0; the log has n_samples + 1 rows    */
     tt_command command; /* attitude command                                      */
+    int compute_delay;  /* 1: the input computed at sample k acts from sample k + 1 (one sample of
+                         * computation delay; the first input acts over the first two samples)   */
 } tt_sim_params;
 
 /* Caller-owned output buffers; any pointer may be NULL to skip it. Row k of a signal starts
