@@ -39,8 +39,8 @@ static tt_status sensing_step(const void *params, void *state, const tt_truth *t
                               tt_sensing_record *rec)
 {
     const tt_sensing_params *p = (const tt_sensing_params *)params;
-    tt_sensing_state *s = (tt_sensing_state *)state;
-    tt_sensing_state next = *s; /* committed only when every part succeeded */
+    tt_sensing_state *s = (tt_sensing_state *)state; /* each part commits only its own finite state;
+                                                      * the loop stops at the first failure */
     tt_sensors_input in;
     tt_sensors_output out;
     tt_real gyro[3], accel[3], rate[3], psi;
@@ -51,17 +51,17 @@ static tt_status sensing_step(const void *params, void *state, const tt_truth *t
         in.specific_force[i] = truth->specific_force[i];
     }
     in.yaw = truth->Z[2];
-    st = tt_sensors_step(&p->sensors, &next.sensors, &in, &out);
+    st = tt_sensors_step(&p->sensors, &s->sensors, &in, &out);
     if (st != TT_OK) return st;
     for (i = 0; i < 3; ++i) {
         gyro[i] = (tt_real)out.gyro[i];
         accel[i] = (tt_real)out.accel[i];
     }
     psi = (tt_real)out.heading;
-    st = tt_lpf_step(&p->lpf, &next.lpf, gyro, rate);
+    st = tt_lpf_step(&p->lpf, &s->lpf, gyro, rate);
     if (st != TT_OK) return st;
     if (p->estimator) {
-        st = tt_mahony_step(&p->mahony, &next.mahony, rate, accel, &psi, (tt_real)p->sensors.dt, meas);
+        st = tt_mahony_step(&p->mahony, &s->mahony, rate, accel, &psi, (tt_real)p->sensors.dt, meas);
         if (st != TT_OK) return st;
     } else {
         for (i = 0; i < 3; ++i) {
@@ -73,7 +73,6 @@ static tt_status sensing_step(const void *params, void *state, const tt_truth *t
         rec->gyro[i] = out.gyro[i];
         rec->attitude_estimate[i] = (double)meas->Z[i];
     }
-    *s = next;
     return TT_OK;
 }
 
