@@ -18,6 +18,7 @@ paper: $(STAMP)
 	$(VENV)/bin/tiltri paper --out out/paper
 	$(VENV)/bin/tiltri cases --out out/cases
 	$(VENV)/bin/tiltri vehicle --out out/vehicle
+	$(VENV)/bin/tiltri sensing --out out/sensing
 
 test: test-core test-asan test-py
 

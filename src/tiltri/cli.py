@@ -95,6 +95,29 @@ def _cmd_vehicle(args) -> int:
     return EXIT_OK
 
 
+def _cmd_sensing(args) -> int:
+    """Table 4: the laws with simulated sensors and the estimator in the loop. Diverged runs are
+    results (a row with status "diverged"): each gets a note on stderr, and the command still exits 0."""
+    from .study import SENSING_COLUMNS, run_sensing
+
+    results, rows = run_sensing(args.out)
+    keys = ("plant", "controller", "sensing", "status")
+    table = Table(title="Table 4: the three controllers with simulated sensors and the attitude estimator")
+    for col in SENSING_COLUMNS:
+        table.add_column(col, justify="left" if col in keys else "right")
+    for row in rows:
+        table.add_row(*[str(row[k]) if not isinstance(row[k], float) else f"{row[k]:.5g}" for k in SENSING_COLUMNS])
+    console = Console()
+    if not console.is_terminal:
+        console = Console(width=200)  # logs and pipes: never truncate the numbers or the names
+    console.print(table)
+    print(f"wrote {args.out}/table4.csv, table4.md and figures fig21-fig22 (PNG, PDF)")
+    for (plant, name, sensing), r in results.items():
+        if r.status != "completed":
+            print(f"note: {plant}/{name}/{sensing} diverged: {r.diverged_message}", file=sys.stderr)
+    return EXIT_OK
+
+
 class _Terminated(KeyboardInterrupt):
     """SIGTERM, stopping a campaign as Ctrl-C does."""
 
@@ -226,6 +249,10 @@ def build_parser() -> argparse.ArgumentParser:
     pv = sub.add_parser("vehicle", help="the paper's study on the rotor-level vehicle: Table 3 and Figs 14-20")
     pv.add_argument("--out", type=Path, default=Path("out/vehicle"), help="output folder (default: out/vehicle)")
     pv.set_defaults(func=_cmd_vehicle)
+
+    ps = sub.add_parser("sensing", help="the laws with simulated sensors and the estimator: Table 4 and Figs 21-22")
+    ps.add_argument("--out", type=Path, default=Path("out/sensing"), help="output folder (default: out/sensing)")
+    ps.set_defaults(func=_cmd_sensing)
 
     pm = sub.add_parser("campaign", help="Monte Carlo campaign over a fault and disturbance envelope")
     pm.add_argument("file", type=Path, help="campaign file (see scenarios/campaign_envelope.toml)")

@@ -1,4 +1,5 @@
-"""Figures of the paper (Figs 3-13) and of campaigns, drawn from results; nothing here simulates.
+"""Figures of the paper (Figs 3-13), of the vehicle and sensing studies (Figs 14-22) and of campaigns,
+drawn from results; nothing here simulates.
 
 Every function takes :class:`~tiltri.simulate.Result` objects (or a campaign's result table)
 and returns a matplotlib Figure; :func:`save` writes it as PNG and PDF atomically.
@@ -24,7 +25,8 @@ from .simulate import Result  # noqa: E402
 __all__ = ["attitude_figure", "torque_figure", "weights_figure", "r_zeta_figure", "gains_figure",
            "cases_figure", "cases_laws_figure", "case_parameters", "active_nodes", "steady_window",
            "campaign_cdf_figure", "campaign_min_effectiveness_figure", "vehicle_errors_figure",
-           "vehicle_actuators_figure", "vehicle_alloc_error_figure", "save", "AXES", "VEHICLE_FIGURE_CONDITIONS"]
+           "vehicle_actuators_figure", "vehicle_alloc_error_figure", "sensing_torque_figure", "sensing_indices_figure",
+           "save", "AXES", "VEHICLE_FIGURE_CONDITIONS"]
 
 AXES = (("roll", r"$\phi$"), ("pitch", r"$\theta$"), ("yaw", r"$\psi$"))
 _LABELS = {"rastc": "RASTC", "rastc_nocuc": "RASTC without CUC", "smc": "SMC",
@@ -822,4 +824,176 @@ def vehicle_alloc_error_figure(results: Mapping[tuple[str, str, str], Result],
     fig.suptitle("Allocation error: norm of the torque achieved minus the torque demanded\n"
                  f"(exact to rounding below 1e{round(np.log10(_ALLOC_FLOOR_N_M))} N m, drawn at the bottom line)",
                  fontsize=11)
+    return fig
+
+
+# --- sensing in the loop (Table 4, Figs 21-22) ---------------------------------------------------------
+
+_SMOOTH_LAWS = ("rastc", "rastc_nocuc")  # the laws whose torque shows the sensor noise at its own scale
+
+
+def _room_above(ax, curves, width: float = 0.42, height: float = 0.38) -> None:
+    """Widen ax's y-range upwards so that an inset of :func:`_zoom_inset`'s size at the top right
+    covers none of ``curves`` ((t, y) pairs), whichever of them the inset repeats."""
+    x_lo, x_hi = ax.get_xlim()
+    y_lo, y_hi = ax.get_ylim()
+    span = x_lo + (1.0 - width - 0.035) * (x_hi - x_lo)
+    under = [np.asarray(y)[(np.asarray(t) >= span) & np.isfinite(y)] for t, y in curves]
+    under = np.concatenate(under) if under else np.empty(0)
+    if len(under):
+        free = 1.0 - height - 0.13 - 2.0 * 0.03  # as in _zoom_inset: the panel beside the inset and its labels
+        ax.set_ylim(y_lo, y_hi + max(0.0, y_lo + (float(under.max()) - y_lo) / free - y_hi))
+
+
+def sensing_torque_figure(results: Mapping[str, Result], reference: Mapping[str, Result] | None = None,
+                          zoom: tuple[float, float] | None = None,
+                          title: str = "Control torques with simulated sensors"):
+    """Commanded torques u of every law with sensors in the loop, one panel per body axis (Fig 21).
+
+    Parameters
+    ----------
+    results : mapping of controller -> Result
+        The runs with sensors; SMC is drawn first, as a band, so the smooth laws stay visible.
+    reference : mapping of controller -> Result, optional
+        The same laws with perfect sensing: their torques are drawn in the insets as thin black
+        lines, and their chattering is given in the legend.
+    zoom : (t0, t1), optional
+        Window [s] of each panel's inset; default the first 100 ms of :func:`steady_window`.
+    title : str
+        The first line of the figure title.
+
+    Returns
+    -------
+    Figure
+        Three panels of u [N m] against time [s]. Each inset zooms on the window with the torques
+        of RASTC and RASTC without CUC as the zero-order hold the plant receives, with the
+        y-limits of their data, so the sensor noise in the torque shows; SMC's switching (a band
+        of +-eta J through the window) is left out of the insets, and each panel's y-range is
+        widened upwards so that the inset, at its top right, covers no law's curve.
+    """
+    order = [k for k in _TORQUE_ORDER if k in results] + [k for k in results if k not in _TORQUE_ORDER]
+    first = next(iter(results.values()))
+    if zoom is None:
+        t0 = steady_window(first)[0]
+        zoom = (t0, t0 + 0.1)
+    reference = reference or {}
+    smooth = [k for k in results if k in _SMOOTH_LAWS] or list(results)
+    fig, axes = plt.subplots(3, 1, figsize=(7.5, 8.4), sharex=True, layout="constrained")
+    for i, ax in enumerate(axes):
+        for key in order:
+            res = results[key]
+            style = dict(_STYLE.get(key, {}))
+            if key == "smc":  # a band at the scale of the run
+                style.update(lw=0.5, ls="-")
+            ax.plot(res.t, res.u[:, i], label=_label(key), alpha=0.55 if key == "smc" else 1.0, **style)
+        ax.set_ylabel(f"$u_{{{_sym(i)}}}$ [N m]")
+        ax.grid(alpha=0.3)
+        _room_above(ax, [(results[k].t, results[k].u[:, i]) for k in order])
+        series = [(results[k].t, results[k].u[:, i], {**_STYLE.get(k, {}), "lw": 0.9, "ls": "-"}, _label(k))
+                  for k in smooth]
+        ins = _zoom_inset(ax, series, zoom, steps=True)
+        for k in smooth:
+            ref = reference.get(k)
+            if ref is not None:
+                m = (ref.t >= zoom[0]) & (ref.t <= zoom[1])
+                ins.plot(ref.t[m], ref.u[m, i], color="k", lw=0.8, ls=(0, (2, 1.5)), zorder=4)
+    axes[-1].set_xlabel("time [s]")
+    lines = dict(zip(order, axes[0].get_lines()))
+    names = []
+    for k in results:
+        text = f"{_label(k)}: chattering {results[k].metrics.chattering:.4g} N m/s"
+        if k in reference:
+            text += f" ({reference[k].metrics.chattering:.4g} with perfect sensing)"
+        names.append(text)
+    handles = [lines[k] for k in results]
+    if any(k in reference for k in smooth):
+        handles.append(Line2D([], [], color="k", lw=0.8, ls=(0, (2, 1.5))))
+        names.append("insets, dotted: the same law with perfect sensing")
+    fig.legend(handles, names, loc="outside lower center", ncol=1, fontsize=8)
+    shown = " and ".join(_label(k) for k in smooth)
+    fig.suptitle(f"{title}\ninsets: t in [{zoom[0]:g}, {zoom[1]:g}] s ({1e3 * (zoom[1] - zoom[0]):.0f} ms, "
+                 f"zero-order hold), {shown} only", fontsize=10)
+    return fig
+
+
+def sensing_indices_figure(results: Mapping[tuple[str, str, str], Result], titles: Mapping[str, str] | None = None,
+                           plant_titles: Mapping[str, str] | None = None):
+    """Chattering and ISE of every law under every sensing condition, per plant (Fig 22).
+
+    Parameters
+    ----------
+    results : mapping of (plant, controller, sensing) -> Result
+        As returned by :func:`tiltri.study.run_sensing`.
+    titles : mapping of sensing -> str, optional
+        The conditions in words (default their names).
+    plant_titles : mapping of plant -> str, optional
+        Column titles (default the plant names).
+
+    Returns
+    -------
+    Figure
+        One column per plant; upper row: chattering [N m/s], lower row: ISE of the true tracking
+        error Z - y_d [deg^2 s], both on log axes, one group of bars per sensing condition, one
+        bar per law, its value above it. A short black bar on an ISE bar marks the ISE of the
+        error the law received (from the attitude estimate) where it differs by more than 1 %. A
+        diverged run has no bar, an X at the bottom.
+    """
+    titles = titles or {}
+    plant_titles = plant_titles or {}
+    plants = list(dict.fromkeys(p for p, _, _ in results))
+    laws = list(dict.fromkeys(law for _, law, _ in results))
+    conds = list(dict.fromkeys(c for _, _, c in results))
+    fig, axes = plt.subplots(2, len(plants), figsize=(6.4 * len(plants), 8.0), sharex=True, sharey="row",
+                             squeeze=False, layout="constrained")
+    width = 0.8 / max(len(laws), 1)
+    x = np.arange(len(conds))
+    seen_marker = diverged = False
+    for c, plant in enumerate(plants):
+        for j, law in enumerate(laws):
+            color = _STYLE.get(law, {}).get("color")
+            pos = x - 0.4 + (j + 0.5) * width
+            for r, key in enumerate(("chattering", "ise")):
+                ax = axes[r, c]
+                for k, cond in enumerate(conds):
+                    res = results.get((plant, law, cond))
+                    if res is None:
+                        continue
+                    if res.status != "completed":
+                        ax.plot([pos[k]], [0.04], color=color, transform=ax.get_xaxis_transform(), **_DIVERGED)
+                        diverged = True
+                        continue
+                    if key == "chattering":
+                        value = res.metrics.chattering
+                    else:
+                        value = float(np.trapezoid(np.einsum("ij,ij->i", res.Z - res.y_d, res.Z - res.y_d), res.t))
+                        value *= (180.0 / np.pi) ** 2
+                        law_value = res.metrics.ise_deg2s
+                        if abs(law_value - value) > 0.01 * value:
+                            ax.plot([pos[k] - 0.42 * width, pos[k] + 0.42 * width], [law_value] * 2, color="k", lw=2.0,
+                                    zorder=4, solid_capstyle="butt")
+                            seen_marker = True
+                    ax.bar(pos[k], value, width * 0.92, color=color, label=_label(law) if k == 0 else None)
+                    ax.text(pos[k], value * 1.08, f"{value:.3g}" if value < 1e3 else f"{value:.0f}", ha="center",
+                            va="bottom", rotation=90, fontsize=6.5)
+        for r in range(2):
+            ax = axes[r, c]
+            ax.set_yscale("log")
+            ax.set_axisbelow(True)
+            ax.grid(alpha=0.3, axis="y", which="both")
+        axes[1, c].set_xticks(x, [titles.get(cond, cond) for cond in conds], fontsize=7.5, rotation=20, ha="right")
+        axes[0, c].set_title(plant_titles.get(plant, plant), fontsize=10)
+    for r in range(2):
+        lo, hi = axes[r, 0].get_ylim()
+        axes[r, 0].set_ylim(lo, hi * 6.0)  # room for the values above the bars
+    axes[0, 0].set_ylabel("chattering [N m/s]")
+    axes[1, 0].set_ylabel(r"ISE of $Z - y_d$ [deg$^2$ s]")
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    if seen_marker:
+        handles.append(Line2D([], [], color="k", lw=2.0))
+        labels.append("ISE of the error the law received (from the attitude estimate)")
+    if diverged:
+        handles.append(Line2D([], [], color="0.5", **_DIVERGED))
+        labels.append("X: the run diverged")
+    fig.legend(handles, labels, loc="outside lower center", ncol=len(labels), fontsize=8)
+    fig.suptitle("Chattering and tracking of the three laws with simulated sensors (Table 4)")
     return fig

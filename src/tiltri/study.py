@@ -1,5 +1,6 @@
 """The paper's simulation study (Section 4): Table 1 and Figs 3-9; the robustness cases (Table 2,
-Figs 10-13); the paper's study on the rotor-level vehicle (Table 3, Figs 14-20).
+Figs 10-13); the paper's study on the rotor-level vehicle (Table 3, Figs 14-20); the laws with
+simulated sensors and the attitude estimator in the loop (Table 4, Figs 21-22).
 
 Data flows one way: scenario -> runs -> metrics table and figures.
 """
@@ -17,13 +18,15 @@ import numpy as np
 from . import plots
 from ._io import write_text
 from .controllers import CORE_CONTROLLERS
-from .metrics import METRIC_NAMES
+from .metrics import METRIC_NAMES, compute_metrics
 from .scenario import Scenario, load_scenario, parse_scenario, read_toml
 from .simulate import Result, simulate
 
 __all__ = ["bundled_scenario", "run_paper", "run_cases", "run_vehicle", "vehicle_variant", "vehicle_row",
            "vehicle_condition_title", "metrics_table_csv", "metrics_table_md", "VEHICLE_AIRFRAMES",
-           "VEHICLE_CONDITIONS", "VEHICLE_COLUMNS", "VEHICLE_ONSET_S", "VEHICLE_SERVO"]
+           "VEHICLE_CONDITIONS", "VEHICLE_COLUMNS", "VEHICLE_ONSET_S", "VEHICLE_SERVO", "run_sensing",
+           "sensing_variant", "sensing_row", "sensing_title", "SENSING_PLANTS", "SENSING_CONDITIONS", "SENSING_COLUMNS",
+           "SENSING_SEED", "SENSING_AIRFRAME"]
 
 TABLE_COLUMNS = ("controller",) + METRIC_NAMES
 CASES_COLUMNS = ("case",) + TABLE_COLUMNS
@@ -51,7 +54,9 @@ def metrics_table_md(rows: list[dict], columns: tuple[str, ...] = TABLE_COLUMNS,
     units = {"ise_rad2s": "ISE [rad²·s]", "ise_deg2s": "ISE [deg²·s]", "iae": "IAE [rad·s]",
              "itae": "ITAE [rad·s²]", "energy": "energy [N²·m²·s]", "chattering": "chattering [N·m/s]",
              "e1_max_after_onset_deg": "max ‖e1‖, t > 8 s [deg]", "saturated_fraction": "saturated [-]",
-             "alloc_error_max_n_m": "max alloc. error [N·m]", "altitude_lost_m": "altitude lost [m]"}
+             "alloc_error_max_n_m": "max alloc. error [N·m]", "altitude_lost_m": "altitude lost [m]",
+             "ise_law_deg2s": "ISE seen by the law [deg²·s]",
+             "estimate_error_max_deg": "max attitude-estimate error [deg]"}
     head = [units.get(c, c) for c in columns]
     lines = ([f"{title}", ""] if title else []) + ["| " + " | ".join(head) + " |",
                                                     "|" + "---|" * len(columns)]
@@ -219,4 +224,129 @@ def run_vehicle(out_dir: str | Path = "out/vehicle", airframes: tuple[str, ...] 
     titles = {(af, cond): f"{af}: {vehicle_condition_title(af, cond)}" for af in airframes for cond in shown}
     plots.save(plots.vehicle_alloc_error_figure(results, shown, titles=titles, onset=VEHICLE_ONSET_S), out,
                "fig20_vehicle_alloc_error")
+    return results, rows
+
+
+# --- Table 4: sensing in the loop (docs/sensing.md) --------------------------------------------------
+
+SENSING_PLANTS = ("paper", "vehicle")
+#: the vehicle plant of Table 4: the airframe on which every law completes with perfect sensing (Table 3)
+SENSING_AIRFRAME = "tilt_all"
+SENSING_SEED = 1  #: ``sensors.seed`` of every Table 4 variant with sensors
+SENSING_CONDITIONS = ("perfect", "icm42688p", "mpu6000", "mpu6000_delay2", "mpu6000_delay2_bias_mahony")
+SENSING_COLUMNS = ("plant", "controller", "sensing", "status", "ise_deg2s", "ise_law_deg2s", "energy", "chattering",
+                   "estimate_error_max_deg")
+
+
+def sensing_title(sensing: str) -> str:
+    """A Table 4 sensing condition in words, for figures."""
+    return {"perfect": "perfect sensing",
+            "icm42688p": "ICM-42688-P noise",
+            "mpu6000": "MPU-6000 noise",
+            "mpu6000_delay2": "MPU-6000, 2-sample delay",
+            "mpu6000_delay2_bias_mahony": "MPU-6000, 2-sample delay,\n1 deg/s gyro bias, Mahony"}[sensing]
+
+
+def _sensing_sections(sensing: str) -> dict:
+    """The ``[sensors]`` and ``[estimator]`` sections of a Table 4 condition (none: perfect sensing)."""
+    delay = {"gyro": {"delay_samples": 2}, "accel": {"delay_samples": 2}}
+    sections = {
+        "perfect": {},
+        "icm42688p": {"sensors": {"preset": "icm42688p", "seed": SENSING_SEED}},
+        "mpu6000": {"sensors": {"preset": "mpu6000", "seed": SENSING_SEED}},
+        "mpu6000_delay2": {"sensors": {"preset": "mpu6000", "seed": SENSING_SEED, **delay}},
+        "mpu6000_delay2_bias_mahony": {
+            "sensors": {"preset": "mpu6000", "seed": SENSING_SEED,
+                        "gyro": {"delay_samples": 2, "bias_deg_s": [1.0, 1.0, 1.0]}, "accel": {"delay_samples": 2}},
+            "estimator": {}},  # every estimator default: k_P = 1 /s, k_I = 0.1 /s^2
+    }
+    if sensing not in sections:
+        raise ValueError(f"unknown sensing condition {sensing!r} (allowed: {', '.join(SENSING_CONDITIONS)})")
+    return copy.deepcopy(sections[sensing])
+
+
+def _sensing_base(plant: str) -> dict:
+    """The scenario data of a Table 4 plant: paper.toml, or vehicle_paper.toml on :data:`SENSING_AIRFRAME`."""
+    if plant == "paper":
+        return read_toml(bundled_scenario("paper"))
+    if plant == "vehicle":
+        data = read_toml(bundled_scenario("vehicle_paper"))
+        data["vehicle"]["airframe"] = SENSING_AIRFRAME
+        data["name"] = f"{data.get('name', 'vehicle_paper')}/{SENSING_AIRFRAME}"
+        return data
+    raise ValueError(f"unknown plant {plant!r} (allowed: {', '.join(SENSING_PLANTS)})")
+
+
+def sensing_variant(plant: str, sensing: str, base: dict | None = None) -> Scenario:
+    """A Table 4 scenario: ``plant`` with the sensing of ``sensing`` (built as data, no file per variant).
+
+    Parameters
+    ----------
+    plant : str
+        "paper" (paper.toml, the torque-level plant) or "vehicle" (vehicle_paper.toml, healthy, on
+        :data:`SENSING_AIRFRAME`).
+    sensing : str
+        One of :data:`SENSING_CONDITIONS`; every one with sensors has ``sensors.seed`` = :data:`SENSING_SEED`.
+    base : dict, optional
+        The plant's scenario data, to read it once for many variants.
+    """
+    data = copy.deepcopy(base if base is not None else _sensing_base(plant))
+    data.update(_sensing_sections(sensing))
+    data["name"] = f"{data.get('name', plant)}/{sensing}"
+    return parse_scenario(data, f"{plant} [{sensing}]")
+
+
+def sensing_row(plant: str, sensing: str, res: Result) -> dict:
+    """One row of Table 4 from a run.
+
+    ``ise_deg2s`` is the ISE of the true tracking error Z - y_d [deg^2 s]; ``ise_law_deg2s`` that
+    of the error the law received (``Result.metrics``, from the attitude estimate; the same number
+    without an estimator); ``estimate_error_max_deg`` the largest |attitude_estimate - Z| over the
+    samples and axes [deg] (0 without an estimator). A diverged run keeps its row: status
+    "diverged", every index NaN.
+    """
+    row = {"plant": plant, "controller": res.controller, "sensing": sensing, "status": res.status}
+    if res.status != "completed":
+        nan = float("nan")
+        return {**row, "ise_deg2s": nan, "ise_law_deg2s": nan, "energy": nan, "chattering": nan,
+                "estimate_error_max_deg": nan}
+    seen = res.metrics
+    true = compute_metrics(res.t, res.Z - res.y_d, res.u)
+    err = np.angle(np.exp(1j * (res.attitude_estimate - res.Z)))  # wrapped to (-pi, pi]
+    return {**row, "ise_deg2s": true.ise_deg2s, "ise_law_deg2s": seen.ise_deg2s, "energy": seen.energy,
+            "chattering": seen.chattering, "estimate_error_max_deg": float(np.rad2deg(np.abs(err).max()))}
+
+
+def run_sensing(out_dir: str | Path = "out/sensing", plants: tuple[str, ...] = SENSING_PLANTS,
+                conditions: tuple[str, ...] = SENSING_CONDITIONS):
+    """The three laws with simulated sensors and the estimator in the loop (Table 4, Figs 21-22):
+    every plant with every law under every sensing condition.
+
+    Returns
+    -------
+    results : dict[tuple[str, str, str], Result]
+        Keyed by (plant, controller, sensing).
+    rows : list[dict]
+        Table 4 rows (:data:`SENSING_COLUMNS`), plant by plant, law by law, condition by condition.
+    """
+    out = Path(out_dir)
+    bases = {plant: _sensing_base(plant) for plant in plants}
+    variants = {(p, c): sensing_variant(p, c, bases[p]) for p in plants for c in conditions}
+    results = {(p, law, c): simulate(variants[p, c], law)
+               for p in plants for law in CORE_CONTROLLERS for c in conditions}
+    rows = [sensing_row(p, c, res) for (p, _, c), res in results.items()]
+    write_text(out / "table4.csv", metrics_table_csv(rows, SENSING_COLUMNS))
+    title = (f"Table 4: the three laws with simulated sensors (seed {SENSING_SEED}; ISE of the true error Z − y_d); "
+             f"vehicle: {SENSING_AIRFRAME}, healthy")
+    write_text(out / "table4.md", metrics_table_md(rows, SENSING_COLUMNS, title=title))
+    noisy = {law: res for (p, law, c), res in results.items() if p == "paper" and c == "mpu6000"}
+    perfect = {law: res for (p, law, c), res in results.items() if p == "paper" and c == "perfect"}
+    if noisy:
+        title = "Paper plant: control torques with MPU-6000 gyro and accelerometer noise"
+        plots.save(plots.sensing_torque_figure(noisy, reference=perfect or None, title=title), out,
+                   "fig21_sensing_torques")
+    titles = {c: sensing_title(c) for c in conditions}
+    plant_titles = {"paper": "paper plant (torque level)", "vehicle": f"vehicle ({SENSING_AIRFRAME}, healthy)"}
+    plots.save(plots.sensing_indices_figure(results, titles=titles, plant_titles=plant_titles), out,
+               "fig22_sensing_indices")
     return results, rows
