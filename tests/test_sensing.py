@@ -135,3 +135,16 @@ def test_a_computation_delay_applies_each_torque_one_sample_late():
     prompt = tiltri.simulate(tiltri.parse_scenario({**d, "simulation": {**d["simulation"],
                                                                            "computation_delay": False}}), _PD())
     assert np.max(np.abs(prompt.Z - delayed.Z)) > 1e-6
+
+
+def test_the_cli_refuses_bad_sensing_with_exit_2_naming_the_field(tmp_path):
+    import subprocess
+    import sys
+
+    from helpers import PAPER
+
+    bad = tmp_path / "bad.toml"
+    bad.write_text(f'extends = "{PAPER}"\n[sensors.gyro]\ndelay_samples = 40\n')
+    proc = subprocess.run([sys.executable, "-m", "tiltri.cli", "run", str(bad)], capture_output=True, text=True)
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
+    assert f"{bad}: sensors.gyro.delay_samples = 40" in proc.stderr and "32" in proc.stderr
