@@ -72,50 +72,44 @@ def _cmd_cases(args) -> int:
     return EXIT_DIVERGED if bad else EXIT_OK
 
 
-def _cmd_vehicle(args) -> int:
-    """Table 3 on the rotor-level vehicle. Diverged runs are results (a row with status "diverged"):
-    each gets a note on stderr, and the command still exits 0."""
-    from .study import VEHICLE_COLUMNS, run_vehicle
-
-    results, rows = run_vehicle(args.out)
-    keys = ("airframe", "controller", "condition", "status")
-    table = Table(title="Table 3: the three controllers on the rotor-level vehicle, faults from 8 s")
-    for col in VEHICLE_COLUMNS:
+def _print_study(results: dict, rows: list[dict], columns: tuple[str, ...], keys: tuple[str, ...], title: str,
+                 wrote: str) -> int:
+    """A study's table, what it wrote, and a note on stderr per diverged run. Diverged runs are
+    results (a row with status "diverged"), so the command still exits 0."""
+    table = Table(title=title)
+    for col in columns:
         table.add_column(col, justify="left" if col in keys else "right")
     for row in rows:
-        table.add_row(*[str(row[k]) if not isinstance(row[k], float) else f"{row[k]:.5g}" for k in VEHICLE_COLUMNS])
+        table.add_row(*[str(row[k]) if not isinstance(row[k], float) else f"{row[k]:.5g}" for k in columns])
     console = Console()
     if not console.is_terminal:
         console = Console(width=230)  # logs and pipes: never truncate the numbers or the names
     console.print(table)
-    print(f"wrote {args.out}/table3.csv, table3.md and figures fig14-fig20 (PNG, PDF)")
-    for (airframe, name, condition), r in results.items():
+    print(wrote)
+    for key, r in results.items():
         if r.status != "completed":
-            print(f"note: {airframe}/{name}/{condition} diverged: {r.diverged_message}", file=sys.stderr)
+            print(f"note: {'/'.join(key)} diverged: {r.diverged_message}", file=sys.stderr)
     return EXIT_OK
+
+
+def _cmd_vehicle(args) -> int:
+    """Table 3 on the rotor-level vehicle."""
+    from .study import VEHICLE_COLUMNS, run_vehicle
+
+    results, rows = run_vehicle(args.out)
+    return _print_study(results, rows, VEHICLE_COLUMNS, ("airframe", "controller", "condition", "status"),
+                        "Table 3: the three controllers on the rotor-level vehicle, faults from 8 s",
+                        f"wrote {args.out}/table3.csv, table3.md and figures fig14-fig20 (PNG, PDF)")
 
 
 def _cmd_sensing(args) -> int:
-    """Table 4: the laws with simulated sensors and the estimator in the loop. Diverged runs are
-    results (a row with status "diverged"): each gets a note on stderr, and the command still exits 0."""
+    """Table 4: the laws with simulated sensors and the estimator in the loop."""
     from .study import SENSING_COLUMNS, run_sensing
 
     results, rows = run_sensing(args.out)
-    keys = ("plant", "controller", "sensing", "status")
-    table = Table(title="Table 4: the three controllers with simulated sensors and the attitude estimator")
-    for col in SENSING_COLUMNS:
-        table.add_column(col, justify="left" if col in keys else "right")
-    for row in rows:
-        table.add_row(*[str(row[k]) if not isinstance(row[k], float) else f"{row[k]:.5g}" for k in SENSING_COLUMNS])
-    console = Console()
-    if not console.is_terminal:
-        console = Console(width=200)  # logs and pipes: never truncate the numbers or the names
-    console.print(table)
-    print(f"wrote {args.out}/table4.csv, table4.md and figures fig21-fig22 (PNG, PDF)")
-    for (plant, name, sensing), r in results.items():
-        if r.status != "completed":
-            print(f"note: {plant}/{name}/{sensing} diverged: {r.diverged_message}", file=sys.stderr)
-    return EXIT_OK
+    return _print_study(results, rows, SENSING_COLUMNS, ("plant", "controller", "sensing", "status"),
+                        "Table 4: the three controllers with simulated sensors and the attitude estimator",
+                        f"wrote {args.out}/table4.csv, table4.md and figures fig21-fig22 (PNG, PDF)")
 
 
 class _Terminated(KeyboardInterrupt):
