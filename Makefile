@@ -49,7 +49,7 @@ fuzz:
 # the controllers for a Cortex-M7 flight computer, float32, as a static library
 ARM_CFLAGS := -mcpu=cortex-m7 -mfpu=fpv5-d16 -mfloat-abi=hard -mthumb -DTT_SINGLE_PRECISION -std=c99 -O2 \
   -fno-math-errno -ffunction-sections -fdata-sections -Wall -Wextra -Wpedantic -Wdouble-promotion -Werror -Icore/include
-CONTROLLER_SOURCES := outer rastc smc alloc thrust lpf mahony
+CONTROLLER_SOURCES := outer rastc smc alloc thrust lpf mahony astsmc indi pid stsmc
 embedded:
 	@command -v arm-none-eabi-gcc >/dev/null && test -f /usr/lib/arm-none-eabi/include/math.h \
 	  || { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq gcc-arm-none-eabi libnewlib-arm-none-eabi; }
