@@ -56,7 +56,7 @@ def main() -> int:
     if hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})  # one core
     scenario = tiltri.load_scenario(ROOT / "scenarios" / "paper.toml")
-    laws = tuple(tiltri.CORE_CONTROLLERS)
+    laws = tuple(tiltri.PAPER_CONTROLLERS)
     for name in laws:
         tiltri.simulate(scenario, name)  # load the library, warm the caches
     cfg = reference_cfg(scenario)

@@ -46,7 +46,7 @@ def main() -> int:
     sensed = tiltri.parse_scenario(d, "paper + mpu6000 + estimator")
     print(f"sensing and estimation against perfect sensing, 20 s paper run, {ROUNDS} rounds, CPU time (min, max)")
     checks = []
-    for law in tiltri.CORE_CONTROLLERS:
+    for law in tiltri.PAPER_CONTROLLERS:
         _time(plain, law), _time(sensed, law)  # warm
         base, with_s, ratios = [], [], []
         for _ in range(ROUNDS):

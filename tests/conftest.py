@@ -15,4 +15,4 @@ def paper() -> tiltri.Scenario:
 
 @pytest.fixture(scope="session")
 def paper_runs(paper) -> dict[str, tiltri.Result]:
-    return {name: tiltri.simulate(paper, name, record_weights=True) for name in tiltri.CORE_CONTROLLERS}
+    return {name: tiltri.simulate(paper, name, record_weights=True) for name in tiltri.PAPER_CONTROLLERS}

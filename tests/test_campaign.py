@@ -365,11 +365,11 @@ def test_controllers_are_checked_against_the_core_registry(tmp_path):
     from tiltri.controllers import CORE_CONTROLLERS
 
     path = write_campaign(tmp_path)
-    path.write_text(path.read_text().replace('controllers = ["rastc", "smc"]', 'controllers = ["rastc", "pid"]'))
+    path.write_text(path.read_text().replace('controllers = ["rastc", "smc"]', 'controllers = ["rastc", "lqr"]'))
     err = _refusal(path)
-    assert err.field == "controllers[1]" and err.value == "pid"
+    assert err.field == "controllers[1]" and err.value == "lqr"
     assert err.allowed.endswith(f"(allowed: {', '.join(CORE_CONTROLLERS)})")
-    path.write_text(path.read_text().replace('["rastc", "pid"]', '["smc", "rastc", "smc"]'))
+    path.write_text(path.read_text().replace('["rastc", "lqr"]', '["smc", "rastc", "smc"]'))
     err = _refusal(path)
     assert err.field == "controllers" and "smc" in err.allowed and "once" in err.allowed
     path.write_text(path.read_text().replace('["smc", "rastc", "smc"]', json.dumps(list(CORE_CONTROLLERS))))

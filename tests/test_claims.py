@@ -8,7 +8,7 @@ import pytest
 import tiltri
 
 
-@pytest.mark.parametrize("controller", tiltri.CORE_CONTROLLERS)
+@pytest.mark.parametrize("controller", tiltri.PAPER_CONTROLLERS)
 def test_tracks_within_half_degree_five_seconds_after_each_step(paper_runs, controller):
     res = paper_runs[controller]
     assert res.status == "completed"

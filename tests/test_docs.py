@@ -57,5 +57,5 @@ def _leaf_fields(model, prefix=""):
 @pytest.mark.parametrize("path", list(_leaf_fields(Scenario)))
 def test_scenario_reference_documents_every_field(path):
     text = (ROOT / "docs" / "scenarios.md").read_text()
-    key = path.rsplit(".", 1)[-1]
+    key = path.rsplit(".", 1)[-1].rstrip("_")  # lambda_ is the file's lambda
     assert f"`{key}`" in text, f"docs/scenarios.md does not document {path}"

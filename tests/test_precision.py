@@ -8,7 +8,7 @@ import pytest
 import tiltri
 
 
-@pytest.mark.parametrize("controller", tiltri.CORE_CONTROLLERS)
+@pytest.mark.parametrize("controller", tiltri.PAPER_CONTROLLERS)
 def test_float32_paper_ise_within_the_documented_bound_of_double(paper, paper_runs, controller):
     f32 = tiltri.simulate(paper, controller, precision="float32")
     f64 = paper_runs[controller]

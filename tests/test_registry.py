@@ -26,7 +26,7 @@ def test_law_names_everywhere_are_the_registry_s():
     run = next(a for a in cli.build_parser()._subparsers._group_actions[0].choices["run"]._actions
                if a.dest == "controller")
     assert tuple(run.choices) == names
-    assert Campaign.model_fields["controllers"].default == names
+    assert Campaign.model_fields["controllers"].default == tiltri.PAPER_CONTROLLERS == names[:3]
 
 
 @pytest.mark.parametrize("precision", ["float64", "float32"])
@@ -36,14 +36,17 @@ def test_every_law_has_a_mirror_and_a_filler_of_its_structs(precision, paper):
         info = core.lib.tt_law(i).contents
         ptype, stype = info.params_type.decode(), info.state_type.decode()
         assert C.sizeof(core.T.by_c_name[ptype]) == info.params_size
-        assert C.sizeof(core.T.by_c_name[stype]) == info.state_size
+        if stype in core.T.by_c_name:  # a state Python never reads may stay opaque (sized by the registry)
+            assert C.sizeof(core.T.by_c_name[stype]) == info.state_size
         assert ptype in core._fillers
         ctrl, _ = core.setup_law(info.name.decode(), paper)  # the filler's struct passes the core's check
         assert ctrl.step and ctrl.state
 
 
 def test_every_law_params_type_has_a_scenario_block():
-    blocks = {"tt_rastc_params": ("super_twisting", "rbf", "dynamic_signal"), "tt_smc_params": ("smc",)}
+    blocks = {"tt_rastc_params": ("super_twisting", "rbf", "dynamic_signal"), "tt_smc_params": ("smc",),
+              "tt_pid_params": ("pid",), "tt_stsmc_params": ("stsmc",), "tt_astsmc_params": ("astsmc",),
+              "tt_indi_params": ("indi",)}
     for info in _laws():
         for block in blocks[info.params_type.decode()]:
             assert block in Control.model_fields

@@ -21,7 +21,7 @@ def with_sensing(duration: float = 20.0, **sections) -> tiltri.Scenario:
     return tiltri.parse_scenario(d, "sensing.toml")
 
 
-@pytest.mark.parametrize("law", tiltri.CORE_CONTROLLERS)
+@pytest.mark.parametrize("law", tiltri.PAPER_CONTROLLERS)
 def test_ideal_sensors_are_bit_identical_to_perfect_sensing(paper_runs, law):
     res = tiltri.simulate(with_sensing(sensors={"seed": 5}), law)
     ref = paper_runs[law]

@@ -20,6 +20,8 @@ static const abi_type types[] = {
     T(tt_sensing_params), T(tt_sensing), T(tt_sensing_state), T(tt_sensing_record),
     T(tt_vehicle_params), T(tt_thrust_params), T(tt_alloc_params), T(tt_alloc_output), T(tt_alloc_state),
     T(tt_vehicle_fcs_params), T(tt_vehicle_fcs_state),
+    T(tt_pid_params), T(tt_pid_state), T(tt_stsmc_params), T(tt_stsmc_state), T(tt_astsmc_params),
+    T(tt_astsmc_state), T(tt_indi_params), T(tt_indi_state),
     T(tt_real),
 };
 #undef T
@@ -67,7 +69,15 @@ static const tt_abi_member fields[] = {
     F(tt_sim_report, nonfinite),
 
     F(tt_law_info, name), F(tt_law_info, summary), F(tt_law_info, params_type), F(tt_law_info, state_type),
-    F(tt_law_info, params_size), F(tt_law_info, state_size), F(tt_law_info, setup),
+    F(tt_law_info, params_size), F(tt_law_info, state_size), F(tt_law_info, setup), F(tt_law_info, paper),
+    F(tt_pid_params, outer), F(tt_pid_params, att_p), F(tt_pid_params, yaw_weight), F(tt_pid_params, rate_max),
+    F(tt_pid_params, rate_p), F(tt_pid_params, rate_i), F(tt_pid_params, rate_d), F(tt_pid_params, rate_ff),
+    F(tt_pid_params, int_max), F(tt_pid_params, d_cutoff_hz),
+    F(tt_stsmc_params, outer), F(tt_stsmc_params, k1), F(tt_stsmc_params, k2),
+    F(tt_astsmc_params, outer), F(tt_astsmc_params, alpha_0), F(tt_astsmc_params, omega1),
+    F(tt_astsmc_params, gamma1), F(tt_astsmc_params, mu), F(tt_astsmc_params, alpha_m), F(tt_astsmc_params, eta),
+    F(tt_astsmc_params, eps), F(tt_astsmc_params, lambda),
+    F(tt_indi_params, outer), F(tt_indi_params, cutoff_hz),
     F(tt_limit_info, name), F(tt_limit_info, value), F(tt_limit_info, what),
     F(tt_plant_info, name), F(tt_plant_info, nx), F(tt_plant_info, state_names), F(tt_plant_info, state_units),
     F(tt_plant_info, model), F(tt_plant_info, params_type),

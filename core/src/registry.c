@@ -38,13 +38,49 @@ static tt_status smc_setup(void *params, void *state, tt_controller *c, const ch
     return TT_OK;
 }
 
+/* A law with the standard API (tt_NAME_check / _reset / _step on tt_NAME_params / _state):
+ * its loop adapter and its registry setup. */
+#define TT_STANDARD_LAW(NAME)                                                                            \
+    static tt_status NAME##_adapter(const void *p, void *s, const tt_meas *m, const tt_ref *ref, tt_real dt, \
+                                    tt_output *out)                                                      \
+    {                                                                                                    \
+        return tt_##NAME##_step((const tt_##NAME##_params *)p, (tt_##NAME##_state *)s, m, ref, dt, out);  \
+    }                                                                                                    \
+    static tt_status NAME##_setup(void *params, void *state, tt_controller *c, const char **field)       \
+    {                                                                                                    \
+        tt_status st;                                                                                    \
+        if (!params || !state || !c) return TT_ERR_NULL;                                                 \
+        st = tt_##NAME##_check((const tt_##NAME##_params *)params, field);                               \
+        if (st != TT_OK) return st;                                                                      \
+        tt_##NAME##_reset((const tt_##NAME##_params *)params, (tt_##NAME##_state *)state);               \
+        c->step = NAME##_adapter;                                                                        \
+        c->params = params;                                                                              \
+        c->state = state;                                                                                \
+        c->weights = 0;                                                                                  \
+        c->n_weights = 0;                                                                                \
+        return TT_OK;                                                                                    \
+    }
+
+TT_STANDARD_LAW(pid)
+TT_STANDARD_LAW(stsmc)
+TT_STANDARD_LAW(astsmc)
+TT_STANDARD_LAW(indi)
+
 static const tt_law_info laws[] = {
     {"rastc", "NN-based robust adaptive super-twisting FTC, (24)-(27)", "tt_rastc_params", "tt_rastc_state",
-     sizeof(tt_rastc_params), sizeof(tt_rastc_state), rastc_setup},
+     sizeof(tt_rastc_params), sizeof(tt_rastc_state), rastc_setup, 1},
     {"rastc_nocuc", "RASTC without coupled-uncertainty compensation", "tt_rastc_params", "tt_rastc_state",
-     sizeof(tt_rastc_params), sizeof(tt_rastc_state), rastc_nocuc_setup},
+     sizeof(tt_rastc_params), sizeof(tt_rastc_state), rastc_nocuc_setup, 1},
     {"smc", "first-order sliding mode on s = e2 (the paper's traditional SMC)", "tt_smc_params", "tt_smc_state",
-     sizeof(tt_smc_params), sizeof(tt_smc_state), smc_setup},
+     sizeof(tt_smc_params), sizeof(tt_smc_state), smc_setup, 1},
+    {"pid", "PX4-style cascade: attitude P, rate PID with filtered D on the measurement", "tt_pid_params",
+     "tt_pid_state", sizeof(tt_pid_params), sizeof(tt_pid_state), pid_setup, 0},
+    {"stsmc", "fixed-gain super-twisting on e2 (Levant)", "tt_stsmc_params", "tt_stsmc_state",
+     sizeof(tt_stsmc_params), sizeof(tt_stsmc_state), stsmc_setup, 0},
+    {"astsmc", "adaptive-gain super-twisting on e2 (Shtessel, Taleb, Plestan 2012)", "tt_astsmc_params",
+     "tt_astsmc_state", sizeof(tt_astsmc_params), sizeof(tt_astsmc_state), astsmc_setup, 0},
+    {"indi", "incremental nonlinear dynamic inversion (Smeur, Chu, de Croon 2016)", "tt_indi_params",
+     "tt_indi_state", sizeof(tt_indi_params), sizeof(tt_indi_state), indi_setup, 0},
 };
 
 #define COUNT(a) ((int)(sizeof(a) / sizeof((a)[0])))

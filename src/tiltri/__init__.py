@@ -6,6 +6,7 @@ The Aeronautical Journal (2024), on a C99 core.
 """
 
 from .controllers import CORE_CONTROLLERS as CORE_CONTROLLERS
+from .controllers import PAPER_CONTROLLERS as PAPER_CONTROLLERS
 from .controllers import Controller as Controller
 from .controllers import ControlOutput as ControlOutput
 from .controllers import Measurement as Measurement

@@ -47,7 +47,8 @@ class LawInfo(C.Structure):
     _c_name_ = "tt_law_info"
     _fields_ = [("name", C.c_char_p), ("summary", C.c_char_p), ("params_type", C.c_char_p),
                 ("state_type", C.c_char_p), ("params_size", C.c_ulong), ("state_size", C.c_ulong),
-                ("setup", C.CFUNCTYPE(C.c_int, C.c_void_p, C.c_void_p, C.c_void_p, C.POINTER(C.c_char_p)))]
+                ("setup", C.CFUNCTYPE(C.c_int, C.c_void_p, C.c_void_p, C.c_void_p, C.POINTER(C.c_char_p))),
+                ("paper", C.c_int)]
 
 
 class LimitInfo(C.Structure):
@@ -112,6 +113,7 @@ def _read_registry():
         codes[name.decode().removeprefix("TT_")] = code
     texts = {code: lib.tt_status_str(code).decode() for code in codes.values()}
     laws = tuple(lib.tt_law(i).contents.name.decode() for i in range(lib.tt_law_count()))
+    paper = tuple(lib.tt_law(i).contents.name.decode() for i in range(lib.tt_law_count()) if lib.tt_law(i).contents.paper)
     limits = {}
     for i in range(lib.tt_limit_count()):
         info = lib.tt_limit(i).contents
@@ -121,10 +123,10 @@ def _read_registry():
         info = lib.tt_plant(i).contents
         plants[info.name.decode()] = (tuple(info.state_names[q].decode() for q in range(info.nx)),
                                       tuple(info.state_units[q].decode() for q in range(info.nx)))
-    return codes, texts, laws, limits, plants
+    return codes, texts, laws, paper, limits, plants
 
 
-_CODES, STATUS, LAWS, LIMITS, PLANTS = _read_registry()
+_CODES, STATUS, LAWS, PAPER_LAWS, LIMITS, PLANTS = _read_registry()
 #: State names and units of the paper's attitude plant (the first 7 states of every plant).
 PLANT_STATES, PLANT_UNITS = PLANTS["attitude"]
 
@@ -234,6 +236,25 @@ class Types:
             _c_name_ = "tt_sensing_params"
             _fields_ = [("sensors", SensorsParams), ("lpf", LpfParams), ("mahony", MahonyParams),
                         ("estimator", C.c_int)]
+
+        class PidParams(C.Structure):
+            _c_name_ = "tt_pid_params"
+            _fields_ = [("outer", Outer), ("att_p", _arr(R, 3)), ("yaw_weight", R), ("rate_max", _arr(R, 3)),
+                        ("rate_p", _arr(R, 3)), ("rate_i", _arr(R, 3)), ("rate_d", _arr(R, 3)),
+                        ("rate_ff", _arr(R, 3)), ("int_max", _arr(R, 3)), ("d_cutoff_hz", R)]
+
+        class StsmcParams(C.Structure):
+            _c_name_ = "tt_stsmc_params"
+            _fields_ = [("outer", Outer), ("k1", _arr(R, 3)), ("k2", _arr(R, 3))]
+
+        class AstsmcParams(C.Structure):
+            _c_name_ = "tt_astsmc_params"
+            _fields_ = [("outer", Outer)] + [(n, R) for n in ("alpha_0", "omega1", "gamma1", "mu", "alpha_m", "eta",
+                                                               "eps", "lambda")]
+
+        class IndiParams(C.Structure):
+            _c_name_ = "tt_indi_params"
+            _fields_ = [("outer", Outer), ("cutoff_hz", R)]
 
         StepFn = C.CFUNCTYPE(C.c_int, C.c_void_p, C.c_void_p, C.POINTER(Meas), C.POINTER(Ref), R,
                              C.POINTER(Output))
@@ -414,7 +435,9 @@ class Core:
             self.laws[info.name.decode()] = info
         # how to fill each kind of params struct from a scenario
         self._fillers: dict[str, Callable[[Scenario], Any]] = {
-            "tt_rastc_params": self.rastc_params, "tt_smc_params": self.smc_params}
+            "tt_rastc_params": self.rastc_params, "tt_smc_params": self.smc_params,
+            "tt_pid_params": self.pid_params, "tt_stsmc_params": self.stsmc_params,
+            "tt_astsmc_params": self.astsmc_params, "tt_indi_params": self.indi_params}
 
     # ---- filling structs from a scenario -------------------------------------------------
     def outer(self, s: Scenario):
@@ -441,6 +464,23 @@ class Core:
 
     def smc_params(self, s: Scenario):
         return self.T.SmcParams(self.outer(s), s.control.smc.switching_gain_rad_s2)
+
+    def pid_params(self, s: Scenario):
+        c = s.control.pid
+        return self.T.PidParams(self.outer(s), c.attitude_p_1_s, c.yaw_weight, c.rate_max_rad_s, c.rate_p_1_s,
+                                c.rate_i_1_s2, c.rate_d, c.rate_ff_1_s, c.integrator_limit_rad_s2, c.d_cutoff_hz)
+
+    def stsmc_params(self, s: Scenario):
+        c = s.control.stsmc
+        return self.T.StsmcParams(self.outer(s), c.k1, c.k2)
+
+    def astsmc_params(self, s: Scenario):
+        c = s.control.astsmc
+        return self.T.AstsmcParams(self.outer(s), c.initial_gain, c.omega1, c.gamma1, c.band_rad_s, c.gain_floor,
+                                   c.floor_rate, c.eps, c.lambda_)
+
+    def indi_params(self, s: Scenario):
+        return self.T.IndiParams(self.outer(s), s.control.indi.filter_cutoff_hz)
 
     def fcs_params(self, s: Scenario):
         """The vehicle's flight-control actuation: thrust command and the allocator's airframe model."""
@@ -537,12 +577,13 @@ class Core:
         if info is None:
             raise ValueError(f"unknown controller {name!r}; the core has {', '.join(self.laws)}")
         params = self._fillers[info.params_type.decode()](s)
-        state = self.T.by_c_name[info.state_type.decode()]()
+        mirror = self.T.by_c_name.get(info.state_type.decode())  # a state Python never reads is opaque
+        state = mirror() if mirror is not None else (C.c_double * ((info.state_size + 7) // 8))()
         ctrl, field = self.T.Controller(), C.c_char_p()
         status = info.setup(C.addressof(params), C.addressof(state), C.addressof(ctrl), C.byref(field))
         if status != Status.OK:
             member = field.value.decode() if field.value else "?"
-            path = scenario_field_of(member, s)
+            path = scenario_field_of(member, s, info.params_type.decode())
             value: Any = s
             for part in path.split("."):
                 value = getattr(value, part, None)

@@ -41,7 +41,7 @@ import numpy as np
 from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field, model_validator
 
 from ._io import atomic_path, write_text
-from .controllers import CORE_CONTROLLERS
+from .controllers import CORE_CONTROLLERS, PAPER_CONTROLLERS
 from .metrics import METRIC_NAMES
 from .scenario import Scenario, ScenarioError, _as_tuple, parse_scenario, read_toml, validate
 from .simulate import run_metrics
@@ -177,7 +177,7 @@ class Campaign(BaseModel):
     description: str = ""
     base: str
     controllers: Annotated[tuple[Annotated[str, AfterValidator(_known_controller)], ...], BeforeValidator(_as_tuple),
-                           Field(min_length=1), AfterValidator(_distinct)] = CORE_CONTROLLERS
+                           Field(min_length=1), AfterValidator(_distinct)] = PAPER_CONTROLLERS
     samples: Annotated[int, Field(gt=0)]
     seed: Annotated[int, Field(ge=0)] = 0
     chunk_size: Annotated[int, Field(gt=0)] = 25

@@ -24,10 +24,12 @@ import numpy as np
 from . import _core
 from .scenario import Scenario
 
-__all__ = ["CORE_CONTROLLERS", "Controller", "ControlOutput", "Measurement", "Reference"]
+__all__ = ["CORE_CONTROLLERS", "PAPER_CONTROLLERS", "Controller", "ControlOutput", "Measurement", "Reference"]
 
 #: The laws of the C core, by name, in the order of its registry (tt_registry.h).
 CORE_CONTROLLERS: tuple[str, ...] = _core.LAWS
+#: The paper's three laws (its Tables 1 and 2), as the registry marks them.
+PAPER_CONTROLLERS: tuple[str, ...] = _core.PAPER_LAWS
 
 
 @dataclass(frozen=True)

@@ -17,7 +17,7 @@ import numpy as np
 
 from . import plots
 from ._io import write_text
-from .controllers import CORE_CONTROLLERS
+from .controllers import PAPER_CONTROLLERS
 from .metrics import METRIC_NAMES, compute_metrics
 from .scenario import Scenario, load_scenario, parse_scenario, read_toml
 from .simulate import Result, simulate
@@ -80,7 +80,7 @@ def run_paper(scenario: Scenario | str | Path | None = None, out_dir: str | Path
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
     out = Path(out_dir)
-    results = {name: simulate(scenario, name, record_weights=(name == "rastc")) for name in CORE_CONTROLLERS}
+    results = {name: simulate(scenario, name, record_weights=(name == "rastc")) for name in PAPER_CONTROLLERS}
     rows = [{"controller": name, **res.metrics.as_dict()} for name, res in results.items()]
     write_text(out / "table1.csv", metrics_table_csv(rows))
     write_text(out / "table1.md", metrics_table_md(rows, title="Table 1: performance of the three controllers"))
@@ -106,7 +106,7 @@ def run_cases(out_dir: str | Path = "out/cases", cases: tuple[str, ...] = CASES)
     """
     out = Path(out_dir)
     scenarios = {case: load_scenario(bundled_scenario(case)) for case in cases}
-    results = {(case, name): simulate(sc, name) for case, sc in scenarios.items() for name in CORE_CONTROLLERS}
+    results = {(case, name): simulate(sc, name) for case, sc in scenarios.items() for name in PAPER_CONTROLLERS}
     rows = [{"case": case, "controller": name, **res.metrics.as_dict()} for (case, name), res in results.items()]
     write_text(out / "table2.csv", metrics_table_csv(rows, CASES_COLUMNS))
     write_text(out / "table2.md", metrics_table_md(rows, CASES_COLUMNS, title="Table 2: the three laws under cases 1-3"))
@@ -209,7 +209,7 @@ def run_vehicle(out_dir: str | Path = "out/vehicle", airframes: tuple[str, ...] 
     base = read_toml(bundled_scenario("vehicle_paper"))
     variants = {(af, cond): vehicle_variant(af, cond, base) for af in airframes for cond in conditions}
     results = {(af, law, cond): simulate(variants[af, cond], law)
-               for af in airframes for law in CORE_CONTROLLERS for cond in conditions}
+               for af in airframes for law in PAPER_CONTROLLERS for cond in conditions}
     rows = [vehicle_row(af, cond, res) for (af, _, cond), res in results.items()]
     write_text(out / "table3.csv", metrics_table_csv(rows, VEHICLE_COLUMNS))
     write_text(out / "table3.md", metrics_table_md(
@@ -333,7 +333,7 @@ def run_sensing(out_dir: str | Path = "out/sensing", plants: tuple[str, ...] = S
     bases = {plant: _sensing_base(plant) for plant in plants}
     variants = {(p, c): sensing_variant(p, c, bases[p]) for p in plants for c in conditions}
     results = {(p, law, c): simulate(variants[p, c], law)
-               for p in plants for law in CORE_CONTROLLERS for c in conditions}
+               for p in plants for law in PAPER_CONTROLLERS for c in conditions}
     rows = [sensing_row(p, c, res) for (p, _, c), res in results.items()]
     write_text(out / "table4.csv", metrics_table_csv(rows, SENSING_COLUMNS))
     title = (f"Table 4: the three laws with simulated sensors (seed {SENSING_SEED}; ISE of the true error Z − y_d); "

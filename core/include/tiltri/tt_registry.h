@@ -11,6 +11,10 @@
 #include "tt_sim.h"
 #include "tt_vehicle_fcs.h"
 #include "tt_sensing.h"
+#include "tt_pid.h"
+#include "tt_stsmc.h"
+#include "tt_astsmc.h"
+#include "tt_indi.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -30,6 +34,7 @@ typedef struct {
     unsigned long params_size; /* sizeof the params struct                     [bytes] */
     unsigned long state_size;  /* sizeof the state struct                      [bytes] */
     tt_law_setup_fn setup;
+    int paper;               /* 1: one of the paper's three laws (its Tables 1 and 2)     */
 } tt_law_info;
 
 /* Number of registered laws; tt_law(i) for i in 0..count-1, NULL elsewhere. */
