@@ -32,7 +32,7 @@ def sizes(obj: Path) -> dict[str, int]:
 
 TEXT_MAX = 8192
 ALLOC_TEXT_MAX = 6144
-OBJECTS = ("outer", "rastc", "smc", "alloc", "thrust", "lpf", "mahony")
+OBJECTS = ("outer", "rastc", "smc", "alloc", "thrust", "lpf", "mahony", "pid", "stsmc", "astsmc", "indi")
 
 
 def main(folder: str) -> int:
@@ -48,7 +48,9 @@ def main(folder: str) -> int:
     rows = {}
     for name, parts in (("rastc (+ rastc_nocuc)", ("rastc", "outer")), ("smc", ("smc", "outer")),
                         ("alloc (allocator)", ("alloc",)), ("thrust (command)", ("thrust", "outer")),
-                        ("lpf (gyro filter)", ("lpf", "outer")), ("mahony (estimator)", ("mahony", "outer"))):
+                        ("lpf (gyro filter)", ("lpf", "outer")), ("mahony (estimator)", ("mahony", "outer")),
+                        ("pid", ("pid", "outer")), ("stsmc", ("stsmc", "outer")), ("astsmc", ("astsmc", "outer")),
+                        ("indi", ("indi", "outer"))):
         t = {sec: sum(per[p][sec] for p in parts) for sec in per["outer"]}
         print(f"  {name:<22}{t['.text']:>8}{t['.rodata']:>9}{t['.data']:>7}{t['.bss']:>6}")
         rows[name.split()[0]] = t
