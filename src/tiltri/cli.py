@@ -35,6 +35,13 @@ def _positive_int(text: str) -> int:
     return value
 
 
+def _save_path(text: str) -> Path:
+    path = Path(text)
+    if path.suffix.lower() not in (".parquet", ".csv", ".mat"):
+        raise argparse.ArgumentTypeError(f"{text!r}: the suffix chooses the format: .parquet, .csv or .mat")
+    return path
+
+
 def _print_table(rows: list[dict], title: str, key: str = "controller") -> None:
     keys = (key, "controller") if key != "controller" else (key,)
     table = Table(title=title)
@@ -199,9 +206,14 @@ def _cmd_run(args) -> int:
     vm = res.vehicle_metrics
     if vm is not None:  # the rotor-level vehicle
         record["vehicle_metrics"] = _finite_or_none(vm.as_dict()) if res.status == "completed" else None
+    if args.save is not None:
+        res.save(args.save)
+        record["saved"] = str(args.save)
     if args.json:
         print(json.dumps(record))
     else:
+        if args.save is not None:
+            print(f"wrote {args.save}")
         _print_table([{"controller": args.controller, **res.metrics.as_dict()}],
                      f"{scenario.name}: {args.controller} ({res.status})")
         if vm is not None and res.status == "completed":
@@ -262,6 +274,8 @@ def build_parser() -> argparse.ArgumentParser:
     pr.add_argument("--precision", choices=("float64", "float32"), default="float64",
                     help="arithmetic of the controller (the plant is always double)")
     pr.add_argument("--json", action="store_true", help="print one JSON object")
+    pr.add_argument("--save", type=_save_path, default=None,
+                    help="write every logged signal, with units and metadata, to FILE (.parquet, .csv or .mat)")
     pr.set_defaults(func=_cmd_run)
     return p
 

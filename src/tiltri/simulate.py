@@ -100,6 +100,19 @@ class Result:
             return compute_metrics(self.t[:0], self.e1[:0], self.u[:0])
         return compute_metrics(self.t, self.e1, self.u)
 
+    def to_pandas(self):
+        """Every logged signal as a pandas DataFrame (``tiltri.export``): one column per component,
+        units and run metadata in ``df.attrs``."""
+        from .export import to_pandas
+
+        return to_pandas(self)
+
+    def save(self, path) -> None:
+        """Write every logged signal to ``.parquet``, ``.csv`` or ``.mat`` (``tiltri.export``)."""
+        from .export import save_result
+
+        save_result(self, path)
+
     @property
     def diverged_message(self) -> str:
         """Why and when a diverged run stopped, with the plant state then."""
