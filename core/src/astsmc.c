@@ -44,11 +44,9 @@ void tt_astsmc_reset(const tt_astsmc_params *p, tt_astsmc_state *s)
     }
 }
 
-static tt_real sgn(tt_real x) { return x > 0 ? TT_R(1.0) : (x < 0 ? TT_R(-1.0) : TT_R(0.0)); }
-
 tt_real tt_astsmc_v(tt_real alpha, tt_real z, tt_real s)
 {
-    return alpha * tt_sqrt(tt_fabs(s)) * sgn(s) + z;
+    return alpha * tt_sqrt(tt_fabs(s)) * tt_sign(s) + z;
 }
 
 tt_real tt_astsmc_beta(const tt_astsmc_params *p, tt_real alpha)
@@ -61,9 +59,9 @@ void tt_astsmc_advance(const tt_astsmc_params *p, tt_real s, tt_real dt, int hol
 {
     const tt_real a = *alpha;
     tt_real an;
-    if (!hold_z) *z += dt * tt_astsmc_beta(p, a) * sgn(s);
+    if (!hold_z) *z += dt * tt_astsmc_beta(p, a) * tt_sign(s);
     if (a > p->alpha_m) {
-        an = a + dt * p->omega1 * tt_sqrt(TT_R(0.5) * p->gamma1) * sgn(tt_fabs(s) - p->mu);
+        an = a + dt * p->omega1 * tt_sqrt(TT_R(0.5) * p->gamma1) * tt_sign(tt_fabs(s) - p->mu);
         if (an < p->alpha_m) an = p->alpha_m; /* the step ends on the floor, never below it */
     } else {
         an = a + dt * p->eta;
@@ -103,8 +101,8 @@ tt_status tt_astsmc_step(const tt_astsmc_params *p, tt_astsmc_state *s, const tt
     limited = tt_saturate(&p->outer, out->u, sat) && p->outer.anti_windup;
     for (i = 0; i < 3; ++i) {
         const int hold_e0 = limited && tt_winds_up(sat, i, -o.e1[i]);
-        const int hold_z = limited && tt_winds_up(sat, i, -sgn(o.e2[i]));
-        const int hold_up = limited && tt_winds_up(sat, i, -sgn(o.e2[i]));
+        const int hold_z = limited && tt_winds_up(sat, i, -tt_sign(o.e2[i]));
+        const int hold_up = limited && tt_winds_up(sat, i, -tt_sign(o.e2[i]));
         e0n[i] = hold_e0 ? s->e0[i] : s->e0[i] + dt * o.e1[i];
         zn[i] = s->z[i];
         an[i] = s->alpha[i];

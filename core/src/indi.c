@@ -4,8 +4,9 @@
  */
 #include "tiltri/tt_indi.h"
 
+#include "tiltri/tt_lpf.h"
+
 #define TT_INDI_PI TT_R(3.14159265358979323846)
-#define TT_INDI_SQRT2 TT_R(1.41421356237309504880)
 
 tt_status tt_indi_check(const tt_indi_params *p, const char **field)
 {
@@ -71,12 +72,7 @@ tt_status tt_indi_step(const tt_indi_params *p, tt_indi_state *s, const tt_meas 
     /* Filter design at the sample rate 1/dt; at or above Nyquist (or cutoff 0): pass-through. */
     filt = p->cutoff_hz > 0 && p->cutoff_hz * dt < TT_R(0.5);
     if (filt) {
-        const tt_real x = TT_INDI_PI * p->cutoff_hz * dt;
-        const tt_real W = tt_sin(x) / tt_cos(x), W2 = W * W;
-        const tt_real ic = TT_R(1.0) / (TT_R(1.0) + TT_INDI_SQRT2 * W + W2);
-        b0 = W2 * ic;
-        a1 = TT_R(2.0) * (W2 - TT_R(1.0)) * ic;
-        a2 = (TT_R(1.0) - TT_INDI_SQRT2 * W + W2) * ic;
+        tt_lpf_coefficients(TT_INDI_PI * p->cutoff_hz * dt, &b0, &a1, &a2);
         dc = TT_R(4.0) * b0; /* 1 + a1 + a2: w at rest at x is x / dc */
     }
 

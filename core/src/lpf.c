@@ -4,7 +4,6 @@
 #include "tiltri/tt_outer.h"
 
 #define LPF_PI TT_R(3.14159265358979323846)
-#define LPF_SQRT2 TT_R(1.41421356237309504880)
 
 typedef struct {
     int pass;          /* 1: cutoff <= 0, output = input */
@@ -23,7 +22,6 @@ tt_status tt_lpf_check(const tt_lpf_params *p, const char **field)
 /* The coefficients of p (valid params assumed, see tt_lpf_check). */
 static void design(const tt_lpf_params *p, lpf_coef *c)
 {
-    tt_real a, w, w2, inv;
     c->pass = !(p->cutoff_hz > 0);
     if (c->pass) {
         c->b0 = 1;
@@ -31,14 +29,7 @@ static void design(const tt_lpf_params *p, lpf_coef *c)
         c->a2 = 0;
         return;
     }
-    /* W = tan(a) as sin/cos (tt_config.h's functions; a in (0, pi/2), so cos(a) > 0) */
-    a = LPF_PI * p->cutoff_hz / p->sample_hz;
-    w = tt_sin(a) / tt_cos(a);
-    w2 = w * w;
-    inv = TT_R(1.0) / (TT_R(1.0) + LPF_SQRT2 * w + w2);
-    c->b0 = w2 * inv;
-    c->a1 = TT_R(2.0) * (w2 - TT_R(1.0)) * inv;
-    c->a2 = (TT_R(1.0) - LPF_SQRT2 * w + w2) * inv;
+    tt_lpf_coefficients(LPF_PI * p->cutoff_hz / p->sample_hz, &c->b0, &c->a1, &c->a2);
 }
 
 tt_status tt_lpf_init(const tt_lpf_params *p, tt_lpf_state *s, const tt_real x0[3])

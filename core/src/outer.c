@@ -30,7 +30,7 @@ const char *tt_status_name(int status)
     return status >= 0 && status < TT_STATUS_COUNT ? status_table[status].name : 0;
 }
 
-static int positive3(const tt_real v[3])
+int tt_positive3(const tt_real v[3])
 {
     return tt_all_finite(v, 3) && v[0] > 0 && v[1] > 0 && v[2] > 0;
 }
@@ -44,10 +44,10 @@ tt_status tt_reject(const char **field, const char *name)
 tt_status tt_outer_params_check(const tt_outer_params *p, const char **field)
 {
     if (!p) return TT_ERR_NULL;
-    if (!positive3(p->J)) return tt_reject(field, "outer.J");
-    if (!positive3(p->k0)) return tt_reject(field, "outer.k0");
-    if (!positive3(p->k1)) return tt_reject(field, "outer.k1");
-    if (!positive3(p->k2)) return tt_reject(field, "outer.k2");
+    if (!tt_positive3(p->J)) return tt_reject(field, "outer.J");
+    if (!tt_positive3(p->k0)) return tt_reject(field, "outer.k0");
+    if (!tt_positive3(p->k1)) return tt_reject(field, "outer.k1");
+    if (!tt_positive3(p->k2)) return tt_reject(field, "outer.k2");
     if (!tt_all_finite(p->u_max, 3) || p->u_max[0] < 0 || p->u_max[1] < 0 || p->u_max[2] < 0)
         return tt_reject(field, "outer.u_max");
     if (p->anti_windup != 0 && p->anti_windup != 1) return tt_reject(field, "outer.anti_windup");

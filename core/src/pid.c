@@ -1,6 +1,8 @@
 /* pid.c - PX4-style attitude P / rate PID cascade on the Euler attitude (tt_pid.h). */
 #include "tiltri/tt_pid.h"
 
+#include "tiltri/tt_lpf.h"
+
 #define TT_PID_PI TT_R(3.14159265358979323846)
 
 static int nonneg3(const tt_real v[3])
@@ -79,12 +81,7 @@ tt_status tt_pid_step(const tt_pid_params *p, tt_pid_state *s, const tt_meas *m,
     W = m->Omega;
 
     if (filt) {
-        /* W = tan(pi f_c dt) as sin/cos; the argument is in (0, pi/2), so cos > 0 */
-        const tt_real a = TT_PID_PI * p->d_cutoff_hz * dt, w = tt_sin(a) / tt_cos(a), w2 = w * w;
-        const tt_real r2 = TT_R(1.4142135623730951), c = TT_R(1.0) / (TT_R(1.0) + r2 * w + w2);
-        b0 = w2 * c;
-        a1 = TT_R(2.0) * (w2 - TT_R(1.0)) * c;
-        a2 = (TT_R(1.0) - r2 * w + w2) * c;
+        tt_lpf_coefficients(TT_PID_PI * p->d_cutoff_hz * dt, &b0, &a1, &a2); /* argument in (0, pi/2) */
     }
 
     /* attitude P loop: Euler-rate setpoint, then the body rate through R(Z) of (2) */

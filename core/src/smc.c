@@ -7,8 +7,7 @@ tt_status tt_smc_check(const tt_smc_params *p, const char **field)
     if (!p) return TT_ERR_NULL;
     st = tt_outer_params_check(&p->outer, field);
     if (st != TT_OK) return st;
-    if (!tt_all_finite(p->eta, 3) || !(p->eta[0] > 0) || !(p->eta[1] > 0) || !(p->eta[2] > 0))
-        return tt_reject(field, "eta");
+    if (!tt_positive3(p->eta)) return tt_reject(field, "eta");
     return TT_OK;
 }
 
@@ -32,8 +31,6 @@ void tt_smc_reset(const tt_smc_params *p, tt_smc_state *s)
     }
 }
 
-static tt_real sgn(tt_real x) { return x > 0 ? TT_R(1.0) : (x < 0 ? TT_R(-1.0) : TT_R(0.0)); }
-
 tt_status tt_smc_step(const tt_smc_params *p, tt_smc_state *s, const tt_meas *m, const tt_ref *ref,
                       tt_real dt, tt_output *out)
 {
@@ -50,7 +47,7 @@ tt_status tt_smc_step(const tt_smc_params *p, tt_smc_state *s, const tt_meas *m,
         for (i = 0; i < 3; ++i) {
             out->e1[i] = o.e1[i];
             out->e2[i] = o.e2[i];
-            out->v[i] = p->eta[i] * sgn(o.e2[i]);
+            out->v[i] = p->eta[i] * tt_sign(o.e2[i]);
             out->u[i] = p->outer.J[i]
                         * (o.x2c_dot[i] - o.f[i] - p->outer.k2[i] * o.e2[i] - o.RinvT_e1[i] - out->v[i]);
             e0n[i] = s->e0[i] + dt * o.e1[i];

@@ -7,10 +7,8 @@ tt_status tt_stsmc_check(const tt_stsmc_params *p, const char **field)
     if (!p) return TT_ERR_NULL;
     st = tt_outer_params_check(&p->outer, field);
     if (st != TT_OK) return st;
-    if (!tt_all_finite(p->k1, 3) || !(p->k1[0] > 0) || !(p->k1[1] > 0) || !(p->k1[2] > 0))
-        return tt_reject(field, "k1");
-    if (!tt_all_finite(p->k2, 3) || !(p->k2[0] > 0) || !(p->k2[1] > 0) || !(p->k2[2] > 0))
-        return tt_reject(field, "k2");
+    if (!tt_positive3(p->k1)) return tt_reject(field, "k1");
+    if (!tt_positive3(p->k2)) return tt_reject(field, "k2");
     return TT_OK;
 }
 
@@ -35,11 +33,9 @@ void tt_stsmc_reset(const tt_stsmc_params *p, tt_stsmc_state *s)
     }
 }
 
-static tt_real sgn(tt_real x) { return x > 0 ? TT_R(1.0) : (x < 0 ? TT_R(-1.0) : TT_R(0.0)); }
-
 void tt_stsmc_twist(tt_real k1, tt_real k2, tt_real s, tt_real z, tt_real dt, tt_real *v, tt_real *z_next)
 {
-    const tt_real sg = sgn(s);
+    const tt_real sg = tt_sign(s);
     *v = k1 * tt_sqrt(tt_fabs(s)) * sg + z;
     *z_next = z + dt * k2 * sg;
 }

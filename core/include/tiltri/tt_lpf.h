@@ -56,6 +56,18 @@ typedef struct {
  * filter exists there, and a cutoff past Nyquist is rejected rather than silently passed through). */
 tt_status tt_lpf_check(const tt_lpf_params *p, const char **field);
 
+/* The design above at a = pi f_c / f_s in (0, pi/2): b0, a1, a2 of H(z). Shared by every filter of
+ * this design in the flight software (the gyro low-pass, PID's D term, INDI's filters). */
+static inline void tt_lpf_coefficients(tt_real a, tt_real *b0, tt_real *a1, tt_real *a2)
+{
+    const tt_real sqrt2 = TT_R(1.41421356237309504880);
+    const tt_real w = tt_sin(a) / tt_cos(a), w2 = w * w; /* W = tan(a); cos(a) > 0 */
+    const tt_real inv = TT_R(1.0) / (TT_R(1.0) + sqrt2 * w + w2);
+    *b0 = w2 * inv;
+    *a1 = TT_R(2.0) * (w2 - TT_R(1.0)) * inv;
+    *a2 = (TT_R(1.0) - sqrt2 * w + w2) * inv;
+}
+
 /* Validate p and reset to x0. */
 tt_status tt_lpf_init(const tt_lpf_params *p, tt_lpf_state *s, const tt_real x0[3]);
 

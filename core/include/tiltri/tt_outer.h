@@ -61,6 +61,9 @@ tt_status tt_outer_eval(const tt_outer_params *p, const tt_real e0[3], const tt_
  * 0 elsewhere. Returns 1 when any axis saturated. */
 int tt_saturate(const tt_outer_params *p, tt_real u[3], int sat[3]);
 
+/* sign(x) with sign(0) = 0, as every sliding-mode law here uses it. */
+static inline tt_real tt_sign(tt_real x) { return x > 0 ? TT_R(1.0) : (x < 0 ? TT_R(-1.0) : TT_R(0.0)); }
+
 /* Anti-windup test: 1 when a state change whose effect on u_i has the sign of
  * du_sign drives the saturated axis i further into saturation. */
 static inline int tt_winds_up(const int sat[3], int i, tt_real du_sign)
@@ -77,6 +80,9 @@ static inline int tt_all_finite(const tt_real *x, int n)
     for (i = 0; i < n; ++i) ok &= tt_fabs(x[i]) <= TT_REAL_MAX;
     return ok;
 }
+
+/* 1 when the three values are finite and positive: the check of a vector of gains. */
+int tt_positive3(const tt_real v[3]);
 
 #ifdef __cplusplus
 }
