@@ -8,12 +8,6 @@
 #define RTOL 1e-13
 #endif
 
-static void set_meas(tt_meas *m, double a, double b, double c, double p, double q, double r)
-{
-    m->Z[0] = (tt_real)a; m->Z[1] = (tt_real)b; m->Z[2] = (tt_real)c;
-    m->Omega[0] = (tt_real)p; m->Omega[1] = (tt_real)q; m->Omega[2] = (tt_real)r;
-}
-
 static void astsmc_params(tt_astsmc_params *p)
 {
     memset(p, 0, sizeof *p);

@@ -40,4 +40,11 @@ static int tt_failures = 0;
 
 #include "paper_params.h"
 
+/* A measurement: attitude (a, b, c) [rad] and body rates (p, q, r) [rad/s]. */
+static inline void set_meas(tt_meas *m, double a, double b, double c, double p, double q, double r)
+{
+    m->Z[0] = (tt_real)a; m->Z[1] = (tt_real)b; m->Z[2] = (tt_real)c;
+    m->Omega[0] = (tt_real)p; m->Omega[1] = (tt_real)q; m->Omega[2] = (tt_real)r;
+}
+
 #endif /* TT_TEST_H */
