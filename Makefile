@@ -12,7 +12,7 @@ JOBS ?= 2
 SOURCES := $(shell find core src scenarios -type f \( -name '*.c' -o -name '*.h' -o -name '*.py' -o -name '*.toml' -o -name CMakeLists.txt \)) \
            pyproject.toml CMakeLists.txt
 
-.PHONY: paper test test-core test-asan test-py bench fuzz embedded clean
+.PHONY: paper test test-core test-asan test-py bench fuzz embedded contest clean
 
 paper: $(STAMP)
 	$(VENV)/bin/tiltri paper --out out/paper
@@ -21,6 +21,12 @@ paper: $(STAMP)
 	$(VENV)/bin/tiltri sensing --out out/sensing
 
 test: test-core test-asan test-py
+
+# the two shipped contests (docs/contest.md): every law tuned with the same budget, then compared
+# on held-out scenarios; each resumes where it stopped
+contest: $(STAMP)
+	$(VENV)/bin/tiltri contest scenarios/contest_paper.toml --out out/contest/contest_paper
+	$(VENV)/bin/tiltri contest scenarios/contest_vehicle.toml --out out/contest/contest_vehicle
 
 test-core:
 	cmake -S core -B $(CORE_BUILD) -DCMAKE_BUILD_TYPE=Release

@@ -527,10 +527,10 @@ class Plan:
         return [range(a, min(a + cs, n)) for a in range(0, n, cs)]
 
 
-def load_campaign(path: str | Path, samples: int | None = None) -> Plan:
+def load_campaign(path: str | Path, samples: int | None = None, seed: int | None = None) -> Plan:
     """Read and validate a campaign file (and its base scenario) before any run.
 
-    ``samples`` overrides the file's count. Raises :class:`CampaignError`.
+    ``samples`` and ``seed`` override the file's count and seed. Raises :class:`CampaignError`.
     """
     path = Path(path)
     source = str(path)
@@ -542,6 +542,10 @@ def load_campaign(path: str | Path, samples: int | None = None) -> Plan:
         if isinstance(samples, bool) or not isinstance(samples, int) or samples < 1:
             raise CampaignError(source, "--samples", samples, "must be a positive integer")
         raw["samples"] = samples
+    if seed is not None:
+        if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+            raise CampaignError(source, "seed", seed, "must be an integer >= 0")
+        raw["seed"] = seed
     campaign = validate(Campaign, raw, source, CampaignError)
     base_path = (path.parent / campaign.base).resolve()
     try:
@@ -715,10 +719,22 @@ def _stop_pool(pool: ProcessPoolExecutor) -> None:
         p.join(timeout=5)
 
 
-def _local_map(plan: Plan, todo: list[tuple[int, range]], workers: int) -> Iterator[tuple[int, list[dict]]]:
+def parallel_map(fn, shared: Any, tasks: list[tuple[int, Any]], workers: int | None = None,
+                 scheduler: str | None = None, key: str = "tiltri") -> Iterator[tuple[int, Any]]:
+    """The campaign engine: ``fn(shared, task)`` for every ``(k, task)`` of ``tasks``, on local worker
+    processes (``workers``, default one per CPU) or on the Dask cluster at ``scheduler``; yields
+    ``(k, result)`` in order of completion. ``shared`` goes to every worker once (Dask: scattered).
+    Local workers never outlive the calling process; closing the generator (an interrupt, a failed
+    task) stops them at once. Campaigns, tunings and contests all run through it."""
+    if scheduler:
+        return _dask_map(fn, shared, tasks, scheduler, key)
+    return _local_map(fn, shared, tasks, workers or os.cpu_count() or 1)
+
+
+def _local_map(fn, shared: Any, todo: list[tuple[int, Any]], workers: int) -> Iterator[tuple[int, Any]]:
     if workers == 1:
-        for k, chunk in todo:
-            yield k, run_chunk(plan, chunk)
+        for k, task in todo:
+            yield k, fn(shared, task)
         return
     # workers are children of this process (fork on Linux, spawn elsewhere), so that they can
     # watch it; they start with SIGINT and SIGTERM blocked, until their initializer has run
@@ -730,25 +746,24 @@ def _local_map(plan: Plan, todo: list[tuple[int, range]], workers: int) -> Itera
         if masked:
             old = signal.pthread_sigmask(signal.SIG_BLOCK, _STOP_SIGNALS)
         try:
-            futures = {pool.submit(run_chunk, plan, chunk): k for k, chunk in todo}  # starts the workers
+            futures = {pool.submit(fn, shared, task): k for k, task in todo}  # starts the workers
         finally:
             if masked:
                 signal.pthread_sigmask(signal.SIG_SETMASK, old)
         for fut in as_completed(futures):
             yield futures[fut], fut.result()
-    except BaseException:  # Ctrl-C, SIGTERM, a failed chunk, or the consumer closing this generator
+    except BaseException:  # Ctrl-C, SIGTERM, a failed task, or the consumer closing this generator
         _stop_pool(pool)
         raise
     pool.shutdown()
 
 
-def _dask_map(plan: Plan, todo: list[tuple[int, range]], scheduler: str) -> Iterator[tuple[int, list[dict]]]:
+def _dask_map(fn, shared: Any, todo: list[tuple[int, Any]], scheduler: str, key: str) -> Iterator[tuple[int, Any]]:
     from distributed import Client, as_completed as dask_completed
 
     with Client(scheduler, timeout="30s") as client:
-        plan_f = client.scatter(plan, broadcast=True)
-        futures = [client.submit(run_chunk, plan_f, chunk, key=f"tiltri-{plan.digest[:12]}-chunk-{k}",
-                                 pure=False) for k, chunk in todo]
+        shared_f = client.scatter(shared, broadcast=True)
+        futures = [client.submit(fn, shared_f, task, key=f"{key}-{k}", pure=False) for k, task in todo]
         index = {f.key: k for f, (k, _) in zip(futures, todo, strict=True)}
         for fut in dask_completed(futures):
             yield index[fut.key], fut.result()
@@ -772,8 +787,7 @@ def run_campaign(plan: Plan, out: str | Path, workers: int | None = None, schedu
     total = plan.campaign.samples * per_sample
     done = total - sum(len(c) for _, c in todo) * per_sample
     bar = _Progress(total, done) if progress else None
-    stream = _dask_map(plan, todo, scheduler) if scheduler else \
-        _local_map(plan, todo, workers or os.cpu_count() or 1)
+    stream = parallel_map(run_chunk, plan, todo, workers, scheduler, key=f"tiltri-{plan.digest[:12]}-chunk")
     try:
         for k, rows in stream:
             _write_chunk(out, k, rows, plan.columns, plan.integer_columns)

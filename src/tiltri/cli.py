@@ -127,8 +127,8 @@ def _terminate(signum, frame):
     raise _Terminated()
 
 
-def _campaign_command(args) -> str:
-    """The command line that runs (and so resumes) the campaign of ``args``."""
+def _resume_command(args, command: str, options: tuple[str, ...]) -> str:
+    """The command line that runs (and so resumes) the job of ``args``."""
     import os
     import shlex
 
@@ -137,42 +137,131 @@ def _campaign_command(args) -> str:
         prog = [sys.executable, "-m", spec.name]
     else:
         prog = [sys.argv[0] if os.path.basename(sys.argv[0]).startswith("tiltri") else "tiltri"]
-    words = [*prog, "campaign", str(args.file)]
-    for option, value in (("--out", args.out), ("--workers", args.workers), ("--scheduler", args.scheduler),
-                          ("--samples", args.samples)):
+    words = [*prog, command, str(args.file)]
+    for option in options:
+        value = getattr(args, option)
         if value is not None:
-            words += [option, str(value)]
+            words += [f"--{option}", str(value)]
     return shlex.join(words)
 
 
-def _cmd_campaign(args) -> int:
-    """Run a campaign. Ctrl-C (exit 130) or SIGTERM (exit 143) stops it and its workers at once
-    and prints one line: the samples saved and the command that resumes."""
+def _campaign_command(args) -> str:
+    return _resume_command(args, "campaign", ("out", "workers", "scheduler", "samples"))
+
+
+def _interruptible(job, stopped) -> int | None:
+    """Run ``job()``; Ctrl-C (exit 130) or SIGTERM (exit 143) stops it and its workers at once, and
+    ``stopped()`` returns the one line to print (what is saved, the command that resumes).
+    Returns the exit code of an interrupt, or None when ``job`` finished."""
     import signal
     import threading
 
-    from .campaign import load_campaign, run_campaign, saved_samples
-
     handlers = threading.current_thread() is threading.main_thread()  # only there can they be set
     previous = (signal.getsignal(signal.SIGINT), signal.signal(signal.SIGTERM, _terminate)) if handlers else None
-    plan = out = None
     try:
-        plan = load_campaign(args.file, samples=args.samples)
-        out = args.out or Path("out/campaign") / plan.campaign.name
-        run_campaign(plan, out, workers=args.workers, scheduler=args.scheduler)
+        job()
     except KeyboardInterrupt as stop:
         if handlers:
             signal.signal(signal.SIGINT, signal.SIG_IGN)  # a second Ctrl-C now would only print a traceback
-        saved = "no sample run yet" if out is None else \
-            f"{saved_samples(plan, out)} of {plan.campaign.samples} samples saved in {out}/results"
-        print(f"interrupted: {saved}; resume with: {_campaign_command(args)}", file=sys.stderr, flush=True)
+        print(f"interrupted: {stopped()}", file=sys.stderr, flush=True)
         return 143 if isinstance(stop, _Terminated) else 130
     finally:
         for signum, handler in zip((signal.SIGINT, signal.SIGTERM), previous or ()):
             if handler is not None:  # None: set outside Python, cannot be restored from here
                 signal.signal(signum, handler)
+    return None
+
+
+def _cmd_campaign(args) -> int:
+    """Run a campaign. Ctrl-C (exit 130) or SIGTERM (exit 143) stops it and its workers at once
+    and prints one line: the samples saved and the command that resumes."""
+    from .campaign import load_campaign, run_campaign, saved_samples
+
+    plan = out = None
+
+    def job():
+        nonlocal plan, out
+        plan = load_campaign(args.file, samples=args.samples)
+        out = args.out or Path("out/campaign") / plan.campaign.name
+        run_campaign(plan, out, workers=args.workers, scheduler=args.scheduler)
+
+    def stopped():
+        saved = "no sample run yet" if out is None else \
+            f"{saved_samples(plan, out)} of {plan.campaign.samples} samples saved in {out}/results"
+        return f"{saved}; resume with: {_campaign_command(args)}"
+
+    code = _interruptible(job, stopped)
+    if code is not None:
+        return code
     print((out / "summary.csv").read_text(), end="")
     print(f"wrote {out}/results (Parquet), summary.csv, ise_cdf and ise_vs_min_effectiveness (PNG, PDF)")
+    return EXIT_OK
+
+
+def _tuning_saved(out) -> str:
+    from .tune import STATE_FILE, TUNED_FILE
+
+    if out is None:
+        return "nothing run yet"
+    if (Path(out) / TUNED_FILE).exists():
+        return f"the tuning is finished ({out}/{TUNED_FILE})"
+    if (Path(out) / STATE_FILE).exists():
+        import pickle
+
+        tunings = pickle.loads((Path(out) / STATE_FILE).read_bytes())["tunings"]
+        return f"{sum(t.generations for t in tunings)} generations saved in {out}/{STATE_FILE}"
+    return "no generation finished yet"
+
+
+def _cmd_tune(args) -> int:
+    """Tune every law of a contest file; resumable as a campaign is."""
+    from .tune import load_contest, tune
+
+    out = None
+
+    def job():
+        nonlocal out
+        contest = load_contest(args.file)
+        out = args.out or Path("out/contest") / contest.spec.name
+        tune(contest, out, workers=args.workers, scheduler=args.scheduler)
+
+    code = _interruptible(job, lambda: f"{_tuning_saved(out)}; resume with: "
+                                       f"{_resume_command(args, 'tune', ('out', 'workers', 'scheduler'))}")
+    if code is not None:
+        return code
+    tuned = json.loads((out / "tuned.json").read_text())
+    rows = [{"law": t["law"], "effort_weight": t["effort_weight"], "objective": t["objective"],
+             "evaluations": t["evaluations"], **(t["gains"] or {})} for t in tuned["tunings"]]
+    for r in rows:
+        print(", ".join(f"{k}={v:.5g}" if isinstance(v, float) else f"{k}={v}" for k, v in r.items()))
+    print(f"wrote {out}/tuned.json")
+    return EXIT_OK
+
+
+def _cmd_contest(args) -> int:
+    """Tune (or reuse the tuning), then compare every law on the held-out test set."""
+    from .contest import run_contest
+    from .tune import load_contest
+
+    out = None
+
+    def job():
+        nonlocal out
+        contest = load_contest(args.file)
+        out = args.out or Path("out/contest") / contest.spec.name
+        run_contest(contest, out, workers=args.workers, scheduler=args.scheduler)
+
+    def stopped():
+        done = len(list((Path(out) / "results").glob("chunk-*.parquet"))) if out is not None else 0
+        return f"{_tuning_saved(out)}, {done} test chunks saved; resume with: " \
+               f"{_resume_command(args, 'contest', ('out', 'workers', 'scheduler'))}"
+
+    code = _interruptible(job, stopped)
+    if code is not None:
+        return code
+    print((out / "leaderboard.md").read_text(), end="")
+    print(f"wrote {out}/tuned.json, leaderboard.csv/.md, results (Parquet), fig_contest_front, fig_contest_box, "
+          "fig_contest_cdf (PNG, PDF)")
     return EXIT_OK
 
 
@@ -267,6 +356,16 @@ def build_parser() -> argparse.ArgumentParser:
     pm.add_argument("--scheduler", default=None, help="run on a Dask cluster, e.g. tcp://HOST:8786")
     pm.add_argument("--samples", type=_positive_int, default=None, help="override the file's sample count")
     pm.set_defaults(func=_cmd_campaign)
+
+    for name, func, text in (("tune", _cmd_tune, "tune every law of a contest file with the same budget (CMA-ES)"),
+                             ("contest", _cmd_contest, "tune, then compare every law on held-out scenarios")):
+        pt = sub.add_parser(name, help=text)
+        pt.add_argument("file", type=Path, help="contest file (see scenarios/contest_paper.toml, docs/contest.md)")
+        pt.add_argument("--out", type=Path, default=None, help="output folder (default: out/contest/NAME)")
+        pt.add_argument("--workers", type=_positive_int, default=None,
+                        help="local worker processes (default: every core)")
+        pt.add_argument("--scheduler", default=None, help="run on a Dask cluster, e.g. tcp://HOST:8786")
+        pt.set_defaults(func=func)
 
     pr = sub.add_parser("run", help="one controller on one scenario; prints the metrics")
     pr.add_argument("scenario", type=Path)
