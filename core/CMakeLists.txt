@@ -18,7 +18,7 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 
 set(TILTRI_CORE_SOURCES
-  src/outer.c src/rastc.c src/smc.c src/plant.c src/command.c src/sim.c src/vehicle.c src/thrust.c src/alloc.c src/vehicle_fcs.c src/registry.c src/abi.c src/rng.c src/sensors.c src/lpf.c src/mahony.c src/sensing.c src/astsmc.c src/indi.c src/pid.c src/stsmc.c)
+  src/outer.c src/rastc.c src/smc.c src/plant.c src/command.c src/sim.c src/vehicle.c src/thrust.c src/alloc.c src/vehicle_fcs.c src/registry.c src/abi.c src/rng.c src/sensors.c src/lpf.c src/mahony.c src/sensing.c src/astsmc.c src/indi.c src/pid.c src/stsmc.c src/env.c)
 
 # Warnings are errors in the core. Never -ffast-math: the finite checks must hold.
 set(TILTRI_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wdouble-promotion -Werror)

@@ -22,6 +22,7 @@ static const abi_type types[] = {
     T(tt_vehicle_fcs_params), T(tt_vehicle_fcs_state),
     T(tt_pid_params), T(tt_pid_state), T(tt_stsmc_params), T(tt_stsmc_state), T(tt_astsmc_params),
     T(tt_astsmc_state), T(tt_indi_params), T(tt_indi_state),
+    T(tt_env_params), T(tt_env_state),
     T(tt_real),
 };
 #undef T
@@ -117,7 +118,9 @@ static const tt_abi_member fields[] = {
     F(tt_alloc_params, w_max), F(tt_alloc_params, tilt_min), F(tt_alloc_params, tilt_max), F(tt_alloc_params, ideal),
     F(tt_alloc_output, w_cmd), F(tt_alloc_output, tilt_cmd), F(tt_alloc_output, thrust), F(tt_alloc_output, wrench),
     F(tt_alloc_output, error), F(tt_alloc_output, saturated), F(tt_alloc_state, last),
-    F(tt_vehicle_fcs_params, thrust), F(tt_vehicle_fcs_params, alloc), F(tt_vehicle_fcs_state, alloc)
+    F(tt_vehicle_fcs_params, thrust), F(tt_vehicle_fcs_params, alloc), F(tt_vehicle_fcs_state, alloc),
+    F(tt_env_params, sim), F(tt_env_params, plant), F(tt_env_params, act), F(tt_env_params, action),
+    F(tt_env_state, k), F(tt_env_state, status), F(tt_env_state, x), F(tt_env_state, input), F(tt_env_state, next)
 };
 #undef F
 

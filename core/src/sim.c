@@ -1,5 +1,6 @@
 /* sim.c - the digital closed loop (the one simulation loop of the project). */
 #include "tiltri/tt_sim.h"
+#include "sim_internal.h"
 
 static tt_status rastc_adapter(const void *p, void *s, const tt_meas *m, const tt_ref *ref, tt_real dt,
                                tt_output *out)
@@ -105,18 +106,96 @@ static void log_row(const tt_log *log, long k, double t, const double *x, const 
     put3d(log->attitude_estimate, r3, sr->attitude_estimate);
 }
 
+tt_status tt_sim_sample(const tt_sim_params *sp, const tt_sim_plant *plant, const tt_actuation *act, long k,
+                        int last, const tt_output *out, const double *direct, double *x, double *input, double *next,
+                        tt_actuation_record *arec, const tt_sim_row *row, tt_sim_report *rep)
+{
+    const tt_plant_model *pm = plant->model;
+    const long i0 = k * sp->substeps;
+    const double t = (double)i0 * sp->plant_dt;
+    const int nx = pm->nx;
+    tt_status st = TT_OK;
+    long i;
+    int q;
+
+    if (direct) { /* the plant input itself, from outside the flight software */
+        for (q = 0; q < pm->nu; ++q) {
+            if (!isfinite(direct[q])) st = TT_ERR_OUTPUT_NONFINITE;
+            next[q] = direct[q];
+        }
+    } else {
+        /* the loop, not each law, guarantees that no non-finite torque reaches the plant:
+         * a controller from outside the core may return TT_OK with NaN in u */
+        if (!tt_all_finite(out->u, 3)) st = TT_ERR_OUTPUT_NONFINITE;
+        if (st == TT_OK && act) st = act->step(act->params, act->state, t, x, out, next, arec);
+    }
+    if (st != TT_OK) {
+        stop(rep, st, k, t, x, nx);
+        return st;
+    }
+    if (!act && !direct)
+        for (q = 0; q < 3; ++q) next[q] = (double)out->u[q];
+    /* the plant input over this sample: this sample's, or with a computation delay the last one's */
+    if (!sp->compute_delay || k == 0)
+        for (q = 0; q < pm->nu; ++q) input[q] = next[q];
+    if (pm->sample) pm->sample(plant->params, plant->work, t, input, x);
+    if (row) {
+        tt_plant_record prec;
+        if (pm->record) {
+            pm->record(plant->params, plant->work, x, input, &prec);
+        } else {
+            for (q = 0; q < 3; ++q)
+                prec.position[q] = prec.velocity[q] = prec.rotor_speed[q] = prec.tilt[q] = prec.thrust[q] = 0.0;
+            for (q = 0; q < 4; ++q) prec.wrench[q] = 0.0;
+        }
+        log_row(row->log, k, t, x, row->ref, out, &prec, arec, row->srec);
+    }
+
+    if (last) return TT_OK;
+    for (i = i0; i < i0 + sp->substeps; ++i) {
+        double x_prev[TT_SIM_NX_MAX];
+        for (q = 0; q < nx; ++q) x_prev[q] = x[q];
+        if (pm->step(plant->params, plant->work, i, sp->plant_dt, input, x) != TT_OK) {
+            stop(rep, TT_ERR_PLANT_NONFINITE, k + 1, (double)i * sp->plant_dt, x_prev, nx);
+            for (q = 0; q < nx; ++q)
+                if (!isfinite(x[q])) rep->nonfinite |= 1 << q;
+            for (q = 0; q < nx; ++q) x[q] = x_prev[q]; /* the last finite state stays */
+            return TT_ERR_PLANT_NONFINITE;
+        }
+    }
+    if (sp->compute_delay)
+        for (q = 0; q < pm->nu; ++q) input[q] = next[q]; /* acts over the next sample */
+    return TT_OK;
+}
+
+tt_status tt_sim_check(const tt_sim_params *sp, const tt_sim_plant *plant, const double *x0, int with_act)
+{
+    const tt_plant_model *pm = plant->model;
+    int q;
+    if (pm->nx < TT_PLANT_NX || pm->nx > TT_SIM_NX_MAX || pm->nu < 1 || pm->nu > TT_SIM_NU_MAX || !pm->step
+        || !pm->check || !pm->start || (!with_act && pm->nu != 3))
+        return TT_ERR_PARAM;
+    if (!(sp->plant_dt > 0) || !isfinite(sp->plant_dt) || sp->substeps < 1 || sp->n_samples < 0
+        || (sp->compute_delay != 0 && sp->compute_delay != 1))
+        return TT_ERR_PARAM;
+    if (pm->check(plant->params, 0) != TT_OK || tt_command_check(&sp->command) != TT_OK) return TT_ERR_PARAM;
+    for (q = 0; q < pm->nx; ++q)
+        if (!isfinite(x0[q])) return TT_ERR_PARAM;
+    return TT_OK;
+}
+
 tt_status tt_sim_run(const tt_sim_params *sp, const tt_sim_plant *plant, const double *x0, const tt_sensing *sens,
                      const tt_controller *c, const tt_actuation *act, const tt_log *log, tt_sim_report *rep)
 {
     double x[TT_SIM_NX_MAX], input[TT_SIM_NU_MAX], next[TT_SIM_NU_MAX], ctrl_dt;
     const tt_plant_model *pm;
-    tt_plant_record prec;
     tt_actuation_record arec;
     tt_sensing_record srec;
+    tt_sim_row row;
     tt_meas meas;
     tt_ref ref;
     tt_output out;
-    long k, i;
+    long k;
     int j, q, nx;
 
     if (!sp || !plant || !plant->model || !plant->params || !plant->work || !x0 || !c || !c->step || !log || !rep
@@ -132,20 +211,18 @@ tt_status tt_sim_run(const tt_sim_params *sp, const tt_sim_plant *plant, const d
         return TT_ERR_PARAM;
     for (q = 0; q < nx; ++q) x[q] = x0[q];
     stop(rep, TT_ERR_PARAM, 0, 0.0, x, nx);
-    if (!(sp->plant_dt > 0) || !isfinite(sp->plant_dt) || sp->substeps < 1 || sp->n_samples < 0
-        || c->n_weights < 0 || (c->n_weights > 0 && !c->weights) || (sp->compute_delay != 0 && sp->compute_delay != 1))
+    if (tt_sim_check(sp, plant, x0, act != 0) != TT_OK || c->n_weights < 0 || (c->n_weights > 0 && !c->weights))
         return TT_ERR_PARAM;
-    if (pm->check(plant->params, 0) != TT_OK || tt_command_check(&sp->command) != TT_OK) return TT_ERR_PARAM;
-    for (q = 0; q < nx; ++q)
-        if (!isfinite(x[q])) return TT_ERR_PARAM;
 
     ctrl_dt = sp->substeps * sp->plant_dt;
     pm->start(plant->params, sp->plant_dt, plant->work);
     for (q = 0; q < 4; ++q) arec.wrench_cmd[q] = arec.alloc_error[q] = 0.0;
     arec.saturated = 0;
+    row.log = log;
+    row.ref = &ref;
+    row.srec = &srec;
     for (k = 0; k <= sp->n_samples; ++k) {
-        const long i0 = k * sp->substeps;
-        const double t = (double)i0 * sp->plant_dt;
+        const double t = (double)(k * sp->substeps) * sp->plant_dt;
         tt_status st;
 
         if (sens) {
@@ -170,42 +247,12 @@ tt_status tt_sim_run(const tt_sim_params *sp, const tt_sim_plant *plant, const d
             for (j = 0; j < c->n_weights; ++j)
                 log->weights[k * (log->stride ? log->stride : c->n_weights) + j] = (double)c->weights[j];
         st = c->step(c->params, c->state, &meas, &ref, (tt_real)ctrl_dt, &out);
-        /* the loop, not each law, guarantees that no non-finite torque reaches the plant:
-         * a controller from outside the core may return TT_OK with NaN in u */
-        if (st == TT_OK && !tt_all_finite(out.u, 3)) st = TT_ERR_OUTPUT_NONFINITE;
-        if (st == TT_OK && act) st = act->step(act->params, act->state, t, x, &out, next, &arec);
         if (st != TT_OK) {
             stop(rep, st, k, t, x, nx);
             return st;
         }
-        if (!act)
-            for (q = 0; q < 3; ++q) next[q] = (double)out.u[q];
-        /* the plant input over this sample: this sample's, or with a computation delay the last one's */
-        if (!sp->compute_delay || k == 0)
-            for (q = 0; q < pm->nu; ++q) input[q] = next[q];
-        if (pm->sample) pm->sample(plant->params, plant->work, t, input, x);
-        if (pm->record) {
-            pm->record(plant->params, plant->work, x, input, &prec);
-        } else {
-            for (q = 0; q < 3; ++q)
-                prec.position[q] = prec.velocity[q] = prec.rotor_speed[q] = prec.tilt[q] = prec.thrust[q] = 0.0;
-            for (q = 0; q < 4; ++q) prec.wrench[q] = 0.0;
-        }
-        log_row(log, k, t, x, &ref, &out, &prec, &arec, &srec);
-
-        if (k == sp->n_samples) break;
-        for (i = i0; i < i0 + sp->substeps; ++i) {
-            double x_prev[TT_SIM_NX_MAX];
-            for (q = 0; q < nx; ++q) x_prev[q] = x[q];
-            if (pm->step(plant->params, plant->work, i, sp->plant_dt, input, x) != TT_OK) {
-                stop(rep, TT_ERR_PLANT_NONFINITE, k + 1, (double)i * sp->plant_dt, x_prev, nx);
-                for (q = 0; q < nx; ++q)
-                    if (!isfinite(x[q])) rep->nonfinite |= 1 << q;
-                return TT_ERR_PLANT_NONFINITE;
-            }
-        }
-        if (sp->compute_delay)
-            for (q = 0; q < pm->nu; ++q) input[q] = next[q]; /* acts over the next sample */
+        st = tt_sim_sample(sp, plant, act, k, k == sp->n_samples, &out, 0, x, input, next, &arec, &row, rep);
+        if (st != TT_OK) return st;
     }
     stop(rep, TT_OK, sp->n_samples + 1, (double)(sp->n_samples * sp->substeps) * sp->plant_dt, x, nx);
     return TT_OK;

@@ -13,6 +13,7 @@
 #include "tt_registry.h"
 #include "tt_vehicle_fcs.h"
 #include "tt_sensing.h"
+#include "tt_env.h"
 
 #ifdef __cplusplus
 extern "C" {
