@@ -46,7 +46,7 @@ from .metrics import METRIC_NAMES
 from .scenario import Scenario, ScenarioError, _as_tuple, parse_scenario, read_toml, validate
 from .simulate import run_metrics
 
-__all__ = ["Campaign", "CampaignError", "load_campaign", "run_campaign", "read_results", "saved_samples",
+__all__ = ["Campaign", "CampaignError", "load_campaign", "load_envelope", "run_campaign", "read_results", "saved_samples",
            "summarize", "min_effectiveness"]
 
 NAME_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9._-]*$"
@@ -506,14 +506,7 @@ class Plan:
         Raises :class:`CampaignError` naming the sample (``sample 3: simulation.duration_s``)
         when the drawn scenario is not valid.
         """
-        rng = np.random.default_rng([self.campaign.seed, i])
-        d = copy.deepcopy(self.base)
-        values: dict[str, float] = {}
-        for par, targets in self.targets:
-            for t in targets:
-                v = self._value(par, t, par.draw(rng))
-                self._apply(d, t, v)
-                values[t.column] = v
+        values, d = self._drawn(np.random.default_rng([self.campaign.seed, i]))
         d["name"] = f"{self.campaign.name}#{i}"
         if isinstance(d.get("sensors"), dict) and "sensors.seed" not in values:
             d["sensors"]["seed"] = sample_seed(self.campaign.seed, i)  # each sample's own noise
@@ -522,9 +515,53 @@ class Plan:
         except ScenarioError as err:
             raise CampaignError(self.source, f"sample {i}: {err.field}", err.value, err.allowed) from None
 
+    def _drawn(self, rng: np.random.Generator) -> tuple[dict[str, float], dict]:
+        """Every parameter drawn from rng, in the file's order: the values by column, and the base
+        scenario (as data) with them applied."""
+        d = copy.deepcopy(self.base)
+        values: dict[str, float] = {}
+        for par, targets in self.targets:
+            for t in targets:
+                v = self._value(par, t, par.draw(rng))
+                self._apply(d, t, v)
+                values[t.column] = v
+        return values, d
+
+    def draw(self, rng: np.random.Generator, name: str | None = None) -> tuple[dict[str, float], Scenario]:
+        """One scenario of the envelope drawn from ``rng`` (a sample of a campaign draws the same way
+        from ``default_rng([seed, sample])``): its values by column, and the scenario. Raises
+        :class:`CampaignError` when the drawn scenario is not valid."""
+        values, d = self._drawn(rng)
+        d["name"] = name or f"{self.campaign.name}#drawn"
+        try:
+            return values, parse_scenario(d, f"{self.source} (drawn)")
+        except ScenarioError as err:
+            raise CampaignError(self.source, f"drawn scenario: {err.field}", err.value, err.allowed) from None
+
     def chunks(self) -> list[range]:
         n, cs = self.campaign.samples, self.campaign.chunk_size
         return [range(a, min(a + cs, n)) for a in range(0, n, cs)]
+
+
+def _base_data(scenario: Scenario) -> dict:
+    """A base scenario as the data a campaign draws into."""
+    base = scenario.model_dump(mode="python")
+    # the laws keep the base scenario's model inertia when the vehicle's inertia is sampled
+    base["control"]["model_inertia_kg_m2"] = list(scenario.model_inertia)
+    return base
+
+
+def load_envelope(path: str | Path, base: Scenario | None = None) -> Plan:
+    """The envelope of a campaign file, for drawing scenarios one at a time (:meth:`Plan.draw`,
+    the per-episode sampling of ``tiltri.gym``): its ``[[parameter]]`` entries over ``base``
+    (default: the file's own base scenario). The file is checked as :func:`load_campaign` checks
+    it, against that base; its sample count, controllers and seed are not used."""
+    plan = load_campaign(path, samples=1)
+    if base is None:
+        return plan
+    data = _base_data(base)
+    return Plan(plan.campaign, data, plan.source, hashlib.sha256(json.dumps(
+        [plan.campaign.model_dump(mode="json"), data, _SAMPLER], sort_keys=True, default=str).encode()).hexdigest())
 
 
 def load_campaign(path: str | Path, samples: int | None = None) -> Plan:
@@ -548,9 +585,7 @@ def load_campaign(path: str | Path, samples: int | None = None) -> Plan:
         base_scenario = parse_scenario(read_toml(base_path), str(base_path))
     except ScenarioError as err:
         raise CampaignError(source, "base", campaign.base, f"is not a valid scenario: {err}") from None
-    base = base_scenario.model_dump(mode="python")
-    # the laws keep the base scenario's model inertia when the vehicle's inertia is sampled
-    base["control"]["model_inertia_kg_m2"] = list(base_scenario.model_inertia)
+    base = _base_data(base_scenario)
     digest = hashlib.sha256(json.dumps([campaign.model_dump(mode="json"), base, _SAMPLER], sort_keys=True,
                                        default=str).encode()).hexdigest()
     return Plan(campaign, base, source, digest)
