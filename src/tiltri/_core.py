@@ -356,6 +356,24 @@ class Report(C.Structure):
                 ("x_stop", _arr(C.c_double, SIM_NX_MAX)), ("nonfinite", C.c_int)]
 
 
+SIM_NU_MAX = LIMITS["TT_SIM_NU_MAX"].value
+
+
+class EnvParams(C.Structure):
+    _c_name_ = "tt_env_params"
+    _fields_ = [("sim", C.POINTER(SimParams)), ("plant", SimPlant), ("act", C.c_void_p), ("action", C.c_int)]
+
+
+class EnvState(C.Structure):
+    _c_name_ = "tt_env_state"
+    _fields_ = [("k", C.c_long), ("status", C.c_int), ("x", _arr(C.c_double, SIM_NX_MAX)),
+                ("input", _arr(C.c_double, SIM_NU_MAX)), ("next", _arr(C.c_double, SIM_NU_MAX))]
+
+
+#: tt_env_action: an action is the torque command, or the plant's input itself
+ENV_TORQUE, ENV_INPUT = 0, 1
+
+
 def check_layout(lib: C.CDLL, mirrors: list[type], real: type, path: Path) -> None:
     """Every mirror against the library's layout: its size, and each member's offset and size.
 
@@ -395,7 +413,7 @@ class Core:
         _declare_registry(lib)
         check_layout(lib, [*T.by_c_name.values(), PlantParams, VehicleParams, Command, SimParams, Log, Report,
                            LawInfo, LimitInfo, PlantInfo, PlantModel, SimPlant, Actuation, Sensor3Params,
-                           HeadingParams, SensorsParams, Truth, Sensing], real, path)
+                           HeadingParams, SensorsParams, Truth, Sensing, EnvParams, EnvState], real, path)
         sig = {
             "tt_rastc_init": (C.c_int, [C.POINTER(T.RastcParams), C.POINTER(T.RastcState)]),
             "tt_rastc_reset": (None, [C.POINTER(T.RastcParams), C.POINTER(T.RastcState)]),
@@ -419,6 +437,12 @@ class Core:
                                               C.POINTER(C.c_char_p)]),
             "tt_actuation_vehicle": (None, [C.POINTER(Actuation), C.POINTER(T.FcsParams), C.POINTER(T.FcsState)]),
             "tt_vehicle_check": (C.c_int, [C.POINTER(VehicleParams), C.POINTER(C.c_char_p)]),
+            "tt_env_obs_size": (C.c_int, [C.POINTER(EnvParams)]),
+            "tt_env_action_size": (C.c_int, [C.POINTER(EnvParams)]),
+            "tt_env_reset": (C.c_int, [C.POINTER(EnvParams), C.POINTER(EnvState), C.POINTER(C.c_double),
+                                       C.POINTER(C.c_double)]),
+            "tt_env_step": (C.c_int, [C.c_long, C.c_void_p, C.c_void_p, C.c_void_p, C.c_long, C.c_void_p, C.c_long,
+                                      C.c_void_p]),
             "tt_alloc_step": (C.c_int, [C.POINTER(T.AllocParams), C.POINTER(T.AllocState), C.POINTER(real),
                                         C.POINTER(T.AllocOutput)]),
         }
