@@ -1,0 +1,113 @@
+"""Throughput of the Gymnasium environment ``tiltri/Attitude-v0`` (paper scenario, torque action,
+random actions): world-steps per second of one world (``AttitudeEnv``, one ``step`` per sample)
+and of 256 worlds stepped in one C call (``AttitudeVectorEnv``), with 1 and with 2 threads.
+
+How: REPS repetitions, the configurations interleaved within each: one world for STEPS_1 steps,
+then 256 worlds for STEPS_N vector steps with 1 thread and with 2 threads. Actions are uniform in
+[-1, 1], drawn before the timing (a pool of batches cycled through), so the figures are the
+environment's: action scaling, the C step, observation, reward and episode end, and the resets
+of the worlds whose episode ended (random torques tip a world past the 45 deg error bound after
+a few hundred samples; each reset rebuilds that world). Wall time (perf_counter), CPU time of
+the process beside it; reported: the median of the REPS repetitions with min and max.
+
+Target: 256 worlds >= 5e5 world-steps/s on 2 cores (median, 2 threads). The ratio of 256 worlds
+(2 threads) to one world, from the same repetitions, is printed beside.
+Exits 1 and prints MISSED when the target is missed.
+"""
+
+from __future__ import annotations
+
+import os
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from tiltri.gym import AttitudeEnv, AttitudeVectorEnv  # noqa: E402
+from _verdict import verdict  # noqa: E402
+
+REPS = 5
+N_WORLDS = 256
+STEPS_1 = 20000   # steps of the single world per repetition
+STEPS_N = 2000    # vector steps per repetition (512 000 world-steps)
+POOL = 64         # pre-drawn action batches
+TARGET = 5e5      # world-steps/s, 256 worlds
+
+
+def _single(env: AttitudeEnv, actions: np.ndarray) -> tuple[float, float, int]:
+    env.reset(seed=0)
+    resets = 0
+    c0, t0 = time.process_time(), time.perf_counter()
+    for k in range(STEPS_1):
+        _, _, terminated, truncated, _ = env.step(actions[k % POOL])
+        if terminated or truncated:
+            env.reset()
+            resets += 1
+    return time.perf_counter() - t0, time.process_time() - c0, resets
+
+
+def _vector(env: AttitudeVectorEnv, actions: np.ndarray) -> tuple[float, float, int]:
+    env.reset(seed=0)
+    ends = 0
+    c0, t0 = time.process_time(), time.perf_counter()
+    for k in range(STEPS_N):
+        _, _, terminated, truncated, _ = env.step(actions[k % POOL])
+        ends += int(terminated.sum() + truncated.sum())
+    return time.perf_counter() - t0, time.process_time() - c0, ends
+
+
+def _spread(xs: list[float], f: str) -> str:
+    return f"{statistics.median(xs):{f}} (min {min(xs):{f}}, max {max(xs):{f}})"
+
+
+def main() -> int:
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    rng = np.random.default_rng(2024)
+    a1 = rng.uniform(-1, 1, (POOL, 3)).astype(np.float32)
+    an = rng.uniform(-1, 1, (POOL, N_WORLDS, 3)).astype(np.float32)
+    single = AttitudeEnv()
+    vectors = {t: AttitudeVectorEnv(N_WORLDS, threads=t) for t in (1, 2)}
+    _single(single, a1)  # warm-up: library, caches, thread pool
+    for v in vectors.values():
+        _vector(v, an)
+    rate1: list[float] = []
+    raten: dict[int, list[float]] = {1: [], 2: []}
+    cpu_share: dict[str, list[float]] = {"1 world": [], "256 worlds, 1 thread": [], "256 worlds, 2 threads": []}
+    resets1, endsn = 0, 0
+    for _ in range(REPS):
+        wall, cpu, r = _single(single, a1)
+        rate1.append(STEPS_1 / wall)
+        cpu_share["1 world"].append(cpu / wall)
+        resets1 += r
+        for t, v in vectors.items():
+            wall, cpu, e = _vector(v, an)
+            raten[t].append(N_WORLDS * STEPS_N / wall)
+            cpu_share[f"256 worlds, {t} thread{'s' * (t > 1)}"].append(cpu / wall)
+            endsn += e
+    for v in vectors.values():
+        v.close()
+    ratios = [n / s for n, s in zip(raten[2], rate1, strict=True)]
+
+    print(f"bench_gym: tiltri/Attitude-v0, paper scenario, random torque actions; {REPS} repetitions, "
+          f"{cores} cores available")
+    print(f"  1 world:                 {_spread(rate1, '.4g')} world-steps/s  ({STEPS_1} steps a repetition, "
+          f"{resets1} episode ends in all)")
+    for t in (1, 2):
+        print(f"  {N_WORLDS} worlds, {t} thread{'s' * (t > 1)}:  {_spread(raten[t], '.4g')} world-steps/s  "
+              f"({STEPS_N} vector steps a repetition)")
+    print(f"  episode ends in the {N_WORLDS}-world runs: {endsn} (each world reset at its next step)")
+    print(f"  {N_WORLDS} worlds (2 threads) / 1 world: {_spread(ratios, '.1f')}x")
+    print("  CPU / wall: " + ", ".join(f"{k} {statistics.median(v):.0%}" for k, v in cpu_share.items()))
+    print(f"  target: {N_WORLDS} worlds >= {TARGET:.0e} world-steps/s (median, 2 threads)")
+    return verdict([(statistics.median(raten[2]) >= TARGET,
+                     f"{N_WORLDS} worlds, 2 threads: {statistics.median(raten[2]):.4g} world-steps/s "
+                     f"< {TARGET:.0e}")])
+
+
+if __name__ == "__main__":
+    sys.exit(main())
