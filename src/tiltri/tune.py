@@ -37,7 +37,7 @@ import numpy as np
 from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field, model_validator
 
 from ._io import atomic_path, write_text
-from .campaign import (CampaignError, _distinct, _get, _known_controller, _parse_path, _put, _safe_name,
+from .campaign import (CampaignError, _base_data, _distinct, _get, _known_controller, _parse_path, _put, _safe_name,
                        _show_steps, load_campaign, parallel_map)
 from .scenario import ScenarioError, _as_tuple, parse_scenario, read_toml, validate
 from .simulate import run_metrics
@@ -169,9 +169,7 @@ def _draws(src: Source, where: str, base_dir: Path, source: str) -> list[Labelle
             s = parse_scenario(read_toml(path), str(path))
         except ScenarioError as err:
             raise ContestError(source, f"{where}.scenario", src.scenario, f"is not a valid scenario: {err}") from None
-        data = s.model_dump(mode="python")
-        data["control"]["model_inertia_kg_m2"] = list(s.model_inertia)
-        return [Labelled(src.scenario, data)]
+        return [Labelled(src.scenario, _base_data(s))]
     path = (base_dir / src.campaign).resolve()
     try:
         plan = load_campaign(path, samples=src.first + src.samples, seed=src.seed)
