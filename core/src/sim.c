@@ -105,6 +105,14 @@ static void log_row(const tt_log *log, long k, double t, const double *x, const 
     put3d(log->attitude_estimate, r3, sr->attitude_estimate);
 }
 
+/* Every member of a controller's output set to 0. */
+static void clear_output(tt_output *o)
+{
+    int q;
+    for (q = 0; q < 3; ++q) o->u[q] = o->e1[q] = o->e2[q] = o->v[q] = 0;
+    o->th1_hat = o->th2_hat = o->r = o->theta_norm = 0;
+}
+
 tt_status tt_sim_run(const tt_sim_params *sp, const tt_sim_plant *plant, const double *x0, const tt_sensing *sens,
                      const tt_controller *c, const tt_actuation *act, const tt_log *log, tt_sim_report *rep)
 {
@@ -169,6 +177,9 @@ tt_status tt_sim_run(const tt_sim_params *sp, const tt_sim_plant *plant, const d
         if (log->weights)
             for (j = 0; j < c->n_weights; ++j)
                 log->weights[k * (log->stride ? log->stride : c->n_weights) + j] = (double)c->weights[j];
+        /* a law from outside the core may fill u only: the telemetry it leaves reads 0, never
+         * what the last sample left */
+        clear_output(&out);
         st = c->step(c->params, c->state, &meas, &ref, (tt_real)ctrl_dt, &out);
         /* the loop, not each law, guarantees that no non-finite torque reaches the plant:
          * a controller from outside the core may return TT_OK with NaN in u */

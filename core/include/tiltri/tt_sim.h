@@ -26,8 +26,9 @@
 extern "C" {
 #endif
 
-/* Any controller: the three laws of the core, or one supplied from outside
- * (for example a Python prototype through the binding). */
+/* Any controller: the laws of the core, or one supplied from outside (a Python prototype through
+ * the binding, or a user's compiled law: docs/user_laws.md). The loop sets every member of *out
+ * to 0 before each call, so a law may fill u alone; TT_OK, or any other status to stop the run. */
 typedef tt_status (*tt_ctrl_step_fn)(const void *params, void *state, const tt_meas *m,
                                      const tt_ref *ref, tt_real dt, tt_output *out);
 
