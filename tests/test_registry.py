@@ -25,7 +25,8 @@ def test_law_names_everywhere_are_the_registry_s():
     assert tiltri.CORE_CONTROLLERS == names == tuple(CORE.laws)
     run = next(a for a in cli.build_parser()._subparsers._group_actions[0].choices["run"]._actions
                if a.dest == "controller")
-    assert tuple(run.choices) == names
+    assert run.choices is None  # user laws too: the names are checked when the run loads the law
+    assert f"({', '.join(names)}; default rastc)" in run.help
     assert Campaign.model_fields["controllers"].default == tiltri.PAPER_CONTROLLERS == names[:3]
 
 

@@ -9,8 +9,11 @@ from .controllers import CORE_CONTROLLERS as CORE_CONTROLLERS
 from .controllers import PAPER_CONTROLLERS as PAPER_CONTROLLERS
 from .controllers import Controller as Controller
 from .controllers import ControlOutput as ControlOutput
+from .controllers import ControllerError as ControllerError
 from .controllers import Measurement as Measurement
+from .controllers import NativeLaw as NativeLaw
 from .controllers import Reference as Reference
+from .controllers import load_controller as load_controller
 from .metrics import Metrics as Metrics
 from .metrics import VehicleMetrics as VehicleMetrics
 from .metrics import compute_metrics as compute_metrics

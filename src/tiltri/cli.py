@@ -18,7 +18,7 @@ from pathlib import Path
 from rich.console import Console
 from rich.table import Table
 
-from .controllers import CORE_CONTROLLERS
+from .controllers import CORE_CONTROLLERS, SPEC_FORMS, ControllerError
 from .metrics import METRIC_NAMES
 from .scenario import ScenarioError, ScenarioWarning, check_precision, load_scenario
 
@@ -181,6 +181,8 @@ def _finite_or_none(metrics: dict) -> dict:
 
 
 def _json_error(exc: ScenarioError | None, message: str, scenario=None, controller=None) -> str:
+    if isinstance(exc, ControllerError):  # a bad --controller is a usage error: no file, no scenario field
+        exc = None
     error = {"file": exc.source if exc else None, "field": exc.field if exc else None, "message": message}
     return json.dumps({"status": "error", "scenario": scenario, "controller": controller, "metrics": None,
                        "error": error})
@@ -192,7 +194,10 @@ def _cmd_run(args) -> int:
     try:
         scenario = load_scenario(args.scenario)
         check_precision(scenario, args.precision)
-        res = simulate(scenario, args.controller, precision=args.precision)
+        try:
+            res = simulate(scenario, args.controller, precision=args.precision)
+        except ControllerError as exc:  # named as the option it came from
+            raise ControllerError("tiltri run", "--controller", exc.value, exc.allowed) from None
     except ScenarioError as exc:
         if args.json:
             print(_json_error(exc, str(exc), str(args.scenario), args.controller))
@@ -270,7 +275,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     pr = sub.add_parser("run", help="one controller on one scenario; prints the metrics")
     pr.add_argument("scenario", type=Path)
-    pr.add_argument("--controller", choices=CORE_CONTROLLERS, default="rastc")
+    pr.add_argument("--controller", default="rastc", metavar="LAW",
+                    help=f"a law of the core ({', '.join(CORE_CONTROLLERS)}; default rastc) or a user law: "
+                         f"{SPEC_FORMS.replace('%', '%%')}")
     pr.add_argument("--precision", choices=("float64", "float32"), default="float64",
                     help="arithmetic of the controller (the plant is always double)")
     pr.add_argument("--json", action="store_true", help="print one JSON object")

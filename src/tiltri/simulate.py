@@ -9,7 +9,8 @@ from functools import cached_property
 import numpy as np
 
 from . import _core
-from .controllers import Controller, core_controller, python_controller
+from .controllers import (CORE_CONTROLLERS, Controller, NativeLaw, core_controller, load_controller, native_controller,
+                          python_controller)
 from .metrics import Metrics, VehicleMetrics, compute_metrics, vehicle_metrics
 from .scenario import Scenario, ScenarioError, check_precision, load_scenario
 
@@ -133,14 +134,20 @@ def _scenario(scenario) -> Scenario:
                     f"file, not {type(scenario).__name__}")
 
 
-def _resolve(scenario: Scenario, controller: str | Controller):
+def _resolve(scenario: Scenario, controller: str | Controller | NativeLaw):
     """(factory for _core.run, display name, error box of a Python controller or None)."""
     if isinstance(controller, str):
-        return core_controller(controller, scenario), controller, None
-    if isinstance(controller, Controller):
+        if controller in CORE_CONTROLLERS:
+            return core_controller(controller, scenario), controller, None
+        make, _, box = _resolve(scenario, load_controller(controller, scenario))  # a user law, named by its spec
+        return make, controller, box
+    if isinstance(controller, NativeLaw):
+        return native_controller(controller, scenario), controller.name, None
+    if isinstance(controller, Controller) and not isinstance(controller, type):
         make, box = python_controller(controller)
         return make, type(controller).__name__, box
-    raise TypeError("controller must be a name or an object with init() and step(state, meas, ref, dt)")
+    raise TypeError("controller must be a name, a user-law spec, a tiltri.controllers.NativeLaw or an object with "
+                    "init() and step(state, meas, ref, dt)")
 
 
 def _run(scenario, controller, precision, record_weights=False, fields=None):
@@ -154,7 +161,8 @@ def _run(scenario, controller, precision, record_weights=False, fields=None):
     if rep.status == _core.Status.ERR_PARAM:
         raise ScenarioError(scenario.source, "<scenario>", None, "rejected by the core's plant or loop check")
     if rep.status not in _core.DIVERGED and rep.status != _core.Status.OK:
-        raise RuntimeError(f"simulation stopped: {_core.STATUS.get(rep.status, rep.status)}")
+        raise RuntimeError(f"simulation stopped at t = {rep.t_stop:g} s: {name} returned "
+                           f"{_core.STATUS.get(rep.status, f'status {rep.status}')}")
     status = "completed" if rep.status == _core.Status.OK else "diverged"
     reason = "" if status == "completed" else _core.STATUS[rep.status]
     return scenario, name, arrays, rep, status, reason
@@ -168,10 +176,13 @@ def simulate(scenario: Scenario | str | os.PathLike, controller: str | Controlle
     ----------
     scenario : Scenario or path
         From :func:`tiltri.load_scenario`, or the path of a scenario file (loaded here).
-    controller : str or Controller
+    controller : str, Controller or NativeLaw
         A law of the C core by name (:data:`tiltri.CORE_CONTROLLERS`: ``"rastc"``,
-        ``"rastc_nocuc"``, ``"smc"``), or an object following the
-        :class:`~tiltri.controllers.Controller` protocol (runs in the same C loop, slower).
+        ``"rastc_nocuc"``, ``"smc"``, ...); a user law's spec (``"module:attribute"``,
+        ``"path/to/file.py:attribute"``, ``"path/to/law.so:symbol"``: see
+        :func:`tiltri.controllers.load_controller`; the result is named by the spec); an object
+        following the :class:`~tiltri.controllers.Controller` protocol (runs in the same C loop,
+        slower); or a :class:`~tiltri.controllers.NativeLaw` (native speed, float64 only).
     precision : str
         ``"float64"`` or ``"float32"``: the arithmetic of the C laws (the plant is always double).
     record_weights : bool
@@ -187,7 +198,8 @@ def simulate(scenario: Scenario | str | os.PathLike, controller: str | Controlle
     ------
     ScenarioError
         A scenario file that cannot be used, or a setting the chosen precision or the core's
-        parameter check refuses (names the field).
+        parameter check refuses (names the field); a :class:`~tiltri.controllers.ControllerError`
+        for a controller spec that does not resolve.
     TypeError
         ``scenario`` is neither a Scenario nor a path.
     Exception
