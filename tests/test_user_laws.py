@@ -284,3 +284,92 @@ def test_tiltri_run_takes_a_library_and_a_numba_law_and_refuses_a_bad_spec(smc_s
     assert proc.returncode == 2 and proc.stderr.count("\n") == 1
     assert proc.stderr.startswith("error: tiltri run: --controller = 'lqr': unknown controller 'lqr'; choose one of "
                                   "rastc, rastc_nocuc, smc") and "path/to/law.so:symbol" in proc.stderr
+
+
+# ---- campaigns ----------------------------------------------------------------------------------
+
+CAMPAIGN = """
+name = "userlaws"
+base = "short.toml"
+controllers = ["smc", "law.so:smc_step", "{numba}", "userpkg.laws:make_native_pd"]
+samples = 4
+seed = 3
+chunk_size = 2
+
+[[parameter]]
+path = "actuator_fault.effectiveness"
+distribution = "uniform"
+low = 0.5
+high = 1.0
+"""
+
+
+@pytest.fixture()
+def user_campaign(tmp_path, smc_so, law_pkg):
+    shutil.copy(smc_so, tmp_path / "law.so")
+    shutil.copytree(law_pkg / "userpkg", tmp_path / "userpkg")
+    (tmp_path / "short.toml").write_text(f'extends = "{PAPER}"\n[simulation]\nduration_s = 1.0\n')
+    path = tmp_path / "campaign.toml"
+    path.write_text(CAMPAIGN.format(numba=NUMBA_SPEC))
+    return path
+
+
+def test_a_campaign_runs_user_laws_in_its_workers(user_campaign, tmp_path):
+    from tiltri.campaign import load_campaign, read_results, run_campaign
+
+    plan = load_campaign(user_campaign)
+    out = run_campaign(plan, tmp_path / "out", workers=2, progress=False)
+    rows = read_results(out).to_pylist()
+    names = ["smc", "law.so:smc_step", NUMBA_SPEC, "userpkg.laws:make_native_pd"]
+    assert [r["controller"] for r in rows] == names * 4 and [r["sample"] for r in rows] == sorted(list(range(4)) * 4)
+    for i in range(4):
+        mine = {r["controller"]: r for r in rows if r["sample"] == i}
+        assert all(r["status"] == "completed" for r in mine.values())
+        for spec in names[1:3]:  # the SMC as C and as numba: the core's numbers, sample by sample
+            assert mine[spec]["ise_rad2s"] == pytest.approx(mine["smc"]["ise_rad2s"], rel=1e-9)
+        assert mine[names[3]]["ise_rad2s"] != mine["smc"]["ise_rad2s"]
+    summary = (out / "summary.csv").read_text().splitlines()
+    assert [line.split(",")[0] for line in summary[1:]] == names
+
+
+def test_a_plan_loads_its_laws_by_spec_in_a_fresh_process(user_campaign, tmp_path):
+    """What a Dask worker does: unpickle the plan (strings only, no compiled code) and load each
+    law by its spec, relative to the campaign file's folder."""
+    from tiltri.campaign import load_campaign, run_chunk
+
+    plan = load_campaign(user_campaign)
+    blob = tmp_path / "plan.pickle"
+    blob.write_bytes(pickle.dumps(plan))
+    code = ("import pickle, sys, json; from tiltri.campaign import run_chunk; "
+            "plan = pickle.load(open(sys.argv[1], 'rb')); "
+            "print(json.dumps([(r['controller'], r['ise_rad2s']) for r in run_chunk(plan, range(1, 2))]))")
+    proc = subprocess.run([sys.executable, "-c", code, str(blob)], capture_output=True, text=True, cwd="/")
+    assert proc.returncode == 0, proc.stderr
+    fresh = json.loads(proc.stdout)
+    here = [(r["controller"], r["ise_rad2s"]) for r in run_chunk(plan, range(1, 2))]
+    assert fresh == [list(x) for x in here]
+
+
+def test_a_campaign_refuses_a_user_law_that_does_not_resolve(user_campaign):
+    from tiltri.campaign import CampaignError, load_campaign
+
+    user_campaign.write_text(user_campaign.read_text().replace("law.so:smc_step", "law.so:pd_step"))
+    with pytest.raises(CampaignError) as info:
+        load_campaign(user_campaign)
+    err = info.value
+    assert err.field == "controllers[1]" and err.value == "law.so:pd_step" and "exports no symbol" in err.allowed
+    user_campaign.write_text(user_campaign.read_text().replace('"law.so:pd_step", ', '"lqr", '))
+    with pytest.raises(CampaignError, match=r"controllers\[1\] = 'lqr': unknown controller; a user law is written"):
+        load_campaign(user_campaign)
+
+
+def test_a_changed_law_is_a_different_campaign(user_campaign, tmp_path, smc_so):
+    """The digest covers each user law's file: results of other code are never resumed."""
+    from tiltri.campaign import load_campaign
+
+    before = load_campaign(user_campaign).digest
+    assert load_campaign(user_campaign).digest == before
+    changed = tmp_path / "law.so.new"  # a new file renamed over the loaded one, whose mapping stays intact
+    changed.write_bytes((tmp_path / "law.so").read_bytes() + b"\0")
+    os.replace(changed, tmp_path / "law.so")
+    assert load_campaign(user_campaign).digest != before

@@ -41,7 +41,8 @@ import numpy as np
 from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field, model_validator
 
 from ._io import atomic_path, write_text
-from .controllers import CORE_CONTROLLERS, PAPER_CONTROLLERS
+from .controllers import CORE_CONTROLLERS, PAPER_CONTROLLERS, SPEC_FORMS, ControllerError, is_user_spec, \
+    load_controller, spec_file
 from .metrics import METRIC_NAMES
 from .scenario import Scenario, ScenarioError, _as_tuple, parse_scenario, read_toml, validate
 from .simulate import run_metrics
@@ -158,8 +159,10 @@ def _safe_name(name: str) -> str:
 
 
 def _known_controller(name: str) -> str:
-    if name not in CORE_CONTROLLERS:
-        raise ValueError(f"unknown controller (allowed: {', '.join(CORE_CONTROLLERS)})")
+    """A law of the core, or a user law's spec (resolved once the base scenario is loaded)."""
+    if name not in CORE_CONTROLLERS and not is_user_spec(name):
+        raise ValueError(f"unknown controller; a user law is written {SPEC_FORMS} "
+                         f"(allowed: {', '.join(CORE_CONTROLLERS)})")
     return name
 
 
@@ -324,6 +327,8 @@ class Plan:
     def __init__(self, campaign: Campaign, base: dict, source: str, digest: str):
         self.campaign, self.source, self.digest = campaign, source, digest
         self.base = base
+        #: where the user laws' relative paths and modules are looked for: the campaign file's folder
+        self.law_dir = str(Path(source).resolve().parent)
         self.targets: list[tuple[Parameter, list[_Target]]] = []
         if not campaign.parameter:
             raise CampaignError(source, "parameter", None,
@@ -522,6 +527,12 @@ class Plan:
         except ScenarioError as err:
             raise CampaignError(self.source, f"sample {i}: {err.field}", err.value, err.allowed) from None
 
+    def law(self, name: str, scenario: Scenario):
+        """Controller ``name`` of the file for one sample's scenario: a core law's name as it is, a
+        user law loaded by its spec (in the process that runs it: a worker imports the module or
+        opens the library itself, nothing compiled travels)."""
+        return name if name in CORE_CONTROLLERS else load_controller(name, scenario, base=self.law_dir)
+
     def chunks(self) -> list[range]:
         n, cs = self.campaign.samples, self.campaign.chunk_size
         return [range(a, min(a + cs, n)) for a in range(0, n, cs)]
@@ -551,9 +562,27 @@ def load_campaign(path: str | Path, samples: int | None = None) -> Plan:
     base = base_scenario.model_dump(mode="python")
     # the laws keep the base scenario's model inertia when the vehicle's inertia is sampled
     base["control"]["model_inertia_kg_m2"] = list(base_scenario.model_inertia)
-    digest = hashlib.sha256(json.dumps([campaign.model_dump(mode="json"), base, _SAMPLER], sort_keys=True,
+    laws = _user_law_files(campaign, base_scenario, source, path.resolve().parent)
+    digest = hashlib.sha256(json.dumps([campaign.model_dump(mode="json"), base, _SAMPLER, laws], sort_keys=True,
                                        default=str).encode()).hexdigest()
     return Plan(campaign, base, source, digest)
+
+
+def _user_law_files(campaign: Campaign, scenario: Scenario, source: str, folder: Path) -> dict[str, str]:
+    """Load every user law of the file once, on the base scenario, so that a spec that does not
+    resolve stops the campaign before its first run; returns the SHA-256 of each law's file (a
+    results folder is resumed only with the same code)."""
+    digests = {}
+    for k, name in enumerate(campaign.controllers):
+        if name in CORE_CONTROLLERS:
+            continue
+        try:
+            load_controller(name, scenario, base=folder)
+            file = spec_file(name, folder)
+        except ControllerError as err:
+            raise CampaignError(source, f"controllers[{k}]", name, err.allowed) from None
+        digests[name] = hashlib.sha256(file.read_bytes()).hexdigest() if file is not None and file.is_file() else ""
+    return digests
 
 
 # ---- running -------------------------------------------------------------------------------
@@ -577,7 +606,7 @@ def run_chunk(plan: Plan, samples: range) -> list[dict]:
         k_min = min_effectiveness(scenario)
         for name in plan.campaign.controllers:
             try:
-                metrics, status, t_stop, reason = run_metrics(scenario, name)
+                metrics, status, t_stop, reason = run_metrics(scenario, plan.law(name, scenario))
             except ScenarioError as err:  # e.g. a core check: named by sample, and picklable
                 raise CampaignError(plan.source, f"sample {i}: {err.field}", err.value,
                                     f"{err.allowed} ({name})") from None
@@ -795,6 +824,13 @@ def saved_samples(plan: Plan, out: str | Path) -> int:
     return sum(len(c) for k, c in enumerate(plan.chunks()) if _chunk_path(Path(out), k).exists())
 
 
+def controller_order(names) -> list[str]:
+    """The controllers of a campaign's rows in the order its tables use: the core's laws in
+    registry order, then the user laws in the order they first appear."""
+    seen = list(dict.fromkeys(names))
+    return [c for c in CORE_CONTROLLERS if c in seen] + [c for c in seen if c not in CORE_CONTROLLERS]
+
+
 def read_results(out: str | Path):
     """The whole campaign as one pyarrow Table, sorted by sample then controller order."""
     import pyarrow as pa
@@ -804,7 +840,7 @@ def read_results(out: str | Path):
     if not files:
         raise FileNotFoundError(f"{out}: no results")
     table = pa.concat_tables([pq.read_table(f) for f in files])
-    order = {c: i for i, c in enumerate(CORE_CONTROLLERS)}
+    order = {c: i for i, c in enumerate(controller_order(table.column("controller").to_pylist()))}
     rank = np.array([order[c] for c in table.column("controller").to_pylist()])
     idx = np.lexsort((rank, table.column("sample").to_numpy()))
     return table.take(pa.array(idx))
@@ -823,7 +859,7 @@ def summarize(table) -> str:
     status = table.column("status").to_numpy(zero_copy_only=False)
     ise_all = table.column("ise_rad2s").to_numpy()
     chat_all = table.column("chattering").to_numpy()
-    for name in [c for c in CORE_CONTROLLERS if c in set(controllers)]:
+    for name in controller_order(controllers):
         mine = controllers == name
         ok = mine & (status == "completed")
         ise, chat = ise_all[ok], chat_all[ok]
