@@ -141,6 +141,8 @@ def test_a_native_status_stops_the_run():
     assert len(res.t) == 5 and res.t_stop == pytest.approx(0.005)
     with pytest.raises(RuntimeError, match=r"at t = 0.005 s: _fails_at_5 returned status 42"):
         tiltri.simulate(s, NativeLaw(_fails_at_5, params=[42.0], state=[0.0]))
+    with pytest.raises(RuntimeError, match=r"at t = 0.005 s: _fails_at_5 returned invalid parameter"):
+        tiltri.simulate(s, NativeLaw(_fails_at_5, params=[float(Status.ERR_PARAM)], state=[0.0]))
 
 
 def test_a_native_law_runs_in_float64_only(paper, smc_so):
@@ -373,3 +375,16 @@ def test_a_changed_law_is_a_different_campaign(user_campaign, tmp_path, smc_so):
     changed.write_bytes((tmp_path / "law.so").read_bytes() + b"\0")
     os.replace(changed, tmp_path / "law.so")
     assert load_campaign(user_campaign).digest != before
+
+
+def test_the_numba_recipe_of_the_docs_runs_and_is_the_python_pd(tmp_path, law_pkg):
+    """docs/user_laws.md's numba PD, as printed, flies the same run as the same PD in Python."""
+    text = (ROOT / "docs" / "user_laws.md").read_text()
+    block = next(b for b in text.split("```python")[1:] if "numba_step_signature" in b).split("```")[0]
+    (tmp_path / "recipe.py").write_text(block)
+    short = scenario_with(simulation={"duration_s": 1.0})
+    native = tiltri.simulate(short, f"{tmp_path / 'recipe.py'}:make_pd")
+    python = tiltri.simulate(short, load_controller("userpkg.laws:PD", short, base=law_pkg))
+    assert native.status == "completed"
+    np.testing.assert_allclose(native.u, python.u, rtol=1e-12, atol=1e-15)
+    np.testing.assert_array_equal(native.e1, python.e1)

@@ -158,8 +158,10 @@ def _run(scenario, controller, precision, record_weights=False, fields=None):
     arrays, rep = _core.run(scenario, make, precision, record_weights, fields)
     if box is not None and box["error"] is not None:
         raise box["error"]
-    if rep.status == _core.Status.ERR_PARAM:
-        raise ScenarioError(scenario.source, "<scenario>", None, "rejected by the core's plant or loop check")
+    user_law = not (isinstance(controller, str) and controller in CORE_CONTROLLERS)
+    if rep.status == _core.Status.ERR_PARAM and not (user_law and rep.rows > 0):  # rows: the law's own refusal
+        raise ScenarioError(scenario.source, "<scenario>", None, "rejected by the core's plant or loop check"
+                            + (f" (or {name} returned TT_ERR_PARAM at its first sample)" if user_law else ""))
     if rep.status not in _core.DIVERGED and rep.status != _core.Status.OK:
         raise RuntimeError(f"simulation stopped at t = {rep.t_stop:g} s: {name} returned "
                            f"{_core.STATUS.get(rep.status, f'status {rep.status}')}")
