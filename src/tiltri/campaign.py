@@ -563,8 +563,8 @@ def load_campaign(path: str | Path, samples: int | None = None) -> Plan:
     # the laws keep the base scenario's model inertia when the vehicle's inertia is sampled
     base["control"]["model_inertia_kg_m2"] = list(base_scenario.model_inertia)
     laws = _user_law_files(campaign, base_scenario, source, path.resolve().parent)
-    digest = hashlib.sha256(json.dumps([campaign.model_dump(mode="json"), base, _SAMPLER, laws], sort_keys=True,
-                                       default=str).encode()).hexdigest()
+    what = [campaign.model_dump(mode="json"), base, _SAMPLER] + ([laws] if laws else [])  # core laws only: as before
+    digest = hashlib.sha256(json.dumps(what, sort_keys=True, default=str).encode()).hexdigest()
     return Plan(campaign, base, source, digest)
 
 

@@ -152,8 +152,8 @@ def _refuse(spec: str, why: str) -> ControllerError:
 
 def _packed(struct: type) -> dict[str, slice]:
     """Each member of a struct of doubles as a slice of the same memory read as one double array."""
-    return {name: slice(getattr(struct, name).offset // 8, (getattr(struct, name).offset + getattr(struct, name).size)
-                        // 8) for name, _ in struct._fields_}
+    members = {name: getattr(struct, name) for name, _ in struct._fields_}
+    return {name: slice(m.offset // 8, (m.offset + m.size) // 8) for name, m in members.items()}
 
 
 _T64 = _core.Types(C.c_double)
