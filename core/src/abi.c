@@ -57,7 +57,8 @@ static const tt_abi_member fields[] = {
     F(tt_plant_params, lambda_zeta), F(tt_plant_params, zeta_decay), F(tt_plant_params, zeta_gain),
     F(tt_plant_params, zeta_forcing_amp), F(tt_plant_params, zeta_forcing_freq),
 
-    F(tt_command, n_steps), F(tt_command, t_step), F(tt_command, value),
+    F(tt_command, n_steps), F(tt_command, t_step), F(tt_command, value), F(tt_command, transition),
+    F(tt_command, n_knots), F(tt_command, t_knot), F(tt_command, coef),
     F(tt_sim_params, plant_dt), F(tt_sim_params, substeps), F(tt_sim_params, n_samples),
     F(tt_sim_params, command), F(tt_sim_params, compute_delay),
     F(tt_log, stride), F(tt_log, t), F(tt_log, Z), F(tt_log, Omega), F(tt_log, zeta), F(tt_log, y_d),

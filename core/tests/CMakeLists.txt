@@ -1,4 +1,4 @@
-foreach(t test_plant test_laws test_sim test_alloc test_vehicle test_sensors test_estimation test_astsmc test_indi test_pid test_stsmc)
+foreach(t test_plant test_laws test_sim test_alloc test_vehicle test_sensors test_estimation test_astsmc test_indi test_pid test_stsmc test_command)
   add_executable(${t} ${t}.c)
   target_link_libraries(${t} PRIVATE tiltri_core)
   target_compile_options(${t} PRIVATE ${TILTRI_WARNINGS})

@@ -331,7 +331,8 @@ class VehicleParams(C.Structure):
 class Command(C.Structure):
     _c_name_ = "tt_command"
     _fields_ = [("n_steps", C.c_int), ("t_step", _arr(C.c_double, CMD_MAX_STEPS)),
-                ("value", _arr(C.c_double, CMD_MAX_STEPS + 1, 3))]
+                ("value", _arr(C.c_double, CMD_MAX_STEPS + 1, 3)), ("transition", C.c_double),
+                ("n_knots", C.c_long), ("t_knot", _dp), ("coef", _dp)]
 
 
 class SimParams(C.Structure):
