@@ -13,6 +13,8 @@ install(TARGETS tiltri_core tiltri_core_f32
 # the shipped scenarios travel with the package (tiltri.study.bundled_scenario)
 file(GLOB TILTRI_SCENARIOS ${CMAKE_CURRENT_SOURCE_DIR}/scenarios/*.toml)
 install(FILES ${TILTRI_SCENARIOS} DESTINATION tiltri/scenarios)
+file(GLOB TILTRI_TRAJECTORIES ${CMAKE_CURRENT_SOURCE_DIR}/scenarios/*.csv)
+install(FILES ${TILTRI_TRAJECTORIES} DESTINATION tiltri/scenarios)
 file(GLOB TILTRI_AIRFRAMES ${CMAKE_CURRENT_SOURCE_DIR}/scenarios/airframes/*.toml)
 install(FILES ${TILTRI_AIRFRAMES} DESTINATION tiltri/scenarios/airframes)
 file(GLOB TILTRI_SENSOR_PRESETS ${CMAKE_CURRENT_SOURCE_DIR}/scenarios/sensors/*.toml)

@@ -9,7 +9,7 @@ FUZZ_DIR := build/fuzz
 FUZZ_SECONDS ?= 60
 EMBEDDED_DIR := build/embedded
 JOBS ?= 2
-SOURCES := $(shell find core src scenarios -type f \( -name '*.c' -o -name '*.h' -o -name '*.py' -o -name '*.toml' -o -name CMakeLists.txt \)) \
+SOURCES := $(shell find core src scenarios -type f \( -name '*.c' -o -name '*.h' -o -name '*.py' -o -name '*.toml' -o -name '*.csv' -o -name CMakeLists.txt \)) \
            pyproject.toml CMakeLists.txt
 
 .PHONY: paper test test-core test-asan test-py bench fuzz embedded clean

@@ -650,6 +650,13 @@ def sim_params(s: Scenario) -> SimParams:
         sp.command.t_step[i] = t
     for i, row in enumerate(s.command_values):
         sp.command.value[i][:] = tuple(row)
+    sp.command.transition = s.transition_time
+    traj = s.trajectory
+    if traj is not None:  # the core reads the scenario's arrays in place
+        sp.command.n_knots = len(traj.t)
+        sp.command.t_knot = traj.t.ctypes.data_as(_dp)
+        sp.command.coef = traj.coef.ctypes.data_as(_dp)
+        sp._keep = traj
     return sp
 
 

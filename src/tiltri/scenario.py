@@ -414,9 +414,18 @@ class UnmodeledDynamics(_Model):
 
 
 class Command(_Model):
+    """Set-points (``step_times_s``, ``values_deg``), raw or joined by minimum-jerk transitions,
+    or a trajectory read from a CSV file (``csv``, :mod:`tiltri.trajectory`)."""
+
     step_times_s: Annotated[tuple[NonNegative, ...], BeforeValidator(_as_tuple),
                             _capacity("TT_CMD_MAX_STEPS", "step times")] = ()
-    values_deg: Annotated[tuple[Attitude, ...], BeforeValidator(_as_tuple), Field(min_length=1)]
+    values_deg: Annotated[tuple[Attitude, ...], BeforeValidator(_as_tuple)] = ()
+    transition: Literal["step", "min_jerk"] = "step"  #: how the command moves between set-points
+    transition_s: Positive | None = None              #: duration of a min_jerk transition
+    csv: str | None = None                            #: trajectory file, relative to the scenario file
+    csv_units: Literal["deg", "rad"] | None = None    #: the angles' unit, unless the header states it
+    interpolation: Literal["cubic"] = "cubic"         #: C2 cubic spline through the rows
+    boundary: Literal["clamped", "natural", "not-a-knot"] = "clamped"  #: the spline's end conditions
 
 
 class SuperTwisting(_Model):
@@ -523,6 +532,7 @@ class Scenario(_Model):
     sensors: Sensors | None = None      #: None: perfect sensing
     estimator: Estimator | None = None  #: None: the laws read the true attitude (with sensors: the gyro)
     _source: str = PrivateAttr("<string>")
+    _trajectory: Any = PrivateAttr(None)
 
     @property
     def source(self) -> str:
@@ -566,8 +576,32 @@ class Scenario(_Model):
 
     @property
     def command_values(self) -> np.ndarray:
-        """Commanded attitudes, shape (steps + 1, 3) [rad]."""
-        return np.deg2rad(np.array(self.command.values_deg, dtype=float))
+        """Commanded attitudes, shape (steps + 1, 3) [rad] ((0, 3) with a trajectory file)."""
+        return np.deg2rad(np.array(self.command.values_deg, dtype=float).reshape(-1, 3))
+
+    @property
+    def transition_time(self) -> float:
+        """Duration of each set-point transition [s]: 0 for raw steps."""
+        return float(self.command.transition_s) if self.command.transition == "min_jerk" else 0.0
+
+    @property
+    def trajectory(self):
+        """The :class:`~tiltri.trajectory.Trajectory` of ``command.csv`` (read at load), or None."""
+        return self._trajectory
+
+    @property
+    def setpoints(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """(step times (m,) [s], set-points (m + 1, 3) [rad]), None with a trajectory file."""
+        if self.command.csv is not None:
+            return None
+        return np.array(self.command.step_times_s, dtype=float), self.command_values
+
+    @property
+    def fault_onsets(self) -> tuple[float, ...]:
+        """The distinct times at which a fault starts or changes, in-flight events of the paper's
+        plant (``actuator_fault.events``) and the vehicle's rotor and servo faults [s]."""
+        times = {ev.time_s for ev in self.actuator_fault.events} | {f.time_s for f in self.vehicle.faults}
+        return tuple(sorted(times))
 
 
 def _field_path(loc: tuple) -> str:
@@ -686,14 +720,7 @@ def _cross_checks(s: Scenario, source: str) -> None:
         raise ScenarioError(source, "actuator_fault.events", f"<{len(s.actuator_fault.events)} events>",
                             f"have {n_fault_times} distinct onset times; the core holds at most {cap.value} "
                             f"({cap.what}: {cap.name}, docs/scenarios.md)")
-    times = s.command.step_times_s
-    if len(s.command.values_deg) != len(times) + 1:
-        raise ScenarioError(source, "command.values_deg", None,
-                            f"expected {len(times) + 1} rows (one more than the {len(times)} entries of "
-                            f"command.step_times_s), got {len(s.command.values_deg)}")
-    for i in range(1, len(times)):
-        if not times[i] > times[i - 1]:
-            raise ScenarioError(source, f"command.step_times_s[{i}]", times[i], "must be strictly increasing")
+    _command_checks(s, source)
     # accepted, but probably not meant: a warning on stderr, not an error
     gamma0 = s.control.dynamic_signal.decay_1_s
     if not gamma0 < 1.0:
@@ -703,6 +730,41 @@ def _cross_checks(s: Scenario, source: str) -> None:
         if ev.time_s >= sim.duration_s:
             _warn(source, f"actuator_fault.events[{k}].time_s", ev.time_s,
                   f"at or after the end of the run ({sim.duration_s:g} s): the fault never acts")
+
+
+def _command_checks(s: Scenario, source: str) -> None:
+    c = s.command
+    times = c.step_times_s
+    if c.csv is not None:
+        if times or c.values_deg:
+            raise ScenarioError(source, "command.csv", c.csv, "a trajectory file replaces the set-points: "
+                                "give either command.csv or command.step_times_s and command.values_deg")
+        if c.transition != "step" or c.transition_s is not None:
+            raise ScenarioError(source, "command.transition", c.transition, "transitions join set-points; "
+                                "a command.csv trajectory is already smooth (leave transition and transition_s out)")
+        return
+    if not c.values_deg:
+        raise ScenarioError(source, "command.values_deg", None,
+                            "required key is missing (or give a trajectory file, command.csv)")
+    if c.transition == "min_jerk" and c.transition_s is None:
+        raise ScenarioError(source, "command.transition_s", None,
+                            "required with transition = \"min_jerk\": the duration of each transition [s]")
+    if c.transition == "step" and c.transition_s is not None:
+        raise ScenarioError(source, "command.transition_s", c.transition_s,
+                            "only with transition = \"min_jerk\" (raw steps take no time)")
+    if len(s.command.values_deg) != len(times) + 1:
+        raise ScenarioError(source, "command.values_deg", None,
+                            f"expected {len(times) + 1} rows (one more than the {len(times)} entries of "
+                            f"command.step_times_s), got {len(s.command.values_deg)}")
+    for i in range(1, len(times)):
+        if not times[i] > times[i - 1]:
+            raise ScenarioError(source, f"command.step_times_s[{i}]", times[i], "must be strictly increasing")
+    T = s.transition_time
+    for i in range(1, len(times)):
+        if not times[i] >= times[i - 1] + T:  # the same test as tt_command_check
+            raise ScenarioError(source, "command.transition_s", T,
+                                f"must not exceed the {times[i] - times[i - 1]:g} s between command.step_times_s"
+                                f"[{i - 1}] and [{i}]: a transition ends before the next one starts")
 
 
 def check_precision(s: Scenario, precision: str) -> None:
@@ -866,6 +928,11 @@ def parse_scenario(data: dict, source: str = "<string>") -> Scenario:
     _vehicle_checks(s, source)
     _cross_checks(s, source)
     s._source = source
+    if s.command.csv is not None:
+        from .trajectory import load_trajectory
+
+        c = s.command
+        s._trajectory = load_trajectory(c.csv, c.csv_units, c.boundary, source)
     return s
 
 
@@ -910,6 +977,9 @@ def read_toml(path: str | Path, _seen: tuple[Path, ...] = ()) -> dict:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(str(path), "<toml>", None, f"is not valid TOML: {exc}") from None
+    command = data.get("command")
+    if isinstance(command, dict) and isinstance(command.get("csv"), str):  # relative to the file naming it
+        data["command"] = {**command, "csv": str(path.parent / Path(command["csv"]).expanduser())}
     parent = data.pop("extends", None)
     if parent is None:
         return data
