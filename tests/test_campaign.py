@@ -65,8 +65,10 @@ def write_campaign(folder, samples=24, chunk=5, duration=2.0, extra=""):
 
 
 def rows(out):
+    """The results as dicts, NaN (an index that does not apply, e.g. the settling time of a run
+    that ends before settling) as None so that equal rows compare equal."""
     t = read_results(out)
-    return t.to_pylist()
+    return [{k: (None if isinstance(v, float) and v != v else v) for k, v in r.items()} for r in t.to_pylist()]
 
 
 def test_sampling_is_reproducible_and_within_the_envelope(tmp_path):

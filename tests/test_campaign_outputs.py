@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 
 from tiltri.campaign import load_campaign, run_campaign
-from tiltri.metrics import METRIC_NAMES
+from tiltri.metrics import METRIC_NAMES, RESPONSE_METRIC_NAMES
 
 from helpers import PAPER
 
@@ -70,11 +70,11 @@ def test_pandas_reads_the_results_folder(tmp_path):
                        report=False)
     df = pd.read_parquet(out / "results").sort_values(["sample", "controller"], ignore_index=True)
     values = ["actuator_fault.effectiveness[0]", "uncertainty.coefficient"]
-    assert list(df.columns) == ["sample", "controller", *values, *METRIC_NAMES, "status", "t_stop", "reason",
-                                "min_effectiveness"]
+    assert list(df.columns) == ["sample", "controller", *values, *METRIC_NAMES, *RESPONSE_METRIC_NAMES, "status",
+                                "t_stop", "reason", "min_effectiveness"]
     assert list(zip(df["sample"], df["controller"])) == [(i, c) for i in range(7) for c in ("rastc", "smc")]
     assert df["sample"].dtype == "int64"
-    for col in [*values, *METRIC_NAMES, "t_stop", "min_effectiveness"]:
+    for col in [*values, *METRIC_NAMES, *RESPONSE_METRIC_NAMES, "t_stop", "min_effectiveness"]:
         assert df[col].dtype == "float64", col
     for col in ("controller", "status", "reason"):
         assert pd.api.types.is_string_dtype(df[col]), col

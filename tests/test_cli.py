@@ -9,6 +9,8 @@ import sys
 
 import pytest
 
+from tiltri.metrics import RESPONSE_METRIC_NAMES
+
 from helpers import PAPER
 
 
@@ -46,7 +48,8 @@ def test_run_json_has_the_table_columns_and_status():
     record = json.loads(proc.stdout)
     assert set(record) == {"status", "scenario", "controller", "precision", "metrics"}
     assert (record["status"], record["scenario"], record["controller"]) == ("completed", str(PAPER), "smc")
-    assert set(record["metrics"]) == {"ise_rad2s", "ise_deg2s", "iae", "itae", "energy", "chattering"}
+    assert set(record["metrics"]) == {"ise_rad2s", "ise_deg2s", "iae", "itae", "energy", "chattering",
+                                      *RESPONSE_METRIC_NAMES, "fault_onsets_s", "recovery_times_s"}
     assert record["metrics"]["ise_rad2s"] == pytest.approx(2.474368e-3, rel=1e-5)
 
 
@@ -118,3 +121,43 @@ def test_run_on_the_vehicle_reports_its_vehicle_metrics():
     assert vm["crashed"] is False and 0.4 < vm["altitude_lost_m"] < 0.8 and vm["alloc_error_max_n_m"] < 1e-9
     assert record["metrics"]["ise_deg2s"] == pytest.approx(18.66, abs=0.01)  # Table 3's row
     assert "vehicle_metrics" not in json.loads(tiltri("run", PAPER, "--json").stdout)
+
+
+def test_paper_writes_the_response_companion_table(paper_out, paper_runs):
+    out, proc = paper_out
+    rows = list(csv.DictReader((out / "table1_response.csv").open()))
+    assert list(rows[0]) == ["controller", *RESPONSE_METRIC_NAMES]
+    assert [r["controller"] for r in rows] == ["rastc", "rastc_nocuc", "smc"]
+    for row in rows:
+        m = paper_runs[row["controller"]].metrics
+        for name in RESPONSE_METRIC_NAMES:
+            assert float(row[name]) == pytest.approx(getattr(m, name), rel=1e-9, nan_ok=True), name
+        # the per-axis ISE add up to Table 1's
+        assert sum(float(row[f"ise_{a}_deg2s"]) for a in ("roll", "pitch", "yaw")) == pytest.approx(m.ise_deg2s)
+    assert rows[0]["recovery_s"] == "nan"  # no fault onset in the paper scenario
+    md = (out / "table1_response.md").read_text()
+    assert "| overshoot roll [%] |" in md and "| rastc |" in md
+    assert "table1_response.csv" in proc.stdout
+
+
+def test_cases_write_the_response_companion_table(tmp_path):
+    from tiltri.study import run_cases
+
+    results, _ = run_cases(tmp_path, cases=("case2",))
+    rows = list(csv.DictReader((tmp_path / "table2_response.csv").open()))
+    assert list(rows[0]) == ["case", "controller", *RESPONSE_METRIC_NAMES]
+    assert [(r["case"], r["controller"]) for r in rows] == [("case2", k) for k in ("rastc", "rastc_nocuc", "smc")]
+    for row in rows:
+        m = results["case2", row["controller"]].metrics
+        assert float(row["settling_pitch_s"]) == pytest.approx(m.settling_pitch_s, nan_ok=True)
+        assert float(row["overshoot_max_pct"]) == pytest.approx(m.overshoot_max_pct) and m.overshoot_max_pct > 0
+
+
+def test_run_json_carries_the_recovery_after_each_fault_onset():
+    proc = tiltri("run", PAPER.parent / "vehicle_rotor_fault.toml", "--json")
+    assert proc.returncode == 0, proc.stderr
+    m = json.loads(proc.stdout)["metrics"]
+    assert m["fault_onsets_s"] == [8.0] and len(m["recovery_times_s"]) == 1
+    assert m["recovery_s"] == m["recovery_times_s"][0] == pytest.approx(0.905, abs=2e-3)
+    text = tiltri("run", PAPER.parent / "vehicle_rotor_fault.toml").stdout
+    assert "recovery after each fault onset: 8 s: 0.905 s" in text and "2 % settling" in text

@@ -98,7 +98,7 @@ def test_each_campaign_sample_draws_its_own_sensor_seed_from_seed_and_index(tmp_
     a, b = tmp_path / "a", tmp_path / "b"
     run_campaign(plan, a, workers=1, progress=False, report=False)
     run_campaign(load_campaign(path), b, workers=2, progress=False, report=False)
-    assert read_results(a).to_pylist() == read_results(b).to_pylist()
+    assert read_results(a).to_pandas().equals(read_results(b).to_pandas())  # NaN where an index does not apply
     # the chattering of each sample is that of its own noise: a direct run with that seed
     s1 = plan.sample(1)[1]
     direct = tiltri.run_metrics(s1, "smc")[0]

@@ -23,7 +23,7 @@ PLANTS = ["paper", "vehicle"]
 LAWS = ["rastc", "rastc_nocuc", "smc"]
 SENSING = ["perfect", "icm42688p", "mpu6000", "mpu6000_delay2", "mpu6000_delay2_bias_mahony"]
 COLUMNS = ["plant", "controller", "sensing", "status", "ise_deg2s", "ise_law_deg2s", "energy", "chattering",
-           "estimate_error_max_deg"]
+           "estimate_error_max_deg", "overshoot_max_pct", "settling_max_s"]
 INDICES = COLUMNS[4:]
 FIGURES = ["fig21_sensing_torques", "fig22_sensing_indices"]
 SCENARIOS = ROOT / "scenarios"

@@ -20,7 +20,7 @@ from helpers import PAPER, ROOT
 AIRFRAMES = ["tricopter_tail", "tilt_front", "tilt_all"]
 LAWS = ["rastc", "rastc_nocuc", "smc"]
 CONDITIONS = ["healthy", "tail_rotor_eta0.6", "front_left_rotor_eta0.6", "servo_stuck", "servo_rate_10deg_s"]
-COLUMNS = ["airframe", "controller", "condition", "status", "ise_deg2s", "e1_max_after_onset_deg",
+COLUMNS = ["airframe", "controller", "condition", "status", "ise_deg2s", "e1_max_after_onset_deg", "recovery_s",
            "saturated_fraction", "alloc_error_max_n_m", "altitude_lost_m", "crashed"]
 INDICES = ["ise_deg2s", "e1_max_after_onset_deg", "saturated_fraction", "alloc_error_max_n_m", "altitude_lost_m"]
 FIGURES = ["fig14_vehicle_errors_tricopter_tail", "fig15_vehicle_errors_tilt_front", "fig16_vehicle_errors_tilt_all",

@@ -42,7 +42,7 @@ from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict, Fie
 
 from ._io import atomic_path, write_text
 from .controllers import CORE_CONTROLLERS, PAPER_CONTROLLERS
-from .metrics import METRIC_NAMES
+from .metrics import METRIC_NAMES, RESPONSE_METRIC_NAMES
 from .scenario import Scenario, ScenarioError, _as_tuple, parse_scenario, read_toml, validate
 from .simulate import run_metrics
 
@@ -591,7 +591,7 @@ def _table(rows: list[dict], columns: list[str], integer: list[str] = ()):
 
     fields = [pa.field("sample", pa.int64()), pa.field("controller", pa.string())]
     fields += [pa.field(c, pa.int64() if c in integer else pa.float64()) for c in columns]
-    fields += [pa.field(m, pa.float64()) for m in METRIC_NAMES]
+    fields += [pa.field(m, pa.float64()) for m in METRIC_NAMES + RESPONSE_METRIC_NAMES]
     fields += [pa.field("status", pa.string()), pa.field("t_stop", pa.float64()), pa.field("reason", pa.string()),
                pa.field("min_effectiveness", pa.float64())]
     schema = pa.schema(fields)

@@ -16,6 +16,7 @@ import warnings
 from pathlib import Path
 
 from rich.console import Console
+from rich.markup import escape
 from rich.table import Table
 
 from .controllers import CORE_CONTROLLERS
@@ -55,12 +56,31 @@ def _print_table(rows: list[dict], title: str, key: str = "controller") -> None:
     console.print(table)
 
 
+def _print_response(m) -> None:
+    """The per-axis indices of one run, one row per axis, and the recovery after each fault onset."""
+    table = Table(title="per axis, over the set-point changes (docs/metrics.md)")
+    for col in ("axis", "ISE [deg²·s]", "overshoot [%]", "2 % settling [s]"):
+        table.add_column(escape(col), justify="left" if col == "axis" else "right")
+    for axis in ("roll", "pitch", "yaw"):
+        table.add_row(axis, *(f"{getattr(m, f'{n}_{axis}_{u}'):.5g}"
+                              for n, u in (("ise", "deg2s"), ("overshoot", "pct"), ("settling", "s"))))
+    table.add_row("all", f"{m.ise_deg2s:.5g}", f"{m.overshoot_max_pct:.5g}", f"{m.settling_max_s:.5g}")
+    console = Console()
+    if not console.is_terminal:
+        console = Console(width=120)
+    console.print(table)
+    if m.fault_onsets_s:
+        print("recovery after each fault onset: " + ", ".join(
+            f"{t:g} s: {r:.4g} s" for t, r in zip(m.fault_onsets_s, m.recovery_times_s, strict=True)))
+
+
 def _cmd_paper(args) -> int:
     from .study import run_paper
 
     results, rows = run_paper(args.scenario, args.out)
     _print_table(rows, "Table 1: ISE and effort of the three controllers (paper scenario)")
-    print(f"wrote {args.out}/table1.csv, table1.md and figures fig03-fig09 (PNG, PDF)")
+    print(f"wrote {args.out}/table1.csv, table1.md, table1_response.csv, table1_response.md and figures fig03-fig09 "
+          "(PNG, PDF)")
     bad = [r for r in results.values() if r.status != "completed"]
     for r in bad:
         print(f"error: {r.controller} diverged: {r.diverged_message}", file=sys.stderr)
@@ -72,7 +92,8 @@ def _cmd_cases(args) -> int:
 
     results, rows = run_cases(args.out)
     _print_table(rows, "Table 2: the three controllers under cases 1-3", key="case")
-    print(f"wrote {args.out}/table2.csv, table2.md and figures fig10-fig13 (PNG, PDF)")
+    print(f"wrote {args.out}/table2.csv, table2.md, table2_response.csv, table2_response.md and figures fig10-fig13 "
+          "(PNG, PDF)")
     bad = [(k, r) for k, r in results.items() if r.status != "completed"]
     for (case, name), r in bad:
         print(f"error: {case}/{name} diverged: {r.diverged_message}", file=sys.stderr)
@@ -177,7 +198,11 @@ def _cmd_campaign(args) -> int:
 
 
 def _finite_or_none(metrics: dict) -> dict:
-    return {k: (v if v == v else None) for k, v in metrics.items()}  # JSON has no NaN
+    """NaN as null (JSON has no NaN), in the per-onset lists too."""
+    def clean(v):
+        return [clean(x) for x in v] if isinstance(v, (list, tuple)) else (v if v == v else None)
+
+    return {k: clean(v) for k, v in metrics.items()}
 
 
 def _json_error(exc: ScenarioError | None, message: str, scenario=None, controller=None) -> str:
@@ -216,6 +241,7 @@ def _cmd_run(args) -> int:
             print(f"wrote {args.save}")
         _print_table([{"controller": args.controller, **res.metrics.as_dict()}],
                      f"{scenario.name}: {args.controller} ({res.status})")
+        _print_response(res.metrics)
         if vm is not None and res.status == "completed":
             print(f"vehicle: saturated {vm.saturated_fraction:.3g} of the samples, largest allocation error "
                   f"{vm.alloc_error_max_n_m:.3g} N m, altitude lost {vm.altitude_lost_m:.3g} m, "

@@ -1,6 +1,7 @@
 """Performance indices computed from result arrays (never by re-running anything).
 
-All integrals use the trapezoidal rule over the logged samples.
+All integrals use the trapezoidal rule over the logged samples. The step-response and recovery
+indices (:data:`RESPONSE_METRIC_NAMES`) are defined in ``docs/metrics.md``.
 """
 
 from __future__ import annotations
@@ -9,15 +10,31 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-__all__ = ["Metrics", "compute_metrics", "METRIC_NAMES", "VehicleMetrics", "vehicle_metrics", "VEHICLE_METRIC_NAMES",
+__all__ = ["Metrics", "compute_metrics", "METRIC_NAMES", "RESPONSE_METRIC_NAMES", "step_response", "recovery_time",
+           "SETTLING_BAND", "RECOVERY_BAND_DEG", "RECOVERY_ENVELOPE_S", "VehicleMetrics", "vehicle_metrics", "VEHICLE_METRIC_NAMES",
            "CRASH_ALTITUDE_LOST_M", "CRASH_TILT_DEG"]
 
 METRIC_NAMES = ("ise_rad2s", "ise_deg2s", "iae", "itae", "energy", "chattering")
+_AXES = ("roll", "pitch", "yaw")
+#: what practitioners report beside the paper's indices: per-axis ISE, overshoot and 2 % settling
+#: time of the set-point changes, and the recovery after fault onsets (docs/metrics.md)
+RESPONSE_METRIC_NAMES = (tuple(f"ise_{a}_deg2s" for a in _AXES) + tuple(f"overshoot_{a}_pct" for a in _AXES)
+                         + ("overshoot_max_pct",) + tuple(f"settling_{a}_s" for a in _AXES)
+                         + ("settling_max_s", "recovery_s"))
+SETTLING_BAND = 0.02       #: settled: |y - b| within this fraction of the step size |b - a|
+RECOVERY_BAND_DEG = 0.5    #: recovered: max_i |e1_i| within the larger of this [deg] ...
+RECOVERY_ENVELOPE_S = 1.0  #: ... and the largest max_i |e1_i| over this long before the onset [s]
+_NAN = float("nan")
+_MIN_STEP_RAD = 1e-9       #: an axis whose set-point moves less than this has no step
 
 
 @dataclass(frozen=True)
 class Metrics:
     """Tracking and effort indices of one run.
+
+    The first six are the paper's (Tables 1 and 2). The rest are what practitioners report
+    beside them (docs/metrics.md); NaN where they do not apply: no set-point change on that axis
+    (a trajectory command has none), no fault onset, a run that diverged.
 
     Attributes
     ----------
@@ -33,6 +50,29 @@ class Metrics:
         Control energy, integral of |u|^2 dt [N^2 m^2 s].
     chattering : float
         Total variation of u per second, sum_k sum_i |u_i[k+1] - u_i[k]| / T [N m / s].
+    ise_roll_deg2s, ise_pitch_deg2s, ise_yaw_deg2s : float
+        Integral of e1_i^2 dt per axis [deg^2 s]; they add up to ``ise_deg2s``.
+    overshoot_roll_pct, overshoot_pitch_pct, overshoot_yaw_pct : float
+        Per axis, the largest overshoot over the set-point changes of that axis: how far the
+        attitude goes past the new set-point, in % of the step size [%] (0 if it never passes it).
+    overshoot_max_pct : float
+        The largest of them [%].
+    settling_roll_s, settling_pitch_s, settling_yaw_s : float
+        Per axis, the longest 2 % settling time over its set-point changes: from the change until
+        |y - b| stays within 2 % of |b - a| up to the next change or the end [s]; NaN if after
+        some change it never does.
+    settling_max_s : float
+        The longest of them [s] (NaN if any change never settles).
+    recovery_s : float
+        The longest recovery time over the fault onsets [s] (NaN without onsets or if one never
+        recovers).
+    fault_onsets_s : tuple of float
+        The fault onsets inside the run [s].
+    recovery_times_s : tuple of float
+        Per onset, the time until max_i |e1_i| returns to and stays within the larger of
+        ``RECOVERY_BAND_DEG`` and its largest value over the ``RECOVERY_ENVELOPE_S`` before the
+        onset, up to the next onset or set-point change or the end [s]; 0 if it never leaves that
+        band, NaN if it is outside it at the end.
     """
 
     ise_rad2s: float
@@ -41,12 +81,129 @@ class Metrics:
     itae: float
     energy: float
     chattering: float
+    ise_roll_deg2s: float = _NAN
+    ise_pitch_deg2s: float = _NAN
+    ise_yaw_deg2s: float = _NAN
+    overshoot_roll_pct: float = _NAN
+    overshoot_pitch_pct: float = _NAN
+    overshoot_yaw_pct: float = _NAN
+    overshoot_max_pct: float = _NAN
+    settling_roll_s: float = _NAN
+    settling_pitch_s: float = _NAN
+    settling_yaw_s: float = _NAN
+    settling_max_s: float = _NAN
+    recovery_s: float = _NAN
+    fault_onsets_s: tuple[float, ...] = ()
+    recovery_times_s: tuple[float, ...] = ()
 
-    def as_dict(self) -> dict[str, float]:
-        return asdict(self)
+    def as_dict(self) -> dict[str, float | list[float]]:
+        """Every index by name; the two per-onset tuples as lists."""
+        d = asdict(self)
+        d["fault_onsets_s"], d["recovery_times_s"] = list(self.fault_onsets_s), list(self.recovery_times_s)
+        return d
 
 
-def compute_metrics(t: np.ndarray, e1: np.ndarray, u: np.ndarray) -> Metrics:
+def _settled_from(t: np.ndarray, outside: np.ndarray, t0: float) -> float:
+    """Time from t0 until the samples stay inside: after the last sample outside; NaN if the
+    last one is outside, the first sample's time if none is (t, outside: the window's samples)."""
+    if outside[-1]:
+        return _NAN
+    out = np.flatnonzero(outside)
+    return float(t[out[-1] + 1] - t0) if len(out) else float(t[0] - t0)
+
+
+def step_response(t: np.ndarray, y: np.ndarray, t_step: float, a: float, b: float, t_end: float = np.inf,
+                  band: float = SETTLING_BAND) -> tuple[float, float]:
+    """Overshoot [%] and settling time [s] of one axis after its set-point changes from a to b at
+    t_step: over the samples t_step < t <= t_end (the change holds until the next one).
+
+    Parameters
+    ----------
+    t : ndarray, shape (n,) [s]
+    y : ndarray, shape (n,)
+        The response (the attitude of that axis) [rad, or any unit of a and b].
+    band : float
+        Settled when |y - b| <= band |b - a|.
+
+    Returns
+    -------
+    overshoot : float
+        100 max(0, max((y - b) sign(b - a))) / |b - a| [%].
+    settling : float
+        Time after t_step from which |y - b| <= band |b - a| for every later sample of the
+        window [s]; NaN if the last sample is outside (never settled).
+    Both NaN when |b - a| < 1e-9 or no sample falls in the window.
+    """
+    t, y = np.asarray(t, float), np.asarray(y, float)
+    d = b - a
+    w = (t > t_step) & (t <= t_end)
+    if not abs(d) >= _MIN_STEP_RAD or not w.any():
+        return _NAN, _NAN
+    tw, yw = t[w], y[w]
+    overshoot = 100.0 * max(0.0, float(np.max((yw - b) * np.sign(d)))) / abs(d)
+    return overshoot, _settled_from(tw, np.abs(yw - b) > band * abs(d), t_step)
+
+
+def recovery_time(t: np.ndarray, e1: np.ndarray, onset: float, t_end: float = np.inf,
+                  band_deg: float = RECOVERY_BAND_DEG, envelope_s: float = RECOVERY_ENVELOPE_S) -> float:
+    """Time from a fault onset until the attitude error returns to and stays within its band [s].
+
+    The error is max_i |e1_i| [deg]; the band the larger of ``band_deg`` and the largest error over
+    the ``envelope_s`` before the onset (the pre-fault envelope). Over the samples
+    onset <= t < t_end: 0 if the error never leaves the band, NaN if it is outside at the last one.
+    """
+    t = np.asarray(t, float)
+    err = np.rad2deg(np.max(np.abs(np.asarray(e1, float)), axis=1))
+    pre = (t >= onset - envelope_s) & (t < onset)
+    band = max(band_deg, float(err[pre].max())) if pre.any() else band_deg
+    w = (t >= onset) & (t < t_end)
+    if not w.any():
+        return _NAN
+    outside = err[w] > band
+    return 0.0 if not outside.any() else _settled_from(t[w], outside, onset)
+
+
+def _worst(values: list[float]) -> float:
+    """The largest value, NaN if any is NaN (never settled) or there is none."""
+    return float(np.max(values)) if values else _NAN
+
+
+def _response(t, e1, y_d, setpoints, fault_onsets) -> dict:
+    out: dict = {}
+    changes: list[float] = []
+    if y_d is not None and setpoints is not None:
+        times, values = (np.asarray(x, float) for x in setpoints)
+        y = np.asarray(y_d, float) + e1  # the attitude, Z = y_d + e1
+        changes = [float(x) for x in times]
+        over_all, settle_all = [], []
+        for i, axis in enumerate(_AXES):
+            over, settle = [], []
+            for j, ts in enumerate(times):
+                t_end = times[j + 1] if j + 1 < len(times) else np.inf
+                if abs(values[j + 1, i] - values[j, i]) < _MIN_STEP_RAD:
+                    continue
+                o, st = step_response(t, y[:, i], ts, values[j, i], values[j + 1, i], t_end)
+                if o == o:  # a window with samples
+                    over.append(o)
+                    settle.append(st)
+            out[f"overshoot_{axis}_pct"], out[f"settling_{axis}_s"] = _worst(over), _worst(settle)
+            over_all += over
+            settle_all += settle
+        out["overshoot_max_pct"], out["settling_max_s"] = _worst(over_all), _worst(settle_all)
+    onsets = sorted(float(x) for x in fault_onsets if t[0] < x < t[-1])
+    if onsets:
+        recovery = []
+        for k, onset in enumerate(onsets):
+            later = [x for x in onsets[k + 1:] + changes if x > onset]
+            recovery.append(recovery_time(t, e1, onset, min(later, default=np.inf)))
+        out["fault_onsets_s"], out["recovery_times_s"] = tuple(onsets), tuple(recovery)
+        out["recovery_s"] = _worst(recovery)
+    return out
+
+
+def compute_metrics(t: np.ndarray, e1: np.ndarray, u: np.ndarray, *, y_d: np.ndarray | None = None,
+                    setpoints: tuple[np.ndarray, np.ndarray] | None = None,
+                    fault_onsets: tuple[float, ...] = ()) -> Metrics:
     """Metrics from sampled signals.
 
     Parameters
@@ -54,6 +211,13 @@ def compute_metrics(t: np.ndarray, e1: np.ndarray, u: np.ndarray) -> Metrics:
     t : ndarray, shape (n,) [s]
     e1 : ndarray, shape (n, 3) [rad]
     u : ndarray, shape (n, 3) [N m]
+    y_d : ndarray, shape (n, 3), optional
+        The command [rad]; with ``setpoints``, the response y = y_d + e1 gives the overshoot and
+        settling indices.
+    setpoints : (times (m,) [s], values (m + 1, 3) [rad]), optional
+        The command's set-point changes (:attr:`Scenario.setpoints`); None for a trajectory.
+    fault_onsets : sequence of float
+        Fault onset times [s] (:attr:`Scenario.fault_onsets`); those inside (t[0], t[-1]) count.
     """
     t, e1, u = np.asarray(t, float), np.asarray(e1, float), np.asarray(u, float)
     if len(t) < 2:
@@ -63,6 +227,7 @@ def compute_metrics(t: np.ndarray, e1: np.ndarray, u: np.ndarray) -> Metrics:
     ise = float(np.trapezoid(np.einsum("ij,ij->i", e1, e1), t))
     abs_e = np.abs(e1) @ np.ones(e1.shape[1])
     duration = float(t[-1] - t[0])
+    per_axis = np.trapezoid(e1 * e1, t, axis=0) * (180.0 / np.pi) ** 2
     return Metrics(
         ise_rad2s=ise,
         ise_deg2s=ise * (180.0 / np.pi) ** 2,
@@ -70,6 +235,8 @@ def compute_metrics(t: np.ndarray, e1: np.ndarray, u: np.ndarray) -> Metrics:
         itae=float(np.trapezoid(t * abs_e, t)),
         energy=float(np.trapezoid(np.einsum("ij,ij->i", u, u), t)),
         chattering=float(np.abs(np.diff(u, axis=0)).sum() / duration),
+        **{f"ise_{a}_deg2s": float(per_axis[i]) for i, a in enumerate(_AXES)},
+        **_response(t, e1, y_d, setpoints, fault_onsets),
     )
 
 

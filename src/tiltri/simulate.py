@@ -74,6 +74,10 @@ class Result:
     saturated: np.ndarray | None = None     #: (n,) 1 where an actuator limit was active
     gyro: np.ndarray | None = None               #: (n, 3) the gyro as measured [rad/s] (Omega when perfect)
     attitude_estimate: np.ndarray | None = None  #: (n, 3) the attitude the law received [rad] (Z when perfect)
+    #: the command's set-point changes, (times (m,) [s], values (m + 1, 3) [rad]); None for a
+    #: trajectory (Scenario.setpoints)
+    setpoints: tuple[np.ndarray, np.ndarray] | None = None
+    fault_onsets: tuple[float, ...] = ()  #: when faults start or change [s] (Scenario.fault_onsets)
 
     def __post_init__(self):
         if self.gyro is None:  # perfect sensing: the law read the plant's attitude block
@@ -95,10 +99,13 @@ class Result:
 
     @cached_property
     def metrics(self) -> Metrics:
-        """Indices over the whole run; all NaN for a diverged run (its rows stop early)."""
+        """Indices over the whole run; all NaN for a diverged run (its rows stop early). The
+        step-response indices come from y_d + e1 and the set-points, the recovery times from e1
+        and the fault onsets (docs/metrics.md)."""
         if self.status != "completed":
             return compute_metrics(self.t[:0], self.e1[:0], self.u[:0])
-        return compute_metrics(self.t, self.e1, self.u)
+        return compute_metrics(self.t, self.e1, self.u, y_d=self.y_d, setpoints=self.setpoints,
+                               fault_onsets=self.fault_onsets)
 
     def to_pandas(self):
         """Every logged signal as a pandas DataFrame (``tiltri.export``): one column per component,
@@ -200,12 +207,12 @@ def simulate(scenario: Scenario | str | os.PathLike, controller: str | Controlle
     bad = tuple(n for q, n in enumerate(names) if rep.nonfinite >> q & 1)
     return Result(scenario=scenario.name, controller=name, Theta_hat=theta, status=status, reason=reason,
                   t_stop=rep.t_stop, x_stop=np.array(rep.x_stop[:len(names)]), nonfinite=bad, plant=scenario.plant,
-                  **arrays)
+                  setpoints=scenario.setpoints, fault_onsets=scenario.fault_onsets, **arrays)
 
 
 def run_metrics(scenario: Scenario | str | os.PathLike, controller: str | Controller = "rastc", *,
                 precision: str = "float64") -> tuple[Metrics, str, float, str]:
-    """Metrics of one run without keeping its time series (the core logs only t, e1, u).
+    """Metrics of one run without keeping its time series (the core logs only t, e1, u, y_d).
 
     Returns
     -------
@@ -218,7 +225,8 @@ def run_metrics(scenario: Scenario | str | os.PathLike, controller: str | Contro
     reason : str
         Why a diverged run stopped ("" otherwise).
     """
-    _, _, arrays, rep, status, reason = _run(scenario, controller, precision, fields=("t", "e1", "u"))
+    scenario, _, arrays, rep, status, reason = _run(scenario, controller, precision, fields=("t", "e1", "u", "y_d"))
     if status != "completed":
         arrays = {k: v[:0] for k, v in arrays.items()}  # no indices for a run that stopped early
-    return compute_metrics(arrays["t"], arrays["e1"], arrays["u"]), status, rep.t_stop, reason
+    return (compute_metrics(arrays["t"], arrays["e1"], arrays["u"], y_d=arrays["y_d"], setpoints=scenario.setpoints,
+                            fault_onsets=scenario.fault_onsets), status, rep.t_stop, reason)

@@ -18,18 +18,21 @@ import numpy as np
 from . import plots
 from ._io import write_text
 from .controllers import PAPER_CONTROLLERS
-from .metrics import METRIC_NAMES, compute_metrics
+from .metrics import METRIC_NAMES, RESPONSE_METRIC_NAMES, compute_metrics
 from .scenario import Scenario, load_scenario, parse_scenario, read_toml
 from .simulate import Result, simulate
 
 __all__ = ["bundled_scenario", "run_paper", "run_cases", "run_vehicle", "vehicle_variant", "vehicle_row",
-           "vehicle_condition_title", "metrics_table_csv", "metrics_table_md", "VEHICLE_AIRFRAMES",
+           "vehicle_condition_title", "metrics_table_csv", "RESPONSE_COLUMNS", "CASES_RESPONSE_COLUMNS", "metrics_table_md", "VEHICLE_AIRFRAMES",
            "VEHICLE_CONDITIONS", "VEHICLE_COLUMNS", "VEHICLE_ONSET_S", "VEHICLE_SERVO", "run_sensing",
            "sensing_variant", "sensing_row", "sensing_title", "SENSING_PLANTS", "SENSING_CONDITIONS", "SENSING_COLUMNS",
            "SENSING_SEED", "SENSING_AIRFRAME"]
 
 TABLE_COLUMNS = ("controller",) + METRIC_NAMES
 CASES_COLUMNS = ("case",) + TABLE_COLUMNS
+#: the companion tables of Tables 1 and 2 (table1_response, table2_response): docs/metrics.md
+RESPONSE_COLUMNS = ("controller",) + RESPONSE_METRIC_NAMES
+CASES_RESPONSE_COLUMNS = ("case",) + RESPONSE_COLUMNS
 CASES = ("case1", "case2", "case3")
 
 
@@ -46,7 +49,7 @@ def metrics_table_csv(rows: list[dict], columns: tuple[str, ...] = TABLE_COLUMNS
     w = csv.DictWriter(buf, fieldnames=columns, lineterminator="\n")
     w.writeheader()
     for row in rows:
-        w.writerow({k: (f"{v:.10g}" if isinstance(v, float) else v) for k, v in row.items()})
+        w.writerow({k: (f"{v:.10g}" if isinstance(v := row.get(k), float) else v) for k in columns})
     return buf.getvalue()
 
 
@@ -56,7 +59,11 @@ def metrics_table_md(rows: list[dict], columns: tuple[str, ...] = TABLE_COLUMNS,
              "e1_max_after_onset_deg": "max ‖e1‖, t > 8 s [deg]", "saturated_fraction": "saturated [-]",
              "alloc_error_max_n_m": "max alloc. error [N·m]", "altitude_lost_m": "altitude lost [m]",
              "ise_law_deg2s": "ISE seen by the law [deg²·s]",
-             "estimate_error_max_deg": "max attitude-estimate error [deg]"}
+             "estimate_error_max_deg": "max attitude-estimate error [deg]",
+             **{f"ise_{a}_deg2s": f"ISE {a} [deg²·s]" for a in ("roll", "pitch", "yaw")},
+             **{f"overshoot_{a}_pct": f"overshoot {a} [%]" for a in ("roll", "pitch", "yaw", "max")},
+             **{f"settling_{a}_s": f"2 % settling {a} [s]" for a in ("roll", "pitch", "yaw", "max")},
+             "recovery_s": "recovery [s]"}
     head = [units.get(c, c) for c in columns]
     lines = ([f"{title}", ""] if title else []) + ["| " + " | ".join(head) + " |",
                                                     "|" + "---|" * len(columns)]
@@ -73,7 +80,7 @@ def run_paper(scenario: Scenario | str | Path | None = None, out_dir: str | Path
     -------
     results : dict[str, Result]
     rows : list[dict]
-        Table 1 rows (controller and metrics).
+        Table 1 rows (controller and metrics, those of table1_response.csv included).
     """
     if scenario is None:
         scenario = bundled_scenario("paper")
@@ -84,6 +91,10 @@ def run_paper(scenario: Scenario | str | Path | None = None, out_dir: str | Path
     rows = [{"controller": name, **res.metrics.as_dict()} for name, res in results.items()]
     write_text(out / "table1.csv", metrics_table_csv(rows))
     write_text(out / "table1.md", metrics_table_md(rows, title="Table 1: performance of the three controllers"))
+    write_text(out / "table1_response.csv", metrics_table_csv(rows, RESPONSE_COLUMNS))
+    write_text(out / "table1_response.md", metrics_table_md(
+        rows, RESPONSE_COLUMNS, title="Table 1, response: per-axis ISE, overshoot and 2 % settling of the step at "
+        "10 s (docs/metrics.md)"))
     for i, stem in enumerate(("fig03_roll", "fig04_pitch", "fig05_yaw")):
         plots.save(plots.attitude_figure(results, i), out, stem)
     rastc = results["rastc"]
@@ -102,7 +113,7 @@ def run_cases(out_dir: str | Path = "out/cases", cases: tuple[str, ...] = CASES)
     results : dict[tuple[str, str], Result]
         Keyed by (case, controller).
     rows : list[dict]
-        Table 2 rows (case, controller and metrics).
+        Table 2 rows (case, controller and metrics, those of table2_response.csv included).
     """
     out = Path(out_dir)
     scenarios = {case: load_scenario(bundled_scenario(case)) for case in cases}
@@ -110,6 +121,10 @@ def run_cases(out_dir: str | Path = "out/cases", cases: tuple[str, ...] = CASES)
     rows = [{"case": case, "controller": name, **res.metrics.as_dict()} for (case, name), res in results.items()]
     write_text(out / "table2.csv", metrics_table_csv(rows, CASES_COLUMNS))
     write_text(out / "table2.md", metrics_table_md(rows, CASES_COLUMNS, title="Table 2: the three laws under cases 1-3"))
+    write_text(out / "table2_response.csv", metrics_table_csv(rows, CASES_RESPONSE_COLUMNS))
+    write_text(out / "table2_response.md", metrics_table_md(
+        rows, CASES_RESPONSE_COLUMNS, title="Table 2, response: per-axis ISE, overshoot and 2 % settling under cases "
+        "1-3 (docs/metrics.md)"))
     rastc = {case: results[(case, "rastc")] for case in cases}
     for i, stem in enumerate(("fig10_roll_cases", "fig11_pitch_cases", "fig12_yaw_cases")):
         plots.save(plots.cases_figure(rastc, i, scenarios=scenarios), out, stem)
@@ -126,7 +141,7 @@ VEHICLE_CONDITIONS = ("healthy", "tail_rotor_eta0.6", "front_left_rotor_eta0.6",
 #: tilt_front (whose tail is fixed); rotor 0 front left, 1 front right, 2 tail
 VEHICLE_SERVO = {"tricopter_tail": 2, "tilt_front": 0, "tilt_all": 2}
 VEHICLE_COLUMNS = ("airframe", "controller", "condition", "status", "ise_deg2s", "e1_max_after_onset_deg",
-                   "saturated_fraction", "alloc_error_max_n_m", "altitude_lost_m", "crashed")
+                   "recovery_s", "saturated_fraction", "alloc_error_max_n_m", "altitude_lost_m", "crashed")
 
 
 def vehicle_condition_title(airframe: str, condition: str) -> str:
@@ -178,17 +193,19 @@ def vehicle_row(airframe: str, condition: str, res: Result, onset: float = VEHIC
     """One row of Table 3 from a run.
 
     ``e1_max_after_onset_deg`` is the largest Euclidean norm of e1 over the samples after ``onset``
-    [deg]. A diverged run keeps its row: status "diverged", every index NaN, crashed true.
+    [deg]; ``recovery_s`` the recovery time after the fault's onset (``Metrics.recovery_s``,
+    docs/metrics.md; NaN when healthy or never recovered before the step at 10 s). A diverged run keeps its row: status "diverged", every index NaN, crashed true.
     """
     row = {"airframe": airframe, "controller": res.controller, "condition": condition, "status": res.status}
     if res.status != "completed":
         nan = float("nan")
-        return {**row, "ise_deg2s": nan, "e1_max_after_onset_deg": nan, "saturated_fraction": nan,
+        return {**row, "ise_deg2s": nan, "e1_max_after_onset_deg": nan, "recovery_s": nan, "saturated_fraction": nan,
                 "alloc_error_max_n_m": nan, "altitude_lost_m": nan, "crashed": True}
     vm = res.vehicle_metrics
     after = res.t > onset
     e1 = np.rad2deg(np.sqrt(np.einsum("ij,ij->i", res.e1[after], res.e1[after])))
     return {**row, "ise_deg2s": res.metrics.ise_deg2s, "e1_max_after_onset_deg": float(e1.max()),
+            "recovery_s": res.metrics.recovery_s,
             "saturated_fraction": vm.saturated_fraction, "alloc_error_max_n_m": vm.alloc_error_max_n_m,
             "altitude_lost_m": vm.altitude_lost_m, "crashed": vm.crashed}
 
@@ -235,7 +252,7 @@ SENSING_AIRFRAME = "tilt_all"
 SENSING_SEED = 1  #: ``sensors.seed`` of every Table 4 variant with sensors
 SENSING_CONDITIONS = ("perfect", "icm42688p", "mpu6000", "mpu6000_delay2", "mpu6000_delay2_bias_mahony")
 SENSING_COLUMNS = ("plant", "controller", "sensing", "status", "ise_deg2s", "ise_law_deg2s", "energy", "chattering",
-                   "estimate_error_max_deg")
+                   "estimate_error_max_deg", "overshoot_max_pct", "settling_max_s")
 
 
 def sensing_title(sensing: str) -> str:
@@ -302,19 +319,22 @@ def sensing_row(plant: str, sensing: str, res: Result) -> dict:
     ``ise_deg2s`` is the ISE of the true tracking error Z - y_d [deg^2 s]; ``ise_law_deg2s`` that
     of the error the law received (``Result.metrics``, from the attitude estimate; the same number
     without an estimator); ``estimate_error_max_deg`` the largest |attitude_estimate - Z| over the
-    samples and axes [deg] (0 without an estimator). A diverged run keeps its row: status
+    samples and axes [deg] (0 without an estimator); ``overshoot_max_pct`` and ``settling_max_s`` the
+    largest overshoot and 2 % settling time of the true attitude Z after the step (docs/metrics.md).
+    A diverged run keeps its row: status
     "diverged", every index NaN.
     """
     row = {"plant": plant, "controller": res.controller, "sensing": sensing, "status": res.status}
     if res.status != "completed":
         nan = float("nan")
         return {**row, "ise_deg2s": nan, "ise_law_deg2s": nan, "energy": nan, "chattering": nan,
-                "estimate_error_max_deg": nan}
+                "estimate_error_max_deg": nan, "overshoot_max_pct": nan, "settling_max_s": nan}
     seen = res.metrics
-    true = compute_metrics(res.t, res.Z - res.y_d, res.u)
+    true = compute_metrics(res.t, res.Z - res.y_d, res.u, y_d=res.y_d, setpoints=res.setpoints)
     err = np.angle(np.exp(1j * (res.attitude_estimate - res.Z)))  # wrapped to (-pi, pi]
     return {**row, "ise_deg2s": true.ise_deg2s, "ise_law_deg2s": seen.ise_deg2s, "energy": seen.energy,
-            "chattering": seen.chattering, "estimate_error_max_deg": float(np.rad2deg(np.abs(err).max()))}
+            "chattering": seen.chattering, "estimate_error_max_deg": float(np.rad2deg(np.abs(err).max())),
+            "overshoot_max_pct": true.overshoot_max_pct, "settling_max_s": true.settling_max_s}
 
 
 def run_sensing(out_dir: str | Path = "out/sensing", plants: tuple[str, ...] = SENSING_PLANTS,
