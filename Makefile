@@ -71,6 +71,7 @@ bench: $(STAMP)
 	$(PY) benchmarks/bench_campaign.py || echo bench_campaign >> $(BENCH_MISSED)
 	$(PY) benchmarks/bench_vehicle.py || echo bench_vehicle >> $(BENCH_MISSED)
 	$(PY) benchmarks/bench_sensing.py || echo bench_sensing >> $(BENCH_MISSED)
+	$(PY) benchmarks/bench_trajectory.py || echo bench_trajectory >> $(BENCH_MISSED)
 	cmake -S benchmarks -B build/bench -DCMAKE_BUILD_TYPE=Release && cmake --build build/bench -j $(JOBS) \
 	  || echo "bench_step (build)" >> $(BENCH_MISSED)
 	build/bench/bench_step || echo bench_step >> $(BENCH_MISSED)

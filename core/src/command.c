@@ -1,4 +1,6 @@
 /* command.c - attitude commands: set-points of (69), minimum-jerk transitions, piecewise cubics. */
+#include <stddef.h>
+
 #include "tiltri/tt_command.h"
 
 tt_status tt_command_check(const tt_command *c)
@@ -40,30 +42,51 @@ static void cubic(const tt_command *c, long i, double h, tt_ref *ref)
     }
 }
 
-static void trajectory(const tt_command *c, double t, tt_ref *ref)
+/* The interval i of a trajectory with t_knot[i] <= t < t_knot[i + 1], for t_knot[0] < t < t_knot[last]:
+ * the cursor's interval or one of the next two when t has moved on a little (a run's samples), else
+ * by bisection. */
+static long locate(const tt_command *c, double t, long *cursor)
 {
     const long last = c->n_knots - 1;
-    long lo = 0, hi = last;
-    int k;
-    if (!(t > c->t_knot[0]) || t >= c->t_knot[last]) { /* held at the ends (a NaN t: the start) */
-        const long i = t >= c->t_knot[last] ? last - 1 : 0;
-        cubic(c, i, t >= c->t_knot[last] ? c->t_knot[last] - c->t_knot[i] : 0.0, ref);
-        for (k = 0; k < 3; ++k) ref->yd_dot[k] = ref->yd_ddot[k] = 0;
-        return;
+    long lo = 0, hi = last, k;
+    if (cursor && *cursor >= 0 && *cursor < last && c->t_knot[*cursor] <= t) {
+        for (k = *cursor; k < last && k <= *cursor + 2; ++k)
+            if (t < c->t_knot[k + 1]) return *cursor = k;
     }
-    while (hi - lo > 1) { /* t_knot[lo] < t < t_knot[hi] */
+    while (hi - lo > 1) { /* t_knot[lo] <= t < t_knot[hi] */
         const long mid = lo + (hi - lo) / 2;
         if (t >= c->t_knot[mid]) lo = mid;
         else hi = mid;
     }
-    cubic(c, lo, t - c->t_knot[lo], ref);
+    if (cursor) *cursor = lo;
+    return lo;
+}
+
+static void trajectory(const tt_command *c, double t, long *cursor, tt_ref *ref)
+{
+    const long last = c->n_knots - 1;
+    long i;
+    int k;
+    if (!(t > c->t_knot[0]) || t >= c->t_knot[last]) { /* held at the ends (a NaN t: the start) */
+        i = t >= c->t_knot[last] ? last - 1 : 0;
+        cubic(c, i, t >= c->t_knot[last] ? c->t_knot[last] - c->t_knot[i] : 0.0, ref);
+        for (k = 0; k < 3; ++k) ref->yd_dot[k] = ref->yd_ddot[k] = 0;
+        return;
+    }
+    i = locate(c, t, cursor);
+    cubic(c, i, t - c->t_knot[i], ref);
 }
 
 void tt_command_eval(const tt_command *c, double t, tt_ref *ref)
 {
+    tt_command_eval_at(c, t, NULL, ref);
+}
+
+void tt_command_eval_at(const tt_command *c, double t, long *cursor, tt_ref *ref)
+{
     int n = 0, k;
     if (c->n_knots >= 2) {
-        trajectory(c, t, ref);
+        trajectory(c, t, cursor, ref);
         return;
     }
     while (n < c->n_steps && t > c->t_step[n]) ++n; /* (69): the first value holds for t <= 10 s */

@@ -116,7 +116,7 @@ tt_status tt_sim_run(const tt_sim_params *sp, const tt_sim_plant *plant, const d
     tt_meas meas;
     tt_ref ref;
     tt_output out;
-    long k, i;
+    long k, i, cursor = 0; /* the command's trajectory interval, kept from sample to sample */
     int j, q, nx;
 
     if (!sp || !plant || !plant->model || !plant->params || !plant->work || !x0 || !c || !c->step || !log || !rep
@@ -164,7 +164,7 @@ tt_status tt_sim_run(const tt_sim_params *sp, const tt_sim_plant *plant, const d
                 srec.attitude_estimate[q] = x[q];
             }
         }
-        tt_command_eval(&sp->command, t, &ref);
+        tt_command_eval_at(&sp->command, t, &cursor, &ref);
         /* the row logs the controller state before this sample's update */
         if (log->weights)
             for (j = 0; j < c->n_weights; ++j)

@@ -140,6 +140,25 @@ static void test_trajectory(void)
     CHECK_CLOSE(r.yd[2], poly(2, tk[NK - 1], 0), 1e-9 + TOL);
     CHECK(r.yd_dot[2] == 0 && r.yd_ddot[2] == 0);
 
+    { /* the cursor gives the bisection's result bit for bit: along a run, with jumps back and ahead */
+        long cursor = 0, same = 0, calls = 0;
+        tt_ref a;
+        double t = 0.0;
+        for (j = 0; j < 30000; ++j) {
+            t = (j % 7000 == 6999) ? tk[(j * 37) % NK] : (j % 5000 == 4999 ? 0.3 : t + 0.0004 * (1 + j % 3));
+            tt_command_eval(&c, t, &r);
+            tt_command_eval_at(&c, t, &cursor, &a);
+            ++calls;
+            same += memcmp(&r, &a, sizeof r) == 0;
+            CHECK(cursor >= 0 && cursor < NK - 1);
+        }
+        CHECK(same == calls);
+        cursor = NK + 5; /* a cursor out of range is not trusted */
+        tt_command_eval_at(&c, 1.234, &cursor, &a);
+        tt_command_eval(&c, 1.234, &r);
+        CHECK(memcmp(&r, &a, sizeof r) == 0 && tk[cursor] <= 1.234 && 1.234 < tk[cursor + 1]);
+    }
+
     c.n_knots = 1;
     CHECK(tt_command_check(&c) == TT_ERR_PARAM);
     c.n_knots = NK;

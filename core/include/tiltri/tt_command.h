@@ -12,7 +12,8 @@
  *   y = ((c0 h + c1) h + c2) h + c3 with c_j = coef[(3 i + k) * 4 + j] (highest power first, the
  *   layout of scipy's PPoly.c transposed), y_dot and y_ddot its derivatives. Before the first
  *   knot the command holds the first knot's value, after the last the last knot's, with zero
- *   derivatives. The interval is found by bisection: O(log n_knots) per sample.
+ *   derivatives. The interval is found by bisection (O(log n_knots)), or from a cursor the
+ *   caller keeps (tt_command_eval_at: O(1) a sample along a run).
  */
 #ifndef TILTRI_TT_COMMAND_H
 #define TILTRI_TT_COMMAND_H
@@ -42,6 +43,12 @@ tt_status tt_command_check(const tt_command *c);
 
 /* Reference at time t [s] (a command that passed tt_command_check). */
 void tt_command_eval(const tt_command *c, double t, tt_ref *ref);
+
+/* The same, for times that mostly increase (a run's samples): *cursor, 0 before the first call,
+ * keeps the trajectory's interval from one call to the next, so that a sample costs O(1) instead
+ * of a bisection; any t is still right (a jump back or far ahead bisects). The same result as
+ * tt_command_eval, bit for bit. */
+void tt_command_eval_at(const tt_command *c, double t, long *cursor, tt_ref *ref);
 
 #ifdef __cplusplus
 }
