@@ -244,6 +244,7 @@ def test_missing_csv_and_conflicting_keys(tmp_path):
       "values_deg": [[0, 0, 0], [1, 1, 1], [2, 2, 2]]}, "command.transition_s", "must not exceed the 2 s"),
     ({"transition": "min_jerk", "transition_s": -1.0}, "command.transition_s", "finite number in"),
     ({"transition": "cubic"}, "command.transition", "'step' or 'min_jerk'"),
+    ({"values_deg": []}, "command.values_deg", "at least one row"),
 ])
 def test_bad_transitions_refused(command, field, match):
     d = paper_dict()

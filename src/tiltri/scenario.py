@@ -745,7 +745,8 @@ def _command_checks(s: Scenario, source: str) -> None:
         return
     if not c.values_deg:
         raise ScenarioError(source, "command.values_deg", None,
-                            "required key is missing (or give a trajectory file, command.csv)")
+                            "required: at least one row, the attitude before the first step (or give a trajectory "
+                            "file, command.csv)")
     if c.transition == "min_jerk" and c.transition_s is None:
         raise ScenarioError(source, "command.transition_s", None,
                             "required with transition = \"min_jerk\": the duration of each transition [s]")
