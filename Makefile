@@ -9,7 +9,7 @@ FUZZ_DIR := build/fuzz
 FUZZ_SECONDS ?= 60
 EMBEDDED_DIR := build/embedded
 JOBS ?= 2
-SOURCES := $(shell find core src scenarios -type f \( -name '*.c' -o -name '*.h' -o -name '*.py' -o -name '*.toml' -o -name CMakeLists.txt \)) \
+SOURCES := $(shell find core src scenarios -type f \( -name '*.c' -o -name '*.h' -o -name '*.py' -o -name '*.toml' -o -name '*.csv' -o -name CMakeLists.txt \)) \
            pyproject.toml CMakeLists.txt
 
 .PHONY: paper test test-core test-asan test-py bench fuzz embedded contest clean
@@ -79,6 +79,7 @@ bench: $(STAMP)
 	$(PY) benchmarks/bench_sensing.py || echo bench_sensing >> $(BENCH_MISSED)
 	$(PY) benchmarks/bench_gym.py || echo bench_gym >> $(BENCH_MISSED)
 	$(PY) benchmarks/bench_userlaw.py || echo bench_userlaw >> $(BENCH_MISSED)
+	$(PY) benchmarks/bench_trajectory.py || echo bench_trajectory >> $(BENCH_MISSED)
 	cmake -S benchmarks -B build/bench -DCMAKE_BUILD_TYPE=Release && cmake --build build/bench -j $(JOBS) \
 	  || echo "bench_step (build)" >> $(BENCH_MISSED)
 	build/bench/bench_step || echo bench_step >> $(BENCH_MISSED)

@@ -203,7 +203,7 @@ tt_status tt_sim_run(const tt_sim_params *sp, const tt_sim_plant *plant, const d
     tt_meas meas;
     tt_ref ref;
     tt_output out;
-    long k;
+    long k, cursor = 0; /* the command's trajectory interval, kept from sample to sample */
     int j, q, nx;
 
     if (!sp || !plant || !plant->model || !plant->params || !plant->work || !x0 || !c || !c->step || !log || !rep
@@ -249,7 +249,7 @@ tt_status tt_sim_run(const tt_sim_params *sp, const tt_sim_plant *plant, const d
                 srec.attitude_estimate[q] = x[q];
             }
         }
-        tt_command_eval(&sp->command, t, &ref);
+        tt_command_eval_at(&sp->command, t, &cursor, &ref);
         /* the row logs the controller state before this sample's update */
         if (log->weights)
             for (j = 0; j < c->n_weights; ++j)

@@ -331,7 +331,8 @@ class VehicleParams(C.Structure):
 class Command(C.Structure):
     _c_name_ = "tt_command"
     _fields_ = [("n_steps", C.c_int), ("t_step", _arr(C.c_double, CMD_MAX_STEPS)),
-                ("value", _arr(C.c_double, CMD_MAX_STEPS + 1, 3))]
+                ("value", _arr(C.c_double, CMD_MAX_STEPS + 1, 3)), ("transition", C.c_double),
+                ("n_knots", C.c_long), ("t_knot", _dp), ("coef", _dp)]
 
 
 class SimParams(C.Structure):
@@ -673,6 +674,13 @@ def sim_params(s: Scenario) -> SimParams:
         sp.command.t_step[i] = t
     for i, row in enumerate(s.command_values):
         sp.command.value[i][:] = tuple(row)
+    sp.command.transition = s.transition_time
+    traj = s.trajectory
+    if traj is not None:  # the core reads the scenario's arrays in place
+        sp.command.n_knots = len(traj.t)
+        sp.command.t_knot = traj.t.ctypes.data_as(_dp)
+        sp.command.coef = traj.coef.ctypes.data_as(_dp)
+        sp._keep = traj
     return sp
 
 
