@@ -67,11 +67,15 @@ def to_pandas(res):
     return df
 
 
-def save_result(res, path: str | Path) -> Path:
+def save_result(res, path: str | Path, compact: bool = False) -> Path:
     """Write every logged signal with its unit and the run's metadata, by suffix: ``.parquet``
     (units and metadata in the schema's metadata), ``.csv`` (a ``# tiltri:`` JSON line of units and
     metadata, then the table) or ``.mat`` (one matrix per signal, plus ``units`` and ``metadata``).
-    Written atomically."""
+    Written atomically.
+
+    ``compact`` (Parquet only): the same numbers in about 60 % of the bytes, zstd-compressed with
+    the byte-stream-split encoding of floats (read by pyarrow, pandas, polars, DuckDB; not by
+    every older Parquet reader). The studies write their series so."""
     path = Path(path)
     suffix = path.suffix.lower()
     if suffix not in (".parquet", ".csv", ".mat"):
@@ -85,7 +89,9 @@ def save_result(res, path: str | Path) -> Path:
 
             table = pa.table(cols).replace_schema_metadata(
                 {"tiltri.units": json.dumps(units), "tiltri.metadata": json.dumps(meta)})
-            pq.write_table(table, tmp)
+            options = dict(compression="zstd", use_dictionary=False, column_encoding="BYTE_STREAM_SPLIT") \
+                if compact else {}
+            pq.write_table(table, tmp, **options)
         elif suffix == ".csv":
             names = list(cols)
             data = np.column_stack([cols[n] for n in names])

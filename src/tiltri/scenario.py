@@ -11,13 +11,16 @@ The layout is documented field by field in ``scenarios/paper.toml`` and in
 
 from __future__ import annotations
 
+import hashlib
 import math
 import os
 import tomllib
 import warnings
+from contextlib import contextmanager
+from contextvars import ContextVar
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any, Iterator, Literal
 
 import numpy as np
 from pydantic import (AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field, PrivateAttr, ValidationError,
@@ -26,7 +29,7 @@ from pydantic import (AfterValidator, BaseModel, BeforeValidator, ConfigDict, Fi
 from . import _core
 
 __all__ = ["Scenario", "ScenarioError", "ScenarioWarning", "RunLimits", "run_limits", "check_precision",
-           "load_scenario", "parse_scenario"]
+           "load_scenario", "parse_scenario", "recording_reads"]
 
 
 def _show(value: Any) -> str:
@@ -891,6 +894,21 @@ def merge(base: dict, over: dict) -> dict:
     return out
 
 
+_READS: ContextVar[dict[str, str] | None] = ContextVar("tiltri_scenario_reads", default=None)
+
+
+@contextmanager
+def recording_reads() -> Iterator[dict[str, str]]:
+    """Within the block, every scenario file read (``extends`` parents, airframe and sensor presets
+    included) is recorded in the yielded dict: resolved path -> SHA-256 of the bytes read."""
+    reads: dict[str, str] = {}
+    token = _READS.set(reads)
+    try:
+        yield reads
+    finally:
+        _READS.reset(token)
+
+
 def read_toml(path: str | Path, _seen: tuple[Path, ...] = ()) -> dict:
     """Parse a TOML file, following ``extends = "other.toml"`` (relative to the file) recursively.
 
@@ -901,6 +919,9 @@ def read_toml(path: str | Path, _seen: tuple[Path, ...] = ()) -> dict:
         raw = path.read_bytes()
     except OSError as exc:
         raise ScenarioError(str(path), "<file>", None, f"cannot be read ({exc.strerror})") from None
+    reads = _READS.get()
+    if reads is not None:
+        reads[str(path.resolve())] = hashlib.sha256(raw).hexdigest()
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as exc:

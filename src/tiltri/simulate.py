@@ -107,11 +107,12 @@ class Result:
 
         return to_pandas(self)
 
-    def save(self, path) -> None:
-        """Write every logged signal to ``.parquet``, ``.csv`` or ``.mat`` (``tiltri.export``)."""
+    def save(self, path, compact: bool = False) -> None:
+        """Write every logged signal to ``.parquet``, ``.csv`` or ``.mat`` (``tiltri.export``;
+        ``compact``: smaller Parquet, see :func:`tiltri.export.save_result`)."""
         from .export import save_result
 
-        save_result(self, path)
+        save_result(self, path, compact=compact)
 
     @property
     def diverged_message(self) -> str:

@@ -2,14 +2,18 @@
 Figs 10-13); the paper's study on the rotor-level vehicle (Table 3, Figs 14-20); the laws with
 simulated sensors and the attitude estimator in the loop (Table 4, Figs 21-22).
 
-Data flows one way: scenario -> runs -> metrics table and figures.
+Data flows one way: scenario -> runs -> metrics table and figures. Beside its table and figures
+each study writes what a report needs without running anything again (``tiltri report``,
+docs/report.md): ``series/*.parquet``, every logged signal of every run, and ``manifest.json``.
 """
 
 from __future__ import annotations
 
 import copy
 import csv
+import hashlib
 import io
+import json
 from importlib import resources
 from pathlib import Path
 
@@ -19,14 +23,14 @@ from . import plots
 from ._io import write_text
 from .controllers import PAPER_CONTROLLERS
 from .metrics import METRIC_NAMES, compute_metrics
-from .scenario import Scenario, load_scenario, parse_scenario, read_toml
+from .scenario import Scenario, load_scenario, parse_scenario, read_toml, recording_reads
 from .simulate import Result, simulate
 
 __all__ = ["bundled_scenario", "run_paper", "run_cases", "run_vehicle", "vehicle_variant", "vehicle_row",
            "vehicle_condition_title", "metrics_table_csv", "metrics_table_md", "VEHICLE_AIRFRAMES",
            "VEHICLE_CONDITIONS", "VEHICLE_COLUMNS", "VEHICLE_ONSET_S", "VEHICLE_SERVO", "run_sensing",
            "sensing_variant", "sensing_row", "sensing_title", "SENSING_PLANTS", "SENSING_CONDITIONS", "SENSING_COLUMNS",
-           "SENSING_SEED", "SENSING_AIRFRAME"]
+           "SENSING_SEED", "SENSING_AIRFRAME", "write_manifest", "sha256_file", "MANIFEST_FORMAT"]
 
 TABLE_COLUMNS = ("controller",) + METRIC_NAMES
 CASES_COLUMNS = ("case",) + TABLE_COLUMNS
@@ -66,8 +70,68 @@ def metrics_table_md(rows: list[dict], columns: tuple[str, ...] = TABLE_COLUMNS,
     return "\n".join(lines) + "\n"
 
 
-def run_paper(scenario: Scenario | str | Path | None = None, out_dir: str | Path = "out/paper"):
-    """Run the three controllers on the paper scenario; write Table 1 and Figs 3-9.
+# --- what a report reads (tiltri report, docs/report.md) ---------------------------------------------
+
+MANIFEST_FORMAT = 1  #: version of the layout of a study's manifest.json
+
+
+def sha256_file(path: str | Path) -> str:
+    """SHA-256 of a file's bytes, as 64 hex digits."""
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def _entry(out: Path, path: str | Path) -> dict:
+    path = Path(path)
+    return {"path": path.relative_to(out).as_posix(), "sha256": sha256_file(path)}
+
+
+def write_manifest(out: str | Path, study: str, keys: tuple[str, ...], results: dict, scenarios: list[Scenario],
+                   inputs: dict[str, str], tables: list[str], figures: list[Path], series: bool = True) -> Path:
+    """Write each run's signals to ``series/`` and, last, ``manifest.json``: the study, tiltri's
+    version, every input file (path and SHA-256 of the bytes read), the values of every scenario
+    flown, and every file written (path relative to ``out``, SHA-256), runs with their series.
+
+    Parameters
+    ----------
+    keys : names of the parts of a run's key, e.g. ("case", "controller").
+    results : run key (a str, or a tuple of str as long as ``keys``) -> Result.
+    tables : stems of the tables written (``table1`` for table1.csv and table1.md).
+    series : False writes no series (the manifest then lists none).
+    """
+    from . import __version__
+
+    out = Path(out)
+    runs = []
+    for key, res in results.items():
+        parts = (key,) if isinstance(key, str) else tuple(key)
+        run = {**dict(zip(keys, parts, strict=True)), "scenario": res.scenario, "status": res.status,
+               "t_stop_s": float(res.t_stop), "samples": len(res.t)}
+        if series:
+            path = out / "series" / ("__".join(parts) + ".parquet")
+            res.save(path, compact=True)
+            run["series"] = _entry(out, path)
+        runs.append(run)
+    manifest = {
+        "format": MANIFEST_FORMAT, "study": study, "tiltri": __version__,
+        "inputs": [{"path": p, "sha256": h} for p, h in inputs.items()],
+        "scenarios": {sc.name: sc.model_dump(mode="json") for sc in scenarios},
+        "tables": [{"name": t, "csv": _entry(out, out / f"{t}.csv"), "md": _entry(out, out / f"{t}.md")}
+                   for t in tables],
+        "figures": [_entry(out, p) for p in figures],
+        "keys": list(keys), "runs": runs,
+    }
+    path = out / "manifest.json"
+    write_text(path, json.dumps(manifest, indent=1) + "\n")
+    return path
+
+
+def run_paper(scenario: Scenario | str | Path | None = None, out_dir: str | Path = "out/paper", series: bool = True):
+    """Run the three controllers on the paper scenario; write Table 1 and Figs 3-9, then the
+    series and the manifest (:func:`write_manifest`; ``series=False``: the manifest only).
 
     Returns
     -------
@@ -77,25 +141,31 @@ def run_paper(scenario: Scenario | str | Path | None = None, out_dir: str | Path
     """
     if scenario is None:
         scenario = bundled_scenario("paper")
-    if not isinstance(scenario, Scenario):
-        scenario = load_scenario(scenario)
+    with recording_reads() as inputs:
+        if not isinstance(scenario, Scenario):
+            scenario = load_scenario(scenario)
+    if not inputs and Path(scenario.source).is_file():  # given as a Scenario read earlier
+        inputs[str(Path(scenario.source).resolve())] = sha256_file(scenario.source)
     out = Path(out_dir)
     results = {name: simulate(scenario, name, record_weights=(name == "rastc")) for name in PAPER_CONTROLLERS}
     rows = [{"controller": name, **res.metrics.as_dict()} for name, res in results.items()]
     write_text(out / "table1.csv", metrics_table_csv(rows))
     write_text(out / "table1.md", metrics_table_md(rows, title="Table 1: performance of the three controllers"))
+    figures = []
     for i, stem in enumerate(("fig03_roll", "fig04_pitch", "fig05_yaw")):
-        plots.save(plots.attitude_figure(results, i), out, stem)
+        figures += plots.save(plots.attitude_figure(results, i), out, stem)
     rastc = results["rastc"]
-    plots.save(plots.torque_figure(results), out, "fig06_torque")
-    plots.save(plots.weights_figure(rastc, centers=scenario.control.rbf.centers), out, "fig07_nn_weights")
-    plots.save(plots.r_zeta_figure(rastc), out, "fig08_r_zeta")
-    plots.save(plots.gains_figure(rastc), out, "fig09_st_gains")
+    figures += plots.save(plots.torque_figure(results), out, "fig06_torque")
+    figures += plots.save(plots.weights_figure(rastc, centers=scenario.control.rbf.centers), out, "fig07_nn_weights")
+    figures += plots.save(plots.r_zeta_figure(rastc), out, "fig08_r_zeta")
+    figures += plots.save(plots.gains_figure(rastc), out, "fig09_st_gains")
+    write_manifest(out, "paper", ("controller",), results, [scenario], inputs, ["table1"], figures, series)
     return results, rows
 
 
-def run_cases(out_dir: str | Path = "out/cases", cases: tuple[str, ...] = CASES):
-    """The robustness cases (Table 2, Figs 10-13): every case with every controller.
+def run_cases(out_dir: str | Path = "out/cases", cases: tuple[str, ...] = CASES, series: bool = True):
+    """The robustness cases (Table 2, Figs 10-13): every case with every controller; then the
+    series and the manifest (:func:`write_manifest`).
 
     Returns
     -------
@@ -105,15 +175,19 @@ def run_cases(out_dir: str | Path = "out/cases", cases: tuple[str, ...] = CASES)
         Table 2 rows (case, controller and metrics).
     """
     out = Path(out_dir)
-    scenarios = {case: load_scenario(bundled_scenario(case)) for case in cases}
+    with recording_reads() as inputs:
+        scenarios = {case: load_scenario(bundled_scenario(case)) for case in cases}
     results = {(case, name): simulate(sc, name) for case, sc in scenarios.items() for name in PAPER_CONTROLLERS}
     rows = [{"case": case, "controller": name, **res.metrics.as_dict()} for (case, name), res in results.items()]
     write_text(out / "table2.csv", metrics_table_csv(rows, CASES_COLUMNS))
     write_text(out / "table2.md", metrics_table_md(rows, CASES_COLUMNS, title="Table 2: the three laws under cases 1-3"))
     rastc = {case: results[(case, "rastc")] for case in cases}
+    figures = []
     for i, stem in enumerate(("fig10_roll_cases", "fig11_pitch_cases", "fig12_yaw_cases")):
-        plots.save(plots.cases_figure(rastc, i, scenarios=scenarios), out, stem)
-    plots.save(plots.cases_laws_figure(results, scenarios=scenarios), out, "fig13_cases_laws")
+        figures += plots.save(plots.cases_figure(rastc, i, scenarios=scenarios), out, stem)
+    figures += plots.save(plots.cases_laws_figure(results, scenarios=scenarios), out, "fig13_cases_laws")
+    write_manifest(out, "cases", ("case", "controller"), results, list(scenarios.values()), inputs, ["table2"],
+                   figures, series)
     return results, rows
 
 
@@ -194,9 +268,10 @@ def vehicle_row(airframe: str, condition: str, res: Result, onset: float = VEHIC
 
 
 def run_vehicle(out_dir: str | Path = "out/vehicle", airframes: tuple[str, ...] = VEHICLE_AIRFRAMES,
-                conditions: tuple[str, ...] = VEHICLE_CONDITIONS):
+                conditions: tuple[str, ...] = VEHICLE_CONDITIONS, series: bool = True):
     """The paper's study on the rotor-level vehicle (Table 3, Figs 14-20): every airframe with every
-    law under every condition, each a variant of vehicle_paper.toml.
+    law under every condition, each a variant of vehicle_paper.toml; then the series and the
+    manifest (:func:`write_manifest`).
 
     Returns
     -------
@@ -206,8 +281,9 @@ def run_vehicle(out_dir: str | Path = "out/vehicle", airframes: tuple[str, ...] 
         Table 3 rows (:data:`VEHICLE_COLUMNS`), airframe by airframe, law by law, condition by condition.
     """
     out = Path(out_dir)
-    base = read_toml(bundled_scenario("vehicle_paper"))
-    variants = {(af, cond): vehicle_variant(af, cond, base) for af in airframes for cond in conditions}
+    with recording_reads() as inputs:
+        base = read_toml(bundled_scenario("vehicle_paper"))
+        variants = {(af, cond): vehicle_variant(af, cond, base) for af in airframes for cond in conditions}
     results = {(af, law, cond): simulate(variants[af, cond], law)
                for af in airframes for law in PAPER_CONTROLLERS for cond in conditions}
     rows = [vehicle_row(af, cond, res) for (af, _, cond), res in results.items()]
@@ -215,15 +291,19 @@ def run_vehicle(out_dir: str | Path = "out/vehicle", airframes: tuple[str, ...] 
     write_text(out / "table3.md", metrics_table_md(
         rows, VEHICLE_COLUMNS, title="Table 3: the three laws on the rotor-level vehicle, faults from 8 s"))
     shown = tuple(c for c in plots.VEHICLE_FIGURE_CONDITIONS if c in conditions) or conditions[:1]
+    figures = []
     for k, af in enumerate(airframes):
         titles = {cond: vehicle_condition_title(af, cond) for cond in shown}
-        plots.save(plots.vehicle_errors_figure(results, af, shown, titles=titles, onset=VEHICLE_ONSET_S), out,
-                   f"fig{14 + k}_vehicle_errors_{af}")
-        plots.save(plots.vehicle_actuators_figure(results, af, shown, titles=titles, onset=VEHICLE_ONSET_S), out,
-                   f"fig{17 + k}_vehicle_actuators_{af}")
+        figures += plots.save(plots.vehicle_errors_figure(results, af, shown, titles=titles, onset=VEHICLE_ONSET_S),
+                              out, f"fig{14 + k}_vehicle_errors_{af}")
+        figures += plots.save(plots.vehicle_actuators_figure(results, af, shown, titles=titles,
+                                                             onset=VEHICLE_ONSET_S), out,
+                              f"fig{17 + k}_vehicle_actuators_{af}")
     titles = {(af, cond): f"{af}: {vehicle_condition_title(af, cond)}" for af in airframes for cond in shown}
-    plots.save(plots.vehicle_alloc_error_figure(results, shown, titles=titles, onset=VEHICLE_ONSET_S), out,
-               "fig20_vehicle_alloc_error")
+    figures += plots.save(plots.vehicle_alloc_error_figure(results, shown, titles=titles, onset=VEHICLE_ONSET_S),
+                          out, "fig20_vehicle_alloc_error")
+    write_manifest(out, "vehicle", ("airframe", "controller", "condition"), results, list(variants.values()),
+                   inputs, ["table3"], figures, series)
     return results, rows
 
 
@@ -318,9 +398,10 @@ def sensing_row(plant: str, sensing: str, res: Result) -> dict:
 
 
 def run_sensing(out_dir: str | Path = "out/sensing", plants: tuple[str, ...] = SENSING_PLANTS,
-                conditions: tuple[str, ...] = SENSING_CONDITIONS):
+                conditions: tuple[str, ...] = SENSING_CONDITIONS, series: bool = True):
     """The three laws with simulated sensors and the estimator in the loop (Table 4, Figs 21-22):
-    every plant with every law under every sensing condition.
+    every plant with every law under every sensing condition; then the series and the manifest
+    (:func:`write_manifest`).
 
     Returns
     -------
@@ -330,8 +411,9 @@ def run_sensing(out_dir: str | Path = "out/sensing", plants: tuple[str, ...] = S
         Table 4 rows (:data:`SENSING_COLUMNS`), plant by plant, law by law, condition by condition.
     """
     out = Path(out_dir)
-    bases = {plant: _sensing_base(plant) for plant in plants}
-    variants = {(p, c): sensing_variant(p, c, bases[p]) for p in plants for c in conditions}
+    with recording_reads() as inputs:
+        bases = {plant: _sensing_base(plant) for plant in plants}
+        variants = {(p, c): sensing_variant(p, c, bases[p]) for p in plants for c in conditions}
     results = {(p, law, c): simulate(variants[p, c], law)
                for p in plants for law in PAPER_CONTROLLERS for c in conditions}
     rows = [sensing_row(p, c, res) for (p, _, c), res in results.items()]
@@ -341,12 +423,15 @@ def run_sensing(out_dir: str | Path = "out/sensing", plants: tuple[str, ...] = S
     write_text(out / "table4.md", metrics_table_md(rows, SENSING_COLUMNS, title=title))
     noisy = {law: res for (p, law, c), res in results.items() if p == "paper" and c == "mpu6000"}
     perfect = {law: res for (p, law, c), res in results.items() if p == "paper" and c == "perfect"}
+    figures = []
     if noisy:
         title = "Paper plant: control torques with MPU-6000 gyro and accelerometer noise"
-        plots.save(plots.sensing_torque_figure(noisy, reference=perfect or None, title=title), out,
-                   "fig21_sensing_torques")
+        figures += plots.save(plots.sensing_torque_figure(noisy, reference=perfect or None, title=title), out,
+                              "fig21_sensing_torques")
     titles = {c: sensing_title(c) for c in conditions}
     plant_titles = {"paper": "paper plant (torque level)", "vehicle": f"vehicle ({SENSING_AIRFRAME}, healthy)"}
-    plots.save(plots.sensing_indices_figure(results, titles=titles, plant_titles=plant_titles), out,
-               "fig22_sensing_indices")
+    figures += plots.save(plots.sensing_indices_figure(results, titles=titles, plant_titles=plant_titles), out,
+                          "fig22_sensing_indices")
+    write_manifest(out, "sensing", ("plant", "controller", "sensing"), results, list(variants.values()), inputs,
+                   ["table4"], figures, series)
     return results, rows
