@@ -12,13 +12,14 @@ JOBS ?= 2
 SOURCES := $(shell find core src scenarios -type f \( -name '*.c' -o -name '*.h' -o -name '*.py' -o -name '*.toml' -o -name CMakeLists.txt \)) \
            pyproject.toml CMakeLists.txt
 
-.PHONY: paper test test-core test-asan test-py bench fuzz embedded clean
+.PHONY: paper test test-core test-asan test-py bench fuzz embedded browser clean
 
 paper: $(STAMP)
 	$(VENV)/bin/tiltri paper --out out/paper
 	$(VENV)/bin/tiltri cases --out out/cases
 	$(VENV)/bin/tiltri vehicle --out out/vehicle
 	$(VENV)/bin/tiltri sensing --out out/sensing
+	$(VENV)/bin/tiltri report out
 
 test: test-core test-asan test-py
 
@@ -58,7 +59,12 @@ embedded:
 	arm-none-eabi-ar rcs $(EMBEDDED_DIR)/libtiltri_ctrl_m7.a $(addprefix $(EMBEDDED_DIR)/,$(addsuffix .o,$(CONTROLLER_SOURCES)))
 	$(PYTHON) benchmarks/embedded_size.py $(EMBEDDED_DIR)
 
-test-py: $(STAMP)
+# headless Chromium and its WebDriver (Debian's packages), for the report's browser test
+browser:
+	@test -x /usr/bin/chromium && test -x /usr/bin/chromedriver \
+	  || { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium chromium-driver; }
+
+test-py: $(STAMP) browser
 	$(PY) -m pytest -q
 
 # every benchmark (benchmarks/README.md) runs, even after one has missed its target; each that

@@ -60,7 +60,7 @@ def _cmd_paper(args) -> int:
 
     results, rows = run_paper(args.scenario, args.out)
     _print_table(rows, "Table 1: ISE and effort of the three controllers (paper scenario)")
-    print(f"wrote {args.out}/table1.csv, table1.md and figures fig03-fig09 (PNG, PDF)")
+    print(f"wrote {args.out}/table1.csv, table1.md, figures fig03-fig09 (PNG, PDF), series/ and manifest.json")
     bad = [r for r in results.values() if r.status != "completed"]
     for r in bad:
         print(f"error: {r.controller} diverged: {r.diverged_message}", file=sys.stderr)
@@ -72,7 +72,7 @@ def _cmd_cases(args) -> int:
 
     results, rows = run_cases(args.out)
     _print_table(rows, "Table 2: the three controllers under cases 1-3", key="case")
-    print(f"wrote {args.out}/table2.csv, table2.md and figures fig10-fig13 (PNG, PDF)")
+    print(f"wrote {args.out}/table2.csv, table2.md, figures fig10-fig13 (PNG, PDF), series/ and manifest.json")
     bad = [(k, r) for k, r in results.items() if r.status != "completed"]
     for (case, name), r in bad:
         print(f"error: {case}/{name} diverged: {r.diverged_message}", file=sys.stderr)
@@ -106,7 +106,8 @@ def _cmd_vehicle(args) -> int:
     results, rows = run_vehicle(args.out)
     return _print_study(results, rows, VEHICLE_COLUMNS, ("airframe", "controller", "condition", "status"),
                         "Table 3: the three controllers on the rotor-level vehicle, faults from 8 s",
-                        f"wrote {args.out}/table3.csv, table3.md and figures fig14-fig20 (PNG, PDF)")
+                        f"wrote {args.out}/table3.csv, table3.md, figures fig14-fig20 (PNG, PDF), series/ and "
+                        "manifest.json")
 
 
 def _cmd_sensing(args) -> int:
@@ -116,7 +117,8 @@ def _cmd_sensing(args) -> int:
     results, rows = run_sensing(args.out)
     return _print_study(results, rows, SENSING_COLUMNS, ("plant", "controller", "sensing", "status"),
                         "Table 4: the three controllers with simulated sensors and the attitude estimator",
-                        f"wrote {args.out}/table4.csv, table4.md and figures fig21-fig22 (PNG, PDF)")
+                        f"wrote {args.out}/table4.csv, table4.md, figures fig21-fig22 (PNG, PDF), series/ and "
+                        "manifest.json")
 
 
 class _Terminated(KeyboardInterrupt):
@@ -173,6 +175,20 @@ def _cmd_campaign(args) -> int:
                 signal.signal(signum, handler)
     print((out / "summary.csv").read_text(), end="")
     print(f"wrote {out}/results (Parquet), summary.csv, ise_cdf and ise_vs_min_effectiveness (PNG, PDF)")
+    return EXIT_OK
+
+
+def _cmd_report(args) -> int:
+    """One self-contained HTML page of the outputs under a folder (docs/report.md)."""
+    from .report import ReportError, build_report
+
+    try:
+        rep = build_report(args.dir, args.output)
+    except ReportError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    print(f"wrote {rep.path} ({len(rep.sections)} sections, {rep.tables} tables, {rep.figures} figures, "
+          f"{rep.bytes / 1e6:.1f} MB)")
     return EXIT_OK
 
 
@@ -267,6 +283,11 @@ def build_parser() -> argparse.ArgumentParser:
     pm.add_argument("--scheduler", default=None, help="run on a Dask cluster, e.g. tcp://HOST:8786")
     pm.add_argument("--samples", type=_positive_int, default=None, help="override the file's sample count")
     pm.set_defaults(func=_cmd_campaign)
+
+    pt = sub.add_parser("report", help="one self-contained HTML page of the outputs of studies, campaigns, contests")
+    pt.add_argument("dir", type=Path, help="an output folder (out/paper, ...) or a folder above several (out)")
+    pt.add_argument("--output", type=Path, default=None, help="the HTML file (default: DIR/report.html)")
+    pt.set_defaults(func=_cmd_report)
 
     pr = sub.add_parser("run", help="one controller on one scenario; prints the metrics")
     pr.add_argument("scenario", type=Path)
