@@ -205,6 +205,7 @@ class _Curve:
     y: np.ndarray
     colour: str | None = None
     dash: str | None = None
+    diverged_at: float | None = None  #: when the run of a diverged law stopped [s]
 
 
 @dataclass
@@ -225,10 +226,25 @@ def _plotly_json(fig: _Figure) -> str:
     from plotly.subplots import make_subplots
 
     rows = len(fig.panels)
+    titles = []
+    for title, curves in fig.panels:
+        ended = [f"{c.name} at {c.diverged_at:.3g} s" for c in curves if c.diverged_at is not None]
+        titles.append(title + (f" (diverged: {', '.join(ended)})" if ended else ""))
     pf = make_subplots(rows=rows, cols=1, shared_xaxes=True, vertical_spacing=min(0.08, 0.3 / rows),
-                       subplot_titles=[title for title, _ in fig.panels])
+                       subplot_titles=titles)
     shown = set()
     for r, (_, curves) in enumerate(fig.panels, start=1):
+        if any(c.diverged_at is not None for c in curves):
+            # a diverged run would stretch the axis to its blow-up: show the completed runs' range,
+            # or with none, the diverged runs' 1st to 99th percentiles (the modebar's autoscale shows all)
+            done = [np.asarray(c.y, float) for c in curves if c.diverged_at is None]
+            ys = [y[np.isfinite(y)] for y in (done or [np.asarray(c.y, float) for c in curves])]
+            ys = np.concatenate(ys) if ys else np.array([])
+            if len(ys):
+                lo, hi = (float(ys.min()), float(ys.max())) if done else \
+                    (float(np.percentile(ys, 1)), float(np.percentile(ys, 99)))
+                pad = 0.05 * (hi - lo) or 1.0
+                pf.update_yaxes(range=[lo - pad, hi + pad], row=r, col=1)
         for c in curves:
             t, y = decimate(c.t, c.y) if fig.mode == "lines" else (np.asarray(c.t, float), np.asarray(c.y, float))
             fig.samples, fig.kept = max(fig.samples, len(c.t)), max(fig.kept, len(t))
@@ -243,7 +259,8 @@ def _plotly_json(fig: _Figure) -> str:
             pf.add_trace(go.Scatter(**trace), row=r, col=1)
             shown.add(c.name)
     pf.update_xaxes(title_text=fig.x_title, row=rows, col=1)
-    pf.update_layout(title=fig.title, height=140 + 190 * rows, margin=dict(l=70, r=20, t=80, b=50),
+    pf.update_layout(title=dict(text=fig.title, y=0.995, yanchor="top"), height=150 + 190 * rows,
+                     margin=dict(l=70, r=20, t=95, b=50),
                      hovermode="closest", template="plotly_white", legend=dict(orientation="h", y=1.0,
                                                                                yanchor="bottom", x=0))
     return pio.to_json(pf, validate=False)
@@ -293,9 +310,8 @@ class _Runs:
         return None if any(c is None for c in cols) else np.column_stack(cols)
 
 
-def _law_label(run: dict) -> str:
-    name = run.get("controller", "?")
-    return name if run.get("status") == "completed" else f"{name} (diverged at {run.get('t_stop_s', 0):.3g} s)"
+def _diverged_at(run: dict) -> float | None:
+    return None if run.get("status") == "completed" else float(run.get("t_stop_s", 0.0))
 
 
 def _law_curves(runs: _Runs, select: dict, quantity) -> list[_Curve]:
@@ -307,7 +323,7 @@ def _law_curves(runs: _Runs, select: dict, quantity) -> list[_Curve]:
             continue
         t, y = runs.column(run, "t"), quantity(run)
         if t is not None and y is not None:
-            curves.append(_Curve(_law_label(run), t, y, LAW_COLOURS.get(law)))
+            curves.append(_Curve(law, t, y, LAW_COLOURS.get(law), diverged_at=_diverged_at(run)))
     return curves
 
 
@@ -396,7 +412,7 @@ def _figures_vehicle(runs: _Runs) -> list[_Figure]:
                     if y is not None:
                         curves.append(_Curve(f"rotor {rotor}", t, y, SERIES_COLOURS[k]))
             ended = "" if run is None or run.get("status") == "completed" else \
-                f" (diverged at {run.get('t_stop_s', 0):.3g} s)"
+                f" (RASTC diverged at {run.get('t_stop_s', 0):.3g} s)"
             panels.append((f"{cond}: rotor speed [rad/s]{ended}", curves))
         figs.append(_Figure(f"{af}: RASTC's rotor speeds", panels))
     return figs
