@@ -206,6 +206,8 @@ class _Curve:
     colour: str | None = None
     dash: str | None = None
     diverged_at: float | None = None  #: when the run of a diverged law stopped [s]
+    text: list[str] | None = None     #: a label per point, shown on hover
+    shape: str = "linear"             #: "hv" for a step curve
 
 
 @dataclass
@@ -231,7 +233,9 @@ def _plotly_json(fig: _Figure) -> str:
         ended = [f"{c.name} at {c.diverged_at:.3g} s" for c in curves if c.diverged_at is not None]
         titles.append(title + (f" (diverged: {', '.join(ended)})" if ended else ""))
     pf = make_subplots(rows=rows, cols=1, shared_xaxes=True, vertical_spacing=min(0.08, 0.3 / rows),
-                       subplot_titles=titles)
+                       subplot_titles=titles if rows > 1 else None)
+    if rows == 1:
+        pf.update_yaxes(title_text=titles[0], row=1, col=1)
     shown = set()
     for r, (_, curves) in enumerate(fig.panels, start=1):
         if any(c.diverged_at is not None for c in curves):
@@ -252,9 +256,11 @@ def _plotly_json(fig: _Figure) -> str:
             line = {k: v for k, v in (("color", c.colour), ("dash", c.dash)) if v}
             trace = dict(x=t.astype(np.float32), y=y32, name=c.name, legendgroup=c.name,
                          showlegend=c.name not in shown, mode=fig.mode)
-            if fig.mode == "lines":
-                trace.update(line=line, line_shape="linear")
-            else:
+            if c.text is not None:
+                trace.update(text=c.text, hovertemplate="%{text}<br>x %{x}<br>y %{y}")
+            if "lines" in fig.mode:
+                trace.update(line=line, line_shape=c.shape)
+            if "markers" in fig.mode:
                 trace.update(marker={"color": c.colour, "size": 5} if c.colour else {"size": 5})
             pf.add_trace(go.Scatter(**trace), row=r, col=1)
             shown.add(c.name)
@@ -450,6 +456,7 @@ def _campaign_figures(table) -> list[_Figure]:
     ok = np.asarray(table.column("status").to_pylist()) == "completed"
     ise = table.column("ise_rad2s").to_numpy()
     eff = table.column("min_effectiveness").to_numpy()
+    sample = table.column("sample").to_numpy()
     laws = [c for c in CORE_CONTROLLERS if c in set(ctrl)]
     cdf, scatter = [], []
     for law in laws:
@@ -459,15 +466,19 @@ def _campaign_figures(table) -> list[_Figure]:
         if len(x) > MAX_POINTS:
             keep = np.unique(np.linspace(0, len(x) - 1, MAX_POINTS).astype(int))
             x, y = x[keep], y[keep]
-        cdf.append(_Curve(law, x, y, LAW_COLOURS.get(law)))
+        cdf.append(_Curve(law, x, y, LAW_COLOURS.get(law), shape="hv"))
         sel = np.flatnonzero(mine & ok)
         if len(sel) > MAX_POINTS:
             sel = sel[np.unique(np.linspace(0, len(sel) - 1, MAX_POINTS).astype(int))]
-        scatter.append(_Curve(law, eff[sel], ise[sel], LAW_COLOURS.get(law)))
+        scatter.append(_Curve(law, eff[sel], ise[sel], LAW_COLOURS.get(law),
+                              text=[f"{law}, sample {k}" for k in sample[sel]]))
+    most = max((int(((ctrl == law) & ok).sum()) for law in laws), default=0)
+    note = f"Of the {most} completed runs of a controller, {MAX_POINTS} evenly spaced are drawn." \
+        if most > MAX_POINTS else ""
     figs = [_Figure("Empirical CDF of ISE per controller (ends at its success rate)",
-                    [("fraction of the runs [-]", cdf)], x_title="ISE [rad²·s]", mode="lines+markers"),
+                    [("fraction of the runs [-]", cdf)], note=note, x_title="ISE [rad²·s]", mode="lines+markers"),
             _Figure("ISE of each completed run against the smallest actuator effectiveness of its sample",
-                    [("ISE [rad²·s]", scatter)], x_title="smallest effectiveness [-]", mode="markers")]
+                    [("ISE [rad²·s]", scatter)], note=note, x_title="smallest effectiveness [-]", mode="markers")]
     return figs
 
 
@@ -562,7 +573,8 @@ def _scenario_html(scenarios: dict) -> str:
     for name in names[1:]:
         flat = _flatten(scenarios[name])
         diff = {k: v for k, v in flat.items() if first.get(k) != v}
-        gone = [k for k in first if k not in flat]
+        gone = [k for k in first if k not in flat  # a list of tables that became empty, or the other way round:
+                and not any(f.startswith(k + "[") or k.startswith(f + "[") for f in flat)]
         rows = "".join(f"<tr><td>{_esc(k)}</td><td>{_esc(v)}</td></tr>" for k, v in diff.items())
         rows += "".join(f"<tr><td>{_esc(k)}</td><td>(unset)</td></tr>" for k in gone)
         parts.append(f"<details><summary>Scenario values: {_esc(name)}: {len(diff) + len(gone)} differ from "
