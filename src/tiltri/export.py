@@ -73,7 +73,7 @@ def save_result(res, path: str | Path, compact: bool = False) -> Path:
     metadata, then the table) or ``.mat`` (one matrix per signal, plus ``units`` and ``metadata``).
     Written atomically.
 
-    ``compact`` (Parquet only): the same numbers in about 60 % of the bytes, zstd-compressed with
+    ``compact`` (Parquet only): the same numbers in 55 to 60 % of the bytes, zstd-compressed with
     the byte-stream-split encoding of floats (read by pyarrow, pandas, polars, DuckDB; not by
     every older Parquet reader). The studies write their series so."""
     path = Path(path)
