@@ -326,3 +326,30 @@ def test_the_contest_keys_are_documented():
     text = (ROOT / "docs" / "contest.md").read_text()
     for key in [*ContestFile.model_fields, *Source.model_fields]:
         assert f"`{key}`" in text, key
+
+
+def test_a_user_law_enters_the_contest_by_its_spec(tmp_path):
+    """The paper's SMC written as a user law (examples/laws/smc.py) is tuned and tested like a core
+    law, and with the same gains it gives the core smc's runs exactly."""
+    path = _contest(tmp_path, budget=8)
+    spec = f"{ROOT / 'examples' / 'laws' / 'smc.py'}:make_smc"
+    text = path.read_text().replace('laws = ["rastc", "pid"]', f'laws = ["smc", "{spec}"]')
+    text = text.replace("[bounds.rastc]", "[bounds.smc]").replace("[bounds.pid]", f'[bounds."{spec}"]')
+    text = text.replace('"control.super_twisting.upsilon1" = [0.5, 8.0]', "")
+    text = text.replace('"control.pid.attitude_p_1_s[0]" = [2.0, 40.0]\n"control.pid.rate_p_1_s[0]" = [5.0, 80.0]',
+                        '"control.attitude_gain_1_s[0]" = [5.0, 60.0]')
+    text = text.replace("effort_weights = [0.0, 1.0]", "effort_weights = [0.0]")
+    path.write_text(text)
+    out = tmp_path / "out"
+    assert main(["contest", str(path), "--out", str(out), "--workers", "2"]) == 0
+    df = read_contest_results(out)
+    core = df[(df.law == "smc") & (df.gains == "paper")].sort_values("scenario")
+    user = df[(df.law == spec) & (df.gains == "default")].sort_values("scenario")
+    assert len(user) == 4
+    assert np.allclose(user["ise_deg2s"].to_numpy(), core["ise_deg2s"].to_numpy(), rtol=1e-9, atol=0)
+    tuned = json.loads((out / "tuned.json").read_text())
+    assert [t["law"] for t in tuned["tunings"]] == ["smc", spec]
+    assert all(t["evaluations"] > 0 for t in tuned["tunings"])
+    bad = path.read_text().replace(f'laws = ["smc", "{spec}"]', 'laws = ["smc", "no_such_module_x:law"]')
+    path.write_text(bad.replace(f'[bounds."{spec}"]', '[bounds."no_such_module_x:law"]'))
+    assert main(["tune", str(path), "--out", str(tmp_path / "bad")]) == 2

@@ -82,6 +82,7 @@ class _TestJob:
     variants: tuple[Variant, ...]
     gains: dict
     failure_value: float
+    law_dir: str
 
 
 def _test_chunk(job: _TestJob, chunk: range) -> list[dict]:
@@ -89,7 +90,7 @@ def _test_chunk(job: _TestJob, chunk: range) -> list[dict]:
     for i in chunk:
         for v in job.variants:
             data = with_gains(job.test[i], job.gains[v.law], dict(v.values)) if v.values else job.test[i]
-            r = evaluate(v.law, data)
+            r = evaluate(v.law, data, job.law_dir)
             rows.append({"scenario": i, "label": job.labels[i], "law": v.law, "gains": v.gains,
                          "effort_weight": v.w, **{k: r[k] for k in ("ise_deg2s", "energy", "chattering")},
                          "objective": score(r, v.w, job.failure_value), "status": r["status"],
@@ -145,7 +146,7 @@ def run_contest(contest: Contest, out: str | Path, workers: int | None = None, s
     _check_manifest(contest, out, tuned)
     vs = variants(contest, tuned)
     job = _TestJob(tuple(d.data for d in contest.test), tuple(d.label for d in contest.test), tuple(vs),
-                   contest.gains, contest.spec.failure_value)
+                   contest.gains, contest.spec.failure_value, contest.law_dir)
     n = len(contest.test)
     chunks = [range(a, min(a + CHUNK, n)) for a in range(0, n, CHUNK)]
     for stale in (out / "results").glob(".chunk-*"):

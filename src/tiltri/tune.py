@@ -39,6 +39,7 @@ from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict, Fie
 from ._io import atomic_path, write_text
 from .campaign import (CampaignError, _base_data, _distinct, _get, _known_controller, _parse_path, _put, _safe_name,
                        _show_steps, load_campaign, parallel_map)
+from .controllers import CORE_CONTROLLERS, ControllerError, load_controller, spec_file
 from .scenario import ScenarioError, _as_tuple, parse_scenario, read_toml, validate
 from .simulate import run_metrics
 
@@ -136,6 +137,7 @@ class Contest:
                  gains: dict[str, list[Gain]], digest: str):
         self.spec, self.source, self.train, self.test, self.gains, self.digest = \
             spec, source, train, test, gains, digest
+        self.law_dir = str(Path(source).resolve().parent)  # user laws resolve from the file's folder
 
     def tunings(self) -> list[tuple[str, float]]:
         """(law, w) of every tuning, in the file's order: laws, then weights."""
@@ -257,17 +259,39 @@ def load_contest(path: str | Path) -> Contest:
                 raise ContestError(source, f"bounds.{law}", err.field,
                                    f"the {'high' if x else 'low'} bound gives an invalid scenario: {err.allowed}") \
                     from None
-    digest = hashlib.sha256(json.dumps([spec.model_dump(mode="json"), [d.data for d in train],
-                                        [d.data for d in test]], sort_keys=True, default=str).encode()).hexdigest()
+    what = [spec.model_dump(mode="json"), [d.data for d in train], [d.data for d in test]]
+    laws = _user_law_files(spec, train[0].data, source, base_dir.resolve())
+    if laws:  # a changed user law never reuses a tuning: its file's hash is in the digest
+        what.append(laws)
+    digest = hashlib.sha256(json.dumps(what, sort_keys=True, default=str).encode()).hexdigest()
     return Contest(spec, source, train, test, gains, digest)
+
+
+def _user_law_files(spec: ContestFile, base: dict, source: str, folder: Path) -> dict[str, str]:
+    """Load every user law once, on the first training scenario, so that a spec that does not
+    resolve is refused before any run; the SHA-256 of each law's file."""
+    scenario = parse_scenario(base, source)
+    out = {}
+    for k, law in enumerate(spec.laws):
+        if law in CORE_CONTROLLERS:
+            continue
+        try:
+            load_controller(law, scenario, base=folder)
+            file = spec_file(law, folder)
+        except ControllerError as err:
+            raise ContestError(source, f"laws[{k}]", law, err.allowed) from None
+        out[law] = hashlib.sha256(file.read_bytes()).hexdigest() if file is not None and file.is_file() else ""
+    return out
 
 
 # ---- evaluation ------------------------------------------------------------------------------
 
-def evaluate(law: str, data: dict) -> dict:
-    """One run of ``law`` on a scenario given as a dict: its ISE, energy and chattering, status."""
+def evaluate(law: str, data: dict, law_dir: str | Path | None = None) -> dict:
+    """One run of ``law`` (a core law, or a user law's spec, resolved from ``law_dir``) on a
+    scenario given as a dict: its ISE, energy and chattering, status."""
     scenario = parse_scenario(data, data.get("name", "<contest>"))
-    metrics, status, t_stop, reason = run_metrics(scenario, law)
+    controller = law if law in CORE_CONTROLLERS else load_controller(law, scenario, base=law_dir)
+    metrics, status, t_stop, reason = run_metrics(scenario, controller)
     return {"ise_deg2s": metrics.ise_deg2s, "energy": metrics.energy, "chattering": metrics.chattering,
             "status": status, "t_stop": t_stop, "reason": reason, "duration_s": scenario.simulation.duration_s}
 
@@ -291,11 +315,12 @@ class _TrainJob:
 
     train: tuple[dict, ...]
     gains: dict[str, list[Gain]]
+    law_dir: str  # where user laws' specs resolve
 
 
 def _train_task(job: _TrainJob, task: tuple[str, dict[str, float]]) -> list[dict]:
     law, values = task
-    return [evaluate(law, with_gains(d, job.gains[law], values)) for d in job.train]
+    return [evaluate(law, with_gains(d, job.gains[law], values), job.law_dir) for d in job.train]
 
 
 # ---- CMA-ES ----------------------------------------------------------------------------------
@@ -450,7 +475,7 @@ def tune(contest: Contest, out: str | Path, workers: int | None = None, schedule
         return done
     out.mkdir(parents=True, exist_ok=True)
     tunings = _load_state(out, contest) or _tunings(contest)
-    job = _TrainJob(tuple(d.data for d in contest.train), contest.gains)
+    job = _TrainJob(tuple(d.data for d in contest.train), contest.gains, contest.law_dir)
     spec = contest.spec
     while True:
         asked = [(k, t, t.ask()) for k, t in enumerate(tunings)]
