@@ -28,6 +28,7 @@ test: test-core test-asan test-py
 contest: $(STAMP)
 	$(VENV)/bin/tiltri contest scenarios/contest_paper.toml --out out/contest/contest_paper
 	$(VENV)/bin/tiltri contest scenarios/contest_vehicle.toml --out out/contest/contest_vehicle
+	$(VENV)/bin/tiltri report out/contest
 
 test-core:
 	cmake -S core -B $(CORE_BUILD) -DCMAKE_BUILD_TYPE=Release

@@ -23,8 +23,10 @@ import tiltri
 from tiltri import study
 from tiltri.campaign import load_campaign, run_campaign
 from tiltri.cli import main
+from tiltri.contest import run_contest
 from tiltri.export import read_result
 from tiltri.report import MAX_POINTS, build_report, decimate, find_outputs
+from tiltri.tune import load_contest
 
 from helpers import PAPER
 
@@ -39,7 +41,7 @@ def _sha256(path: Path) -> str:
 def outputs(tmp_path_factory):
     """Short runs of every kind of output under one folder, as ``make paper`` leaves out/: the
     paper's study on a 12 s scenario, case 1, one vehicle airframe, the paper plant with two
-    sensings, a 3-sample campaign, and a contest-like folder of tables."""
+    sensings, a 3-sample campaign, a small contest and another folder of tables."""
     root = tmp_path_factory.mktemp("report") / "out"
     root.mkdir()
     short = root.parent / "short_paper.toml"
@@ -64,11 +66,27 @@ def outputs(tmp_path_factory):
         high = 1.0
         """))
     run_campaign(load_campaign(root.parent / "campaign.toml"), root / "campaign" / "tiny", workers=1, progress=False)
-    contest = root / "contest"
-    contest.mkdir()
-    (contest / "leaderboard.csv").write_text("rank,controller,score\n1,rastc,0.25\n2,smc,1.5\n")
-    (contest / "leaderboard.md").write_text("Leaderboard: the tuned laws\n\n| rank | controller | score [-] |\n")
-    (contest / "tuned.json").write_text('{"rastc": {"k1": [20, 20, 10]}}\n')
+    (root.parent / "contest.toml").write_text(textwrap.dedent("""\
+        name = "tiny"
+        laws = ["rastc", "pid"]
+        budget = 8
+        effort_weights = [0.0]
+        [[train]]
+        scenario = "short.toml"
+        [[test]]
+        campaign = "campaign.toml"
+        samples = 3
+        [bounds.rastc]
+        "control.attitude_gain_1_s[0]" = [5.0, 60.0]
+        [bounds.pid]
+        "control.pid.rate_p_1_s[0]" = [5.0, 80.0]
+        """))
+    run_contest(load_contest(root.parent / "contest.toml"), root / "contest", workers=1, progress=False)
+    other = root / "other"  # any folder of tables, as another tool may write
+    other.mkdir()
+    (other / "leaderboard.csv").write_text("rank,controller,score\n1,rastc,0.25\n2,smc,1.5\n")
+    (other / "leaderboard.md").write_text("Leaderboard: the tuned laws\n\n| rank | controller | score [-] |\n")
+    (other / "tuned.json").write_text('{"rastc": {"k1": [20, 20, 10]}}\n')
     report = build_report(root)
     return {"root": root, "short": short, "paper_results": paper_results, "report": report,
             "html": report.path.read_text(encoding="utf-8")}
@@ -232,8 +250,15 @@ def _array(a) -> np.ndarray:
 
 def test_figures_draw_the_series(outputs):
     specs = _figure_specs(outputs["html"])
-    # cases 2, paper 4, sensing 2, vehicle 2 (one airframe), campaign 2
-    assert len(specs) == outputs["report"].figures == 12
+    # cases 2, paper 4, sensing 2, vehicle 2 (one airframe), campaign 2, contest 2
+    assert len(specs) == outputs["report"].figures == 14
+    front = next(s for s in specs if s["layout"]["title"]["text"].startswith("Median ISE against median energy"))
+    board = {(r["law"], r["gains"]): r for r in csv.DictReader(open(outputs["root"] / "contest" / "leaderboard.csv"))}
+    for tr in front["data"]:
+        law, gains = tr["name"].split(" ")
+        r = board[(law, gains)]
+        assert _array(tr["x"])[0] == np.float32(float(r["energy_median"]))
+        assert _array(tr["y"])[0] == np.float32(float(r["ise_median_deg2s"]))
     roll = next(s for s in specs if s["layout"]["title"]["text"].startswith("Attitude of the three laws"))
     trace = next(tr for tr in roll["data"] if tr["name"] == "rastc" and tr.get("yaxis", "y") == "y")
     df = read_result(outputs["root"] / "paper" / "series" / "rastc.parquet")
@@ -256,8 +281,8 @@ def test_a_changed_output_is_flagged(outputs, tmp_path):
 
 def test_find_outputs_one_section_per_folder(outputs):
     kinds = [(k, p.relative_to(outputs["root"]).as_posix()) for k, p in find_outputs(outputs["root"])]
-    assert kinds == [("campaign", "campaign/tiny"), ("study", "cases"), ("tables", "contest"), ("study", "paper"),
-                     ("study", "sensing"), ("study", "vehicle")]
+    assert kinds == [("campaign", "campaign/tiny"), ("study", "cases"), ("contest", "contest"), ("tables", "other"),
+                     ("study", "paper"), ("study", "sensing"), ("study", "vehicle")]
     assert find_outputs(outputs["root"] / "paper") == [("study", outputs["root"] / "paper")]
 
 
@@ -317,7 +342,7 @@ def test_the_page_in_chromium(outputs, browser):
     url = outputs["report"].path.resolve().as_uri()
     browser.get(url)
     figures = browser.find_elements(By.CSS_SELECTOR, "div.figure")
-    assert len(figures) == outputs["report"].figures == 12
+    assert len(figures) == outputs["report"].figures == 14
     WebDriverWait(browser, 60).until(
         lambda d: all(f.find_elements(By.CSS_SELECTOR, ".main-svg") for f in figures))
 

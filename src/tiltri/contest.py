@@ -115,16 +115,24 @@ def _write_rows(path: Path, rows: list[dict]) -> None:
 
 
 def _check_manifest(contest: Contest, out: Path, tuned: dict) -> None:
-    want = {"contest": contest.spec.name, "digest": contest.digest,
-            "tuned": [(t["law"], t["effort_weight"], t["gains"]) for t in tuned["tunings"]]}
-    want = json.loads(json.dumps(want))
+    """contest.json: what the test results belong to (digest, tuned gains), checked on a resume;
+    then the tiltri version and every input file with its SHA-256, for the record."""
+    from . import __version__
+
+    key = {"contest": contest.spec.name, "digest": contest.digest,
+           "tuned": [(t["law"], t["effort_weight"], t["gains"]) for t in tuned["tunings"]]}
+    key = json.loads(json.dumps(key))
     path = out / "contest.json"
     if path.exists():
-        if json.loads(path.read_text()) != want:
+        have = json.loads(path.read_text())
+        if {k: have.get(k) for k in key} != key:
             raise ContestError(contest.source, "--out", str(out), "holds test results of a different contest or "
                                "tuning; choose another --out or remove it")
     else:
-        write_text(path, json.dumps(want, indent=2) + "\n")
+        record = {**key, "tiltri": __version__, "source": str(Path(contest.source).resolve()),
+                  "inputs": [{"path": p, "sha256": h} for p, h in contest.inputs.items()],
+                  "test": [d.label for d in contest.test]}
+        write_text(path, json.dumps(record, indent=2) + "\n")
 
 
 def read_contest_results(out: str | Path):

@@ -106,7 +106,7 @@ class _Reader:
 
 
 def _kind(folder: Path) -> str | None:
-    """What a folder holds: "study", "campaign", "tables" (``*.csv``) or None."""
+    """What a folder holds: "study", "campaign", "contest", "tables" (``*.csv``) or None."""
     manifest = folder / "manifest.json"
     if manifest.is_file():
         try:
@@ -119,6 +119,8 @@ def _kind(folder: Path) -> str | None:
             return "study"
         if isinstance(data, dict) and "campaign" in data and (folder / "results").is_dir():
             return "campaign"
+    if (folder / "contest.json").is_file() and (folder / "leaderboard.csv").is_file():
+        return "contest"
     if any(p.is_file() for p in folder.glob("*.csv")):
         return "tables"
     return None
@@ -482,6 +484,92 @@ def _campaign_figures(table) -> list[_Figure]:
     return figs
 
 
+def _contest_figures(df) -> list[_Figure]:
+    """The ISE-energy fronts and the CDFs of the test-set ISE, from the contest's test runs."""
+    laws = list(dict.fromkeys(df["law"]))
+    colour = {law: LAW_COLOURS.get(law, SERIES_COLOURS[k % len(SERIES_COLOURS)]) for k, law in enumerate(laws)}
+    ok = df["status"] == "completed"
+    front = []
+    for law in laws:
+        mine = df[(df["law"] == law) & ok]
+        for gains in ("paper", "default", "tuned"):
+            g = mine[mine["gains"] == gains]
+            if not len(g):
+                continue
+            ws = sorted(set(g["effort_weight"]))
+            e = np.array([g.loc[g["effort_weight"] == w, "energy"].median() for w in ws])
+            i = np.array([g.loc[g["effort_weight"] == w, "ise_deg2s"].median() for w in ws])
+            label = [f"{law} {gains}" + (f" w={w:g}" if gains == "tuned" else "") for w in ws]
+            front.append(_Curve(f"{law} {gains}", e, i, colour[law], dash=None if gains == "tuned" else "dot",
+                                text=label))
+    panels = []
+    weights = sorted(set(df.loc[df["gains"] == "tuned", "effort_weight"]))
+    for title, mask in [("paper / default gains", df["gains"] != "tuned")] + \
+            [(f"tuned at w = {w:g}", (df["gains"] == "tuned") & (df["effort_weight"] == w)) for w in weights]:
+        curves = []
+        for law in laws:
+            g = df[mask & (df["law"] == law)]
+            if not len(g):
+                continue
+            x = np.sort(g.loc[g["status"] == "completed", "ise_deg2s"].to_numpy(float))
+            curves.append(_Curve(law, x, np.arange(1, len(x) + 1) / len(g), colour[law], shape="hv"))
+        panels.append((f"fraction of runs, {title}", curves))
+    return [_Figure("Median ISE against median energy over the test set: tuned at each w (solid), paper or "
+                    "default gains (dotted); lower left is better", [("median ISE [deg²·s]", front)],
+                    x_title="median energy [N²·m²·s]", mode="lines+markers"),
+            _Figure("Empirical CDF of the test-set ISE per law (each curve ends at the law's completion rate)",
+                    panels, x_title="ISE [deg²·s]", mode="lines+markers")]
+
+
+def _contest_section(page: _Page, folder: Path) -> _Section:
+    from .contest import read_contest_results
+
+    m = page.reader.json(folder / "contest.json")
+    sec = _Section("contest", folder, f"Contest {m.get('contest')}: {_rel(folder, page.root) or '.'}")
+    sec.body.append(f'<p class="meta">written by tiltri {_esc(m.get("tiltri", "?"))}; {len(m.get("test", []))} '
+                    f'held-out test scenarios; digest of the contest file and its scenarios '
+                    f'<span class="hash">{_esc(m.get("digest", "?"))}</span>.</p>')
+    sec.body.append(page.table(folder / "leaderboard.csv"))
+    if (folder / "tuned.json").is_file():
+        tuned = page.reader.json(folder / "tuned.json")
+        rows = "".join(
+            f"<tr><td>{_esc(t['law'])}</td><td>{t['effort_weight']:g}</td><td>{t['objective']:.5g}</td>"
+            f"<td>{t['evaluations']}</td><td>{t['generations']}</td><td>"
+            + ", ".join(f"{_esc(k)} = {v:.4g}" for k, v in (t.get("gains") or {}).items()) + "</td></tr>"
+            for t in tuned.get("tunings", []))
+        sec.body.append('<figure class="table"><figcaption>Tuned gains (tuned.json): the best candidate of each '
+                        'tuning and its training objective</figcaption><div class="scroll"><table class="kv">'
+                        "<thead><tr><th>law</th><th>w</th><th>objective</th><th>evaluations</th><th>generations</th>"
+                        f"<th>gains</th></tr></thead><tbody>{rows}</tbody></table></div></figure>")
+    files = sorted((folder / "results").glob("chunk-*.parquet"))
+    for f in files:
+        page.reader.note(f)
+    if files:
+        try:
+            df = read_contest_results(folder)
+        except Exception as exc:
+            raise ReportError(f"{folder / 'results'}: cannot be read ({exc})") from None
+        for fig in _contest_figures(df):
+            sec.body.append(page.figure(fig))
+            sec.figures += 1
+    inputs = m.get("inputs", [])
+    if inputs:
+        rows, changed = [], []
+        for e in inputs:
+            path = Path(e.get("path", ""))
+            now = page.reader.note(path) if path.is_file() else None
+            state = "as recorded" if now == e.get("sha256") else ("missing" if now is None else "changed")
+            if state != "as recorded":
+                changed.append(f"{path} is {state}")
+            rows.append(f"<tr><td>{_esc(path)}</td><td class=\"hash\">{_esc(e.get('sha256'))}</td><td>{state}</td></tr>")
+        if changed:
+            sec.body.append(f'<p class="warn">Input files differ from those the contest read: {_esc("; ".join(changed))}.</p>')
+        sec.body.append(f"<details><summary>Input files ({len(inputs)}), with their SHA-256 when the contest ran"
+                        f'</summary><table class="kv"><thead><tr><th>file</th><th>SHA-256</th><th>now</th></tr>'
+                        f"</thead><tbody>{''.join(rows)}</tbody></table></details>")
+    return sec
+
+
 # --- the page ------------------------------------------------------------------------------------------
 
 @dataclass
@@ -710,7 +798,8 @@ def build_report(root: str | Path, output: str | Path | None = None) -> Report:
     out = Path(output) if output is not None else root / "report.html"
     reader = _Reader(root)
     page = _Page(root, reader)
-    build = {"study": _study_section, "campaign": _campaign_section, "tables": _tables_section}
+    build = {"study": _study_section, "campaign": _campaign_section, "contest": _contest_section,
+             "tables": _tables_section}
     sections = [build[kind](page, folder) for kind, folder in outputs]
 
     nav = "".join(f'<li><a href="#s{i}">{_esc(s.title)}</a></li>' for i, s in enumerate(sections))

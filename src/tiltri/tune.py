@@ -40,7 +40,7 @@ from ._io import atomic_path, write_text
 from .campaign import (CampaignError, _base_data, _distinct, _get, _known_controller, _parse_path, _put, _safe_name,
                        _show_steps, load_campaign, parallel_map)
 from .controllers import CORE_CONTROLLERS, ControllerError, load_controller, spec_file
-from .scenario import ScenarioError, _as_tuple, parse_scenario, read_toml, validate
+from .scenario import ScenarioError, _as_tuple, parse_scenario, read_toml, recording_reads, validate
 from .simulate import run_metrics
 
 __all__ = ["ContestError", "ContestFile", "Contest", "load_contest", "tune", "cma_minimize", "read_tuned"]
@@ -138,6 +138,7 @@ class Contest:
         self.spec, self.source, self.train, self.test, self.gains, self.digest = \
             spec, source, train, test, gains, digest
         self.law_dir = str(Path(source).resolve().parent)  # user laws resolve from the file's folder
+        self.inputs: dict[str, str] = {}  # every file read (contest, scenarios, envelopes): path -> SHA-256
 
     def tunings(self) -> list[tuple[str, float]]:
         """(law, w) of every tuning, in the file's order: laws, then weights."""
@@ -225,7 +226,13 @@ def load_contest(path: str | Path) -> Contest:
     """Read and validate a contest file before any run: its keys, every training and test
     scenario (drawn and validated), each law's gains and bounds, and that no test scenario is a
     training scenario. Raises :class:`ContestError`."""
-    path = Path(path)
+    with recording_reads() as inputs:
+        contest = _load_contest(Path(path))
+    contest.inputs = dict(sorted(inputs.items()))
+    return contest
+
+
+def _load_contest(path: Path) -> Contest:
     source = str(path)
     try:
         raw = read_toml(path)
