@@ -2,7 +2,12 @@
 
 from __future__ import annotations
 
+import contextlib
 import copy
+import os
+import socket
+import subprocess
+import sys
 import tomllib
 from pathlib import Path
 
@@ -56,3 +61,36 @@ def reference_cfg(s: tiltri.Scenario) -> dict:
         "gamma0": c.dynamic_signal.decay_1_s, "r0": c.dynamic_signal.initial,
         "eta": np.array(c.smc.switching_gain_rad_s2),
     }
+
+
+@contextlib.contextmanager
+def dask_cluster(workers: int = 2):
+    """A real Dask cluster on loopback: a scheduler and ``workers`` one-thread worker processes,
+    each its own process as on separate machines; yields the scheduler's address."""
+    from distributed import Client
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    addr = f"tcp://127.0.0.1:{port}"
+    env = {**os.environ, "DASK_DISTRIBUTED__WORKER__DAEMON": "False"}
+    procs = [subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1",
+                               "--port", str(port), "--no-dashboard"], env=env,
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
+    try:
+        for _ in range(workers):
+            procs.append(subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_worker", addr, "--nthreads", "1",
+                                           "--nworkers", "1", "--no-dashboard", "--host", "127.0.0.1"], env=env,
+                                          stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
+        with Client(addr, timeout="60s") as client:
+            client.wait_for_workers(workers, timeout=120)
+            assert len(client.scheduler_info()["workers"]) == workers
+        yield addr
+    finally:
+        for p in reversed(procs):
+            p.terminate()
+        for p in procs:
+            try:
+                p.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                p.kill()

@@ -5,7 +5,6 @@ from __future__ import annotations
 import json
 import os
 import signal
-import socket
 import subprocess
 import sys
 import time
@@ -15,7 +14,7 @@ import pytest
 
 from tiltri.campaign import CampaignError, load_campaign, read_results, run_campaign
 
-from helpers import PAPER, ROOT
+from helpers import PAPER, ROOT, dask_cluster
 
 CAMPAIGN = """
 name = "test"
@@ -130,41 +129,12 @@ def test_sigkill_half_way_then_rerun_loses_and_duplicates_nothing(tmp_path):
     assert resumed == rows(ref)
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 def test_real_dask_cluster_gives_the_local_results(tmp_path):
-    from distributed import Client
-
     path = write_campaign(tmp_path, samples=20, chunk=4)
-    port = _free_port()
-    addr = f"tcp://127.0.0.1:{port}"
-    env = {**os.environ, "DASK_DISTRIBUTED__WORKER__DAEMON": "False"}
-    procs = [subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1",
-                               "--port", str(port), "--no-dashboard"], env=env,
-                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
-    try:
-        for _ in range(2):
-            procs.append(subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_worker", addr, "--nthreads", "1",
-                                           "--nworkers", "1", "--no-dashboard", "--host", "127.0.0.1"], env=env,
-                                          stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
-        with Client(addr, timeout="60s") as client:
-            client.wait_for_workers(2, timeout=120)
-            assert len(client.scheduler_info()["workers"]) == 2
+    with dask_cluster(workers=2) as addr:
         run_campaign(load_campaign(path), tmp_path / "dask", scheduler=addr, progress=False)
-        run_campaign(load_campaign(path), tmp_path / "local", workers=1, progress=False)
-        assert rows(tmp_path / "dask") == rows(tmp_path / "local")
-    finally:
-        for p in reversed(procs):
-            p.terminate()
-        for p in procs:
-            try:
-                p.wait(timeout=20)
-            except subprocess.TimeoutExpired:
-                p.kill()
+    run_campaign(load_campaign(path), tmp_path / "local", workers=1, progress=False)
+    assert rows(tmp_path / "dask") == rows(tmp_path / "local")
 
 
 @pytest.mark.parametrize("extra,entry,fragment", [

@@ -495,7 +495,9 @@ def tune(contest: Contest, out: str | Path, workers: int | None = None, schedule
                 tasks.append((len(tasks), (t.law, _gains_of(contest, t.law, x))))
                 owner.append((k, j))
         results: list[Any] = [None] * len(tasks)
-        stream = parallel_map(_train_task, job, tasks, workers, scheduler, key=f"tiltri-tune-{contest.digest[:12]}")
+        gen = max(t.generations for t in tunings)  # in the task keys: a Dask key names one run only
+        stream = parallel_map(_train_task, job, tasks, workers, scheduler,
+                              key=f"tiltri-tune-{contest.digest[:12]}-g{gen}")
         try:
             for n, runs in stream:
                 results[n] = runs
