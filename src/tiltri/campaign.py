@@ -608,18 +608,23 @@ def load_campaign(path: str | Path, samples: int | None = None, seed: int | None
 
 
 def _user_law_files(campaign: Campaign, scenario: Scenario, source: str, folder: Path) -> dict[str, str]:
-    """Load every user law of the file once, on the base scenario, so that a spec that does not
-    resolve stops the campaign before its first run; returns the SHA-256 of each law's file (a
-    results folder is resumed only with the same code)."""
+    return user_law_files(campaign.controllers, scenario, source, folder, "controllers", CampaignError)
+
+
+def user_law_files(names, scenario: Scenario, source: str, folder: Path, field: str,
+                   error: type[CampaignError] = CampaignError) -> dict[str, str]:
+    """Load every user law of ``names`` once, on ``scenario``, so that a spec that does not resolve
+    stops a campaign or a contest before its first run (``error`` naming ``field[k]``); returns the
+    SHA-256 of each law's file (results are resumed only with the same code)."""
     digests = {}
-    for k, name in enumerate(campaign.controllers):
+    for k, name in enumerate(names):
         if name in CORE_CONTROLLERS:
             continue
         try:
             load_controller(name, scenario, base=folder)
             file = spec_file(name, folder)
         except ControllerError as err:
-            raise CampaignError(source, f"controllers[{k}]", name, err.allowed) from None
+            raise error(source, f"{field}[{k}]", name, err.allowed) from None
         digests[name] = hashlib.sha256(file.read_bytes()).hexdigest() if file is not None and file.is_file() else ""
     return digests
 

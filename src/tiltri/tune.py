@@ -38,8 +38,8 @@ from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict, Fie
 
 from ._io import atomic_path, write_text
 from .campaign import (CampaignError, _base_data, _distinct, _get, _known_controller, _parse_path, _put, _safe_name,
-                       _show_steps, load_campaign, parallel_map)
-from .controllers import CORE_CONTROLLERS, ControllerError, load_controller, spec_file
+                       _show_steps, load_campaign, parallel_map, user_law_files)
+from .controllers import CORE_CONTROLLERS, load_controller
 from .scenario import ScenarioError, _as_tuple, parse_scenario, read_toml, recording_reads, validate
 from .simulate import run_metrics
 
@@ -267,28 +267,12 @@ def _load_contest(path: Path) -> Contest:
                                    f"the {'high' if x else 'low'} bound gives an invalid scenario: {err.allowed}") \
                     from None
     what = [spec.model_dump(mode="json"), [d.data for d in train], [d.data for d in test]]
-    laws = _user_law_files(spec, train[0].data, source, base_dir.resolve())
+    laws = user_law_files(spec.laws, parse_scenario(train[0].data, source), source, base_dir.resolve(), "laws",
+                          ContestError)
     if laws:  # a changed user law never reuses a tuning: its file's hash is in the digest
         what.append(laws)
     digest = hashlib.sha256(json.dumps(what, sort_keys=True, default=str).encode()).hexdigest()
     return Contest(spec, source, train, test, gains, digest)
-
-
-def _user_law_files(spec: ContestFile, base: dict, source: str, folder: Path) -> dict[str, str]:
-    """Load every user law once, on the first training scenario, so that a spec that does not
-    resolve is refused before any run; the SHA-256 of each law's file."""
-    scenario = parse_scenario(base, source)
-    out = {}
-    for k, law in enumerate(spec.laws):
-        if law in CORE_CONTROLLERS:
-            continue
-        try:
-            load_controller(law, scenario, base=folder)
-            file = spec_file(law, folder)
-        except ControllerError as err:
-            raise ContestError(source, f"laws[{k}]", law, err.allowed) from None
-        out[law] = hashlib.sha256(file.read_bytes()).hexdigest() if file is not None and file.is_file() else ""
-    return out
 
 
 # ---- evaluation ------------------------------------------------------------------------------
