@@ -18,7 +18,7 @@ static const abi_type types[] = {
     T(tt_plant_model), T(tt_sim_plant), T(tt_actuation), T(tt_actuation_record), T(tt_plant_record), T(tt_attitude_work), T(tt_truth),
     T(tt_sensor3_params), T(tt_heading_params), T(tt_sensors_params), T(tt_lpf_params), T(tt_mahony_params),
     T(tt_sensing_params), T(tt_sensing), T(tt_sensing_state), T(tt_sensing_record),
-    T(tt_vehicle_params), T(tt_thrust_params), T(tt_alloc_params), T(tt_alloc_output), T(tt_alloc_state),
+    T(tt_vehicle_params), T(tt_thrust_params), T(tt_alloc_params), T(tt_alloc_output), T(tt_alloc_model), T(tt_alloc_state),
     T(tt_vehicle_fcs_params), T(tt_vehicle_fcs_state),
     T(tt_pid_params), T(tt_pid_state), T(tt_stsmc_params), T(tt_stsmc_state), T(tt_astsmc_params),
     T(tt_astsmc_state), T(tt_indi_params), T(tt_indi_state),
@@ -116,7 +116,10 @@ static const tt_abi_member fields[] = {
     F(tt_alloc_params, spin), F(tt_alloc_params, k_f), F(tt_alloc_params, k_m), F(tt_alloc_params, w_min),
     F(tt_alloc_params, w_max), F(tt_alloc_params, tilt_min), F(tt_alloc_params, tilt_max), F(tt_alloc_params, ideal),
     F(tt_alloc_output, w_cmd), F(tt_alloc_output, tilt_cmd), F(tt_alloc_output, thrust), F(tt_alloc_output, wrench),
-    F(tt_alloc_output, error), F(tt_alloc_output, saturated), F(tt_alloc_state, last),
+    F(tt_alloc_output, error), F(tt_alloc_output, saturated),
+    F(tt_alloc_model, p), F(tt_alloc_model, B), F(tt_alloc_model, L), F(tt_alloc_model, lock), F(tt_alloc_model, tmin),
+    F(tt_alloc_model, tmax), F(tt_alloc_model, n), F(tt_alloc_model, col), F(tt_alloc_model, nv), F(tt_alloc_model, m),
+    F(tt_alloc_model, valid), F(tt_alloc_state, last), F(tt_alloc_state, model),
     F(tt_vehicle_fcs_params, thrust), F(tt_vehicle_fcs_params, alloc), F(tt_vehicle_fcs_state, alloc)
 };
 #undef F

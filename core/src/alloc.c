@@ -1,6 +1,9 @@
 /* alloc.c - control allocation of a tilt tri-rotor: minimum-norm solution in the virtual
  * inputs, sequential desaturation by priority (tt_alloc.h). */
 #include "tiltri/tt_alloc.h"
+
+#include <string.h> /* memcmp, memcpy: the params a model was derived from */
+
 #include "tiltri/tt_outer.h" /* tt_all_finite (inline) */
 
 #ifdef TT_SINGLE_PRECISION
@@ -12,22 +15,10 @@
 #endif
 #define AL_PI TT_R(3.14159265358979323846)
 
-/* B of the virtual inputs and where each rotor's inputs sit in v. */
-typedef struct {
-    tt_real B[4][TT_ALLOC_MAX_INPUTS]; /* [T; tau] per unit virtual input    [-; m] */
-    int col[TT_ALLOC_MAX_ROTORS];      /* first column of rotor i                   */
-    int nv[TT_ALLOC_MAX_ROTORS];       /* 2: tilt free, 1: fixed axis               */
-    tt_real lock[TT_ALLOC_MAX_ROTORS]; /* tilt of a fixed axis (0 or the locked servo) [rad] */
-    int m;                             /* number of virtual inputs                  */
-} al_model;
-
-/* The convex feasible set of one rotor's virtual input (tt_alloc.h, "Saturation"). */
-typedef struct {
-    tt_real tmin, tmax; /* thrust range                                   [N] */
-    tt_real n[3][2];    /* n[k] . v >= g[k]: tilt >= tilt_min, tilt <= tilt_max,
-                         * beyond the tangent to T = tmin at mid-range   [-] */
-    tt_real g[3];       /* 0, 0, tmin                                     [N] */
-} al_lim;
+/* The model (tt_alloc_model): B of the virtual inputs, where each rotor's inputs sit in v, the
+ * factor of B B^T, and the convex feasible set of each rotor's virtual input (tt_alloc.h,
+ * "Saturation"): n[i][k] . v_i >= g_k with g = (0, 0, tmin), and |v_i| <= tmax. */
+typedef tt_alloc_model al_model;
 
 static tt_status reject(const char **field, const char *name)
 {
@@ -167,8 +158,9 @@ tt_status tt_alloc_check(const tt_alloc_params *p, const char **field)
 }
 
 /* Cholesky factor L of B B^T; 0 when B B^T is not positive definite. */
-static int factor(const al_model *md, tt_real L[4][4])
+static int factor(al_model *md)
 {
+    tt_real(*L)[4] = md->L;
     int i, j, k;
     for (j = 0; j < 4; ++j)
         for (i = j; i < 4; ++i) {
@@ -186,8 +178,9 @@ static int factor(const al_model *md, tt_real L[4][4])
 }
 
 /* v = B^T (L L^T)^-1 d. */
-static void solve_once(const al_model *md, tt_real L[4][4], const tt_real d[4], tt_real v[TT_ALLOC_MAX_INPUTS])
+static void solve_once(const al_model *md, const tt_real d[4], tt_real v[TT_ALLOC_MAX_INPUTS])
 {
+    const tt_real(*L)[4] = md->L;
     tt_real y[4];
     int i, k;
     for (i = 0; i < 4; ++i) {
@@ -203,16 +196,16 @@ static void solve_once(const al_model *md, tt_real L[4][4], const tt_real d[4], 
 }
 
 /* v = B^+ d, with one step of iterative refinement: v += B^+ (d - B v). */
-static void solve(const al_model *md, tt_real L[4][4], const tt_real d[4], tt_real v[TT_ALLOC_MAX_INPUTS])
+static void solve(const al_model *md, const tt_real d[4], tt_real v[TT_ALLOC_MAX_INPUTS])
 {
     tt_real r[4], dv[TT_ALLOC_MAX_INPUTS];
     int i, k;
-    solve_once(md, L, d, v);
+    solve_once(md, d, v);
     for (i = 0; i < 4; ++i) {
         r[i] = d[i];
         for (k = 0; k < md->m; ++k) r[i] -= md->B[i][k] * v[k];
     }
-    solve_once(md, L, r, dv);
+    solve_once(md, r, dv);
     for (k = 0; k < md->m; ++k) v[k] += dv[k];
 }
 
@@ -238,7 +231,7 @@ static void recover(const tt_alloc_params *p, const al_model *md, const tt_real 
 static int within(const tt_alloc_params *p, const al_model *md, const tt_real t[TT_ALLOC_MAX_ROTORS],
                   const tt_real a[TT_ALLOC_MAX_ROTORS])
 {
-    const tt_real tmin = p->k_f * p->w_min * p->w_min, tmax = p->k_f * p->w_max * p->w_max;
+    const tt_real tmin = md->tmin, tmax = md->tmax;
     int i, ok = 1;
     for (i = 0; i < p->n_rotors; ++i)
         ok &= t[i] >= tmin && t[i] <= tmax && (md->nv[i] == 1 || (a[i] >= p->tilt_min[i] && a[i] <= p->tilt_max[i]));
@@ -261,23 +254,24 @@ static void cut_linear(tt_real g0, tt_real g1, tt_real *lo, tt_real *hi)
 }
 
 /* The t for which base + t dir lies in every rotor's convex set: [*lo, *hi]; 1 when not empty. */
-static int interval(const al_model *md, const al_lim *lim, int n, const tt_real *base, const tt_real *dir,
-                    tt_real *lo, tt_real *hi)
+static int interval(const al_model *md, int n, const tt_real *base, const tt_real *dir, tt_real *lo, tt_real *hi)
 {
     int i, k;
     *lo = -TT_REAL_MAX;
     *hi = TT_REAL_MAX;
     for (i = 0; i < n; ++i) {
-        const al_lim *l = &lim[i];
         const int j = md->col[i];
         if (md->nv[i] == 1) {
-            cut_linear(base[j] - l->tmin, dir[j], lo, hi);
-            cut_linear(l->tmax - base[j], -dir[j], lo, hi);
+            cut_linear(base[j] - md->tmin, dir[j], lo, hi);
+            cut_linear(md->tmax - base[j], -dir[j], lo, hi);
         } else {
+            const tt_real(*nk)[2] = md->n[i];
             const tt_real p0 = base[j], p1 = base[j + 1], e0 = dir[j], e1 = dir[j + 1];
-            const tt_real a = e0 * e0 + e1 * e1, b = p0 * e0 + p1 * e1, c = p0 * p0 + p1 * p1 - l->tmax * l->tmax;
+            const tt_real a = e0 * e0 + e1 * e1, b = p0 * e0 + p1 * e1, c = p0 * p0 + p1 * p1 - md->tmax * md->tmax;
             const tt_real disc = b * b - a * c;
-            for (k = 0; k < 3; ++k) cut_linear(l->n[k][0] * p0 + l->n[k][1] * p1 - l->g[k], l->n[k][0] * e0 + l->n[k][1] * e1, lo, hi);
+            for (k = 0; k < 3; ++k)
+                cut_linear(nk[k][0] * p0 + nk[k][1] * p1 - (k == 2 ? md->tmin : 0), nk[k][0] * e0 + nk[k][1] * e1,
+                           lo, hi);
             /* |p + t e|^2 <= tmax^2: a t^2 + 2 b t + c <= 0, between the roots */
             if (a > 0 && disc >= 0) {
                 const tt_real s = tt_sqrt(disc);
@@ -300,18 +294,17 @@ static void axpy(int m, const tt_real *x, tt_real k, const tt_real *y, tt_real *
 
 /* Largest k in [0, 1] for which some t puts base + k dk + t dT in the convex sets; -1 when
  * not even k = 0 does. */
-static tt_real largest(const al_model *md, const al_lim *lim, int n, const tt_real *base, const tt_real *dk,
-                       const tt_real *dT)
+static tt_real largest(const al_model *md, int n, const tt_real *base, const tt_real *dk, const tt_real *dT)
 {
     tt_real v[TT_ALLOC_MAX_INPUTS], lo, hi, k0 = 0, k1 = 1;
     int it;
     axpy(md->m, base, 1, dk, v);
-    if (interval(md, lim, n, v, dT, &lo, &hi)) return 1;
-    if (!interval(md, lim, n, base, dT, &lo, &hi)) return -1;
+    if (interval(md, n, v, dT, &lo, &hi)) return 1;
+    if (!interval(md, n, base, dT, &lo, &hi)) return -1;
     for (it = 0; it < TT_ALLOC_BISECT; ++it) {
         const tt_real k = TT_R(0.5) * (k0 + k1);
         axpy(md->m, base, k, dk, v);
-        if (interval(md, lim, n, v, dT, &lo, &hi))
+        if (interval(md, n, v, dT, &lo, &hi))
             k0 = k;
         else
             k1 = k;
@@ -322,44 +315,26 @@ static tt_real largest(const al_model *md, const al_lim *lim, int n, const tt_re
 static tt_real clamp(tt_real x, tt_real lo, tt_real hi) { return x < lo ? lo : (x > hi ? hi : x); }
 
 /* Sequential desaturation of the demand d (tt_alloc.h): v on return. */
-static void desaturate(const tt_alloc_params *p, const al_model *md, tt_real L[4][4], const tt_real d[4],
-                       tt_real v[TT_ALLOC_MAX_INPUTS])
+static void desaturate(const tt_alloc_params *p, const al_model *md, const tt_real d[4], tt_real v[TT_ALLOC_MAX_INPUTS])
 {
-    al_lim lim[TT_ALLOC_MAX_ROTORS];
     tt_real dT[TT_ALLOC_MAX_INPUTS], dxy[TT_ALLOC_MAX_INPUTS], dz[TT_ALLOC_MAX_INPUTS];
     tt_real base[TT_ALLOC_MAX_INPUTS], e[4], q, y, lo, hi;
     const int n = p->n_rotors;
     int i;
-    for (i = 0; i < n; ++i) {
-        const tt_real lo_a = p->tilt_min[i], hi_a = p->tilt_max[i], mid = TT_R(0.5) * (lo_a + hi_a);
-        al_lim *l = &lim[i];
-        l->tmin = p->k_f * p->w_min * p->w_min;
-        l->tmax = p->k_f * p->w_max * p->w_max;
-        if (md->nv[i] == 2) {
-            l->n[0][0] = -tt_sin(lo_a); /* tilt >= tilt_min */
-            l->n[0][1] = tt_cos(lo_a);
-            l->n[1][0] = tt_sin(hi_a);  /* tilt <= tilt_max */
-            l->n[1][1] = -tt_cos(hi_a);
-            l->n[2][0] = tt_cos(mid);   /* beyond the tangent to T = tmin at mid-range */
-            l->n[2][1] = tt_sin(mid);
-            l->g[0] = l->g[1] = 0;
-            l->g[2] = l->tmin;
-        }
-    }
     e[0] = 1; e[1] = e[2] = e[3] = 0;
-    solve(md, L, e, dT);
+    solve(md, e, dT);
     e[0] = 0; e[1] = d[1]; e[2] = d[2];
-    solve(md, L, e, dxy);
+    solve(md, e, dxy);
     e[1] = e[2] = 0; e[3] = d[3];
-    solve(md, L, e, dz);
+    solve(md, e, dz);
     for (i = 0; i < TT_ALLOC_MAX_INPUTS; ++i) base[i] = 0;
 
-    q = largest(md, lim, n, base, dxy, dT); /* 1. roll and pitch, thrust free */
-    if (q < 0) return;                      /* no thrust-only command is feasible: clip v */
+    q = largest(md, n, base, dxy, dT); /* 1. roll and pitch, thrust free */
+    if (q < 0) return;                 /* no thrust-only command is feasible: clip v */
     axpy(md->m, base, q, dxy, base);
-    y = largest(md, lim, n, base, dz, dT);  /* 2. yaw, thrust free */
+    y = largest(md, n, base, dz, dT);  /* 2. yaw, thrust free */
     if (y > 0) axpy(md->m, base, y, dz, base);
-    if (!interval(md, lim, n, base, dT, &lo, &hi)) hi = lo = TT_R(0.5) * (lo + hi);
+    if (!interval(md, n, base, dT, &lo, &hi)) hi = lo = TT_R(0.5) * (lo + hi);
     axpy(md->m, base, clamp(d[0], lo, hi), dT, v); /* 3. thrust nearest the demand */
 }
 
@@ -409,11 +384,35 @@ static void actuate(const tt_alloc_params *p, const al_model *md, const tt_real 
     finish(p, o);
 }
 
+/* The model of p: B, its factor (md->valid = 0 when B B^T is not positive definite) and the
+ * convex limit sets; p kept beside it. */
+static void derive(const tt_alloc_params *p, al_model *md)
+{
+    int i;
+    memcpy(&md->p, p, sizeof *p);
+    build(p, md);
+    md->valid = factor(md);
+    md->tmin = p->k_f * p->w_min * p->w_min;
+    md->tmax = p->k_f * p->w_max * p->w_max;
+    for (i = 0; i < TT_ALLOC_MAX_ROTORS; ++i) {
+        const tt_real lo_a = p->tilt_min[i], hi_a = p->tilt_max[i], mid = TT_R(0.5) * (lo_a + hi_a);
+        tt_real(*n)[2] = md->n[i];
+        n[0][0] = n[0][1] = n[1][0] = n[1][1] = n[2][0] = n[2][1] = 0;
+        if (i < p->n_rotors && md->nv[i] == 2) {
+            n[0][0] = -tt_sin(lo_a); /* tilt >= tilt_min */
+            n[0][1] = tt_cos(lo_a);
+            n[1][0] = tt_sin(hi_a);  /* tilt <= tilt_max */
+            n[1][1] = -tt_cos(hi_a);
+            n[2][0] = tt_cos(mid);   /* beyond the tangent to T = tmin at mid-range */
+            n[2][1] = tt_sin(mid);
+        }
+    }
+}
+
 void tt_alloc_reset(const tt_alloc_params *p, tt_alloc_state *s)
 {
-    al_model md;
-    build(p, &md);
-    actuate(p, &md, 0, 0, &s->last);
+    derive(p, &s->model);
+    actuate(p, &s->model, 0, 0, &s->last);
 }
 
 tt_status tt_alloc_init(const tt_alloc_params *p, tt_alloc_state *s)
@@ -450,29 +449,34 @@ tt_status tt_alloc_step(const tt_alloc_params *p, tt_alloc_state *s, const tt_re
                         tt_alloc_output *out)
 {
     tt_alloc_output o;
-    al_model md;
-    tt_real L[4][4], v[TT_ALLOC_MAX_INPUTS], t[TT_ALLOC_MAX_ROTORS], a[TT_ALLOC_MAX_ROTORS];
+    al_model fresh;
+    const al_model *md = 0;
+    tt_real v[TT_ALLOC_MAX_INPUTS], t[TT_ALLOC_MAX_ROTORS], a[TT_ALLOC_MAX_ROTORS];
     tt_status st = TT_OK;
     int i, sat = 0;
 
     if (!p || !s || !demand || !out) return TT_ERR_NULL;
     if (!tt_all_finite(demand, 4)) st = TT_ERR_INPUT_NONFINITE;
     if (st == TT_OK) {
-        build(p, &md);
-        if (!factor(&md, L)) st = TT_ERR_PARAM;
+        md = &s->model;
+        if (!md->valid || memcmp(&md->p, p, sizeof *p) != 0) { /* other params: derive their model */
+            derive(p, &fresh);
+            md = &fresh;
+        }
+        if (!md->valid) st = TT_ERR_PARAM;
     }
     if (st == TT_OK) {
-        solve(&md, L, demand, v);
-        recover(p, &md, v, t, a);
-        if (!p->ideal && !within(p, &md, t, a)) {
+        solve(md, demand, v);
+        recover(p, md, v, t, a);
+        if (!p->ideal && !within(p, md, t, a)) {
             tt_real d[4];
             sat = 1;
             bound(p, demand, d);
-            solve(&md, L, d, v);
-            desaturate(p, &md, L, d, v);
-            recover(p, &md, v, t, a);
+            solve(md, d, v);
+            desaturate(p, md, d, v);
+            recover(p, md, v, t, a);
         }
-        actuate(p, &md, t, a, &o);
+        actuate(p, md, t, a, &o);
         o.saturated = sat;
         for (i = 0; i < 4; ++i) o.error[i] = o.wrench[i] - demand[i];
         /* the wrench is finite only when the speeds and tilts are, the error only with it */
@@ -484,6 +488,7 @@ tt_status tt_alloc_step(const tt_alloc_params *p, tt_alloc_state *s, const tt_re
         *out = s->last;
         return st;
     }
+    if (md == &fresh) s->model = fresh;
     s->last = o;
     *out = o;
     return TT_OK;

@@ -212,9 +212,16 @@ class Types:
             _fields_ = [("w_cmd", _arr(R, NR)), ("tilt_cmd", _arr(R, NR)), ("thrust", _arr(R, NR)),
                         ("wrench", _arr(R, 4)), ("error", _arr(R, 4)), ("saturated", C.c_int)]
 
+        class AllocModel(C.Structure):
+            _c_name_ = "tt_alloc_model"
+            # B has TT_ALLOC_MAX_INPUTS = 2 virtual inputs per rotor columns (checked by check_layout)
+            _fields_ = [("p", AllocParams), ("B", _arr(R, 4, 2 * NR)), ("L", _arr(R, 4, 4)), ("lock", _arr(R, NR)),
+                        ("tmin", R), ("tmax", R), ("n", _arr(R, NR, 3, 2)), ("col", _arr(C.c_int, NR)),
+                        ("nv", _arr(C.c_int, NR)), ("m", C.c_int), ("valid", C.c_int)]
+
         class AllocState(C.Structure):
             _c_name_ = "tt_alloc_state"
-            _fields_ = [("last", AllocOutput)]
+            _fields_ = [("last", AllocOutput), ("model", AllocModel)]
 
         class FcsParams(C.Structure):
             _c_name_ = "tt_vehicle_fcs_params"

@@ -14,7 +14,8 @@
  * Exact allocation. In the virtual inputs v_i = (T_i cos alpha_i, T_i sin alpha_i) of a rotor
  * with servo, and v_i = T_i of a rotor without, the demand is linear: d = B v with B (4 x m,
  * m <= 6) constant. The allocator takes the minimum-norm solution v = B^T (B B^T)^-1 d (a 4 x 4
- * Cholesky factorisation per step and one step of iterative refinement), then
+ * Cholesky factorisation, kept in the state while the params stay the same, and one step of
+ * iterative refinement), then
  * T_i = hypot(v_i1, v_i2), alpha_i = atan2(v_i2, v_i1),
  * w_i = sqrt(T_i / k_f). When these respect every limit, the demand is met to rounding.
  * A servo whose range is a single angle (tilt_min = tilt_max, ideal = 0) is a fixed rotor at it.
@@ -96,8 +97,28 @@ typedef struct {
     int saturated;      /* 1 when a limit was active and the demand was desaturated [-]   */
 } tt_alloc_output;
 
+/* What the allocator derives from its params alone: B, the factor of B B^T and the convex
+ * limit sets of the desaturation. tt_alloc_reset derives it; tt_alloc_step derives it again
+ * only when its params differ, byte by byte, from those it was derived from (so a step never
+ * uses a model of other params, and the model costs nothing in the steps between). */
+typedef struct {
+    tt_alloc_params p;                      /* the params it was derived from                  */
+    tt_real B[4][TT_ALLOC_MAX_INPUTS];      /* [T; tau] per unit virtual input        [-; m]   */
+    tt_real L[4][4];                        /* Cholesky factor of B B^T (lower)       [-; m]   */
+    tt_real lock[TT_ALLOC_MAX_ROTORS];      /* tilt of a fixed axis (0 or the locked servo) [rad] */
+    tt_real tmin, tmax;                     /* thrust range k_f w_min^2, k_f w_max^2  [N]      */
+    tt_real n[TT_ALLOC_MAX_ROTORS][3][2];   /* normals of a rotor's convex set: tilt >= tilt_min,
+                                             * tilt <= tilt_max, beyond the tangent to T = tmin
+                                             * at mid-range (rotors with 2 virtual inputs)  [-] */
+    int col[TT_ALLOC_MAX_ROTORS];           /* first column of rotor i in B            [-]     */
+    int nv[TT_ALLOC_MAX_ROTORS];            /* 2: tilt free, 1: fixed axis             [-]     */
+    int m;                                  /* number of virtual inputs                [-]     */
+    int valid;                              /* 1: derived from p, B B^T positive definite [-]  */
+} tt_alloc_model;
+
 typedef struct {
     tt_alloc_output last; /* output of the last valid step (idle after reset), held on error */
+    tt_alloc_model model; /* derived from the params (see tt_alloc_model)                    */
 } tt_alloc_state;
 
 /* Validate params: TT_OK, or TT_ERR_PARAM with *field (when field is not NULL) naming the first
@@ -112,7 +133,8 @@ tt_status tt_alloc_check(const tt_alloc_params *p, const char **field);
 tt_status tt_alloc_init(const tt_alloc_params *p, tt_alloc_state *s);
 
 /* Back to the idle command: w_i = w_min (0 when ideal), tilts at 0 moved into their range,
- * its wrench, error 0, saturated 0 (p assumed validated by tt_alloc_init). */
+ * its wrench, error 0, saturated 0; the model derived from p (p assumed validated by
+ * tt_alloc_init). */
 void tt_alloc_reset(const tt_alloc_params *p, tt_alloc_state *s);
 
 /* Allocate demand = [T [N]; tau_x, tau_y, tau_z [N m]]. On error the state is left untouched
