@@ -1,6 +1,8 @@
 /* vehicle.c - the rotor-level tilt tri-rotor behind the plant interface (tt_vehicle.h). */
 #include "tiltri/tt_vehicle.h"
 
+#include <string.h>
+
 #include "plant_internal.h"
 #include "tiltri/tt_outer.h"
 
@@ -43,9 +45,72 @@ static void trig_libm(const tt_vehicle_work *w, const double *x, veh_trig *tr)
     tr->spsi = sin(x[2]);
     tr->cpsi = cos(x[2]);
     for (i = 0; i < NR; ++i) { /* a rotor without servo never reads its tilt's trig */
-        tr->sa[i] = w->servo[i] ? sin(x[IA + i]) : 0.0;
-        tr->ca[i] = w->servo[i] ? cos(x[IA + i]) : 1.0;
+        if (w->servo[i]) {
+            tr->sa[i] = sin(x[IA + i]);
+            tr->ca[i] = cos(x[IA + i]);
+        } else {
+            tr->sa[i] = 0.0;
+            tr->ca[i] = 1.0;
+        }
     }
+}
+
+/* the angles and rotor speeds of x, as the end state of a step is kept (tt_vehicle_work) */
+static void end_key(const double *x, double key[9])
+{
+    int q;
+    for (q = 0; q < 3; ++q) {
+        key[q] = x[q];
+        key[3 + q] = x[IW + q];
+        key[6 + q] = x[IA + q];
+    }
+}
+
+/* 1 when the work holds the trig and wrench of x under the faults in force (bit for bit: the
+ * sign of a zero angle is part of it) */
+static int end_holds(const tt_vehicle_work *w, const double *x)
+{
+    double key[9];
+    if (!w->end_valid || w->end_fault_k != w->fault_k) return 0;
+    end_key(x, key);
+    return memcmp(key, w->end_x, sizeof key) == 0;
+}
+
+static void end_load(const tt_vehicle_work *w, veh_trig *tr)
+{
+    int i;
+    tr->att.sphi = w->end_sin[0];
+    tr->att.cphi = w->end_cos[0];
+    tr->att.sth = w->end_sin[1];
+    tr->att.cth = w->end_cos[1];
+    tr->spsi = w->end_sin[2];
+    tr->cpsi = w->end_cos[2];
+    for (i = 0; i < NR; ++i) {
+        tr->sa[i] = w->end_sin[3 + i];
+        tr->ca[i] = w->end_cos[3 + i];
+    }
+}
+
+static void end_store(tt_vehicle_work *w, const double *x, const veh_trig *tr, const double F[3], const double M[3])
+{
+    int i;
+    end_key(x, w->end_x);
+    w->end_fault_k = w->fault_k;
+    w->end_sin[0] = tr->att.sphi;
+    w->end_cos[0] = tr->att.cphi;
+    w->end_sin[1] = tr->att.sth;
+    w->end_cos[1] = tr->att.cth;
+    w->end_sin[2] = tr->spsi;
+    w->end_cos[2] = tr->cpsi;
+    for (i = 0; i < NR; ++i) {
+        w->end_sin[3 + i] = tr->sa[i];
+        w->end_cos[3 + i] = tr->ca[i];
+    }
+    for (i = 0; i < 3; ++i) {
+        w->end_F[i] = F[i];
+        w->end_M[i] = M[i];
+    }
+    w->end_valid = 1;
 }
 
 /* trig of an RK4 stage state xs from that of the step's start state x (plant.c's addition formulas) */
@@ -210,15 +275,14 @@ static int servo_mode(const tt_vehicle_params *p, int fault_k, int i, double *va
     return fault_k ? p->fault_servo[fault_k - 1][i] : TT_SERVO_HEALTHY;
 }
 
-/* the derivative, given the trig of the attitude block */
+/* the derivative, given the trig of its angles and the rotors' force F and moment M (wrench_fast) */
 static void vehicle_f(const tt_vehicle_params *p, const double Jinv[3], const tt_vehicle_work *w,
-                      const tt_plant_exo *e, const double *x, const veh_trig *tr, const double *u, double *dx)
+                      const tt_plant_exo *e, const double *x, const veh_trig *tr, const double F[3],
+                      const double M[3], const double *u, double *dx)
 {
-    const double *eta = fault_eta(p, w->fault_k);
-    double F[3], M[3], R2[3];
+    double R2[3];
     int i;
 
-    wrench_fast(p, w, x + IW, tr->sa, tr->ca, eta, F, M);
     tt_att_deriv(&p->att, Jinv, e, x, &tr->att, M, dx); /* (1)-(5) with tau = M */
 
     /* p_dot = v; v_dot = g e3 + R_nb F / m, R_nb = Rz(psi) Ry(theta) Rx(phi) */
@@ -288,6 +352,7 @@ static void vehicle_start(const void *params, double h, void *work)
     int i;
     tt_plant_exo_seq_init(&p->att, 0.5 * h, &w->att.seq, &w->att.exo);
     w->fault_k = 0;
+    w->end_valid = 0;
     for (i = 0; i < NR; ++i) w->stuck[i] = 0.0;
     geometry(p, w);
 }
@@ -308,20 +373,41 @@ static void vehicle_sample(const void *params, void *work, double t, const doubl
     }
 }
 
+/* F, M of the rotors at state x under effectiveness eta: kept by the last step when it ended there */
+static void rotor_wrench(const tt_vehicle_params *p, const tt_vehicle_work *w, const double *x, const double *eta,
+                         double F[3], double M[3])
+{
+    double sa[NR], ca[NR];
+    int i;
+    if (end_holds(w, x)) {
+        for (i = 0; i < 3; ++i) {
+            F[i] = w->end_F[i];
+            M[i] = w->end_M[i];
+        }
+        return;
+    }
+    for (i = 0; i < NR; ++i) {
+        if (w->servo[i]) {
+            sa[i] = sin(x[IA + i]);
+            ca[i] = cos(x[IA + i]);
+        } else {
+            sa[i] = 0.0;
+            ca[i] = 1.0;
+        }
+    }
+    wrench_fast(p, w, x + IW, sa, ca, eta, F, M);
+}
+
 static void vehicle_record(const void *params, const void *work, const double *x, const double *input,
                            tt_plant_record *rec)
 {
     const tt_vehicle_params *p = (const tt_vehicle_params *)params;
     const tt_vehicle_work *w = (const tt_vehicle_work *)work;
     const double *eta = fault_eta(p, w->fault_k);
-    double F[3], M[3], sa[NR], ca[NR];
+    double F[3], M[3];
     int i;
     (void)input;
-    for (i = 0; i < NR; ++i) {
-        sa[i] = w->servo[i] ? sin(x[IA + i]) : 0.0;
-        ca[i] = w->servo[i] ? cos(x[IA + i]) : 1.0;
-    }
-    wrench_fast(p, w, x + IW, sa, ca, eta, F, M);
+    rotor_wrench(p, w, x, eta, F, M);
     for (i = 0; i < 3; ++i) {
         rec->position[i] = x[IP + i];
         rec->velocity[i] = x[IV + i];
@@ -339,36 +425,59 @@ static tt_status vehicle_step(const void *params, void *work, long i, double h, 
     tt_vehicle_work *w = (tt_vehicle_work *)work;
     const double Jinv[3] = {1.0 / p->att.J[0], 1.0 / p->att.J[1], 1.0 / p->att.J[2]};
     double k1[TT_VEHICLE_NX], k2[TT_VEHICLE_NX], k3[TT_VEHICLE_NX], k4[TT_VEHICLE_NX], xs[TT_VEHICLE_NX];
+    const double *eta;
+    double F[3], M[3];
     tt_plant_exo mid, end;
     veh_trig t0, ts;
     int q;
 
     apply_faults(p, w, (double)i * h, x); /* faults in force at the start of the step hold over it */
+    eta = fault_eta(p, w->fault_k);
     tt_plant_exo_seq_next(&p->att, &w->att.seq, &mid);
     tt_plant_exo_seq_next(&p->att, &w->att.seq, &end);
-    trig_libm(w, x, &t0);
-    vehicle_f(p, Jinv, w, &w->att.exo, x, &t0, input, k1);
+    if (end_holds(w, x)) { /* the last step ended here: its trig and wrench of x */
+        end_load(w, &t0);
+        for (q = 0; q < 3; ++q) {
+            F[q] = w->end_F[q];
+            M[q] = w->end_M[q];
+        }
+    } else {
+        trig_libm(w, x, &t0);
+        wrench_fast(p, w, x + IW, t0.sa, t0.ca, eta, F, M);
+    }
+    vehicle_f(p, Jinv, w, &w->att.exo, x, &t0, F, M, input, k1);
     for (q = 0; q < TT_VEHICLE_NX; ++q) xs[q] = x[q] + 0.5 * h * k1[q];
     trig_stage(w, x, &t0, xs, &ts);
-    vehicle_f(p, Jinv, w, &mid, xs, &ts, input, k2);
+    wrench_fast(p, w, xs + IW, ts.sa, ts.ca, eta, F, M);
+    vehicle_f(p, Jinv, w, &mid, xs, &ts, F, M, input, k2);
     for (q = 0; q < TT_VEHICLE_NX; ++q) xs[q] = x[q] + 0.5 * h * k2[q];
     trig_stage(w, x, &t0, xs, &ts);
-    vehicle_f(p, Jinv, w, &mid, xs, &ts, input, k3);
+    wrench_fast(p, w, xs + IW, ts.sa, ts.ca, eta, F, M);
+    vehicle_f(p, Jinv, w, &mid, xs, &ts, F, M, input, k3);
     for (q = 0; q < TT_VEHICLE_NX; ++q) xs[q] = x[q] + h * k3[q];
     trig_stage(w, x, &t0, xs, &ts);
-    vehicle_f(p, Jinv, w, &end, xs, &ts, input, k4);
+    wrench_fast(p, w, xs + IW, ts.sa, ts.ca, eta, F, M);
+    vehicle_f(p, Jinv, w, &end, xs, &ts, F, M, input, k4);
     for (q = 0; q < TT_VEHICLE_NX; ++q) x[q] += h / 6.0 * (k1[q] + 2.0 * k2[q] + 2.0 * k3[q] + k4[q]);
     w->att.exo = end;
-    return finite_n(x, TT_VEHICLE_NX) ? TT_OK : TT_ERR_PLANT_NONFINITE;
+    w->end_valid = 0;
+    if (!finite_n(x, TT_VEHICLE_NX)) return TT_ERR_PLANT_NONFINITE;
+    /* the trig and wrench of the end state, which the record, the truth and the next step read */
+    trig_libm(w, x, &ts);
+    wrench_fast(p, w, x + IW, ts.sa, ts.ca, eta, F, M);
+    end_store(w, x, &ts, F, M);
+    return TT_OK;
 }
 
 void tt_vehicle_deriv(const tt_vehicle_params *p, const tt_vehicle_work *w, const tt_plant_exo *e,
                       const double x[TT_VEHICLE_NX], const double u[TT_VEHICLE_NU], double dx[TT_VEHICLE_NX])
 {
     const double Jinv[3] = {1.0 / p->att.J[0], 1.0 / p->att.J[1], 1.0 / p->att.J[2]};
+    double F[3], M[3];
     veh_trig tr;
     trig_libm(w, x, &tr);
-    vehicle_f(p, Jinv, w, e, x, &tr, u, dx);
+    wrench_fast(p, w, x + IW, tr.sa, tr.ca, fault_eta(p, w->fault_k), F, M);
+    vehicle_f(p, Jinv, w, e, x, &tr, F, M, u, dx);
 }
 
 /* The accelerometer reads the rotors' force over the mass (gravity is not sensed). */
@@ -376,13 +485,9 @@ static void vehicle_truth(const void *params, const void *work, const double *x,
 {
     const tt_vehicle_params *p = (const tt_vehicle_params *)params;
     const tt_vehicle_work *w = (const tt_vehicle_work *)work;
-    double F[3], M[3], sa[NR], ca[NR];
+    double F[3], M[3];
     int i;
-    for (i = 0; i < NR; ++i) {
-        sa[i] = w->servo[i] ? sin(x[IA + i]) : 0.0;
-        ca[i] = w->servo[i] ? cos(x[IA + i]) : 1.0;
-    }
-    wrench_fast(p, w, x + IW, sa, ca, fault_eta(p, w->fault_k), F, M);
+    rotor_wrench(p, w, x, fault_eta(p, w->fault_k), F, M);
     for (i = 0; i < 3; ++i) {
         tr->Z[i] = x[i];
         tr->Omega[i] = x[3 + i];

@@ -78,6 +78,15 @@ typedef struct {
     double b[TT_VEHICLE_MAX_ROTORS][3];    /* h_i x a0_i                          [-]  */
     double ra0[TT_VEHICLE_MAX_ROTORS][3];  /* r_i x a0_i                          [m]  */
     double rb[TT_VEHICLE_MAX_ROTORS][3];   /* r_i x b_i                           [m]  */
+    /* what the last step found at the state it ended in (the same operations at the same
+     * values as the record, the truth and the next step would use, done once): valid while
+     * that state's angles and rotor speeds and the faults in force are those it was taken at */
+    int end_valid;                         /* 1: the members below hold               */
+    int end_fault_k;                       /* fault_k they were taken with            */
+    double end_x[9];                       /* Z [rad], w [rad/s], alpha [rad] of that state */
+    double end_sin[6], end_cos[6];         /* of phi, theta, psi, alpha_1..3       [-]  */
+    double end_F[3];                       /* rotor force there, body              [N]  */
+    double end_M[3];                       /* rotor moment there, body             [N m] */
 } tt_vehicle_work;
 
 /* Check params: TT_OK, or TT_ERR_PARAM with *field (when not NULL) naming the member. */
