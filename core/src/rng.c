@@ -33,6 +33,17 @@ double tt_rng_normal(uint64_t seed, uint64_t stream, uint64_t k)
     return (k & 1u) ? r * sin(a) : r * cos(a);
 }
 
+uint64_t tt_rng_key(uint64_t seed, uint64_t stream) { return stream_key(seed, stream); }
+
+void tt_rng_normal_pair(uint64_t key, uint64_t j, double n[2])
+{
+    const uint64_t j2 = j << 1;
+    const double u1 = to_uniform(keyed_u64(key, j2)), u2 = to_uniform(keyed_u64(key, j2 | 1u));
+    const double r = sqrt(-2.0 * log(u1)), a = TWO_PI * u2;
+    n[0] = r * cos(a);
+    n[1] = r * sin(a);
+}
+
 void tt_rng_stream_init(tt_rng_stream *r, uint64_t seed, uint64_t stream)
 {
     if (!r) return;

@@ -115,6 +115,33 @@ tt_status tt_sensors_check(const tt_sensors_params *p, const char **field)
     return TT_OK;
 }
 
+/* 1 when d was derived from the params of sensor v */
+static int draws_hold(const tt_sensors_params *p, const sensor_view *v, const tt_sensor_draws *d)
+{
+    return d->ts == sample_period(p, v) && d->N == v->N && d->K == v->K && d->seed == v->seed
+           && d->stream == v->stream;
+}
+
+/* d from the params of sensor v, no spare normals */
+static void draws_derive(const tt_sensors_params *p, const sensor_view *v, tt_sensor_draws *d)
+{
+    const double ts = sample_period(p, v);
+    int a, kind;
+    d->N = v->N;
+    d->K = v->K;
+    d->ts = ts;
+    d->seed = v->seed;
+    d->stream = v->stream;
+    d->sigma = v->N > 0 ? v->N / sqrt(ts) : 0.0; /* N sqrt(f_s) */
+    d->walk = v->K > 0 ? v->K * sqrt(ts) : 0.0;  /* K sqrt(T_s) */
+    for (a = 0; a < 3; ++a)
+        for (kind = 0; kind < 2; ++kind) {
+            d->key[a][kind] = a < v->n ? tt_rng_key(v->seed, TT_SENSOR_STREAM(v->stream, a, kind)) : 0;
+            d->spare[a][kind] = 0.0;
+        }
+    d->spare_j[0] = d->spare_j[1] = 0;
+}
+
 void tt_sensors_reset(const tt_sensors_params *p, tt_sensors_state *s)
 {
     int i, a, c;
@@ -128,6 +155,7 @@ void tt_sensors_reset(const tt_sensors_params *p, tt_sensors_state *s)
         sensor_view v;
         view(p, i, &v);
         for (a = 0; a < v.n; ++a) s->bias[v.ch + a] = v.bias[a];
+        draws_derive(p, &v, &s->draws[i]);
     }
     for (a = 0; a < 3; ++a) s->last.gyro[a] = s->last.accel[a] = 0.0;
     s->last.heading = 0.0;
@@ -143,23 +171,37 @@ tt_status tt_sensors_init(const tt_sensors_params *p, tt_sensors_state *s)
     return TT_OK;
 }
 
-/* sample j of sensor v: new biases and measurements of its channels from the truth x */
-static void measure(const tt_sensors_params *p, const sensor_view *v, uint64_t j, const double *x, double *bias,
-                    double *held)
+/* normal j of axis a, kind `kind` of the draws d (tt_rng_normal of its stream at counter j):
+ * the spare an even j - 1 left, else one Box-Muller pair, whose second normal goes to spare */
+static double normal(const tt_sensor_draws *d, int a, int kind, uint64_t j, double spare[3][2])
 {
-    const double ts = sample_period(p, v);
-    const double sigma = v->N > 0 ? v->N / sqrt(ts) : 0.0; /* N sqrt(f_s) */
-    const double walk = v->K > 0 ? v->K * sqrt(ts) : 0.0;  /* K sqrt(T_s) */
+    double n[2];
+    if ((j & 1u) && d->spare_j[kind] == j) return d->spare[a][kind];
+    tt_rng_normal_pair(d->key[a][kind], j >> 1, n);
+    spare[a][kind] = n[1];
+    return n[j & 1u];
+}
+
+/* sample j of sensor v with its draws d: new biases and measurements of its channels from the
+ * truth x; the second normals of the pairs it drew in spare, and for each kind the sample that
+ * can read them in spare_j (0: none) */
+static void measure(const sensor_view *v, const tt_sensor_draws *d, uint64_t j, const double *x, double *bias,
+                    double *held, double spare[3][2], uint64_t spare_j[2])
+{
+    const int walk = d->walk > 0 && j > 0, noise = d->sigma > 0;
+    const uint64_t next = (j & 1u) ? 0 : j + 1; /* an even j leaves its pairs' second normals for j + 1 */
     int a;
     for (a = 0; a < v->n; ++a) {
         const int c = v->ch + a;
         double y = x[c];
-        if (walk > 0 && j > 0) bias[c] += walk * tt_rng_normal(v->seed, TT_SENSOR_STREAM(v->stream, a, TT_SENSOR_WALK), j);
+        if (walk) bias[c] += d->walk * normal(d, a, TT_SENSOR_WALK, j, spare);
         if (v->scale && v->scale[a] != 1.0) y *= v->scale[a];
         if (bias[c] != 0.0) y += bias[c];
-        if (sigma > 0) y += sigma * tt_rng_normal(v->seed, TT_SENSOR_STREAM(v->stream, a, TT_SENSOR_NOISE), j);
+        if (noise) y += d->sigma * normal(d, a, TT_SENSOR_NOISE, j, spare);
         held[c] = y;
     }
+    spare_j[TT_SENSOR_WALK] = walk ? next : 0;
+    spare_j[TT_SENSOR_NOISE] = noise ? next : 0;
 }
 
 static void emit(const double *ring_slot_g, const double *ring_slot_a, const double *ring_slot_h,
@@ -177,7 +219,10 @@ tt_status tt_sensors_step(const tt_sensors_params *p, tt_sensors_state *s, const
                           tt_sensors_output *out)
 {
     sensor_view v[NS];
-    double x[TT_SENSORS_NCH], bias[TT_SENSORS_NCH], held[TT_SENSORS_NCH];
+    tt_sensor_draws fresh[NS];
+    const tt_sensor_draws *d[NS];
+    double x[TT_SENSORS_NCH], bias[TT_SENSORS_NCH], held[TT_SENSORS_NCH], spare[NS][3][2];
+    uint64_t spare_j[NS][2];
     int i, c, slot[NS];
 
     if (!p || !s || !in || !out) return TT_ERR_NULL;
@@ -206,7 +251,18 @@ tt_status tt_sensors_step(const tt_sensors_params *p, tt_sensors_state *s, const
     }
     for (i = 0; i < NS; ++i) {
         const uint64_t period = (uint64_t)v[i].period;
-        if (s->k % period == 0) measure(p, &v[i], s->k / period, x, bias, held);
+        uint64_t j = s->k;
+        d[i] = &s->draws[i];
+        if (!draws_hold(p, &v[i], d[i])) { /* other params: their draws */
+            draws_derive(p, &v[i], &fresh[i]);
+            d[i] = &fresh[i];
+        }
+        spare_j[i][0] = spare_j[i][1] = 0; /* 0: the spares stay as they are */
+        if (period != 1) { /* no division for the common period */
+            if (s->k % period != 0) continue;
+            j = s->k / period;
+        }
+        measure(&v[i], d[i], j, x, bias, held, spare[i], spare_j[i]);
     }
     for (c = 0; c < TT_SENSORS_NCH; ++c) {
         if (!isfinite(held[c]) || !isfinite(bias[c])) {
@@ -219,6 +275,16 @@ tt_status tt_sensors_step(const tt_sensors_params *p, tt_sensors_state *s, const
     for (c = 0; c < TT_SENSORS_NCH; ++c) {
         s->bias[c] = bias[c];
         s->held[c] = held[c];
+    }
+    for (i = 0; i < NS; ++i) {
+        tt_sensor_draws *di = &s->draws[i];
+        int a, kind;
+        if (d[i] == &fresh[i]) *di = fresh[i];
+        for (kind = 0; kind < 2; ++kind) {
+            if (!spare_j[i][kind]) continue;
+            di->spare_j[kind] = spare_j[i][kind];
+            for (a = 0; a < v[i].n; ++a) di->spare[a][kind] = spare[i][a][kind];
+        }
     }
     if (s->k == 0) { /* the past before sample 0 is taken to be sample 0 */
         for (i = 0; i < TT_SENSOR_RING; ++i)

@@ -52,6 +52,13 @@ double tt_rng_uniform(uint64_t seed, uint64_t stream, uint64_t k);
 /* The k-th standard normal of the stream (mean 0, variance 1)                        [-]  */
 double tt_rng_normal(uint64_t seed, uint64_t stream, uint64_t k);
 
+/* key(seed, stream) above: what the draws of one stream share.                              */
+uint64_t tt_rng_key(uint64_t seed, uint64_t stream);
+
+/* The Box-Muller pair j of the stream of key `key`: n[0] = N(2j), n[1] = N(2j + 1), bit for
+ * bit tt_rng_normal of those counters, at the cost of one of them.                     [-]  */
+void tt_rng_normal_pair(uint64_t key, uint64_t j, double n[2]);
+
 /* A stream read in order: the next draw is the one of counter k, and k advances by one.     */
 typedef struct {
     uint64_t seed;   /* the seed                                                       [-]  */

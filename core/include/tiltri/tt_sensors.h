@@ -99,6 +99,21 @@ typedef struct {
     double heading;  /* measured yaw                                                 [rad]    */
 } tt_sensors_output;
 
+/* What the draws of one sensor share, derived from its params and kept with the values it was
+ * derived from (a step derives it again when they differ), and the second normal of each of its
+ * Box-Muller pairs, kept for the odd sample that reads it (the normals 2i and 2i + 1 of a stream
+ * are one pair, tt_rng.h). Neither changes a value: the noise stays a function of the counter. */
+typedef struct {
+    double N, K, ts;          /* noise density, walk density, sample period T_s it was derived at */
+    uint64_t seed, stream;    /* the sensor's seed and stream id it was derived at           [-]  */
+    double sigma;             /* N sqrt(f_s)                      [rad/s] | [m/s^2] | [rad]       */
+    double walk;              /* K sqrt(T_s), same units                                          */
+    uint64_t key[3][2];       /* tt_rng_key of axis a, kind TT_SENSOR_NOISE / TT_SENSOR_WALK [-]  */
+    uint64_t spare_j[2];      /* the odd sensor sample whose normals of kind TT_SENSOR_NOISE /
+                               * TT_SENSOR_WALK spare holds; 0: none                         [-]  */
+    double spare[3][2];       /* those normals, axis a, kind                                 [-]  */
+} tt_sensor_draws;
+
 typedef struct {
     uint64_t k;                    /* controller samples stepped since reset            [-]  */
     double bias[TT_SENSORS_NCH];   /* current bias b_j of each channel (TT_SENSORS_*): gyro
@@ -108,6 +123,7 @@ typedef struct {
     double ring[TT_SENSOR_RING][TT_SENSORS_NCH]; /* held values of the last TT_SENSOR_RING
                                     * controller samples, slot k % TT_SENSOR_RING, same units */
     tt_sensors_output last;        /* output of the last valid step (0 after reset)           */
+    tt_sensor_draws draws[3];      /* of the gyro, the accelerometer and the heading sensor    */
 } tt_sensors_state;
 
 /* Fill *p with ideal sensors at controller period dt [s]: no noise, bias or walk, scale 1,
