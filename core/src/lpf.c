@@ -32,6 +32,28 @@ static void design(const tt_lpf_params *p, lpf_coef *c)
     tt_lpf_coefficients(LPF_PI * p->cutoff_hz / p->sample_hz, &c->b0, &c->a1, &c->a2);
 }
 
+/* The coefficients of p: those the state keeps when they were formed from the same params. */
+static void coef(const tt_lpf_params *p, const tt_lpf_state *s, lpf_coef *c)
+{
+    if (s->design_hz[0] == p->cutoff_hz && s->design_hz[1] == p->sample_hz) {
+        c->pass = !(p->cutoff_hz > 0);
+        c->b0 = s->b0;
+        c->a1 = s->a1;
+        c->a2 = s->a2;
+        return;
+    }
+    design(p, c);
+}
+
+static void keep(const tt_lpf_params *p, const lpf_coef *c, tt_lpf_state *s)
+{
+    s->design_hz[0] = p->cutoff_hz;
+    s->design_hz[1] = p->sample_hz;
+    s->b0 = c->b0;
+    s->a1 = c->a1;
+    s->a2 = c->a2;
+}
+
 tt_status tt_lpf_init(const tt_lpf_params *p, tt_lpf_state *s, const tt_real x0[3])
 {
     return tt_lpf_reset(p, s, x0);
@@ -57,6 +79,7 @@ tt_status tt_lpf_reset(const tt_lpf_params *p, tt_lpf_state *s, const tt_real x0
         s->w2[i] = w[i];
         s->y[i] = x[i];
     }
+    keep(p, &c, s);
     return TT_OK;
 }
 
@@ -70,7 +93,7 @@ tt_status tt_lpf_step(const tt_lpf_params *p, tt_lpf_state *s, const tt_real in[
     st = tt_lpf_check(p, 0);
     if (st == TT_OK && !tt_all_finite(in, 3)) st = TT_ERR_INPUT_NONFINITE;
     if (st == TT_OK) {
-        design(p, &c);
+        coef(p, s, &c);
         for (i = 0; i < 3; ++i) {
             if (c.pass) {
                 w0[i] = in[i];
@@ -92,5 +115,6 @@ tt_status tt_lpf_step(const tt_lpf_params *p, tt_lpf_state *s, const tt_real in[
         s->y[i] = y[i];
         out[i] = y[i];
     }
+    keep(p, &c, s);
     return TT_OK;
 }

@@ -171,15 +171,23 @@ tt_status tt_sensors_init(const tt_sensors_params *p, tt_sensors_state *s)
     return TT_OK;
 }
 
-/* normal j of axis a, kind `kind` of the draws d (tt_rng_normal of its stream at counter j):
- * the spare an even j - 1 left, else one Box-Muller pair, whose second normal goes to spare */
-static double normal(const tt_sensor_draws *d, int a, int kind, uint64_t j, double spare[3][2])
+/* normals j of kind `kind` of the n axes of the draws d (tt_rng_normal of their streams at
+ * counter j) into z[a][kind]: the spares an even j - 1 left, else one Box-Muller pair per axis
+ * (drawn one after the other, so that their libm calls overlap), whose second normals go to
+ * spare */
+static void normals(const tt_sensor_draws *d, int n, int kind, uint64_t j, double z[3][2], double spare[3][2])
 {
-    double n[2];
-    if ((j & 1u) && d->spare_j[kind] == j) return d->spare[a][kind];
-    tt_rng_normal_pair(d->key[a][kind], j >> 1, n);
-    spare[a][kind] = n[1];
-    return n[j & 1u];
+    int a;
+    if ((j & 1u) && d->spare_j[kind] == j) {
+        for (a = 0; a < n; ++a) z[a][kind] = d->spare[a][kind];
+        return;
+    }
+    for (a = 0; a < n; ++a) {
+        double pair[2];
+        tt_rng_normal_pair(d->key[a][kind], j >> 1, pair);
+        z[a][kind] = pair[j & 1u];
+        spare[a][kind] = pair[1];
+    }
 }
 
 /* sample j of sensor v with its draws d: new biases and measurements of its channels from the
@@ -190,14 +198,17 @@ static void measure(const sensor_view *v, const tt_sensor_draws *d, uint64_t j, 
 {
     const int walk = d->walk > 0 && j > 0, noise = d->sigma > 0;
     const uint64_t next = (j & 1u) ? 0 : j + 1; /* an even j leaves its pairs' second normals for j + 1 */
+    double z[3][2];
     int a;
+    if (walk) normals(d, v->n, TT_SENSOR_WALK, j, z, spare);
+    if (noise) normals(d, v->n, TT_SENSOR_NOISE, j, z, spare);
     for (a = 0; a < v->n; ++a) {
         const int c = v->ch + a;
         double y = x[c];
-        if (walk) bias[c] += d->walk * normal(d, a, TT_SENSOR_WALK, j, spare);
+        if (walk) bias[c] += d->walk * z[a][TT_SENSOR_WALK];
         if (v->scale && v->scale[a] != 1.0) y *= v->scale[a];
         if (bias[c] != 0.0) y += bias[c];
-        if (noise) y += d->sigma * normal(d, a, TT_SENSOR_NOISE, j, spare);
+        if (noise) y += d->sigma * z[a][TT_SENSOR_NOISE];
         held[c] = y;
     }
     spare_j[TT_SENSOR_WALK] = walk ? next : 0;

@@ -19,10 +19,11 @@
  *
  * and its DC gain is 1 (b0 + b1 + b2 = 1 + a1 + a2 = 4 W^2/c).
  *
- * The coefficients are formed from the params at every step (one tan and one division for the
- * three axes), so the params are the only source of truth; the state is the two delay elements
- * per axis and the last valid output. A change of f_c between steps acts at once; reset for a
- * start without transient.
+ * The coefficients are formed from the params (one tan and one division for the three axes);
+ * the state keeps them with the f_c and f_s they were formed from and a step forms them again
+ * when the params differ, so the params are the only source of truth. Besides them the state is
+ * the two delay elements per axis and the last valid output. A change of f_c between steps acts
+ * at once; reset for a start without transient.
  *
  * Precision: 1 + a1 + a2 = 4 W^2/c shrinks as (pi f_c/f_s)^2, so the feedback loses digits as
  * f_c/f_s falls. In float (TT_SINGLE_PRECISION) the DC gain is within 1e-4 of 1 down to
@@ -49,6 +50,8 @@ typedef struct {
     tt_real w1[3]; /* delay element w[n-1] per axis; x/(1 + a1 + a2) at rest at x    [in] */
     tt_real w2[3]; /* delay element w[n-2] per axis                                  [in] */
     tt_real y[3];  /* last valid output, held by a failed step                      [in] */
+    tt_real design_hz[2]; /* cutoff_hz, sample_hz the coefficients were formed from [Hz] */
+    tt_real b0, a1, a2;   /* those coefficients of H(z) (cutoff <= 0: 1, 0, 0)        [-]  */
 } tt_lpf_state;
 
 /* Validate: TT_OK, or TT_ERR_PARAM with *field (when not NULL) naming the member: "sample_hz"
