@@ -275,10 +275,39 @@ static int servo_mode(const tt_vehicle_params *p, int fault_k, int i, double *va
     return fault_k ? p->fault_servo[fault_k - 1][i] : TT_SERVO_HEALTHY;
 }
 
-/* the derivative, given the trig of its angles and the rotors' force F and moment M (wrench_fast) */
-static void vehicle_f(const tt_vehicle_params *p, const double Jinv[3], const tt_vehicle_work *w,
-                      const tt_plant_exo *e, const double *x, const veh_trig *tr, const double F[3],
-                      const double M[3], const double *u, double *dx)
+/* what the actuators aim at over a step, from the input held over it and the faults in force */
+typedef struct {
+    int motor[NR];     /* 1: rotor i's speed follows wc (not ideal, i < n_rotors)   */
+    int servo[NR];     /* 1: its tilt follows target (a servo neither stuck nor ideal) */
+    double wc[NR];     /* clipped speed command                               [rad/s] */
+    double target[NR]; /* clipped tilt command, bias included                  [rad]   */
+    double rate[NR];   /* tilt rate limit in force                             [rad/s] */
+} veh_aim;
+
+static void aim(const tt_vehicle_params *p, const tt_vehicle_work *w, const double *u, veh_aim *a)
+{
+    int i;
+    for (i = 0; i < NR; ++i) {
+        a->motor[i] = a->servo[i] = 0;
+        a->wc[i] = a->target[i] = a->rate[i] = 0.0;
+        if (p->ideal || i >= p->n_rotors) continue;
+        a->motor[i] = 1;
+        a->wc[i] = clip(u[i], p->w_min, p->w_max);
+        if (w->servo[i]) {
+            double value;
+            const int mode = servo_mode(p, w->fault_k, i, &value);
+            if (mode == TT_SERVO_STUCK || mode == TT_SERVO_STUCK_AT) continue;
+            a->servo[i] = 1;
+            a->rate[i] = mode == TT_SERVO_RATE ? value : p->rate_max[i];
+            a->target[i] = clip(u[3 + i] + (mode == TT_SERVO_BIAS ? value : 0.0), p->tilt_min[i], p->tilt_max[i]);
+        }
+    }
+}
+
+/* the derivative, given the trig of its angles, the rotors' force F and moment M (wrench_fast)
+ * and the actuators' aim */
+static void vehicle_f(const tt_vehicle_params *p, const double Jinv[3], const tt_plant_exo *e, const double *x,
+                      const veh_trig *tr, const double F[3], const double M[3], const veh_aim *a, double *dx)
 {
     double R2[3];
     int i;
@@ -300,21 +329,9 @@ static void vehicle_f(const tt_vehicle_params *p, const double Jinv[3], const tt
     }
 
     for (i = 0; i < NR; ++i) {
-        dx[IW + i] = 0.0;
-        dx[IA + i] = 0.0;
-        if (p->ideal || i >= p->n_rotors) continue;
-        {
-            const double wc = clip(u[i], p->w_min, p->w_max);
-            dx[IW + i] = (wc - x[IW + i]) / (wc > x[IW + i] ? p->tau_up : p->tau_down);
-        }
-        if (w->servo[i]) {
-            double value, target, rate = p->rate_max[i];
-            const int mode = servo_mode(p, w->fault_k, i, &value);
-            if (mode == TT_SERVO_STUCK || mode == TT_SERVO_STUCK_AT) continue;
-            if (mode == TT_SERVO_RATE) rate = value;
-            target = clip(u[3 + i] + (mode == TT_SERVO_BIAS ? value : 0.0), p->tilt_min[i], p->tilt_max[i]);
-            dx[IA + i] = clip((target - x[IA + i]) / p->tau_servo, -rate, rate);
-        }
+        const double wc = a->wc[i];
+        dx[IW + i] = a->motor[i] ? (wc - x[IW + i]) / (wc > x[IW + i] ? p->tau_up : p->tau_down) : 0.0;
+        dx[IA + i] = a->servo[i] ? clip((a->target[i] - x[IA + i]) / p->tau_servo, -a->rate[i], a->rate[i]) : 0.0;
     }
 }
 
@@ -429,10 +446,12 @@ static tt_status vehicle_step(const void *params, void *work, long i, double h, 
     double F[3], M[3];
     tt_plant_exo mid, end;
     veh_trig t0, ts;
+    veh_aim a;
     int q;
 
     apply_faults(p, w, (double)i * h, x); /* faults in force at the start of the step hold over it */
     eta = fault_eta(p, w->fault_k);
+    aim(p, w, input, &a);
     tt_plant_exo_seq_next(&p->att, &w->att.seq, &mid);
     tt_plant_exo_seq_next(&p->att, &w->att.seq, &end);
     if (end_holds(w, x)) { /* the last step ended here: its trig and wrench of x */
@@ -445,19 +464,19 @@ static tt_status vehicle_step(const void *params, void *work, long i, double h, 
         trig_libm(w, x, &t0);
         wrench_fast(p, w, x + IW, t0.sa, t0.ca, eta, F, M);
     }
-    vehicle_f(p, Jinv, w, &w->att.exo, x, &t0, F, M, input, k1);
+    vehicle_f(p, Jinv, &w->att.exo, x, &t0, F, M, &a, k1);
     for (q = 0; q < TT_VEHICLE_NX; ++q) xs[q] = x[q] + 0.5 * h * k1[q];
     trig_stage(w, x, &t0, xs, &ts);
     wrench_fast(p, w, xs + IW, ts.sa, ts.ca, eta, F, M);
-    vehicle_f(p, Jinv, w, &mid, xs, &ts, F, M, input, k2);
+    vehicle_f(p, Jinv, &mid, xs, &ts, F, M, &a, k2);
     for (q = 0; q < TT_VEHICLE_NX; ++q) xs[q] = x[q] + 0.5 * h * k2[q];
     trig_stage(w, x, &t0, xs, &ts);
     wrench_fast(p, w, xs + IW, ts.sa, ts.ca, eta, F, M);
-    vehicle_f(p, Jinv, w, &mid, xs, &ts, F, M, input, k3);
+    vehicle_f(p, Jinv, &mid, xs, &ts, F, M, &a, k3);
     for (q = 0; q < TT_VEHICLE_NX; ++q) xs[q] = x[q] + h * k3[q];
     trig_stage(w, x, &t0, xs, &ts);
     wrench_fast(p, w, xs + IW, ts.sa, ts.ca, eta, F, M);
-    vehicle_f(p, Jinv, w, &end, xs, &ts, F, M, input, k4);
+    vehicle_f(p, Jinv, &end, xs, &ts, F, M, &a, k4);
     for (q = 0; q < TT_VEHICLE_NX; ++q) x[q] += h / 6.0 * (k1[q] + 2.0 * k2[q] + 2.0 * k3[q] + k4[q]);
     w->att.exo = end;
     w->end_valid = 0;
@@ -475,9 +494,11 @@ void tt_vehicle_deriv(const tt_vehicle_params *p, const tt_vehicle_work *w, cons
     const double Jinv[3] = {1.0 / p->att.J[0], 1.0 / p->att.J[1], 1.0 / p->att.J[2]};
     double F[3], M[3];
     veh_trig tr;
+    veh_aim a;
     trig_libm(w, x, &tr);
     wrench_fast(p, w, x + IW, tr.sa, tr.ca, fault_eta(p, w->fault_k), F, M);
-    vehicle_f(p, Jinv, w, e, x, &tr, F, M, u, dx);
+    aim(p, w, u, &a);
+    vehicle_f(p, Jinv, e, x, &tr, F, M, &a, dx);
 }
 
 /* The accelerometer reads the rotors' force over the mass (gravity is not sensed). */
