@@ -18,7 +18,8 @@
  *
  * Noise: n_j and w_j are the j-th normals of counter-based streams (tt_rng.h), one per sensor,
  * axis and kind: tt_rng_normal(seed, TT_SENSOR_STREAM(stream, axis, kind), j) with the sensor's
- * seed and stream. The state carries no generator state besides the controller-sample counter.
+ * seed and stream. The state carries no generator state besides the controller-sample counter:
+ * what it keeps of the draws (tt_sensor_draws) is a function of the params and the counter.
  * A term that is zero (N = 0, K = 0) draws nothing.
  *
  * Exactness: with N = 0, bias = 0, K = 0, scale 1, period 1 and delay 0 the output is the input,
