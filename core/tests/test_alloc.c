@@ -571,6 +571,31 @@ static void test_hold(void)
     }
 }
 
+/* The state keeps the model of the params it was last stepped with: a step with other params
+ * (no init between) gives what an allocator set up for those params gives, bit for bit, and
+ * so does the step after it with the first params again. */
+static void test_model_follows_params(void)
+{
+    int kind, k;
+    for (kind = 0; kind < N_FRAMES; ++kind) {
+        tt_alloc_params p, q;
+        tt_alloc_state s, sq, sp;
+        tt_alloc_output out, ref;
+        tt_real d[4];
+        airframe(&p, kind);
+        q = p;
+        q.w_max = p.w_max * TT_R(0.8);
+        q.pos[0][0] = p.pos[0][0] * TT_R(1.1);
+        CHECK(tt_alloc_init(&p, &s) == TT_OK && tt_alloc_init(&q, &sq) == TT_OK && tt_alloc_init(&p, &sp) == TT_OK);
+        for (k = 0; k < 6; ++k) {
+            const int other = k % 2;
+            CHECK(step4(other ? &q : &p, &s, 25 + 10 * k, 0.3 * k, -0.2 * k, 0.1 * k, d, &out) == TT_OK);
+            CHECK(tt_alloc_step(other ? &q : &p, other ? &sq : &sp, d, &ref) == TT_OK);
+            CHECK(same_output(&out, &ref));
+        }
+    }
+}
+
 /* Reset: back to the idle command, the state init gave. */
 static void test_reset(void)
 {
@@ -688,6 +713,7 @@ int main(void)
     test_limits();
     test_check();
     test_hold();
+    test_model_follows_params();
     test_reset();
     test_forward();
     test_ideal();

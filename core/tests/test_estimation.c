@@ -343,6 +343,31 @@ static void test_lpf_pass_through(void)
     }
 }
 
+/* The state keeps the coefficients with the params they came from: a step with another cutoff
+ * (no reset between) filters with that cutoff's coefficients at once. */
+static void test_lpf_params_change(void)
+{
+    tt_lpf_params p, q;
+    tt_lpf_state s;
+    tt_real in[3] = {TT_R(0.1), TT_R(-0.2), TT_R(0.3)}, out[3], b0, a1, a2;
+    int n, i;
+    lpf_set(&p, 80, 1000);
+    lpf_set(&q, 20, 1000);
+    tt_lpf_coefficients(TT_R(3.14159265358979323846) * q.cutoff_hz / q.sample_hz, &b0, &a1, &a2);
+    CHECK(tt_lpf_init(&p, &s, in) == TT_OK);
+    for (n = 0; n < 40; ++n) {
+        const tt_lpf_state before = s;
+        in[n % 3] = (tt_real)(0.01 * n);
+        CHECK(tt_lpf_step(n < 20 ? &p : &q, &s, in, out) == TT_OK);
+        for (i = 0; n >= 20 && i < 3; ++i) {
+            const tt_real w0 = in[i] - a1 * before.w1[i] - a2 * before.w2[i];
+            CHECK(out[i] == b0 * (w0 + TT_R(2.0) * before.w1[i] + before.w2[i]));
+        }
+    }
+    q.cutoff_hz = 0; /* to pass-through at once */
+    CHECK(tt_lpf_step(&q, &s, in, out) == TT_OK && memcmp(out, in, sizeof in) == 0);
+}
+
 static void test_lpf_errors(void)
 {
     tt_lpf_params p;
@@ -904,6 +929,7 @@ int main(void)
     test_lpf_frequency_response();
     test_lpf_dc();
     test_lpf_pass_through();
+    test_lpf_params_change();
     test_lpf_errors();
     test_mahony_check();
     test_mahony_init();

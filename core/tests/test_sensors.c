@@ -93,6 +93,18 @@ static void test_rng_determinism(void)
     CHECK(tt_rng_normal(42, 5, 0) != tt_rng_normal(42, 5, 1)); /* the cos and sin of one pair */
 }
 
+/* A pair is the two normals of its counters, bit for bit. */
+static void test_rng_pair(void)
+{
+    const uint64_t key = tt_rng_key(42, 5);
+    uint64_t j;
+    for (j = 0; j < 2000; ++j) {
+        double n[2];
+        tt_rng_normal_pair(key, j, n);
+        CHECK(n[0] == tt_rng_normal(42, 5, 2 * j) && n[1] == tt_rng_normal(42, 5, 2 * j + 1));
+    }
+}
+
 static void gyro_only(tt_sensors_params *p, double N, double K)
 {
     tt_sensors_ideal(p, 1e-3);
@@ -374,6 +386,21 @@ static void test_determinism(void)
         CHECK(tt_sensors_step(&p, &c, &in, &y) == TT_OK);
         CHECK(memcmp(&y, &a[k], sizeof y) == 0);
     }
+    /* a copy taken after an even sample holds the second normals of its pairs; one whose kept
+     * draws are gone (as after other params) draws them again: the same values either way */
+    CHECK(tt_sensors_init(&p, &s) == TT_OK);
+    for (k = 0; k < NRUN; ++k) {
+        truth(&in, k);
+        if (k == NRUN / 2 + 1) {
+            c = s;
+            memset(c.draws, 0, sizeof c.draws);
+        }
+        CHECK(tt_sensors_step(&p, &s, &in, &x) == TT_OK);
+        if (k > NRUN / 2) {
+            CHECK(tt_sensors_step(&p, &c, &in, &y) == TT_OK);
+            CHECK(memcmp(&x, &a[k], sizeof x) == 0 && memcmp(&y, &a[k], sizeof y) == 0);
+        }
+    }
     tt_sensors_reset(&p, &s);
     truth(&in, 0);
     CHECK(tt_sensors_step(&p, &s, &in, &x) == TT_OK && memcmp(&x, &a[0], sizeof x) == 0);
@@ -501,6 +528,7 @@ int main(void)
     test_splitmix64_reference();
     test_rng_statistics();
     test_rng_determinism();
+    test_rng_pair();
     test_gyro_white_noise();
     test_bias_random_walk();
     test_ideal_bit_identical();

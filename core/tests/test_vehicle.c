@@ -145,10 +145,56 @@ static void test_faults_from_onset(void)
     CHECK(tt_vehicle_check(&q, 0) == TT_ERR_PARAM);
 }
 
+/* What a step keeps of its end state (trig, rotor wrench) gives the record, the truth and the
+ * next step what they would compute themselves, bit for bit: a work whose kept state is dropped
+ * (end_valid = 0) continues identically, across a fault onset (the kept wrench is of the old
+ * effectiveness) and after the state is moved (it no longer matches). */
+static void test_end_state_reuse(void)
+{
+    tt_vehicle_params p;
+    tt_vehicle_work w, v;
+    tt_plant_record ra, rb;
+    tt_truth ta, tb;
+    double x[TT_VEHICLE_NX] = {0}, y[TT_VEHICLE_NX], u[TT_VEHICLE_NU] = {640, 650, 630, 0, 0, 0.3};
+    long i;
+    int k;
+    tricopter(&p);
+    p.n_faults = 1;
+    p.fault_t[0] = 0.02;
+    for (k = 0; k < 3; ++k) p.fault_eta[0][k] = k == 0 ? 0.7 : 1.0;
+    CHECK(tt_vehicle_check(&p, 0) == TT_OK);
+    for (i = 13; i < 16; ++i) x[i] = 640;
+    x[0] = 0.02;
+    tt_vehicle_model.start(&p, 1e-3, &w);
+    for (i = 0; i < 40; ++i) {
+        CHECK(tt_vehicle_model.step(&p, &w, i, 1e-3, u, x) == TT_OK);
+        CHECK(w.end_valid == 1);
+        v = w;
+        v.end_valid = 0;
+        memcpy(y, x, sizeof x);
+        if (i == 30) x[17] = y[17] += 1e-3; /* moved: the kept state is not of it any more */
+        tt_vehicle_model.record(&p, &w, x, u, &ra);
+        tt_vehicle_model.record(&p, &v, y, u, &rb);
+        CHECK(memcmp(&ra, &rb, sizeof ra) == 0);
+        tt_vehicle_model.truth(&p, &w, x, &ta);
+        tt_vehicle_model.truth(&p, &v, y, &tb);
+        CHECK(memcmp(&ta, &tb, sizeof ta) == 0);
+        CHECK(tt_vehicle_model.step(&p, &v, i + 1, 1e-3, u, y) == TT_OK);
+        {
+            double z[TT_VEHICLE_NX];
+            tt_vehicle_work c = w;
+            memcpy(z, x, sizeof x);
+            CHECK(tt_vehicle_model.step(&p, &c, i + 1, 1e-3, u, z) == TT_OK);
+            CHECK(memcmp(z, y, sizeof z) == 0);
+        }
+    }
+}
+
 int main(void)
 {
     test_torque_free_invariants();
     test_hover_balance();
     test_faults_from_onset();
+    test_end_state_reuse();
     TEST_MAIN_END();
 }
