@@ -50,6 +50,9 @@ function(tiltri_core_library name type)
   endif()
 endfunction()
 
+# the vehicle's RK4 runs over 19 states: there vectorising the stage sums pays (make bench)
+set_source_files_properties(src/vehicle.c PROPERTIES COMPILE_OPTIONS "$<$<CONFIG:Release>:-ftree-vectorize>")
+
 # double controllers (default) and float controllers (TT_SINGLE_PRECISION)
 tiltri_core_library(tiltri_core SHARED)
 tiltri_core_library(tiltri_core_f32 SHARED)
