@@ -1,6 +1,8 @@
 /* vehicle.c - the rotor-level tilt tri-rotor behind the plant interface (tt_vehicle.h). */
 #include "tiltri/tt_vehicle.h"
 
+#include <string.h>
+
 #include "plant_internal.h"
 #include "tiltri/tt_outer.h"
 
@@ -43,9 +45,72 @@ static void trig_libm(const tt_vehicle_work *w, const double *x, veh_trig *tr)
     tr->spsi = sin(x[2]);
     tr->cpsi = cos(x[2]);
     for (i = 0; i < NR; ++i) { /* a rotor without servo never reads its tilt's trig */
-        tr->sa[i] = w->servo[i] ? sin(x[IA + i]) : 0.0;
-        tr->ca[i] = w->servo[i] ? cos(x[IA + i]) : 1.0;
+        if (w->servo[i]) {
+            tr->sa[i] = sin(x[IA + i]);
+            tr->ca[i] = cos(x[IA + i]);
+        } else {
+            tr->sa[i] = 0.0;
+            tr->ca[i] = 1.0;
+        }
     }
+}
+
+/* the angles and rotor speeds of x, as the end state of a step is kept (tt_vehicle_work) */
+static void end_key(const double *x, double key[9])
+{
+    int q;
+    for (q = 0; q < 3; ++q) {
+        key[q] = x[q];
+        key[3 + q] = x[IW + q];
+        key[6 + q] = x[IA + q];
+    }
+}
+
+/* 1 when the work holds the trig and wrench of x under the faults in force (bit for bit: the
+ * sign of a zero angle is part of it) */
+static int end_holds(const tt_vehicle_work *w, const double *x)
+{
+    double key[9];
+    if (!w->end_valid || w->end_fault_k != w->fault_k) return 0;
+    end_key(x, key);
+    return memcmp(key, w->end_x, sizeof key) == 0;
+}
+
+static void end_load(const tt_vehicle_work *w, veh_trig *tr)
+{
+    int i;
+    tr->att.sphi = w->end_sin[0];
+    tr->att.cphi = w->end_cos[0];
+    tr->att.sth = w->end_sin[1];
+    tr->att.cth = w->end_cos[1];
+    tr->spsi = w->end_sin[2];
+    tr->cpsi = w->end_cos[2];
+    for (i = 0; i < NR; ++i) {
+        tr->sa[i] = w->end_sin[3 + i];
+        tr->ca[i] = w->end_cos[3 + i];
+    }
+}
+
+static void end_store(tt_vehicle_work *w, const double *x, const veh_trig *tr, const double F[3], const double M[3])
+{
+    int i;
+    end_key(x, w->end_x);
+    w->end_fault_k = w->fault_k;
+    w->end_sin[0] = tr->att.sphi;
+    w->end_cos[0] = tr->att.cphi;
+    w->end_sin[1] = tr->att.sth;
+    w->end_cos[1] = tr->att.cth;
+    w->end_sin[2] = tr->spsi;
+    w->end_cos[2] = tr->cpsi;
+    for (i = 0; i < NR; ++i) {
+        w->end_sin[3 + i] = tr->sa[i];
+        w->end_cos[3 + i] = tr->ca[i];
+    }
+    for (i = 0; i < 3; ++i) {
+        w->end_F[i] = F[i];
+        w->end_M[i] = M[i];
+    }
+    w->end_valid = 1;
 }
 
 /* trig of an RK4 stage state xs from that of the step's start state x (plant.c's addition formulas) */
@@ -210,15 +275,43 @@ static int servo_mode(const tt_vehicle_params *p, int fault_k, int i, double *va
     return fault_k ? p->fault_servo[fault_k - 1][i] : TT_SERVO_HEALTHY;
 }
 
-/* the derivative, given the trig of the attitude block */
-static void vehicle_f(const tt_vehicle_params *p, const double Jinv[3], const tt_vehicle_work *w,
-                      const tt_plant_exo *e, const double *x, const veh_trig *tr, const double *u, double *dx)
+/* what the actuators aim at over a step, from the input held over it and the faults in force */
+typedef struct {
+    int motor[NR];     /* 1: rotor i's speed follows wc (not ideal, i < n_rotors)   */
+    int servo[NR];     /* 1: its tilt follows target (a servo neither stuck nor ideal) */
+    double wc[NR];     /* clipped speed command                               [rad/s] */
+    double target[NR]; /* clipped tilt command, bias included                  [rad]   */
+    double rate[NR];   /* tilt rate limit in force                             [rad/s] */
+} veh_aim;
+
+static void aim(const tt_vehicle_params *p, const tt_vehicle_work *w, const double *u, veh_aim *a)
 {
-    const double *eta = fault_eta(p, w->fault_k);
-    double F[3], M[3], R2[3];
+    int i;
+    for (i = 0; i < NR; ++i) {
+        a->motor[i] = a->servo[i] = 0;
+        a->wc[i] = a->target[i] = a->rate[i] = 0.0;
+        if (p->ideal || i >= p->n_rotors) continue;
+        a->motor[i] = 1;
+        a->wc[i] = clip(u[i], p->w_min, p->w_max);
+        if (w->servo[i]) {
+            double value;
+            const int mode = servo_mode(p, w->fault_k, i, &value);
+            if (mode == TT_SERVO_STUCK || mode == TT_SERVO_STUCK_AT) continue;
+            a->servo[i] = 1;
+            a->rate[i] = mode == TT_SERVO_RATE ? value : p->rate_max[i];
+            a->target[i] = clip(u[3 + i] + (mode == TT_SERVO_BIAS ? value : 0.0), p->tilt_min[i], p->tilt_max[i]);
+        }
+    }
+}
+
+/* the derivative, given the trig of its angles, the rotors' force F and moment M (wrench_fast)
+ * and the actuators' aim */
+static void vehicle_f(const tt_vehicle_params *p, const double Jinv[3], const tt_plant_exo *e, const double *x,
+                      const veh_trig *tr, const double F[3], const double M[3], const veh_aim *a, double *dx)
+{
+    double R2[3];
     int i;
 
-    wrench_fast(p, w, x + IW, tr->sa, tr->ca, eta, F, M);
     tt_att_deriv(&p->att, Jinv, e, x, &tr->att, M, dx); /* (1)-(5) with tau = M */
 
     /* p_dot = v; v_dot = g e3 + R_nb F / m, R_nb = Rz(psi) Ry(theta) Rx(phi) */
@@ -236,21 +329,9 @@ static void vehicle_f(const tt_vehicle_params *p, const double Jinv[3], const tt
     }
 
     for (i = 0; i < NR; ++i) {
-        dx[IW + i] = 0.0;
-        dx[IA + i] = 0.0;
-        if (p->ideal || i >= p->n_rotors) continue;
-        {
-            const double wc = clip(u[i], p->w_min, p->w_max);
-            dx[IW + i] = (wc - x[IW + i]) / (wc > x[IW + i] ? p->tau_up : p->tau_down);
-        }
-        if (w->servo[i]) {
-            double value, target, rate = p->rate_max[i];
-            const int mode = servo_mode(p, w->fault_k, i, &value);
-            if (mode == TT_SERVO_STUCK || mode == TT_SERVO_STUCK_AT) continue;
-            if (mode == TT_SERVO_RATE) rate = value;
-            target = clip(u[3 + i] + (mode == TT_SERVO_BIAS ? value : 0.0), p->tilt_min[i], p->tilt_max[i]);
-            dx[IA + i] = clip((target - x[IA + i]) / p->tau_servo, -rate, rate);
-        }
+        const double wc = a->wc[i];
+        dx[IW + i] = a->motor[i] ? (wc - x[IW + i]) / (wc > x[IW + i] ? p->tau_up : p->tau_down) : 0.0;
+        dx[IA + i] = a->servo[i] ? clip((a->target[i] - x[IA + i]) / p->tau_servo, -a->rate[i], a->rate[i]) : 0.0;
     }
 }
 
@@ -288,6 +369,7 @@ static void vehicle_start(const void *params, double h, void *work)
     int i;
     tt_plant_exo_seq_init(&p->att, 0.5 * h, &w->att.seq, &w->att.exo);
     w->fault_k = 0;
+    w->end_valid = 0;
     for (i = 0; i < NR; ++i) w->stuck[i] = 0.0;
     geometry(p, w);
 }
@@ -308,20 +390,41 @@ static void vehicle_sample(const void *params, void *work, double t, const doubl
     }
 }
 
+/* F, M of the rotors at state x under effectiveness eta: kept by the last step when it ended there */
+static void rotor_wrench(const tt_vehicle_params *p, const tt_vehicle_work *w, const double *x, const double *eta,
+                         double F[3], double M[3])
+{
+    double sa[NR], ca[NR];
+    int i;
+    if (end_holds(w, x)) {
+        for (i = 0; i < 3; ++i) {
+            F[i] = w->end_F[i];
+            M[i] = w->end_M[i];
+        }
+        return;
+    }
+    for (i = 0; i < NR; ++i) {
+        if (w->servo[i]) {
+            sa[i] = sin(x[IA + i]);
+            ca[i] = cos(x[IA + i]);
+        } else {
+            sa[i] = 0.0;
+            ca[i] = 1.0;
+        }
+    }
+    wrench_fast(p, w, x + IW, sa, ca, eta, F, M);
+}
+
 static void vehicle_record(const void *params, const void *work, const double *x, const double *input,
                            tt_plant_record *rec)
 {
     const tt_vehicle_params *p = (const tt_vehicle_params *)params;
     const tt_vehicle_work *w = (const tt_vehicle_work *)work;
     const double *eta = fault_eta(p, w->fault_k);
-    double F[3], M[3], sa[NR], ca[NR];
+    double F[3], M[3];
     int i;
     (void)input;
-    for (i = 0; i < NR; ++i) {
-        sa[i] = w->servo[i] ? sin(x[IA + i]) : 0.0;
-        ca[i] = w->servo[i] ? cos(x[IA + i]) : 1.0;
-    }
-    wrench_fast(p, w, x + IW, sa, ca, eta, F, M);
+    rotor_wrench(p, w, x, eta, F, M);
     for (i = 0; i < 3; ++i) {
         rec->position[i] = x[IP + i];
         rec->velocity[i] = x[IV + i];
@@ -339,36 +442,63 @@ static tt_status vehicle_step(const void *params, void *work, long i, double h, 
     tt_vehicle_work *w = (tt_vehicle_work *)work;
     const double Jinv[3] = {1.0 / p->att.J[0], 1.0 / p->att.J[1], 1.0 / p->att.J[2]};
     double k1[TT_VEHICLE_NX], k2[TT_VEHICLE_NX], k3[TT_VEHICLE_NX], k4[TT_VEHICLE_NX], xs[TT_VEHICLE_NX];
+    const double *eta;
+    double F[3], M[3];
     tt_plant_exo mid, end;
     veh_trig t0, ts;
+    veh_aim a;
     int q;
 
     apply_faults(p, w, (double)i * h, x); /* faults in force at the start of the step hold over it */
+    eta = fault_eta(p, w->fault_k);
+    aim(p, w, input, &a);
     tt_plant_exo_seq_next(&p->att, &w->att.seq, &mid);
     tt_plant_exo_seq_next(&p->att, &w->att.seq, &end);
-    trig_libm(w, x, &t0);
-    vehicle_f(p, Jinv, w, &w->att.exo, x, &t0, input, k1);
+    if (end_holds(w, x)) { /* the last step ended here: its trig and wrench of x */
+        end_load(w, &t0);
+        for (q = 0; q < 3; ++q) {
+            F[q] = w->end_F[q];
+            M[q] = w->end_M[q];
+        }
+    } else {
+        trig_libm(w, x, &t0);
+        wrench_fast(p, w, x + IW, t0.sa, t0.ca, eta, F, M);
+    }
+    vehicle_f(p, Jinv, &w->att.exo, x, &t0, F, M, &a, k1);
     for (q = 0; q < TT_VEHICLE_NX; ++q) xs[q] = x[q] + 0.5 * h * k1[q];
     trig_stage(w, x, &t0, xs, &ts);
-    vehicle_f(p, Jinv, w, &mid, xs, &ts, input, k2);
+    wrench_fast(p, w, xs + IW, ts.sa, ts.ca, eta, F, M);
+    vehicle_f(p, Jinv, &mid, xs, &ts, F, M, &a, k2);
     for (q = 0; q < TT_VEHICLE_NX; ++q) xs[q] = x[q] + 0.5 * h * k2[q];
     trig_stage(w, x, &t0, xs, &ts);
-    vehicle_f(p, Jinv, w, &mid, xs, &ts, input, k3);
+    wrench_fast(p, w, xs + IW, ts.sa, ts.ca, eta, F, M);
+    vehicle_f(p, Jinv, &mid, xs, &ts, F, M, &a, k3);
     for (q = 0; q < TT_VEHICLE_NX; ++q) xs[q] = x[q] + h * k3[q];
     trig_stage(w, x, &t0, xs, &ts);
-    vehicle_f(p, Jinv, w, &end, xs, &ts, input, k4);
+    wrench_fast(p, w, xs + IW, ts.sa, ts.ca, eta, F, M);
+    vehicle_f(p, Jinv, &end, xs, &ts, F, M, &a, k4);
     for (q = 0; q < TT_VEHICLE_NX; ++q) x[q] += h / 6.0 * (k1[q] + 2.0 * k2[q] + 2.0 * k3[q] + k4[q]);
     w->att.exo = end;
-    return finite_n(x, TT_VEHICLE_NX) ? TT_OK : TT_ERR_PLANT_NONFINITE;
+    w->end_valid = 0;
+    if (!finite_n(x, TT_VEHICLE_NX)) return TT_ERR_PLANT_NONFINITE;
+    /* the trig and wrench of the end state, which the record, the truth and the next step read */
+    trig_libm(w, x, &ts);
+    wrench_fast(p, w, x + IW, ts.sa, ts.ca, eta, F, M);
+    end_store(w, x, &ts, F, M);
+    return TT_OK;
 }
 
 void tt_vehicle_deriv(const tt_vehicle_params *p, const tt_vehicle_work *w, const tt_plant_exo *e,
                       const double x[TT_VEHICLE_NX], const double u[TT_VEHICLE_NU], double dx[TT_VEHICLE_NX])
 {
     const double Jinv[3] = {1.0 / p->att.J[0], 1.0 / p->att.J[1], 1.0 / p->att.J[2]};
+    double F[3], M[3];
     veh_trig tr;
+    veh_aim a;
     trig_libm(w, x, &tr);
-    vehicle_f(p, Jinv, w, e, x, &tr, u, dx);
+    wrench_fast(p, w, x + IW, tr.sa, tr.ca, fault_eta(p, w->fault_k), F, M);
+    aim(p, w, u, &a);
+    vehicle_f(p, Jinv, e, x, &tr, F, M, &a, dx);
 }
 
 /* The accelerometer reads the rotors' force over the mass (gravity is not sensed). */
@@ -376,13 +506,9 @@ static void vehicle_truth(const void *params, const void *work, const double *x,
 {
     const tt_vehicle_params *p = (const tt_vehicle_params *)params;
     const tt_vehicle_work *w = (const tt_vehicle_work *)work;
-    double F[3], M[3], sa[NR], ca[NR];
+    double F[3], M[3];
     int i;
-    for (i = 0; i < NR; ++i) {
-        sa[i] = w->servo[i] ? sin(x[IA + i]) : 0.0;
-        ca[i] = w->servo[i] ? cos(x[IA + i]) : 1.0;
-    }
-    wrench_fast(p, w, x + IW, sa, ca, fault_eta(p, w->fault_k), F, M);
+    rotor_wrench(p, w, x, fault_eta(p, w->fault_k), F, M);
     for (i = 0; i < 3; ++i) {
         tr->Z[i] = x[i];
         tr->Omega[i] = x[3 + i];
