@@ -143,6 +143,12 @@ def test_studies_without_series_write_a_manifest_only(tmp_path):
     assert "no figures" in html and html.count('class="figure"') == 0
 
 
+def test_the_study_commands_skip_the_series_on_request(tmp_path, capsys):
+    assert main(["paper", "--scenario", str(PAPER), "--out", str(tmp_path / "p"), "--no-series"]) == 0
+    assert (tmp_path / "p" / "table1.csv").is_file() and (tmp_path / "p" / "manifest.json").is_file()
+    assert not (tmp_path / "p" / "series").exists()
+
+
 # --- decimation -----------------------------------------------------------------------------------------
 
 def test_decimate_keeps_every_span_extremes_within_the_limit():

@@ -77,7 +77,7 @@ def _print_response(m) -> None:
 def _cmd_paper(args) -> int:
     from .study import run_paper
 
-    results, rows = run_paper(args.scenario, args.out)
+    results, rows = run_paper(args.scenario, args.out, series=args.series)
     _print_table(rows, "Table 1: ISE and effort of the three controllers (paper scenario)")
     print(f"wrote {args.out}/table1.csv, table1.md, table1_response.csv, table1_response.md, figures fig03-fig09 "
           "(PNG, PDF), series/ and manifest.json")
@@ -90,7 +90,7 @@ def _cmd_paper(args) -> int:
 def _cmd_cases(args) -> int:
     from .study import run_cases
 
-    results, rows = run_cases(args.out)
+    results, rows = run_cases(args.out, series=args.series)
     _print_table(rows, "Table 2: the three controllers under cases 1-3", key="case")
     print(f"wrote {args.out}/table2.csv, table2.md, table2_response.csv, table2_response.md, figures fig10-fig13 "
           "(PNG, PDF), series/ and manifest.json")
@@ -124,7 +124,7 @@ def _cmd_vehicle(args) -> int:
     """Table 3 on the rotor-level vehicle."""
     from .study import VEHICLE_COLUMNS, run_vehicle
 
-    results, rows = run_vehicle(args.out)
+    results, rows = run_vehicle(args.out, series=args.series)
     return _print_study(results, rows, VEHICLE_COLUMNS, ("airframe", "controller", "condition", "status"),
                         "Table 3: the three controllers on the rotor-level vehicle, faults from 8 s",
                         f"wrote {args.out}/table3.csv, table3.md, figures fig14-fig20 (PNG, PDF), series/ and "
@@ -135,7 +135,7 @@ def _cmd_sensing(args) -> int:
     """Table 4: the laws with simulated sensors and the estimator in the loop."""
     from .study import SENSING_COLUMNS, run_sensing
 
-    results, rows = run_sensing(args.out)
+    results, rows = run_sensing(args.out, series=args.series)
     return _print_study(results, rows, SENSING_COLUMNS, ("plant", "controller", "sensing", "status"),
                         "Table 4: the three controllers with simulated sensors and the attitude estimator",
                         f"wrote {args.out}/table4.csv, table4.md, figures fig21-fig22 (PNG, PDF), series/ and "
@@ -395,6 +395,10 @@ def build_parser() -> argparse.ArgumentParser:
     ps = sub.add_parser("sensing", help="the laws with simulated sensors and the estimator: Table 4 and Figs 21-22")
     ps.add_argument("--out", type=Path, default=Path("out/sensing"), help="output folder (default: out/sensing)")
     ps.set_defaults(func=_cmd_sensing)
+    for study_parser in (pp, pc, pv, ps):
+        study_parser.add_argument("--no-series", dest="series", action="store_false",
+                                  help="write no series/*.parquet (every run's signals; the report then shows the "
+                                       "tables only)")
 
     pm = sub.add_parser("campaign", help="Monte Carlo campaign over a fault and disturbance envelope")
     pm.add_argument("file", type=Path, help="campaign file (see scenarios/campaign_envelope.toml)")
