@@ -420,3 +420,18 @@ def test_an_error_in_a_worker_reaches_the_driver_whole(tmp_path, monkeypatch):
     assert info.value.source == str(tmp_path / "campaign.toml")
     assert info.value.field == "sample 13: control.smc.switching_gain_rad_s2"
     assert info.value.allowed == "rejected (rastc)"
+
+
+def test_a_results_folder_of_other_metric_columns_is_refused_not_mixed(tmp_path):
+    path = write_campaign(tmp_path, samples=4, chunk=2, duration=0.5)
+    out = tmp_path / "out"
+    run_campaign(load_campaign(path), out, workers=1, progress=False)
+    manifest = json.loads((out / "manifest.json").read_text())
+    manifest["metrics"] = manifest["metrics"][:6]  # as written before the response metrics existed
+    (out / "manifest.json").write_text(json.dumps(manifest))
+    with pytest.raises(CampaignError, match="other metric columns"):
+        run_campaign(load_campaign(path), out, workers=1, progress=False)
+    del manifest["metrics"]
+    (out / "manifest.json").write_text(json.dumps(manifest))
+    with pytest.raises(CampaignError, match="other metric columns"):
+        run_campaign(load_campaign(path), out, workers=1, progress=False)

@@ -685,13 +685,15 @@ def _write_chunk(out: Path, k: int, rows: list[dict], columns: list[str], intege
 def _check_manifest(plan: Plan, out: Path) -> None:
     manifest = out / "manifest.json"
     want = {"campaign": plan.campaign.name, "digest": plan.digest, "samples": plan.campaign.samples,
-            "chunk_size": plan.campaign.chunk_size, "seed": plan.campaign.seed}
+            "chunk_size": plan.campaign.chunk_size, "seed": plan.campaign.seed,
+            "metrics": list(METRIC_NAMES + RESPONSE_METRIC_NAMES)}  # the chunks' columns: all alike, or refused
     if manifest.exists():
         have = json.loads(manifest.read_text())
         if have != want:
+            why = "file, samples or chunking changed" if {k: have.get(k) for k in want if k != "metrics"} != \
+                {k: v for k, v in want.items() if k != "metrics"} else "written by a tiltri with other metric columns"
             raise CampaignError(plan.source, "--out", str(out),
-                                "holds results of a different campaign (file, samples or chunking changed); "
-                                "choose another --out or remove it")
+                                f"holds results of a different campaign ({why}); choose another --out or remove it")
     else:
         write_text(manifest, json.dumps(want, indent=2) + "\n")
 
