@@ -15,7 +15,7 @@ static void st_params(tt_stsmc_params *p)
 }
 
 /* The scalar loop s' = -v + d(t) with the law's v = k1 |s|^(1/2) sign(s) + z, z' = k2 sign(s)
- * (the test's z of the brief is -z here), d = 0.5 + L sin(t), |d'| <= L, integrated by the
+ * (Levant's integral state is -z here), d = 0.5 + L sin(t), |d'| <= L, integrated by the
  * law's explicit Euler at step dt from s(0) = 1, z(0) = 0. Returns the first time |s| enters
  * band and stays there until T (or -1), and the largest |s| over the last half of [0, T]. */
 static double st_run(double k1, double k2, double L, double dt, double T, double band, double *s_late)
