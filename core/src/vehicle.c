@@ -194,38 +194,38 @@ static void geometry(const tt_vehicle_params *p, tt_vehicle_work *w)
 {
     int i, q;
     for (i = 0; i < NR; ++i) {
+        double ra0[3], rb[3];
+        const double c = i < p->n_rotors ? p->spin[i] * (p->k_m / p->k_f) : 0.0; /* Q / T [m] */
         w->servo[i] = i < p->n_rotors && has_servo(p, i);
-        for (q = 0; q < 3; ++q) w->b[i][q] = w->ra0[i][q] = w->rb[i][q] = 0.0;
+        for (q = 0; q < 3; ++q) w->a0[i][q] = w->b[i][q] = w->m0[i][q] = w->m1[i][q] = 0.0;
         if (i >= p->n_rotors) continue;
-        cross3(p->pos[i], p->axis0[i], w->ra0[i]);
+        cross3(p->pos[i], p->axis0[i], ra0);
+        for (q = 0; q < 3; ++q) {
+            w->a0[i][q] = p->axis0[i][q];
+            w->m0[i][q] = ra0[q] - c * p->axis0[i][q];
+        }
         if (w->servo[i]) {
             cross3(p->hinge[i], p->axis0[i], w->b[i]);
-            cross3(p->pos[i], w->b[i], w->rb[i]);
+            cross3(p->pos[i], w->b[i], rb);
+            for (q = 0; q < 3; ++q) w->m1[i][q] = rb[q] - c * w->b[i][q];
         }
     }
 }
 
-/* F, M of the rotors at speeds w with tilts of sines sa and cosines ca, from the geometry */
+/* F, M of the rotors at speeds w with tilts of sines sa and cosines ca, from the geometry: with
+ * T_i = k_f eta_i w_i |w_i|, F = sum T_i (c_i a0_i + s_i b_i), M = sum T_i (c_i m0_i + s_i m1_i)
+ * (a rotor without servo has b_i = m1_i = 0, s_i = 0, c_i = 1) */
 static void wrench_fast(const tt_vehicle_params *p, const tt_vehicle_work *g, const double w[3], const double sa[3],
                         const double ca[3], const double *eta, double F[3], double M[3])
 {
     int i, q;
     for (q = 0; q < 3; ++q) F[q] = M[q] = 0.0;
     for (i = 0; i < p->n_rotors; ++i) {
-        const double ww = eta[i] * w[i] * fabs(w[i]);
-        const double T = p->k_f * ww, Q = p->spin[i] * p->k_m * ww; /* thrust [N], reaction torque [N m] */
-        if (g->servo[i]) {
-            const double c = ca[i], s = sa[i];
-            for (q = 0; q < 3; ++q) {
-                const double a = c * p->axis0[i][q] + s * g->b[i][q];
-                F[q] += T * a;
-                M[q] += T * (c * g->ra0[i][q] + s * g->rb[i][q]) - Q * a;
-            }
-        } else {
-            for (q = 0; q < 3; ++q) {
-                F[q] += T * p->axis0[i][q];
-                M[q] += T * g->ra0[i][q] - Q * p->axis0[i][q];
-            }
+        const double T = p->k_f * (eta[i] * w[i] * fabs(w[i])); /* thrust [N] */
+        const double Tc = T * ca[i], Ts = T * sa[i];
+        for (q = 0; q < 3; ++q) {
+            F[q] += Tc * g->a0[i][q] + Ts * g->b[i][q];
+            M[q] += Tc * g->m0[i][q] + Ts * g->m1[i][q];
         }
     }
 }
@@ -306,19 +306,19 @@ static void aim(const tt_vehicle_params *p, const tt_vehicle_work *w, const doub
 
 /* the derivative, given the trig of its angles, the rotors' force F and moment M (wrench_fast)
  * and the actuators' aim */
-static void vehicle_f(const tt_vehicle_params *p, const double Jinv[3], const tt_plant_exo *e, const double *x,
+static void vehicle_f(const tt_vehicle_params *p, const tt_vehicle_work *w, const tt_plant_exo *e, const double *x,
                       const veh_trig *tr, const double F[3], const double M[3], const veh_aim *a, double *dx)
 {
     double R2[3];
     int i;
 
-    tt_att_deriv(&p->att, Jinv, e, x, &tr->att, M, dx); /* (1)-(5) with tau = M */
+    tt_att_deriv(&p->att, w->Jinv, e, x, &tr->att, M, dx); /* (1)-(5) with tau = M */
 
     /* p_dot = v; v_dot = g e3 + R_nb F / m, R_nb = Rz(psi) Ry(theta) Rx(phi) */
     {
         const double sps = tr->spsi, cps = tr->cpsi;
         const double sph = tr->att.sphi, cph = tr->att.cphi, sth = tr->att.sth, cth = tr->att.cth;
-        const double Fm[3] = {F[0] / p->mass, F[1] / p->mass, F[2] / p->mass};
+        const double Fm[3] = {F[0] * w->inv_mass, F[1] * w->inv_mass, F[2] * w->inv_mass};
         R2[0] = cth * cps * Fm[0] + (sph * sth * cps - cph * sps) * Fm[1] + (cph * sth * cps + sph * sps) * Fm[2];
         R2[1] = cth * sps * Fm[0] + (sph * sth * sps + cph * cps) * Fm[1] + (cph * sth * sps - sph * cps) * Fm[2];
         R2[2] = -sth * Fm[0] + sph * cth * Fm[1] + cph * cth * Fm[2];
@@ -330,8 +330,8 @@ static void vehicle_f(const tt_vehicle_params *p, const double Jinv[3], const tt
 
     for (i = 0; i < NR; ++i) {
         const double wc = a->wc[i];
-        dx[IW + i] = a->motor[i] ? (wc - x[IW + i]) / (wc > x[IW + i] ? p->tau_up : p->tau_down) : 0.0;
-        dx[IA + i] = a->servo[i] ? clip((a->target[i] - x[IA + i]) / p->tau_servo, -a->rate[i], a->rate[i]) : 0.0;
+        dx[IW + i] = a->motor[i] ? (wc - x[IW + i]) * (wc > x[IW + i] ? w->inv_tau_up : w->inv_tau_down) : 0.0;
+        dx[IA + i] = a->servo[i] ? clip((a->target[i] - x[IA + i]) * w->inv_tau_servo, -a->rate[i], a->rate[i]) : 0.0;
     }
 }
 
@@ -372,6 +372,11 @@ static void vehicle_start(const void *params, double h, void *work)
     w->end_valid = 0;
     for (i = 0; i < NR; ++i) w->stuck[i] = 0.0;
     geometry(p, w);
+    for (i = 0; i < 3; ++i) w->Jinv[i] = 1.0 / p->att.J[i];
+    w->inv_mass = 1.0 / p->mass;
+    w->inv_tau_up = 1.0 / p->tau_up;
+    w->inv_tau_down = 1.0 / p->tau_down;
+    w->inv_tau_servo = 1.0 / p->tau_servo;
 }
 
 static void vehicle_sample(const void *params, void *work, double t, const double *input, double *x)
@@ -440,7 +445,6 @@ static tt_status vehicle_step(const void *params, void *work, long i, double h, 
 {
     const tt_vehicle_params *p = (const tt_vehicle_params *)params;
     tt_vehicle_work *w = (tt_vehicle_work *)work;
-    const double Jinv[3] = {1.0 / p->att.J[0], 1.0 / p->att.J[1], 1.0 / p->att.J[2]};
     double k1[TT_VEHICLE_NX], k2[TT_VEHICLE_NX], k3[TT_VEHICLE_NX], k4[TT_VEHICLE_NX], xs[TT_VEHICLE_NX];
     const double *eta;
     double F[3], M[3];
@@ -464,19 +468,19 @@ static tt_status vehicle_step(const void *params, void *work, long i, double h, 
         trig_libm(w, x, &t0);
         wrench_fast(p, w, x + IW, t0.sa, t0.ca, eta, F, M);
     }
-    vehicle_f(p, Jinv, &w->att.exo, x, &t0, F, M, &a, k1);
+    vehicle_f(p, w, &w->att.exo, x, &t0, F, M, &a, k1);
     for (q = 0; q < TT_VEHICLE_NX; ++q) xs[q] = x[q] + 0.5 * h * k1[q];
     trig_stage(w, x, &t0, xs, &ts);
     wrench_fast(p, w, xs + IW, ts.sa, ts.ca, eta, F, M);
-    vehicle_f(p, Jinv, &mid, xs, &ts, F, M, &a, k2);
+    vehicle_f(p, w, &mid, xs, &ts, F, M, &a, k2);
     for (q = 0; q < TT_VEHICLE_NX; ++q) xs[q] = x[q] + 0.5 * h * k2[q];
     trig_stage(w, x, &t0, xs, &ts);
     wrench_fast(p, w, xs + IW, ts.sa, ts.ca, eta, F, M);
-    vehicle_f(p, Jinv, &mid, xs, &ts, F, M, &a, k3);
+    vehicle_f(p, w, &mid, xs, &ts, F, M, &a, k3);
     for (q = 0; q < TT_VEHICLE_NX; ++q) xs[q] = x[q] + h * k3[q];
     trig_stage(w, x, &t0, xs, &ts);
     wrench_fast(p, w, xs + IW, ts.sa, ts.ca, eta, F, M);
-    vehicle_f(p, Jinv, &end, xs, &ts, F, M, &a, k4);
+    vehicle_f(p, w, &end, xs, &ts, F, M, &a, k4);
     for (q = 0; q < TT_VEHICLE_NX; ++q) x[q] += h / 6.0 * (k1[q] + 2.0 * k2[q] + 2.0 * k3[q] + k4[q]);
     w->att.exo = end;
     w->end_valid = 0;
@@ -491,14 +495,13 @@ static tt_status vehicle_step(const void *params, void *work, long i, double h, 
 void tt_vehicle_deriv(const tt_vehicle_params *p, const tt_vehicle_work *w, const tt_plant_exo *e,
                       const double x[TT_VEHICLE_NX], const double u[TT_VEHICLE_NU], double dx[TT_VEHICLE_NX])
 {
-    const double Jinv[3] = {1.0 / p->att.J[0], 1.0 / p->att.J[1], 1.0 / p->att.J[2]};
     double F[3], M[3];
     veh_trig tr;
     veh_aim a;
     trig_libm(w, x, &tr);
     wrench_fast(p, w, x + IW, tr.sa, tr.ca, fault_eta(p, w->fault_k), F, M);
     aim(p, w, u, &a);
-    vehicle_f(p, Jinv, e, x, &tr, F, M, &a, dx);
+    vehicle_f(p, w, e, x, &tr, F, M, &a, dx);
 }
 
 /* The accelerometer reads the rotors' force over the mass (gravity is not sensed). */

@@ -72,12 +72,19 @@ typedef struct {
     tt_attitude_work att;  /* the time-only inputs                                      */
     int fault_k;           /* fault changes applied so far                              */
     double stuck[TT_VEHICLE_MAX_ROTORS]; /* angle of a stuck servo                 [rad] */
-    /* the rotors' geometry, constant over a run (set by start): with b_i = h_i x a0_i,
-     * a_i = c a0_i + s b_i and r_i x a_i = c (r_i x a0_i) + s (r_i x b_i) */
+    /* the rotors' geometry, constant over a run (set by start): with b_i = h_i x a0_i, the
+     * axis a_i = c a0_i + s b_i and the moment per unit thrust r_i x a_i - spin_i (k_m / k_f) a_i
+     * = c m0_i + s m1_i */
     int servo[TT_VEHICLE_MAX_ROTORS];      /* 1: rotor i has a tilt servo              */
-    double b[TT_VEHICLE_MAX_ROTORS][3];    /* h_i x a0_i                          [-]  */
-    double ra0[TT_VEHICLE_MAX_ROTORS][3];  /* r_i x a0_i                          [m]  */
-    double rb[TT_VEHICLE_MAX_ROTORS][3];   /* r_i x b_i                           [m]  */
+    double a0[TT_VEHICLE_MAX_ROTORS][3];   /* a0_i (0 past n_rotors)              [-]  */
+    double b[TT_VEHICLE_MAX_ROTORS][3];    /* h_i x a0_i (0 without servo)        [-]  */
+    double m0[TT_VEHICLE_MAX_ROTORS][3];   /* r_i x a0_i - spin_i (k_m / k_f) a0_i [m]  */
+    double m1[TT_VEHICLE_MAX_ROTORS][3];   /* r_i x b_i - spin_i (k_m / k_f) b_i  [m]  */
+    /* reciprocals of the params the derivative divides by (set by start) */
+    double Jinv[3];                        /* 1 / J                          [1/(kg m^2)] */
+    double inv_mass;                       /* 1 / mass                            [1/kg] */
+    double inv_tau_up, inv_tau_down;       /* 1 / tau_up, 1 / tau_down            [1/s]  */
+    double inv_tau_servo;                  /* 1 / tau_servo                       [1/s]  */
     /* what the last step found at the state it ended in (the same operations at the same
      * values as the record, the truth and the next step would use, done once): valid while
      * that state's angles and rotor speeds and the faults in force are those it was taken at */
