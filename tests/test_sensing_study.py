@@ -215,7 +215,7 @@ def test_cli_prints_table4_notes_each_diverged_run_and_exits_0(table4, monkeypat
     _, results, rows, _, _ = table4
     diverged = tiltri.simulate(study.vehicle_variant("tricopter_tail", "healthy"), "smc")
     results = {**results, ("vehicle", "smc", "perfect"): diverged}
-    monkeypatch.setattr(study, "run_sensing", lambda out: (results, rows))  # the table is made once per module
+    monkeypatch.setattr(study, "run_sensing", lambda out, series=True: (results, rows))  # the table is made once per module
     assert cli.main(["sensing", "--out", str(tmp_path)]) == 0
     captured = capsys.readouterr()
     assert "Table 4" in captured.out and "estimate_error_max_deg" in captured.out

@@ -164,7 +164,7 @@ def test_hover_scenario_settles_on_the_trim():
 
 def test_cli_prints_table3_and_notes_each_diverged_run_and_exits_0(table3, monkeypatch, capsys, tmp_path):
     _, results, rows, _ = table3
-    monkeypatch.setattr(study, "run_vehicle", lambda out: (results, rows))  # the table is made once per module
+    monkeypatch.setattr(study, "run_vehicle", lambda out, series=True: (results, rows))  # the table is made once per module
     assert cli.main(["vehicle", "--out", str(tmp_path)]) == 0
     captured = capsys.readouterr()
     assert "Table 3" in captured.out and "e1_max_after_onset_deg" in captured.out
