@@ -236,22 +236,29 @@ def _tuning_saved(out) -> str:
     return "no generation finished yet"
 
 
+def _contest_job(args, run, out: list):
+    """The job of `tiltri tune` and `tiltri contest`: load the file, then ``run(contest, OUT, ...)``;
+    OUT is appended to ``out`` once known, for the line an interrupt prints."""
+    def job():
+        from .tune import load_contest
+
+        contest = load_contest(args.file)
+        out.append(Path(args.out or Path("out/contest") / contest.spec.name))
+        run(contest, out[0], workers=args.workers, scheduler=args.scheduler)
+
+    return job
+
+
 def _cmd_tune(args) -> int:
     """Tune every law of a contest file; resumable as a campaign is."""
-    from .tune import load_contest, tune
+    from .tune import tune
 
-    out = None
-
-    def job():
-        nonlocal out
-        contest = load_contest(args.file)
-        out = args.out or Path("out/contest") / contest.spec.name
-        tune(contest, out, workers=args.workers, scheduler=args.scheduler)
-
-    code = _interruptible(job, lambda: f"{_tuning_saved(out)}; resume with: "
-                                       f"{_resume_command(args, 'tune', ('out', 'workers', 'scheduler'))}")
+    out: list[Path] = []
+    code = _interruptible(_contest_job(args, tune, out), lambda: f"{_tuning_saved(out[0] if out else None)}; "
+                          f"resume with: {_resume_command(args, 'tune', ('out', 'workers', 'scheduler'))}")
     if code is not None:
         return code
+    out = out[0]
     tuned = json.loads((out / "tuned.json").read_text())
     rows = [{"law": t["law"], "effort_weight": t["effort_weight"], "objective": t["objective"],
              "evaluations": t["evaluations"], **(t["gains"] or {})} for t in tuned["tunings"]]
@@ -264,24 +271,18 @@ def _cmd_tune(args) -> int:
 def _cmd_contest(args) -> int:
     """Tune (or reuse the tuning), then compare every law on the held-out test set."""
     from .contest import run_contest
-    from .tune import load_contest
 
-    out = None
-
-    def job():
-        nonlocal out
-        contest = load_contest(args.file)
-        out = args.out or Path("out/contest") / contest.spec.name
-        run_contest(contest, out, workers=args.workers, scheduler=args.scheduler)
+    out: list[Path] = []
 
     def stopped():
-        done = len(list((Path(out) / "results").glob("chunk-*.parquet"))) if out is not None else 0
-        return f"{_tuning_saved(out)}, {done} test chunks saved; resume with: " \
+        done = len(list((out[0] / "results").glob("chunk-*.parquet"))) if out else 0
+        return f"{_tuning_saved(out[0] if out else None)}, {done} test chunks saved; resume with: " \
                f"{_resume_command(args, 'contest', ('out', 'workers', 'scheduler'))}"
 
-    code = _interruptible(job, stopped)
+    code = _interruptible(_contest_job(args, run_contest, out), stopped)
     if code is not None:
         return code
+    out = out[0]
     print((out / "leaderboard.md").read_text(), end="")
     print(f"wrote {out}/tuned.json, leaderboard.csv/.md, results (Parquet), fig_contest_front, fig_contest_box, "
           "fig_contest_cdf (PNG, PDF)")

@@ -521,6 +521,20 @@ def _contest_figures(df) -> list[_Figure]:
                     panels, x_title="ISE [deg²·s]", mode="lines+markers")]
 
 
+def _results(page: _Page, folder: Path, read):
+    """The results of a campaign or a contest (``read(folder)``, its chunk files noted as read),
+    or None when it has none."""
+    files = sorted((folder / "results").glob("chunk-*.parquet"))
+    for f in files:
+        page.reader.note(f)
+    if not files:
+        return None
+    try:
+        return read(folder)
+    except Exception as exc:  # pyarrow and pandas raise several types for a damaged file
+        raise ReportError(f"{folder / 'results'}: cannot be read ({exc})") from None
+
+
 def _contest_section(page: _Page, folder: Path) -> _Section:
     from .contest import read_contest_results
 
@@ -541,14 +555,8 @@ def _contest_section(page: _Page, folder: Path) -> _Section:
                         'tuning and its training objective</figcaption><div class="scroll"><table class="kv">'
                         "<thead><tr><th>law</th><th>w</th><th>objective</th><th>evaluations</th><th>generations</th>"
                         f"<th>gains</th></tr></thead><tbody>{rows}</tbody></table></div></figure>")
-    files = sorted((folder / "results").glob("chunk-*.parquet"))
-    for f in files:
-        page.reader.note(f)
-    if files:
-        try:
-            df = read_contest_results(folder)
-        except Exception as exc:
-            raise ReportError(f"{folder / 'results'}: cannot be read ({exc})") from None
+    df = _results(page, folder, read_contest_results)
+    if df is not None:
         for fig in _contest_figures(df):
             sec.body.append(page.figure(fig))
             sec.figures += 1
@@ -730,14 +738,8 @@ def _campaign_section(page: _Page, folder: Path) -> _Section:
                     f'<span class="hash">{_esc(m.get("digest", "?"))}</span>.</p>')
     if (folder / "summary.csv").is_file():
         sec.body.append(page.table(folder / "summary.csv", "Summary per controller, over the completed runs"))
-    files = sorted((folder / "results").glob("chunk-*.parquet"))
-    for f in files:
-        page.reader.note(f)
-    if files:
-        try:
-            table = read_results(folder)
-        except Exception as exc:
-            raise ReportError(f"{folder / 'results'}: cannot be read ({exc})") from None
+    table = _results(page, folder, read_results)
+    if table is not None:
         expected = m.get("samples")
         done = len(set(table.column("sample").to_pylist()))
         if expected is not None and done < expected:
