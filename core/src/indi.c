@@ -42,16 +42,6 @@ void tt_indi_reset(const tt_indi_params *p, tt_indi_state *s)
     s->primed = 0;
 }
 
-/* One direct-form-II biquad sample: returns y, writes the new delay elements to *n1, *n2. */
-static tt_real biquad(tt_real b0, tt_real a1, tt_real a2, tt_real x, tt_real w1, tt_real w2,
-                      tt_real *n1, tt_real *n2)
-{
-    const tt_real w = x - a1 * w1 - a2 * w2;
-    *n1 = w;
-    *n2 = w1;
-    return b0 * (w + TT_R(2.0) * w1 + w2);
-}
-
 tt_status tt_indi_step(const tt_indi_params *p, tt_indi_state *s, const tt_meas *m, const tt_ref *ref,
                        tt_real dt, tt_output *out)
 {
@@ -83,8 +73,8 @@ tt_status tt_indi_step(const tt_indi_params *p, tt_indi_state *s, const tt_meas 
             w1u = w2u = s->u_last[i] / dc;
         }
         if (filt) {
-            omf[i] = biquad(b0, a1, a2, m->Omega[i], w1o, w2o, &ow1[i], &ow2[i]);
-            uf[i] = biquad(b0, a1, a2, s->u_last[i], w1u, w2u, &uw1[i], &uw2[i]);
+            omf[i] = tt_lpf_biquad(b0, a1, a2, m->Omega[i], w1o, w2o, &ow1[i], &ow2[i]);
+            uf[i] = tt_lpf_biquad(b0, a1, a2, s->u_last[i], w1u, w2u, &uw1[i], &uw2[i]);
         } else {
             omf[i] = m->Omega[i];
             uf[i] = s->u_last[i];

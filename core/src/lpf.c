@@ -86,7 +86,7 @@ tt_status tt_lpf_reset(const tt_lpf_params *p, tt_lpf_state *s, const tt_real x0
 tt_status tt_lpf_step(const tt_lpf_params *p, tt_lpf_state *s, const tt_real in[3], tt_real out[3])
 {
     lpf_coef c;
-    tt_real w0[3], y[3];
+    tt_real w0[3], w1[3], y[3]; /* the new delay elements and the output */
     tt_status st;
     int i;
     if (!p || !s || !in || !out) return TT_ERR_NULL;
@@ -96,11 +96,9 @@ tt_status tt_lpf_step(const tt_lpf_params *p, tt_lpf_state *s, const tt_real in[
         coef(p, s, &c);
         for (i = 0; i < 3; ++i) {
             if (c.pass) {
-                w0[i] = in[i];
-                y[i] = in[i];
+                w0[i] = w1[i] = y[i] = in[i];
             } else {
-                w0[i] = in[i] - c.a1 * s->w1[i] - c.a2 * s->w2[i];
-                y[i] = c.b0 * (w0[i] + TT_R(2.0) * s->w1[i] + s->w2[i]);
+                y[i] = tt_lpf_biquad(c.b0, c.a1, c.a2, in[i], s->w1[i], s->w2[i], &w0[i], &w1[i]);
             }
         }
         if (!tt_all_finite(w0, 3) || !tt_all_finite(y, 3)) st = TT_ERR_OUTPUT_NONFINITE;
@@ -110,7 +108,7 @@ tt_status tt_lpf_step(const tt_lpf_params *p, tt_lpf_state *s, const tt_real in[
         return st;
     }
     for (i = 0; i < 3; ++i) {
-        s->w2[i] = c.pass ? w0[i] : s->w1[i];
+        s->w2[i] = w1[i];
         s->w1[i] = w0[i];
         s->y[i] = y[i];
         out[i] = y[i];

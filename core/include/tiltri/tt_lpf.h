@@ -71,6 +71,17 @@ static inline void tt_lpf_coefficients(tt_real a, tt_real *b0, tt_real *a1, tt_r
     *a2 = (TT_R(1.0) - sqrt2 * w + w2) * inv;
 }
 
+/* One direct-form-II sample of that H(z): w = x - a1 w1 - a2 w2, returns y = b0 (w + 2 w1 + w2) and
+ * writes the new delay elements w (to *n1) and w1 (to *n2). Shared by the gyro low-pass and INDI. */
+static inline tt_real tt_lpf_biquad(tt_real b0, tt_real a1, tt_real a2, tt_real x, tt_real w1, tt_real w2,
+                                    tt_real *n1, tt_real *n2)
+{
+    const tt_real w = x - a1 * w1 - a2 * w2;
+    *n1 = w;
+    *n2 = w1;
+    return b0 * (w + TT_R(2.0) * w1 + w2);
+}
+
 /* Validate p and reset to x0. */
 tt_status tt_lpf_init(const tt_lpf_params *p, tt_lpf_state *s, const tt_real x0[3]);
 
