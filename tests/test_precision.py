@@ -7,6 +7,8 @@ import pytest
 
 import tiltri
 
+from helpers import ROOT
+
 
 @pytest.mark.parametrize("controller", tiltri.PAPER_CONTROLLERS)
 def test_float32_paper_ise_within_the_documented_bound_of_double(paper, paper_runs, controller):
@@ -23,3 +25,16 @@ def test_float32_is_really_single_precision(paper, paper_runs):
     f32 = tiltri.simulate(paper, "rastc", precision="float32")
     diff = np.max(np.abs(f32.u - paper_runs["rastc"].u))
     assert 1e-9 < diff < 1e-2  # not bit-identical to double, yet the same law
+
+
+def test_a_state_beyond_float32_is_a_divergence_not_an_error(capsys):
+    """On the contest's vehicle INDI's default gains diverge; in float32 the state overflows the
+    law's arithmetic before the double plant does: the run is reported diverged, with the reason."""
+    from tiltri.cli import main
+
+    path = ROOT / "scenarios" / "contest" / "vehicle_base.toml"
+    res = tiltri.simulate(tiltri.load_scenario(path), "indi", precision="float32")
+    assert res.status == "diverged" and 0.5 < res.t_stop < 2.0
+    assert "left the range of indi's float32 arithmetic" in res.reason
+    assert main(["run", str(path), "--controller", "indi", "--precision", "float32"]) == 3
+    assert "diverged" in capsys.readouterr().err

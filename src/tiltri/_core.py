@@ -134,7 +134,10 @@ PLANT_STATES, PLANT_UNITS = PLANTS["attitude"]
 Status = enum.IntEnum("Status", _CODES)
 #: Meaning of each code, read from tt_status_str.
 STATUS: dict[int, str]
-DIVERGED = frozenset({Status.ERR_SINGULAR, Status.ERR_OUTPUT_NONFINITE, Status.ERR_PLANT_NONFINITE})
+# The loop hands a law only finite plant states, so a law that finds its measurement non-finite
+# saw the state overflow its own arithmetic (float32 past 3.4e38): the run diverged too.
+DIVERGED = frozenset({Status.ERR_SINGULAR, Status.ERR_INPUT_NONFINITE, Status.ERR_OUTPUT_NONFINITE,
+                      Status.ERR_PLANT_NONFINITE})
 
 #: standard gravity [m/s^2]: the vehicle's g and the thrust command's
 GRAVITY = 9.80665

@@ -175,6 +175,8 @@ def _run(scenario, controller, precision, record_weights=False, fields=None):
                            f"{_core.STATUS.get(rep.status, f'status {rep.status}')}")
     status = "completed" if rep.status == _core.Status.OK else "diverged"
     reason = "" if status == "completed" else _core.STATUS[rep.status]
+    if rep.status == _core.Status.ERR_INPUT_NONFINITE:
+        reason += f" (the plant state left the range of {name}'s {precision} arithmetic)"
     return scenario, name, arrays, rep, status, reason
 
 
