@@ -147,6 +147,7 @@ def test_the_study_commands_skip_the_series_on_request(tmp_path, capsys):
     assert main(["paper", "--scenario", str(PAPER), "--out", str(tmp_path / "p"), "--no-series"]) == 0
     assert (tmp_path / "p" / "table1.csv").is_file() and (tmp_path / "p" / "manifest.json").is_file()
     assert not (tmp_path / "p" / "series").exists()
+    assert "series/" not in capsys.readouterr().out
 
 
 # --- decimation -----------------------------------------------------------------------------------------

@@ -74,13 +74,18 @@ def _print_response(m) -> None:
             f"{t:g} s: {r:.4g} s" for t, r in zip(m.fault_onsets_s, m.recovery_times_s, strict=True)))
 
 
+def _series_written(args) -> str:
+    """The end of a study's "wrote" line: the series only when they were written."""
+    return ", series/ and manifest.json" if args.series else " and manifest.json"
+
+
 def _cmd_paper(args) -> int:
     from .study import run_paper
 
     results, rows = run_paper(args.scenario, args.out, series=args.series)
     _print_table(rows, "Table 1: ISE and effort of the three controllers (paper scenario)")
     print(f"wrote {args.out}/table1.csv, table1.md, table1_response.csv, table1_response.md, figures fig03-fig09 "
-          "(PNG, PDF), series/ and manifest.json")
+          f"(PNG, PDF){_series_written(args)}")
     bad = [r for r in results.values() if r.status != "completed"]
     for r in bad:
         print(f"error: {r.controller} diverged: {r.diverged_message}", file=sys.stderr)
@@ -93,7 +98,7 @@ def _cmd_cases(args) -> int:
     results, rows = run_cases(args.out, series=args.series)
     _print_table(rows, "Table 2: the three controllers under cases 1-3", key="case")
     print(f"wrote {args.out}/table2.csv, table2.md, table2_response.csv, table2_response.md, figures fig10-fig13 "
-          "(PNG, PDF), series/ and manifest.json")
+          f"(PNG, PDF){_series_written(args)}")
     bad = [(k, r) for k, r in results.items() if r.status != "completed"]
     for (case, name), r in bad:
         print(f"error: {case}/{name} diverged: {r.diverged_message}", file=sys.stderr)
@@ -127,8 +132,8 @@ def _cmd_vehicle(args) -> int:
     results, rows = run_vehicle(args.out, series=args.series)
     return _print_study(results, rows, VEHICLE_COLUMNS, ("airframe", "controller", "condition", "status"),
                         "Table 3: the three controllers on the rotor-level vehicle, faults from 8 s",
-                        f"wrote {args.out}/table3.csv, table3.md, figures fig14-fig20 (PNG, PDF), series/ and "
-                        "manifest.json")
+                        f"wrote {args.out}/table3.csv, table3.md, figures fig14-fig20 (PNG, PDF)"
+                        f"{_series_written(args)}")
 
 
 def _cmd_sensing(args) -> int:
@@ -138,8 +143,8 @@ def _cmd_sensing(args) -> int:
     results, rows = run_sensing(args.out, series=args.series)
     return _print_study(results, rows, SENSING_COLUMNS, ("plant", "controller", "sensing", "status"),
                         "Table 4: the three controllers with simulated sensors and the attitude estimator",
-                        f"wrote {args.out}/table4.csv, table4.md, figures fig21-fig22 (PNG, PDF), series/ and "
-                        "manifest.json")
+                        f"wrote {args.out}/table4.csv, table4.md, figures fig21-fig22 (PNG, PDF)"
+                        f"{_series_written(args)}")
 
 
 class _Terminated(KeyboardInterrupt):
