@@ -59,7 +59,17 @@ class Variant:
 
     @property
     def name(self) -> str:
-        return f"{self.law} {self.gains}" + (f" w={self.w:g}" if self.gains == "tuned" else "")
+        return variant_name(self.law, self.gains, self.w)
+
+
+def variant_name(law: str, gains: str, w: float) -> str:
+    """A law and its gains as the leaderboard and the figures name them: ``pid tuned w=0.1``."""
+    return f"{law} {gains}" + (f" w={w:g}" if gains == "tuned" else "")
+
+
+def with_variants(df):
+    """The test runs with a ``variant`` column, each run's :func:`variant_name`."""
+    return df.assign(variant=[variant_name(law, g, w) for law, g, w in zip(df["law"], df["gains"], df["effort_weight"])])
 
 
 def variants(contest: Contest, tuned: dict) -> list[Variant]:
@@ -179,7 +189,7 @@ def run_contest(contest: Contest, out: str | Path, workers: int | None = None, s
     from . import plots
 
     plots.save(plots.contest_front_figure(board), out, "fig_contest_front")
-    plots.save(plots.contest_box_figure(df, [v.name for v in vs]), out, "fig_contest_box")
+    plots.save(plots.contest_box_figure(with_variants(df), [v.name for v in vs]), out, "fig_contest_box")
     plots.save(plots.contest_cdf_figure(df, contest.spec.effort_weights), out, "fig_contest_cdf")
     return out
 
@@ -225,8 +235,7 @@ def _median(x: np.ndarray) -> float:
 
 def leaderboard(df, order: list[str], seed: int = 0) -> list[dict]:
     """The leaderboard rows from the test runs (one row per law and gains, in ``order``)."""
-    df = df.assign(variant=[f"{l} {g}" + (f" w={w:g}" if g == "tuned" else "")
-                            for l, g, w in zip(df["law"], df["gains"], df["effort_weight"])])
+    df = with_variants(df)
     groups = {name: g.sort_values("scenario") for name, g in df.groupby("variant", sort=False)}
     rows = []
     for k, name in enumerate(order):
@@ -247,7 +256,7 @@ def leaderboard(df, order: list[str], seed: int = 0) -> list[dict]:
                "chattering_median": _median(chat), "chattering_iqr": _iqr(chat),
                "objective_median": _median(g["objective"].to_numpy(float)),
                "win_rate_vs_rastc": math.nan, "wilcoxon_p_vs_rastc": math.nan, "pairs_vs_rastc": 0}
-        ref_name = f"{REFERENCE} tuned w={w:g}" if gains == "tuned" else f"{REFERENCE} paper"
+        ref_name = variant_name(REFERENCE, "tuned" if gains == "tuned" else "paper", w)
         ref = groups.get(ref_name)
         if law != REFERENCE and ref is not None:
             pair = g.merge(ref, on="scenario", suffixes=("", "_ref"))

@@ -1035,9 +1035,7 @@ def contest_front_figure(board: list[dict]):
 
 def contest_box_figure(df, order: Sequence[str]):
     """Box plots of the test-set ISE of every law and gains (completed runs; failures counted
-    under each box)."""
-    df = df.assign(variant=[f"{l} {g}" + (f" w={w:g}" if g == "tuned" else "")
-                            for l, g, w in zip(df["law"], df["gains"], df["effort_weight"])])
+    under each box); ``df`` has the ``variant`` column of :func:`tiltri.contest.with_variants`."""
     names = [n for n in order if n in set(df["variant"])]
     colors = _law_colors(n.split(" ")[0] for n in names)
     fig, ax = plt.subplots(figsize=(max(7.0, 0.45 * len(names) + 2), 4.8))

@@ -420,16 +420,10 @@ def _load_state(out: Path, contest: Contest) -> list[_Tuning] | None:
     return state["tunings"]
 
 
-def read_tuned(out: str | Path, contest: Contest | None = None) -> dict | None:
-    """``OUT/tuned.json`` as a dict, or None when there is none (or, given ``contest``, when it
-    belongs to another contest file)."""
+def read_tuned(out: str | Path) -> dict | None:
+    """``OUT/tuned.json`` as a dict, or None when there is none."""
     path = Path(out) / TUNED_FILE
-    if not path.exists():
-        return None
-    tuned = json.loads(path.read_text())
-    if contest is not None and tuned.get("digest") != contest.digest:
-        return None
-    return tuned
+    return json.loads(path.read_text()) if path.exists() else None
 
 
 def _tuned_json(contest: Contest, tunings: list[_Tuning]) -> dict:
