@@ -168,13 +168,19 @@ tt_status tt_sim_sample(const tt_sim_params *sp, const tt_sim_plant *plant, cons
     return TT_OK;
 }
 
+/* The plant model's sizes and functions fit the loop (with no actuation stage the input is the
+ * torque, 3 values). */
+static int model_fits(const tt_plant_model *pm, int with_act)
+{
+    return pm->nx >= TT_PLANT_NX && pm->nx <= TT_SIM_NX_MAX && pm->nu >= 1 && pm->nu <= TT_SIM_NU_MAX && pm->step
+           && pm->check && pm->start && (with_act || pm->nu == 3);
+}
+
 tt_status tt_sim_check(const tt_sim_params *sp, const tt_sim_plant *plant, const double *x0, int with_act)
 {
     const tt_plant_model *pm = plant->model;
     int q;
-    if (pm->nx < TT_PLANT_NX || pm->nx > TT_SIM_NX_MAX || pm->nu < 1 || pm->nu > TT_SIM_NU_MAX || !pm->step
-        || !pm->check || !pm->start || (!with_act && pm->nu != 3))
-        return TT_ERR_PARAM;
+    if (!model_fits(pm, with_act)) return TT_ERR_PARAM;
     if (!(sp->plant_dt > 0) || !isfinite(sp->plant_dt) || sp->substeps < 1 || sp->n_samples < 0
         || (sp->compute_delay != 0 && sp->compute_delay != 1))
         return TT_ERR_PARAM;
@@ -214,9 +220,7 @@ tt_status tt_sim_run(const tt_sim_params *sp, const tt_sim_plant *plant, const d
     for (q = 0; q < TT_SIM_NX_MAX; ++q) x[q] = 0.0;
     for (q = 0; q < TT_SIM_NU_MAX; ++q) input[q] = next[q] = 0.0;
     stop(rep, TT_ERR_PARAM, 0, 0.0, x, 0);
-    if (nx < TT_PLANT_NX || nx > TT_SIM_NX_MAX || pm->nu < 1 || pm->nu > TT_SIM_NU_MAX || !pm->step || !pm->check
-        || !pm->start || (!act && pm->nu != 3))
-        return TT_ERR_PARAM;
+    if (!model_fits(pm, act != 0)) return TT_ERR_PARAM; /* before nx bounds the copy below */
     for (q = 0; q < nx; ++q) x[q] = x0[q];
     stop(rep, TT_ERR_PARAM, 0, 0.0, x, nx);
     if (tt_sim_check(sp, plant, x0, act != 0) != TT_OK || c->n_weights < 0 || (c->n_weights > 0 && !c->weights))
