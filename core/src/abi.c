@@ -119,7 +119,7 @@ static const tt_abi_member fields[] = {
     F(tt_alloc_params, w_max), F(tt_alloc_params, tilt_min), F(tt_alloc_params, tilt_max), F(tt_alloc_params, ideal),
     F(tt_alloc_output, w_cmd), F(tt_alloc_output, tilt_cmd), F(tt_alloc_output, thrust), F(tt_alloc_output, wrench),
     F(tt_alloc_output, error), F(tt_alloc_output, saturated),
-    F(tt_alloc_model, p), F(tt_alloc_model, B), F(tt_alloc_model, L), F(tt_alloc_model, lock), F(tt_alloc_model, tmin),
+    F(tt_alloc_model, p), F(tt_alloc_model, B), F(tt_alloc_model, P), F(tt_alloc_model, lock), F(tt_alloc_model, tmin),
     F(tt_alloc_model, tmax), F(tt_alloc_model, n), F(tt_alloc_model, col), F(tt_alloc_model, nv), F(tt_alloc_model, m),
     F(tt_alloc_model, valid), F(tt_alloc_state, last), F(tt_alloc_state, model),
     F(tt_vehicle_fcs_params, thrust), F(tt_vehicle_fcs_params, alloc), F(tt_vehicle_fcs_state, alloc),

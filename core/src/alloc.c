@@ -16,7 +16,7 @@
 #define AL_PI TT_R(3.14159265358979323846)
 
 /* The model (tt_alloc_model): B of the virtual inputs, where each rotor's inputs sit in v, the
- * factor of B B^T, and the convex feasible set of each rotor's virtual input (tt_alloc.h,
+ * pseudo-inverse of B, and the convex feasible set of each rotor's virtual input (tt_alloc.h,
  * "Saturation"): n[i][k] . v_i >= g_k with g = (0, 0, tmin), and |v_i| <= tmax. */
 typedef tt_alloc_model al_model;
 
@@ -98,30 +98,7 @@ static void build(const tt_alloc_params *p, al_model *md)
     md->m = m;
 }
 
-/* First axis (0 thrust, 1 roll, 2 pitch, 3 yaw) whose row of B lies in the span of the rows
- * before it (Gram-Schmidt, TT_ALLOC_RANK_TOL), or -1 when B has full row rank. */
-static int missing_axis(const al_model *md)
-{
-    tt_real q[4][TT_ALLOC_MAX_INPUTS];
-    int k, j, c;
-    for (k = 0; k < 4; ++k) {
-        tt_real n0 = 0, n = 0;
-        for (c = 0; c < md->m; ++c) {
-            q[k][c] = md->B[k][c];
-            n0 += q[k][c] * q[k][c];
-        }
-        for (j = 0; j < k; ++j) {
-            tt_real d = 0;
-            for (c = 0; c < md->m; ++c) d += q[j][c] * q[k][c];
-            for (c = 0; c < md->m; ++c) q[k][c] -= d * q[j][c];
-        }
-        for (c = 0; c < md->m; ++c) n += q[k][c] * q[k][c];
-        n = tt_sqrt(n);
-        if (!(n > TT_ALLOC_RANK_TOL * tt_sqrt(n0))) return k;
-        for (c = 0; c < md->m; ++c) q[k][c] /= n;
-    }
-    return -1;
-}
+static int pseudo_inverse(al_model *md);
 
 /* 1 when |a| = 1 to within TT_ALLOC_UNIT_TOL; 0 for NaN or Inf. */
 static int unit(const tt_real a[3])
@@ -152,77 +129,77 @@ tt_status tt_alloc_check(const tt_alloc_params *p, const char **field)
         return reject(field, "w_max");
     if (p->ideal != 0 && p->ideal != 1) return reject(field, "ideal");
     build(p, &md);
-    miss = missing_axis(&md);
+    miss = pseudo_inverse(&md);
     if (miss >= 0) return reject(field, miss == 0 ? "thrust" : miss == 1 ? "roll" : miss == 2 ? "pitch" : "yaw");
     return TT_OK;
 }
 
-/* Cholesky factor L of B B^T; 0 when B B^T is not positive definite. */
-static int factor(al_model *md)
+/* The pseudo-inverse P = B^T (B B^T)^-1, the inverse by Gauss-Jordan elimination of
+ * [B B^T | I] without pivoting: -1, or the first axis (0 thrust, 1 roll, 2 pitch, 3 yaw) whose
+ * row of B lies in the span of the rows before it, P then not formed. Pivot c is the squared
+ * norm of row c of B orthogonal to the rows before it; the row counts as in their span when
+ * that norm is not above TT_ALLOC_RANK_TOL times the row's own. */
+static int pseudo_inverse(al_model *md)
 {
-    tt_real(*L)[4] = md->L;
-    int i, j, k;
-    for (j = 0; j < 4; ++j)
-        for (i = j; i < 4; ++i) {
+    tt_real A[4][8], diag[4];
+    int r, c, k;
+    for (r = 0; r < 4; ++r)
+        for (c = 0; c < 4; ++c) {
             tt_real g = 0;
-            for (k = 0; k < md->m; ++k) g += md->B[i][k] * md->B[j][k];
-            for (k = 0; k < j; ++k) g -= L[i][k] * L[j][k];
-            if (i == j) {
-                if (!(g > 0) || !tt_isfinite(g)) return 0;
-                L[j][j] = tt_sqrt(g);
-            } else {
-                L[i][j] = g / L[j][j];
-            }
+            for (k = 0; k < md->m; ++k) g += md->B[r][k] * md->B[c][k];
+            A[r][c] = g;
+            A[r][4 + c] = r == c ? 1 : 0;
+            if (r == c) diag[r] = g;
         }
-    return 1;
+    for (c = 0; c < 4; ++c) {
+        const tt_real piv = A[c][c];
+        if (!(piv > TT_ALLOC_RANK_TOL * TT_ALLOC_RANK_TOL * diag[c]) || !tt_isfinite(piv)) return c;
+        for (k = 0; k < 8; ++k) A[c][k] /= piv;
+        for (r = 0; r < 4; ++r) {
+            const tt_real f = A[r][c];
+            if (r == c) continue;
+            for (k = 0; k < 8; ++k) A[r][k] -= f * A[c][k];
+        }
+    }
+    for (k = 0; k < TT_ALLOC_MAX_INPUTS; ++k)
+        for (c = 0; c < 4; ++c) {
+            tt_real v = 0;
+            for (r = 0; k < md->m && r < 4; ++r) v += md->B[r][k] * A[r][4 + c];
+            md->P[k][c] = v;
+        }
+    return -1;
 }
 
-/* v = B^T (L L^T)^-1 d. */
-static void solve_once(const al_model *md, const tt_real d[4], tt_real v[TT_ALLOC_MAX_INPUTS])
-{
-    const tt_real(*L)[4] = md->L;
-    tt_real y[4];
-    int i, k;
-    for (i = 0; i < 4; ++i) {
-        y[i] = d[i];
-        for (k = 0; k < i; ++k) y[i] -= L[i][k] * y[k];
-        y[i] /= L[i][i];
-    }
-    for (i = 3; i >= 0; --i) {
-        for (k = i + 1; k < 4; ++k) y[i] -= L[k][i] * y[k];
-        y[i] /= L[i][i];
-    }
-    for (k = 0; k < md->m; ++k) v[k] = md->B[0][k] * y[0] + md->B[1][k] * y[1] + md->B[2][k] * y[2] + md->B[3][k] * y[3];
-}
-
-/* v = B^+ d, with one step of iterative refinement: v += B^+ (d - B v). */
+/* v = B^+ d (B B^T is well conditioned for a tri-rotor: the residual is a few roundings of d,
+ * core/tests/test_alloc.c). */
 static void solve(const al_model *md, const tt_real d[4], tt_real v[TT_ALLOC_MAX_INPUTS])
 {
-    tt_real r[4], dv[TT_ALLOC_MAX_INPUTS];
-    int i, k;
-    solve_once(md, d, v);
-    for (i = 0; i < 4; ++i) {
-        r[i] = d[i];
-        for (k = 0; k < md->m; ++k) r[i] -= md->B[i][k] * v[k];
-    }
-    solve_once(md, r, dv);
-    for (k = 0; k < md->m; ++k) v[k] += dv[k];
+    int k;
+    for (k = 0; k < md->m; ++k) v[k] = md->P[k][0] * d[0] + md->P[k][1] * d[1] + md->P[k][2] * d[2] + md->P[k][3] * d[3];
 }
 
-/* T_i [N] and alpha_i [rad] of the virtual inputs v, before any limit. */
+
+/* T_i [N] and alpha_i [rad] of the virtual inputs v, before any limit, and cos, sin of alpha_i
+ * as v_i / T_i (rotors with 2 virtual inputs). */
 static void recover(const tt_alloc_params *p, const al_model *md, const tt_real v[TT_ALLOC_MAX_INPUTS],
-                    tt_real t[TT_ALLOC_MAX_ROTORS], tt_real a[TT_ALLOC_MAX_ROTORS])
+                    tt_real t[TT_ALLOC_MAX_ROTORS], tt_real a[TT_ALLOC_MAX_ROTORS], tt_real cs[TT_ALLOC_MAX_ROTORS][2])
 {
     int i;
     for (i = 0; i < p->n_rotors; ++i) {
         const int j = md->col[i];
         t[i] = v[j];
         a[i] = md->lock[i];
+        cs[i][0] = 1;
+        cs[i][1] = 0;
         if (md->nv[i] == 2) {
             const int flip = p->ideal && v[j] < 0; /* ideal: |alpha| <= 90 deg, T of the sign of v1 */
-            t[i] = al_hypot(v[j], v[j + 1]);
+            t[i] = tt_sqrt(v[j] * v[j] + v[j + 1] * v[j + 1]); /* no overflow short of 1e150 N (float: 1e19) */
             a[i] = flip ? al_atan2(-v[j + 1], -v[j]) : al_atan2(v[j + 1], v[j]);
             if (flip) t[i] = -t[i];
+            if (t[i] != 0) { /* T = 0: alpha = 0 */
+                cs[i][0] = v[j] / t[i];
+                cs[i][1] = v[j + 1] / t[i];
+            }
         }
     }
 }
@@ -350,22 +327,30 @@ static tt_real clip_tilt(tt_real a, tt_real lo, tt_real hi)
     return dlo < dhi ? lo : hi;
 }
 
-/* o from the speeds and tilts already in it: thrusts, and the wrench of the forward model. */
-static void finish(const tt_alloc_params *p, tt_alloc_output *o)
+/* o from the speeds and tilts already in it and cos, sin of each tilt (cs): thrusts, and the
+ * wrench of the forward model, sum_i T_i (cos alpha_i B_i1 + sin alpha_i B_i2) with B_i1, B_i2
+ * rotor i's columns of B (tt_alloc_wrench's [T; tau], as B is linear in the rotor axis; B_i of a
+ * fixed rotor is its axis's). */
+static void finish(const tt_alloc_params *p, const al_model *md, const tt_real cs[TT_ALLOC_MAX_ROTORS][2],
+                   tt_alloc_output *o)
 {
-    tt_real w6[6];
-    int i;
-    for (i = 0; i < p->n_rotors; ++i) o->thrust[i] = p->k_f * o->w_cmd[i] * tt_fabs(o->w_cmd[i]);
-    tt_alloc_wrench(p, o->w_cmd, o->tilt_cmd, 0, w6);
-    o->wrench[0] = -w6[2];
-    for (i = 0; i < 3; ++i) o->wrench[i + 1] = w6[i + 3];
+    int i, k;
+    for (k = 0; k < 4; ++k) o->wrench[k] = 0;
+    for (i = 0; i < p->n_rotors; ++i) {
+        const int j = md->col[i], two = md->nv[i] == 2;
+        const tt_real t = p->k_f * o->w_cmd[i] * tt_fabs(o->w_cmd[i]);
+        const tt_real tc = two ? t * cs[i][0] : t, ts = two ? t * cs[i][1] : 0;
+        o->thrust[i] = t;
+        for (k = 0; k < 4; ++k) o->wrench[k] += tc * md->B[k][j] + ts * md->B[k][j + two]; /* j + 1 < m when two */
+    }
 }
 
-/* The command of thrusts t and tilts a (clipped to the limits unless ideal), or, with t NULL,
- * the idle command. */
+/* The command of thrusts t and tilts a, with cos and sin of a in cs (clipped to the limits unless
+ * ideal), or, with t NULL, the idle command. */
 static void actuate(const tt_alloc_params *p, const al_model *md, const tt_real *t, const tt_real *a,
-                    tt_alloc_output *o)
+                    const tt_real (*cs)[2], tt_alloc_output *o)
 {
+    tt_real c[TT_ALLOC_MAX_ROTORS][2];
     int i;
     for (i = 0; i < TT_ALLOC_MAX_ROTORS; ++i) o->w_cmd[i] = o->tilt_cmd[i] = o->thrust[i] = 0;
     for (i = 0; i < 4; ++i) o->wrench[i] = o->error[i] = 0;
@@ -380,18 +365,26 @@ static void actuate(const tt_alloc_params *p, const al_model *md, const tt_real 
             o->w_cmd[i] = clamp(tt_sqrt(ti > 0 ? ti / p->k_f : 0), p->w_min, p->w_max);
             o->tilt_cmd[i] = md->nv[i] == 2 ? clip_tilt(ai, p->tilt_min[i], p->tilt_max[i]) : md->lock[i];
         }
+        if (t && o->tilt_cmd[i] == ai) { /* the tilt of the virtual inputs */
+            c[i][0] = cs[i][0];
+            c[i][1] = cs[i][1];
+        } else { /* clipped, or idle */
+            const tt_real tilt = o->tilt_cmd[i];
+            c[i][0] = tt_cos(tilt);
+            c[i][1] = tt_sin(tilt);
+        }
     }
-    finish(p, o);
+    finish(p, md, (const tt_real(*)[2])c, o);
 }
 
-/* The model of p: B, its factor (md->valid = 0 when B B^T is not positive definite) and the
+/* The model of p: B, its pseudo-inverse (md->valid = 0 when B B^T is not positive definite) and the
  * convex limit sets; p kept beside it. */
 static void derive(const tt_alloc_params *p, al_model *md)
 {
     int i;
     memcpy(&md->p, p, sizeof *p);
     build(p, md);
-    md->valid = factor(md);
+    md->valid = pseudo_inverse(md) < 0;
     md->tmin = p->k_f * p->w_min * p->w_min;
     md->tmax = p->k_f * p->w_max * p->w_max;
     for (i = 0; i < TT_ALLOC_MAX_ROTORS; ++i) {
@@ -412,7 +405,7 @@ static void derive(const tt_alloc_params *p, al_model *md)
 void tt_alloc_reset(const tt_alloc_params *p, tt_alloc_state *s)
 {
     derive(p, &s->model);
-    actuate(p, &s->model, 0, 0, &s->last);
+    actuate(p, &s->model, 0, 0, 0, &s->last);
 }
 
 tt_status tt_alloc_init(const tt_alloc_params *p, tt_alloc_state *s)
@@ -451,7 +444,7 @@ tt_status tt_alloc_step(const tt_alloc_params *p, tt_alloc_state *s, const tt_re
     tt_alloc_output o;
     al_model fresh;
     const al_model *md = 0;
-    tt_real v[TT_ALLOC_MAX_INPUTS], t[TT_ALLOC_MAX_ROTORS], a[TT_ALLOC_MAX_ROTORS];
+    tt_real v[TT_ALLOC_MAX_INPUTS], t[TT_ALLOC_MAX_ROTORS], a[TT_ALLOC_MAX_ROTORS], cs[TT_ALLOC_MAX_ROTORS][2];
     tt_status st = TT_OK;
     int i, sat = 0;
 
@@ -467,16 +460,16 @@ tt_status tt_alloc_step(const tt_alloc_params *p, tt_alloc_state *s, const tt_re
     }
     if (st == TT_OK) {
         solve(md, demand, v);
-        recover(p, md, v, t, a);
+        recover(p, md, v, t, a, cs);
         if (!p->ideal && !within(p, md, t, a)) {
             tt_real d[4];
             sat = 1;
             bound(p, demand, d);
             solve(md, d, v);
             desaturate(p, md, d, v);
-            recover(p, md, v, t, a);
+            recover(p, md, v, t, a, cs);
         }
-        actuate(p, md, t, a, &o);
+        actuate(p, md, t, a, (const tt_real(*)[2])cs, &o);
         o.saturated = sat;
         for (i = 0; i < 4; ++i) o.error[i] = o.wrench[i] - demand[i];
         /* the wrench is finite only when the speeds and tilts are, the error only with it */

@@ -1,6 +1,7 @@
 /* vehicle.c - the rotor-level tilt tri-rotor behind the plant interface (tt_vehicle.h). */
 #include "tiltri/tt_vehicle.h"
 
+#include <stdint.h>
 #include <string.h>
 
 #include "plant_internal.h"
@@ -38,16 +39,25 @@ typedef struct {
     double sa[NR], ca[NR];
 } veh_trig;
 
+/* sin and cos of one angle from a local copy, so that the compiler pairs them into one sincos
+ * (stores through tr might otherwise alias x) */
+static void sin_cos(double a, double *s, double *c)
+{
+    const double sa = sin(a), ca = cos(a);
+    *s = sa;
+    *c = ca;
+}
+
 static void trig_libm(const tt_vehicle_work *w, const double *x, veh_trig *tr)
 {
+    const double phi = x[0], theta = x[1], psi = x[2];
     int i;
-    tt_att_trig(x, &tr->att);
-    tr->spsi = sin(x[2]);
-    tr->cpsi = cos(x[2]);
+    sin_cos(phi, &tr->att.sphi, &tr->att.cphi);
+    sin_cos(theta, &tr->att.sth, &tr->att.cth);
+    sin_cos(psi, &tr->spsi, &tr->cpsi);
     for (i = 0; i < NR; ++i) { /* a rotor without servo never reads its tilt's trig */
         if (w->servo[i]) {
-            tr->sa[i] = sin(x[IA + i]);
-            tr->ca[i] = cos(x[IA + i]);
+            sin_cos(x[IA + i], &tr->sa[i], &tr->ca[i]);
         } else {
             tr->sa[i] = 0.0;
             tr->ca[i] = 1.0;
@@ -66,6 +76,19 @@ static void end_key(const double *x, double key[9])
     }
 }
 
+/* 1 when a[i] and b[i] are the same bits for every i < n (a zero's sign included) */
+static int same_bits(const double *a, const double *b, int n)
+{
+    int i, same = 1;
+    for (i = 0; i < n; ++i) {
+        uint64_t ua, ub;
+        memcpy(&ua, &a[i], sizeof ua);
+        memcpy(&ub, &b[i], sizeof ub);
+        same &= ua == ub;
+    }
+    return same;
+}
+
 /* 1 when the work holds the trig and wrench of x under the faults in force (bit for bit: the
  * sign of a zero angle is part of it) */
 static int end_holds(const tt_vehicle_work *w, const double *x)
@@ -73,7 +96,7 @@ static int end_holds(const tt_vehicle_work *w, const double *x)
     double key[9];
     if (!w->end_valid || w->end_fault_k != w->fault_k) return 0;
     end_key(x, key);
-    return memcmp(key, w->end_x, sizeof key) == 0;
+    return same_bits(key, w->end_x, 9);
 }
 
 static void end_load(const tt_vehicle_work *w, veh_trig *tr)

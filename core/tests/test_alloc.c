@@ -7,10 +7,16 @@
 #ifdef TT_SINGLE_PRECISION
 #define RTOL 2e-5   /* relative residual of an exact allocation */
 #define ATOL 1e-4   /* trim comparisons, relative                */
+#define EPS 1.1920929e-7 /* FLT_EPSILON */
 #else
 #define RTOL 1e-12
 #define ATOL 1e-10
+#define EPS 2.220446049250313e-16 /* DBL_EPSILON */
 #endif
+/* out.wrench against tt_alloc_wrench of the same command: the same sum of rotor terms formed
+ * in another order (B's columns times T cos, T sin), equal to a few roundings of the hover
+ * thrust */
+#define WTOL (1e-12 + 4 * EPS * MASS * GRAV)
 
 #define MASS 2.5
 #define GRAV 9.80665
@@ -274,7 +280,7 @@ static void test_exact(void)
                 achieved(&p, &out, wr);
                 for (j = 0; j < 4; ++j) {
                     e[j] = wr[j] - (double)d[j];
-                    CHECK_CLOSE(out.wrench[j], wr[j], 1e-12 + 1e-6 * RTOL * fabs(wr[j]));
+                    CHECK_CLOSE(out.wrench[j], wr[j], WTOL);
                     CHECK_CLOSE(out.error[j], (double)out.wrench[j] - (double)d[j], 4 * RTOL * norm4(d));
                 }
                 r = sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2] + e[3] * e[3]) / norm4(d);
@@ -618,7 +624,7 @@ static void test_reset(void)
             }
             achieved(&p, &s.last, wr);
             for (i = 0; i < 4; ++i) {
-                CHECK_CLOSE(s.last.wrench[i], wr[i], 1e-12);
+                CHECK_CLOSE(s.last.wrench[i], wr[i], WTOL);
                 CHECK(s.last.error[i] == 0);
             }
             CHECK(s.last.saturated == 0);

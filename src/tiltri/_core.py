@@ -218,7 +218,7 @@ class Types:
         class AllocModel(C.Structure):
             _c_name_ = "tt_alloc_model"
             # B has TT_ALLOC_MAX_INPUTS = 2 virtual inputs per rotor columns (checked by check_layout)
-            _fields_ = [("p", AllocParams), ("B", _arr(R, 4, 2 * NR)), ("L", _arr(R, 4, 4)), ("lock", _arr(R, NR)),
+            _fields_ = [("p", AllocParams), ("B", _arr(R, 4, 2 * NR)), ("P", _arr(R, 2 * NR, 4)), ("lock", _arr(R, NR)),
                         ("tmin", R), ("tmax", R), ("n", _arr(R, NR, 3, 2)), ("col", _arr(C.c_int, NR)),
                         ("nv", _arr(C.c_int, NR)), ("m", C.c_int), ("valid", C.c_int)]
 

@@ -13,10 +13,10 @@
  *
  * Exact allocation. In the virtual inputs v_i = (T_i cos alpha_i, T_i sin alpha_i) of a rotor
  * with servo, and v_i = T_i of a rotor without, the demand is linear: d = B v with B (4 x m,
- * m <= 6) constant. The allocator takes the minimum-norm solution v = B^T (B B^T)^-1 d (a 4 x 4
- * Cholesky factorisation, kept in the state while the params stay the same, and one step of
- * iterative refinement), then
- * T_i = hypot(v_i1, v_i2), alpha_i = atan2(v_i2, v_i1),
+ * m <= 6) constant. The allocator takes the minimum-norm solution v = B^+ d, B^+ = B^T (B B^T)^-1
+ * (formed once by a 4 x 4 Cholesky factorisation and kept in the state while the params stay the
+ * same: a step is one m x 4 product), then
+ * T_i = sqrt(v_i1^2 + v_i2^2), alpha_i = atan2(v_i2, v_i1),
  * w_i = sqrt(T_i / k_f). When these respect every limit, the demand is met to rounding.
  * A servo whose range is a single angle (tilt_min = tilt_max, ideal = 0) is a fixed rotor at it.
  *
@@ -97,14 +97,14 @@ typedef struct {
     int saturated;      /* 1 when a limit was active and the demand was desaturated [-]   */
 } tt_alloc_output;
 
-/* What the allocator derives from its params alone: B, the factor of B B^T and the convex
+/* What the allocator derives from its params alone: B, its pseudo-inverse and the convex
  * limit sets of the desaturation. tt_alloc_reset derives it; tt_alloc_step derives it again
  * only when its params differ, byte by byte, from those it was derived from (so a step never
  * uses a model of other params, and the model costs nothing in the steps between). */
 typedef struct {
     tt_alloc_params p;                      /* the params it was derived from                  */
     tt_real B[4][TT_ALLOC_MAX_INPUTS];      /* [T; tau] per unit virtual input        [-; m]   */
-    tt_real L[4][4];                        /* Cholesky factor of B B^T (lower)       [-; m]   */
+    tt_real P[TT_ALLOC_MAX_INPUTS][4];      /* B^+ = B^T (B B^T)^-1, by Cholesky     [-; 1/m]  */
     tt_real lock[TT_ALLOC_MAX_ROTORS];      /* tilt of a fixed axis (0 or the locked servo) [rad] */
     tt_real tmin, tmax;                     /* thrust range k_f w_min^2, k_f w_max^2  [N]      */
     tt_real n[TT_ALLOC_MAX_ROTORS][3][2];   /* normals of a rotor's convex set: tilt >= tilt_min,
