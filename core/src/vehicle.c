@@ -136,19 +136,50 @@ static void end_store(tt_vehicle_work *w, const double *x, const veh_trig *tr, c
     w->end_valid = 1;
 }
 
-/* trig of an RK4 stage state xs from that of the step's start state x (plant.c's addition formulas) */
+/* trig of an RK4 stage state xs from that of the step's start state x: plant_internal.h's
+ * addition formulas (tt_shift_trig), for the six angles side by side so that the compiler can
+ * vectorise them; libm for an angle that moved by more than 2^-7 rad. A rotor without servo has
+ * d = 0 and keeps sin 0, cos 1. */
 static void trig_stage(const tt_vehicle_work *w, const double *x, const veh_trig *t0, const double *xs, veh_trig *tr)
 {
-    int i;
-    tt_att_trig_stage(x, &t0->att, xs, &tr->att);
-    tt_shift_trig(t0->spsi, t0->cpsi, xs[2], xs[2] - x[2], &tr->spsi, &tr->cpsi);
+    double s0[3 + NR], c0[3 + NR], a[3 + NR], d[3 + NR], s[3 + NR], c[3 + NR];
+    int i, far = 0;
+    s0[0] = t0->att.sphi;
+    c0[0] = t0->att.cphi;
+    s0[1] = t0->att.sth;
+    c0[1] = t0->att.cth;
+    s0[2] = t0->spsi;
+    c0[2] = t0->cpsi;
+    for (i = 0; i < 3; ++i) {
+        a[i] = xs[i];
+        d[i] = xs[i] - x[i];
+    }
     for (i = 0; i < NR; ++i) {
-        if (w->servo[i]) {
-            tt_shift_trig(t0->sa[i], t0->ca[i], xs[IA + i], xs[IA + i] - x[IA + i], &tr->sa[i], &tr->ca[i]);
-        } else {
-            tr->sa[i] = 0.0;
-            tr->ca[i] = 1.0;
-        }
+        s0[3 + i] = t0->sa[i];
+        c0[3 + i] = t0->ca[i];
+        a[3 + i] = xs[IA + i];
+        d[3 + i] = w->servo[i] ? xs[IA + i] - x[IA + i] : 0.0;
+    }
+    for (i = 0; i < 3 + NR; ++i) {
+        const double d2 = d[i] * d[i];
+        const double sd = d[i] * (1.0 - d2 * (1.0 / 6.0) * (1.0 - d2 * (1.0 / 20.0)));
+        const double cd = 1.0 - d2 * 0.5 * (1.0 - d2 * (1.0 / 12.0) * (1.0 - d2 * (1.0 / 30.0)));
+        s[i] = s0[i] * cd + c0[i] * sd;
+        c[i] = c0[i] * cd - s0[i] * sd;
+        far |= !(fabs(d[i]) <= 0x1p-7);
+    }
+    if (far)
+        for (i = 0; i < 3 + NR; ++i)
+            if (!(fabs(d[i]) <= 0x1p-7)) tt_shift_trig(s0[i], c0[i], a[i], d[i], &s[i], &c[i]);
+    tr->att.sphi = s[0];
+    tr->att.cphi = c[0];
+    tr->att.sth = s[1];
+    tr->att.cth = c[1];
+    tr->spsi = s[2];
+    tr->cpsi = c[2];
+    for (i = 0; i < NR; ++i) {
+        tr->sa[i] = s[3 + i];
+        tr->ca[i] = c[3 + i];
     }
 }
 
