@@ -3,6 +3,8 @@
 #include "tiltri/tt_plant.h"
 #include "plant_internal.h"
 
+#include <string.h>
+
 static int finite_n(const double *x, int n)
 {
     int i;
@@ -212,18 +214,19 @@ void tt_plant_deriv(const tt_plant_params *p, double t_fault, const tt_plant_exo
     tt_att_deriv(p, Jinv, e, x, &tr, tau, dx);
 }
 
-tt_status tt_plant_rk4_step_exo(const tt_plant_params *p, double t, double h, const double u[3],
-                                const tt_plant_exo *e0, const tt_plant_exo *em, const tt_plant_exo *e1,
-                                double x[TT_PLANT_NX])
+/* the RK4 step with t0 the trig of the start state x */
+static tt_status rk4_step_trig(const tt_plant_params *p, double t, double h, const double u[3],
+                               const tt_plant_exo *e0, const tt_plant_exo *em, const tt_plant_exo *e1,
+                               const att_trig *t0_in, double x[TT_PLANT_NX])
 {
     const double Jinv[3] = {1.0 / p->J[0], 1.0 / p->J[1], 1.0 / p->J[2]};
+    const att_trig t0 = *t0_in;
     double k1[TT_PLANT_NX], k2[TT_PLANT_NX], k3[TT_PLANT_NX], k4[TT_PLANT_NX], xs[TT_PLANT_NX];
     double tau[3];
-    att_trig t0, ts;
+    att_trig ts;
     int i;
 
     applied_torque(p, t, u, tau); /* faults in force at the start of the step hold over it */
-    tt_att_trig(x, &t0);
     tt_att_deriv(p, Jinv, e0, x, &t0, tau, k1);
     for (i = 0; i < TT_PLANT_NX; ++i) xs[i] = x[i] + 0.5 * h * k1[i];
     tt_att_trig_stage(x, &t0, xs, &ts);
@@ -236,6 +239,15 @@ tt_status tt_plant_rk4_step_exo(const tt_plant_params *p, double t, double h, co
     tt_att_deriv(p, Jinv, e1, xs, &ts, tau, k4);
     for (i = 0; i < TT_PLANT_NX; ++i) x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
     return finite_n(x, TT_PLANT_NX) ? TT_OK : TT_ERR_PLANT_NONFINITE;
+}
+
+tt_status tt_plant_rk4_step_exo(const tt_plant_params *p, double t, double h, const double u[3],
+                                const tt_plant_exo *e0, const tt_plant_exo *em, const tt_plant_exo *e1,
+                                double x[TT_PLANT_NX])
+{
+    att_trig t0;
+    tt_att_trig(x, &t0);
+    return rk4_step_trig(p, t, h, u, e0, em, e1, &t0, x);
 }
 
 tt_status tt_plant_rk4_step(const tt_plant_params *p, double t, double h, const double u[3],
@@ -260,6 +272,19 @@ static void attitude_start(const void *params, double h, void *work)
 {
     tt_attitude_work *w = (tt_attitude_work *)work;
     tt_plant_exo_seq_init((const tt_plant_params *)params, 0.5 * h, &w->seq, &w->exo); /* the RK4 stage times */
+    w->trig_ok = 0;
+}
+
+/* the kept trig of the work when it was computed at the roll and pitch of x, bit for bit (a state
+ * changed since, or a -0 for a +0, is not matched) */
+static int kept_trig(const tt_attitude_work *w, const double *x, att_trig *tr)
+{
+    if (!w->trig_ok || memcmp(w->trig_at, x, sizeof w->trig_at) != 0) return 0;
+    tr->sphi = w->trig[0];
+    tr->cphi = w->trig[1];
+    tr->sth = w->trig[2];
+    tr->cth = w->trig[3];
+    return 1;
 }
 
 static tt_status attitude_step(const void *params, void *work, long i, double h, const double *input, double *x)
@@ -267,21 +292,40 @@ static tt_status attitude_step(const void *params, void *work, long i, double h,
     const tt_plant_params *p = (const tt_plant_params *)params;
     tt_attitude_work *w = (tt_attitude_work *)work;
     tt_plant_exo mid, end;
+    att_trig t0, t1;
     tt_status st;
     tt_plant_exo_seq_next(p, &w->seq, &mid);
     tt_plant_exo_seq_next(p, &w->seq, &end);
-    st = tt_plant_rk4_step_exo(p, (double)i * h, h, input, &w->exo, &mid, &end, x);
+    if (!kept_trig(w, x, &t0)) tt_att_trig(x, &t0);
+    st = rk4_step_trig(p, (double)i * h, h, input, &w->exo, &mid, &end, &t0, x);
     w->exo = end;
+    w->trig_ok = 0;
+    if (st == TT_OK) { /* the end state's trig, for the truth and the next step */
+        tt_att_trig(x, &t1);
+        w->trig_at[0] = x[0];
+        w->trig_at[1] = x[1];
+        w->trig[0] = t1.sphi;
+        w->trig[1] = t1.cphi;
+        w->trig[2] = t1.sth;
+        w->trig[3] = t1.cth;
+        w->trig_ok = 1;
+    }
     return st;
 }
 
 /* The torque-level plant has no translation: its accelerometer reads the hover value -g R^T e3. */
 static void attitude_truth(const void *params, const void *work, const double *x, tt_truth *tr)
 {
-    const double g = 9.80665, sphi = sin(x[0]), cphi = cos(x[0]), sth = sin(x[1]), cth = cos(x[1]);
+    const double g = 9.80665;
+    double sphi, cphi, sth, cth;
+    att_trig t;
     int i;
     (void)params;
-    (void)work;
+    if (!kept_trig((const tt_attitude_work *)work, x, &t)) tt_att_trig(x, &t);
+    sphi = t.sphi;
+    cphi = t.cphi;
+    sth = t.sth;
+    cth = t.cth;
     for (i = 0; i < 3; ++i) {
         tr->Z[i] = x[i];
         tr->Omega[i] = x[3 + i];

@@ -121,8 +121,51 @@ static void test_exo_sequence_matches_sin(void)
     }
 }
 
+/* The torque-level plant behind tt_plant_model keeps the trig of the state each step ends at, for
+ * its truth and its next step: the truth and the steps are bit for bit those of a work that keeps
+ * nothing (its trig_ok cleared before every call), and a state changed between the calls (a
+ * roll of -0 for +0 included: sin(-0) = -0) is not read through the kept trig. */
+static void test_kept_trig_is_the_trig_of_the_state(void)
+{
+    const tt_plant_model *m = &tt_attitude_model;
+    const double h = 1e-3, u[3] = {0.02, -0.01, 0.005};
+    tt_plant_params p;
+    tt_attitude_work wk, wf;
+    tt_truth a, b;
+    double xk[TT_PLANT_NX] = {0.1, -0.2, 0.3, 0.05, -0.04, 0.02, 0}, xf[TT_PLANT_NX];
+    long i;
+    int j, same = 1, ok = 1;
+    quiet_plant(&p, 0.1, 0.2, 0.1); /* open loop: the paper's disturbances would tip it over */
+    memcpy(xf, xk, sizeof xf);
+    m->start(&p, h, &wk);
+    m->start(&p, h, &wf);
+    for (i = 0; i < 1000; ++i) {
+        if (i == 700) xk[0] = xf[0] = 0.25;   /* a state set between the steps */
+        if (i == 900) xk[1] = xf[1] = 0.0;
+        if (i == 901) xk[1] = xf[1] = -0.0;   /* equal to the kept 0, not bit for bit */
+        m->truth(&p, &wk, xk, &a);
+        wf.trig_ok = 0;
+        m->truth(&p, &wf, xf, &b);
+        same &= memcmp(&a, &b, sizeof a) == 0;
+        ok &= m->step(&p, &wk, i, h, u, xk) == TT_OK;
+        wf.trig_ok = 0;
+        ok &= m->step(&p, &wf, i, h, u, xf) == TT_OK;
+        for (j = 0; j < TT_PLANT_NX; ++j) same &= memcmp(&xk[j], &xf[j], sizeof xk[j]) == 0;
+    }
+    printf("kept trig: 1000 steps, final roll %.3f pitch %.3f, identical %d\n", xk[0], xk[1], same);
+    CHECK(ok && same);
+    CHECK(wk.trig_ok && memcmp(wk.trig_at, xk, sizeof wk.trig_at) == 0);
+    wk.trig_at[1] = 0.0; /* kept at a pitch of +0 ... */
+    wk.trig[2] = 0.0;
+    wk.trig[3] = 1.0;
+    xk[1] = -0.0;        /* ... read at -0 */
+    m->truth(&p, &wk, xk, &a);
+    CHECK(a.specific_force[0] == 0.0 && signbit(a.specific_force[0])); /* g sin(-0) = -0: recomputed */
+}
+
 int main(void)
 {
+    test_kept_trig_is_the_trig_of_the_state();
     test_exo_sequence_matches_sin();
     test_torque_free_invariants();
     test_rk4_order();

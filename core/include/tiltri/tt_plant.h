@@ -108,6 +108,11 @@ tt_status tt_plant_rk4_step_exo(const tt_plant_params *p, double t, double h, co
 typedef struct {
     tt_plant_exo_seq seq; /* the time-only inputs on the RK4 stage grid */
     tt_plant_exo exo;     /* their values at the start of the next step */
+    /* sin and cos of roll and pitch of the state the last step ended at, for the next step's
+     * first stage and for the truth; used only while x[0..1] are bit for bit trig_at */
+    int trig_ok;          /* 1: trig holds those of trig_at (0 after start)                [-]   */
+    double trig_at[2];    /* the roll and pitch they were computed at                      [rad] */
+    double trig[4];       /* sin phi, cos phi, sin theta, cos theta                        [-]   */
 } tt_attitude_work;
 
 extern const tt_plant_model tt_attitude_model;
