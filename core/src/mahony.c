@@ -11,6 +11,17 @@
 #define mh_atan2 atan2
 #endif
 
+/* sin d: for |d| <= 2^-7 (a heading error under 0.45 deg) the Taylor polynomial to d^5, whose
+ * first omitted term d^7/5040 <= 4.5e-17 |d| is under half an ulp in double; else tt_sin */
+static tt_real small_sin(tt_real d)
+{
+    if (tt_fabs(d) <= TT_R(0.0078125)) {
+        const tt_real d2 = d * d;
+        return d * (TT_R(1.0) - d2 * (TT_R(1.0) / TT_R(6.0)) * (TT_R(1.0) - d2 * (TT_R(1.0) / TT_R(20.0))));
+    }
+    return tt_sin(d);
+}
+
 static int nonneg(tt_real x) { return x >= 0 && tt_isfinite(x); }
 
 tt_status tt_mahony_check(const tt_mahony_params *p, const char **field)
@@ -108,11 +119,14 @@ tt_status tt_mahony_step(const tt_mahony_params *p, tt_mahony_state *s, const tt
             cross(va, down, mes);
         }
 
-        /* heading: (h x m)_z R^T e3, h = [r11, r21] the estimated body x axis in NED's horizontal plane */
+        /* heading: (h x m)_z R^T e3, h = [r11, r21] the estimated body x axis in NED's horizontal
+         * plane: (h x m)_z = r11 sin psi_m - r21 cos psi_m = |h| sin(psi_m - psi_hat), psi_hat =
+         * atan2(r21, r11) the estimate's yaw, which s->last.Z[2] holds (Z(q) of the last step or
+         * reset); one sine of the small error in place of the sine and cosine of psi_m */
         if (psi_m && p->w_heading > 0) {
             const tt_real r11 = TT_R(1.0) - TT_R(2.0) * (qy * qy + qz * qz);
             const tt_real r21 = TT_R(2.0) * (qx * qy + qw * qz);
-            const tt_real e = p->w_heading * (r11 * tt_sin(*psi_m) - r21 * tt_cos(*psi_m));
+            const tt_real e = p->w_heading * tt_sqrt(r11 * r11 + r21 * r21) * small_sin(*psi_m - s->last.Z[2]);
             for (i = 0; i < 3; ++i) mes[i] += e * down[i];
         }
 
@@ -143,11 +157,10 @@ tt_status tt_mahony_step(const tt_mahony_params *p, tt_mahony_state *s, const tt
         return st;
     }
     for (i = 0; i < 4; ++i) s->q[i] = qn[i];
-    for (i = 0; i < 3; ++i) {
+    for (i = 0; i < 3; ++i) { /* out and last from the same values (no copy of what was just stored) */
         s->b_hat[i] = bn[i];
-        s->last.Z[i] = Z[i];
-        s->last.Omega[i] = Om[i];
+        out->Z[i] = s->last.Z[i] = Z[i];
+        out->Omega[i] = s->last.Omega[i] = Om[i];
     }
-    *out = s->last;
     return TT_OK;
 }
