@@ -3,8 +3,9 @@
 
 #include <math.h>
 
+#include "rng_ziggurat.h"
+
 #define GOLDEN UINT64_C(0x9e3779b97f4a7c15)
-#define TWO_PI 6.283185307179586476925286766559
 
 uint64_t tt_splitmix64(uint64_t x)
 {
@@ -16,32 +17,83 @@ uint64_t tt_splitmix64(uint64_t x)
 
 static uint64_t stream_key(uint64_t seed, uint64_t stream) { return tt_splitmix64(tt_splitmix64(seed) ^ stream); }
 
-static uint64_t keyed_u64(uint64_t key, uint64_t k) { return tt_splitmix64(key ^ tt_splitmix64(k)); }
-
 /* (m + 1/2) 2^-52 of the top 52 bits m: exact in double, in [2^-53, 1 - 2^-53] */
 static double to_uniform(uint64_t v) { return ((double)(v >> 12) + 0.5) * (1.0 / 4503599627370496.0); }
 
-uint64_t tt_rng_u64(uint64_t seed, uint64_t stream, uint64_t k) { return keyed_u64(stream_key(seed, stream), k); }
-
-double tt_rng_uniform(uint64_t seed, uint64_t stream, uint64_t k) { return to_uniform(tt_rng_u64(seed, stream, k)); }
-
-double tt_rng_normal(uint64_t seed, uint64_t stream, uint64_t k)
-{
-    const uint64_t key = stream_key(seed, stream), j2 = k & ~UINT64_C(1);
-    const double u1 = to_uniform(keyed_u64(key, j2)), u2 = to_uniform(keyed_u64(key, j2 | 1u));
-    const double r = sqrt(-2.0 * log(u1)), a = TWO_PI * u2;
-    return (k & 1u) ? r * sin(a) : r * cos(a);
-}
+uint64_t tt_rng_counter(uint64_t k) { return tt_splitmix64(k); }
 
 uint64_t tt_rng_key(uint64_t seed, uint64_t stream) { return stream_key(seed, stream); }
 
-void tt_rng_normal_pair(uint64_t key, uint64_t j, double n[2])
+uint64_t tt_rng_u64(uint64_t seed, uint64_t stream, uint64_t k) { return tt_splitmix64(stream_key(seed, stream) ^ tt_splitmix64(k)); }
+
+double tt_rng_uniform(uint64_t seed, uint64_t stream, uint64_t k) { return to_uniform(tt_rng_u64(seed, stream, k)); }
+
+/* The rare branch of the ziggurat: the wedge of layer i > 0 or the base layer's tail, for the
+ * draw v that missed the inner rectangles, then whole new draws until one is accepted. The
+ * further values are the outputs of SplitMix64 from the state u (tt_rng.h). */
+static double ziggurat_slow(uint64_t u, uint64_t v)
 {
-    const uint64_t j2 = j << 1;
-    const double u1 = to_uniform(keyed_u64(key, j2)), u2 = to_uniform(keyed_u64(key, j2 | 1u));
-    const double r = sqrt(-2.0 * log(u1)), a = TWO_PI * u2;
-    n[0] = r * cos(a);
-    n[1] = r * sin(a);
+    uint64_t st = u;
+    for (;;) {
+        const unsigned i = (unsigned)(v & 0xffu);
+        const uint64_t m = v >> 12;
+        const int neg = (int)((v >> 8) & 1u);
+        double x = (double)m * zig_w[i];
+        if (m < zig_k[i]) return neg ? -x : x;
+        if (i == 0) { /* the tail beyond R (Marsaglia 1964) */
+            for (;;) {
+                double a, b;
+                a = -log(to_uniform(tt_splitmix64(st))) * ZIG_INV_R;
+                st += GOLDEN;
+                b = -log(to_uniform(tt_splitmix64(st)));
+                st += GOLDEN;
+                if (b + b > a * a) {
+                    x = ZIG_R + a;
+                    return neg ? -x : x;
+                }
+            }
+        }
+        {
+            const double y = zig_f[i] + (zig_f[i - 1] - zig_f[i]) * to_uniform(tt_splitmix64(st));
+            st += GOLDEN;
+            if (y < exp(-0.5 * x * x)) return neg ? -x : x;
+        }
+        v = tt_splitmix64(st);
+        st += GOLDEN;
+    }
+}
+
+double tt_rng_normal_at(uint64_t key, uint64_t counter_hash)
+{
+    const uint64_t u = tt_splitmix64(key ^ counter_hash);
+    const unsigned i = (unsigned)(u & 0xffu);
+    const uint64_t m = u >> 12;
+    if (m < zig_k[i]) { /* inside the layer's rectangle: 98.8 % of the draws */
+        const double x = (double)m * zig_w[i];
+        return (u & 0x100u) ? -x : x;
+    }
+    return ziggurat_slow(u, u);
+}
+
+void tt_rng_normals_at(const uint64_t *key, int n, uint64_t counter_hash, double *z)
+{
+    int a;
+    for (a = 0; a < n; ++a) {
+        const uint64_t u = tt_splitmix64(key[a] ^ counter_hash);
+        const unsigned i = (unsigned)(u & 0xffu);
+        const uint64_t m = u >> 12;
+        if (m < zig_k[i]) {
+            const double x = (double)m * zig_w[i];
+            z[a] = (u & 0x100u) ? -x : x;
+        } else {
+            z[a] = ziggurat_slow(u, u);
+        }
+    }
+}
+
+double tt_rng_normal(uint64_t seed, uint64_t stream, uint64_t k)
+{
+    return tt_rng_normal_at(stream_key(seed, stream), tt_splitmix64(k));
 }
 
 void tt_rng_stream_init(tt_rng_stream *r, uint64_t seed, uint64_t stream)

@@ -122,7 +122,7 @@ static int draws_hold(const tt_sensors_params *p, const sensor_view *v, const tt
            && d->stream == v->stream;
 }
 
-/* d from the params of sensor v, no spare normals */
+/* d from the params of sensor v */
 static void draws_derive(const tt_sensors_params *p, const sensor_view *v, tt_sensor_draws *d)
 {
     const double ts = sample_period(p, v);
@@ -135,11 +135,8 @@ static void draws_derive(const tt_sensors_params *p, const sensor_view *v, tt_se
     d->sigma = v->N > 0 ? v->N / sqrt(ts) : 0.0; /* N sqrt(f_s) */
     d->walk = v->K > 0 ? v->K * sqrt(ts) : 0.0;  /* K sqrt(T_s) */
     for (a = 0; a < 3; ++a)
-        for (kind = 0; kind < 2; ++kind) {
-            d->key[a][kind] = a < v->n ? tt_rng_key(v->seed, TT_SENSOR_STREAM(v->stream, a, kind)) : 0;
-            d->spare[a][kind] = 0.0;
-        }
-    d->spare_j[0] = d->spare_j[1] = 0;
+        for (kind = 0; kind < 2; ++kind)
+            d->key[kind][a] = a < v->n ? tt_rng_key(v->seed, TT_SENSOR_STREAM(v->stream, a, kind)) : 0;
 }
 
 void tt_sensors_reset(const tt_sensors_params *p, tt_sensors_state *s)
@@ -171,59 +168,26 @@ tt_status tt_sensors_init(const tt_sensors_params *p, tt_sensors_state *s)
     return TT_OK;
 }
 
-/* normals j of kind `kind` of the n axes of the draws d (tt_rng_normal of their streams at
- * counter j) into z[a][kind]: the spares an even j - 1 left, else one Box-Muller pair per axis
- * (drawn one after the other, so that their libm calls overlap), whose second normals go to
- * spare */
-static void normals(const tt_sensor_draws *d, int n, int kind, uint64_t j, double z[3][2], double spare[3][2])
-{
-    int a;
-    if ((j & 1u) && d->spare_j[kind] == j) {
-        for (a = 0; a < n; ++a) z[a][kind] = d->spare[a][kind];
-        return;
-    }
-    for (a = 0; a < n; ++a) {
-        double pair[2];
-        tt_rng_normal_pair(d->key[a][kind], j >> 1, pair);
-        z[a][kind] = pair[j & 1u];
-        spare[a][kind] = pair[1];
-    }
-}
-
-/* sample j of sensor v with its draws d: new biases and measurements of its channels from the
- * truth x; the second normals of the pairs it drew in spare, and for each kind the sample that
- * can read them in spare_j (0: none) */
-static void measure(const sensor_view *v, const tt_sensor_draws *d, uint64_t j, const double *x, double *bias,
-                    double *held, double spare[3][2], uint64_t spare_j[2])
+/* sample j of sensor v with its draws d, ck = tt_rng_counter(j): new biases and measurements of
+ * its channels from the truth x (the normal of each axis and kind is tt_rng_normal of its stream
+ * at counter j) */
+static void measure(const sensor_view *v, const tt_sensor_draws *d, uint64_t j, uint64_t ck, const double *x,
+                    double *bias, double *held)
 {
     const int walk = d->walk > 0 && j > 0, noise = d->sigma > 0;
-    const uint64_t next = (j & 1u) ? 0 : j + 1; /* an even j leaves its pairs' second normals for j + 1 */
-    double z[3][2];
+    double zw[3], zn[3];
     int a;
-    if (walk) normals(d, v->n, TT_SENSOR_WALK, j, z, spare);
-    if (noise) normals(d, v->n, TT_SENSOR_NOISE, j, z, spare);
+    if (walk) tt_rng_normals_at(d->key[TT_SENSOR_WALK], v->n, ck, zw);
+    if (noise) tt_rng_normals_at(d->key[TT_SENSOR_NOISE], v->n, ck, zn);
     for (a = 0; a < v->n; ++a) {
         const int c = v->ch + a;
         double y = x[c];
-        if (walk) bias[c] += d->walk * z[a][TT_SENSOR_WALK];
+        if (walk) bias[c] += d->walk * zw[a];
         if (v->scale && v->scale[a] != 1.0) y *= v->scale[a];
         if (bias[c] != 0.0) y += bias[c];
-        if (noise) y += d->sigma * z[a][TT_SENSOR_NOISE];
+        if (noise) y += d->sigma * zn[a];
         held[c] = y;
     }
-    spare_j[TT_SENSOR_WALK] = walk ? next : 0;
-    spare_j[TT_SENSOR_NOISE] = noise ? next : 0;
-}
-
-static void emit(const double *ring_slot_g, const double *ring_slot_a, const double *ring_slot_h,
-                 tt_sensors_output *out)
-{
-    int a;
-    for (a = 0; a < 3; ++a) {
-        out->gyro[a] = ring_slot_g[TT_SENSORS_GYRO + a];
-        out->accel[a] = ring_slot_a[TT_SENSORS_ACCEL + a];
-    }
-    out->heading = ring_slot_h[TT_SENSORS_HEADING];
 }
 
 tt_status tt_sensors_step(const tt_sensors_params *p, tt_sensors_state *s, const tt_sensors_input *in,
@@ -232,9 +196,9 @@ tt_status tt_sensors_step(const tt_sensors_params *p, tt_sensors_state *s, const
     sensor_view v[NS];
     tt_sensor_draws fresh[NS];
     const tt_sensor_draws *d[NS];
-    double x[TT_SENSORS_NCH], bias[TT_SENSORS_NCH], held[TT_SENSORS_NCH], spare[NS][3][2];
-    uint64_t spare_j[NS][2];
-    int i, c, slot[NS];
+    double x[TT_SENSORS_NCH], bias[TT_SENSORS_NCH], held[TT_SENSORS_NCH];
+    uint64_t ck = 0, ck_j = 0;
+    int i, c, have_ck = 0, derived = 0, w;
 
     if (!p || !s || !in || !out) return TT_ERR_NULL;
     for (c = 0; c < 3; ++c) {
@@ -267,13 +231,18 @@ tt_status tt_sensors_step(const tt_sensors_params *p, tt_sensors_state *s, const
         if (!draws_hold(p, &v[i], d[i])) { /* other params: their draws */
             draws_derive(p, &v[i], &fresh[i]);
             d[i] = &fresh[i];
+            derived = 1;
         }
-        spare_j[i][0] = spare_j[i][1] = 0; /* 0: the spares stay as they are */
         if (period != 1) { /* no division for the common period */
             if (s->k % period != 0) continue;
             j = s->k / period;
         }
-        measure(&v[i], d[i], j, x, bias, held, spare[i], spare_j[i]);
+        if (!have_ck || ck_j != j) { /* the counter's hash, shared by the sensors of one j */
+            ck = tt_rng_counter(j);
+            ck_j = j;
+            have_ck = 1;
+        }
+        measure(&v[i], d[i], j, ck, x, bias, held);
     }
     for (c = 0; c < TT_SENSORS_NCH; ++c) {
         if (!isfinite(held[c]) || !isfinite(bias[c])) {
@@ -287,26 +256,29 @@ tt_status tt_sensors_step(const tt_sensors_params *p, tt_sensors_state *s, const
         s->bias[c] = bias[c];
         s->held[c] = held[c];
     }
-    for (i = 0; i < NS; ++i) {
-        tt_sensor_draws *di = &s->draws[i];
-        int a, kind;
-        if (d[i] == &fresh[i]) *di = fresh[i];
-        for (kind = 0; kind < 2; ++kind) {
-            if (!spare_j[i][kind]) continue;
-            di->spare_j[kind] = spare_j[i][kind];
-            for (a = 0; a < v[i].n; ++a) di->spare[a][kind] = spare[i][a][kind];
-        }
-    }
+    if (derived)
+        for (i = 0; i < NS; ++i)
+            if (d[i] == &fresh[i]) s->draws[i] = fresh[i];
+    w = (int)(s->k % TT_SENSOR_RING);
     if (s->k == 0) { /* the past before sample 0 is taken to be sample 0 */
         for (i = 0; i < TT_SENSOR_RING; ++i)
             for (c = 0; c < TT_SENSORS_NCH; ++c) s->ring[i][c] = held[c];
     } else {
-        const int w = (int)(s->k % TT_SENSOR_RING);
         for (c = 0; c < TT_SENSORS_NCH; ++c) s->ring[w][c] = held[c];
     }
-    for (i = 0; i < NS; ++i) slot[i] = (int)((s->k + (uint64_t)(TT_SENSOR_RING - v[i].delay)) % TT_SENSOR_RING);
-    emit(s->ring[slot[0]], s->ring[slot[1]], s->ring[slot[2]], out);
-    s->last = *out;
+    /* slot of sample k - delay: w - delay, wrapped */
+    for (i = 0; i < NS; ++i) {
+        int r = w - v[i].delay;
+        const double *slot;
+        if (r < 0) r += TT_SENSOR_RING;
+        slot = s->ring[r] + v[i].ch;
+        for (c = 0; c < v[i].n; ++c) held[v[i].ch + c] = slot[c];
+    }
+    for (c = 0; c < 3; ++c) { /* last and out from the same values (no copy of what was just stored) */
+        s->last.gyro[c] = out->gyro[c] = held[TT_SENSORS_GYRO + c];
+        s->last.accel[c] = out->accel[c] = held[TT_SENSORS_ACCEL + c];
+    }
+    s->last.heading = out->heading = held[TT_SENSORS_HEADING];
     ++s->k;
     return TT_OK;
 }

@@ -5,6 +5,7 @@
 #include "tt_test.h"
 
 #include <stdint.h>
+#include <stdlib.h>
 
 #include "tiltri/tt_rng.h"
 #include "tiltri/tt_sensors.h"
@@ -90,19 +91,95 @@ static void test_rng_determinism(void)
     }
     CHECK(same_seed == 0 && same_stream == 0);
     CHECK(tt_rng_u64(42, 5, 0) != tt_rng_u64(42, 5, 1));
-    CHECK(tt_rng_normal(42, 5, 0) != tt_rng_normal(42, 5, 1)); /* the cos and sin of one pair */
+    CHECK(tt_rng_normal(42, 5, 0) != tt_rng_normal(42, 5, 1));
 }
 
-/* A pair is the two normals of its counters, bit for bit. */
-static void test_rng_pair(void)
+/* The normal from the shared parts (the stream's key, the counter's hash) is tt_rng_normal, bit
+ * for bit; the normal k is a function of the value of counter k: its fast path (98.5 % of the
+ * draws) is +-m W[i] of that value alone. */
+static void test_rng_normal_at(void)
 {
     const uint64_t key = tt_rng_key(42, 5);
-    uint64_t j;
-    for (j = 0; j < 2000; ++j) {
-        double n[2];
-        tt_rng_normal_pair(key, j, n);
-        CHECK(n[0] == tt_rng_normal(42, 5, 2 * j) && n[1] == tt_rng_normal(42, 5, 2 * j + 1));
+    uint64_t k;
+    for (k = 0; k < 20000; ++k) CHECK(tt_rng_normal_at(key, tt_rng_counter(k)) == tt_rng_normal(42, 5, k));
+    CHECK(tt_rng_counter(7) == tt_splitmix64(7));
+}
+
+static int cmp_double(const void *a, const void *b)
+{
+    const double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+/* The ziggurat's normals, 10^6 of one stream: the Kolmogorov-Smirnov distance to the normal CDF
+ * below its 0.1 % critical value 1.95 / sqrt(n); the frequencies of |z| > 1, 2, 3, 4 (the last
+ * two in the wedges and the tail beyond R = 3.654) within 5 binomial standard deviations of the
+ * exact 2 Phi(-t); the third moment 0 and the fourth 3 within 5 sigma of their sampling error;
+ * the six streams of one sensor sample (3 axes x 2 sensors, one shared counter hash) pairwise
+ * uncorrelated, and each uncorrelated with its own lag 1, within 5 / sqrt(n). */
+static void test_rng_ziggurat(void)
+{
+    static double z[NBIG];
+    static const double t[4] = {1, 2, 3, 4};
+    const double n = (double)NBIG;
+    double cnt[4] = {0, 0, 0, 0}, m3 = 0, m4 = 0, d = 0, sx[6] = {0}, sxx[6][6] = {{0}}, lag[6] = {0}, prev[6] = {0};
+    double worst_x = 0, worst_l = 0;
+    uint64_t key[6];
+    long k;
+    int i, a, b;
+    for (a = 0; a < 6; ++a) key[a] = tt_rng_key(3, TT_SENSOR_STREAM(1 + a / 3, a % 3, TT_SENSOR_NOISE));
+    for (k = 0; k < NBIG; ++k) {
+        const uint64_t ck = tt_rng_counter((uint64_t)k);
+        double y[6];
+        z[k] = tt_rng_normal(2024, 11, (uint64_t)k);
+        for (i = 0; i < 4; ++i) cnt[i] += fabs(z[k]) > t[i];
+        m3 += z[k] * z[k] * z[k];
+        m4 += z[k] * z[k] * z[k] * z[k];
+        for (a = 0; a < 6; ++a) {
+            y[a] = tt_rng_normal_at(key[a], ck);
+            sx[a] += y[a];
+            if (k > 0) lag[a] += y[a] * prev[a];
+            for (b = 0; b < a; ++b) sxx[a][b] += y[a] * y[b];
+        }
+        for (a = 0; a < 6; ++a) prev[a] = y[a];
     }
+    qsort(z, NBIG, sizeof z[0], cmp_double);
+    for (k = 0; k < NBIG; ++k) {
+        const double F = 0.5 * erfc(-z[k] / sqrt(2.0));
+        const double lo = F - (double)k / n, hi = (double)(k + 1) / n - F;
+        if (lo > d) d = lo;
+        if (hi > d) d = hi;
+    }
+    printf("ziggurat: KS %.2e (< %.2e), skew %.2e, kurtosis %.4f", d, 1.95 / sqrt(n), m3 / n, m4 / n);
+    CHECK(d < 1.95 / sqrt(n));
+    CHECK(fabs(m3 / n) < 5 * sqrt(15 / n));
+    CHECK(fabs(m4 / n - 3) < 5 * sqrt(96 / n));
+    for (i = 0; i < 4; ++i) {
+        const double pe = erfc(t[i] / sqrt(2.0)), f = cnt[i] / n;
+        printf(", P(|z|>%g) %.3e (%.3e)", t[i], f, pe);
+        CHECK(fabs(f - pe) < 5 * sqrt(pe * (1 - pe) / n));
+    }
+    for (a = 0; a < 6; ++a) {
+        const double r = lag[a] / (n - 1);
+        if (fabs(r) > worst_l) worst_l = fabs(r);
+        CHECK(fabs(r) < 5 / sqrt(n));
+        CHECK(fabs(sx[a] / n) < 5 / sqrt(n));
+        for (b = 0; b < a; ++b) {
+            const double c = sxx[a][b] / n;
+            if (fabs(c) > worst_x) worst_x = fabs(c);
+            CHECK(fabs(c) < 5 / sqrt(n));
+        }
+    }
+    printf("; across 6 streams |rho| <= %.2e, lag-1 |rho| <= %.2e (< %.1e)\n", worst_x, worst_l, 5 / sqrt(n));
+}
+
+/* The first normals of a stream, pinned: a change of the generator changes them. The values lie
+ * in the rectangles, whose normals use no libm function, so they hold on every platform. */
+static void test_rng_reference(void)
+{
+    static const double ref[4] = {-0x1.feefe7bf5653ep-1, 0x1.0f9fe0560d996p-1, 0x1.06343979e177fp-2, 0x1.371a5a8b2e79dp-1};
+    int k;
+    for (k = 0; k < 4; ++k) CHECK(tt_rng_normal(1, 8, (uint64_t)k) == ref[k]);
 }
 
 static void gyro_only(tt_sensors_params *p, double N, double K)
@@ -528,7 +605,9 @@ int main(void)
     test_splitmix64_reference();
     test_rng_statistics();
     test_rng_determinism();
-    test_rng_pair();
+    test_rng_normal_at();
+    test_rng_ziggurat();
+    test_rng_reference();
     test_gyro_white_noise();
     test_bias_random_walk();
     test_ideal_bit_identical();

@@ -22,14 +22,26 @@
  * no value repeats over the 2^64 counters, and no two streams are shifted copies of one another.
  *
  * Uniform: the top 52 bits m of u64, U = (m + 1/2) 2^-52, in [2^-53, 1 - 2^-53]: never 0 or 1.
- * Normal: Box-Muller on the uniforms of the counter pair j = floor(k / 2), U1 = U(2j),
- * U2 = U(2j + 1): N(k) = sqrt(-2 log U1) cos(2 pi U2) for even k, sqrt(-2 log U1) sin(2 pi U2)
- * for odd k (the two are independent standard normals). |N| <= sqrt(2 * 53 log 2) = 8.57.
- * A stream is meant to serve either uniforms or normals: the normal k reads the uniforms of
- * counters 2j and 2j + 1.
+ * Normal: the 256-layer ziggurat (Marsaglia and Tsang 2000, with 52-bit abscissae as in
+ * McFarland 2016 and numpy) on the value u = u64(seed, stream, k) of the same counter: its low
+ * 8 bits pick the layer i, bit 8 the sign, its top 52 bits m the abscissa x = m W[i]; when
+ * m < K[i] (98.5 % of the draws) N(k) = +-x. Otherwise (the wedge of a layer, or the tail beyond
+ * R = 3.6541528853610088 of the base layer) the further values the rejection needs are the
+ * outputs of SplitMix64 from the state u: M(u), M(u + G), M(u + 2 G), ... with
+ * G = 0x9e3779b97f4a7c15, read in order: a wedge takes one uniform and accepts when
+ * F[i] + (F[i-1] - F[i]) U < exp(-x^2/2), else the next value is a new draw (layer, sign,
+ * abscissa); the tail takes uniform pairs, a = -log(U1) / R, b = -log(U2), until 2 b > a^2, and
+ * gives +-(R + a) with the draw's sign. Tables W, K, F: core/src/rng_ziggurat.h, written by
+ * core/tools/ziggurat_tables.py. N(k) is thus a function of (seed, stream, k) alone, one normal
+ * per counter; |N| < R + 53 log(2) / R = 13.7.
+ * A stream is meant to serve either uniforms or normals: the normal k reads the value of
+ * counter k.
+ * Shared work: the inner hash M(k) of the counter (tt_rng_counter) is the same for every stream,
+ * and key(seed, stream) (tt_rng_key) the same for every counter; tt_rng_normal_at takes both.
  *
- * Portability: integer arithmetic is exact; the doubles use only +, *, sqrt, log, cos and sin of
- * libm, so two platforms agree to the last bit wherever their log, cos and sin do.
+ * Portability: integer arithmetic is exact; the doubles use only +, *, the tables (exact C99
+ * hexadecimal literals) and log and exp of libm, so two platforms agree to the last bit wherever
+ * their log and exp do (the 98.5 % of draws inside a rectangle call no libm function).
  */
 #ifndef TILTRI_TT_RNG_H
 #define TILTRI_TT_RNG_H
@@ -55,9 +67,16 @@ double tt_rng_normal(uint64_t seed, uint64_t stream, uint64_t k);
 /* key(seed, stream) above: what the draws of one stream share.                              */
 uint64_t tt_rng_key(uint64_t seed, uint64_t stream);
 
-/* The Box-Muller pair j of the stream of key `key`: n[0] = N(2j), n[1] = N(2j + 1), bit for
- * bit tt_rng_normal of those counters, at the cost of one of them.                     [-]  */
-void tt_rng_normal_pair(uint64_t key, uint64_t j, double n[2]);
+/* M(k), the inner hash of counter k: what the draws of every stream at counter k share.       */
+uint64_t tt_rng_counter(uint64_t k);
+
+/* The normal of the stream of key `key` at the counter of hash `counter_hash`:
+ * tt_rng_normal_at(tt_rng_key(seed, stream), tt_rng_counter(k)) == tt_rng_normal(seed, stream, k)
+ * bit for bit.                                                                          [-]  */
+double tt_rng_normal_at(uint64_t key, uint64_t counter_hash);
+
+/* z[a] = tt_rng_normal_at(key[a], counter_hash) for a = 0..n-1 (the streams of one sample).    */
+void tt_rng_normals_at(const uint64_t *key, int n, uint64_t counter_hash, double *z);
 
 /* A stream read in order: the next draw is the one of counter k, and k advances by one.     */
 typedef struct {

@@ -101,18 +101,14 @@ typedef struct {
 } tt_sensors_output;
 
 /* What the draws of one sensor share, derived from its params and kept with the values it was
- * derived from (a step derives it again when they differ), and the second normal of each of its
- * Box-Muller pairs, kept for the odd sample that reads it (the normals 2i and 2i + 1 of a stream
- * are one pair, tt_rng.h). Neither changes a value: the noise stays a function of the counter. */
+ * derived from (a step derives it again when they differ). It changes no value: the noise stays
+ * a function of the counter.                                                                  */
 typedef struct {
     double N, K, ts;          /* noise density, walk density, sample period T_s it was derived at */
     uint64_t seed, stream;    /* the sensor's seed and stream id it was derived at           [-]  */
     double sigma;             /* N sqrt(f_s)                      [rad/s] | [m/s^2] | [rad]       */
     double walk;              /* K sqrt(T_s), same units                                          */
-    uint64_t key[3][2];       /* tt_rng_key of axis a, kind TT_SENSOR_NOISE / TT_SENSOR_WALK [-]  */
-    uint64_t spare_j[2];      /* the odd sensor sample whose normals of kind TT_SENSOR_NOISE /
-                               * TT_SENSOR_WALK spare holds; 0: none                         [-]  */
-    double spare[3][2];       /* those normals, axis a, kind                                 [-]  */
+    uint64_t key[2][3];       /* tt_rng_key of kind TT_SENSOR_NOISE / TT_SENSOR_WALK, axis a [-]  */
 } tt_sensor_draws;
 
 typedef struct {
