@@ -37,13 +37,17 @@ tt_status tt_mahony_check(const tt_mahony_params *p, const char **field)
     return TT_OK;
 }
 
-/* ZYX Euler angles of the unit quaternion q (tt_mahony.h). theta = atan2(-r31, |(r11, r21)|), which
- * is asin(-r31) for a unit q, needs no clipping and keeps its accuracy near +-90 deg. */
+/* ZYX Euler angles of the quaternion q (tt_mahony.h), of any norm > 0: the elements of R are
+ * written as quadratic forms (r11 = w^2 + x^2 - y^2 - z^2, ...), |q|^2 R(q/|q|), whose ratios the
+ * angles are, so the step can take the angles of its new q while it normalises it.
+ * theta = atan2(-r31, |(r11, r21)|), which is asin(-r31) for a unit q, needs no clipping and keeps
+ * its accuracy near +-90 deg. */
 static void euler(const tt_real q[4], tt_real Z[3])
 {
     const tt_real w = q[0], x = q[1], y = q[2], z = q[3];
-    const tt_real r11 = TT_R(1.0) - TT_R(2.0) * (y * y + z * z), r21 = TT_R(2.0) * (x * y + w * z);
-    Z[0] = mh_atan2(TT_R(2.0) * (w * x + y * z), TT_R(1.0) - TT_R(2.0) * (x * x + y * y));
+    const tt_real ww = w * w, xx = x * x, yy = y * y, zz = z * z;
+    const tt_real r11 = (ww + xx) - (yy + zz), r21 = TT_R(2.0) * (x * y + w * z);
+    Z[0] = mh_atan2(TT_R(2.0) * (w * x + y * z), (ww - xx) - (yy - zz));
     Z[1] = mh_atan2(TT_R(2.0) * (w * y - x * z), tt_sqrt(r11 * r11 + r21 * r21));
     Z[2] = mh_atan2(r21, r11);
 }
@@ -114,9 +118,11 @@ tt_status tt_mahony_step(const tt_mahony_params *p, tt_mahony_state *s, const tt
         /* gravity: v_a x v_hat with v_a = -a/|a|, inside the trust window only */
         n = tt_sqrt(accel[0] * accel[0] + accel[1] * accel[1] + accel[2] * accel[2]);
         if (n > 0 && tt_fabs(n - p->g) <= p->accel_band * p->g) {
+            /* (-a/|a|) x v_hat as -(a x v_hat)/|a|: the cross product does not wait for the root */
             const tt_real k = TT_R(-1.0) / n;
-            const tt_real va[3] = {k * accel[0], k * accel[1], k * accel[2]};
-            cross(va, down, mes);
+            tt_real c[3];
+            cross(accel, down, c);
+            for (i = 0; i < 3; ++i) mes[i] = k * c[i];
         }
 
         /* heading: (h x m)_z R^T e3, h = [r11, r21] the estimated body x axis in NED's horizontal
@@ -145,8 +151,8 @@ tt_status tt_mahony_step(const tt_mahony_params *p, tt_mahony_state *s, const tt
             st = TT_ERR_OUTPUT_NONFINITE;
         } else {
             const tt_real k = TT_R(1.0) / n;
+            euler(qn, Z); /* the angles of qn before it is normalised: the same ratios */
             for (i = 0; i < 4; ++i) qn[i] *= k;
-            euler(qn, Z);
             if (!tt_all_finite(qn, 4) || !tt_all_finite(bn, 3) || !tt_all_finite(Z, 3)
                 || !tt_all_finite(Om, 3))
                 st = TT_ERR_OUTPUT_NONFINITE;
