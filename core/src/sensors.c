@@ -174,12 +174,13 @@ tt_status tt_sensors_init(const tt_sensors_params *p, tt_sensors_state *s)
 static void measure(const sensor_view *v, const tt_sensor_draws *d, uint64_t j, uint64_t ck, const double *x,
                     double *bias, double *held)
 {
+    const int n = v->n;
     const int walk = d->walk > 0 && j > 0, noise = d->sigma > 0;
     double zw[3], zn[3];
     int a;
-    if (walk) tt_rng_normals_at(d->key[TT_SENSOR_WALK], v->n, ck, zw);
-    if (noise) tt_rng_normals_at(d->key[TT_SENSOR_NOISE], v->n, ck, zn);
-    for (a = 0; a < v->n; ++a) {
+    if (walk) tt_rng_normals_at(d->key[TT_SENSOR_WALK], n, ck, zw);
+    if (noise) tt_rng_normals_at(d->key[TT_SENSOR_NOISE], n, ck, zn);
+    for (a = 0; a < n; ++a) {
         const int c = v->ch + a;
         double y = x[c];
         if (walk) bias[c] += d->walk * zw[a];
@@ -198,7 +199,7 @@ tt_status tt_sensors_step(const tt_sensors_params *p, tt_sensors_state *s, const
     const tt_sensor_draws *d[NS];
     double x[TT_SENSORS_NCH], bias[TT_SENSORS_NCH], held[TT_SENSORS_NCH];
     uint64_t ck = 0, ck_j = 0;
-    int i, c, have_ck = 0, derived = 0, w;
+    int i, c, have_ck = 0, derived = 0, w, slot[NS];
 
     if (!p || !s || !in || !out) return TT_ERR_NULL;
     for (c = 0; c < 3; ++c) {
@@ -266,19 +267,19 @@ tt_status tt_sensors_step(const tt_sensors_params *p, tt_sensors_state *s, const
     } else {
         for (c = 0; c < TT_SENSORS_NCH; ++c) s->ring[w][c] = held[c];
     }
-    /* slot of sample k - delay: w - delay, wrapped */
+    /* the slot of sample k - delay of each sensor: w - delay, wrapped */
     for (i = 0; i < NS; ++i) {
-        int r = w - v[i].delay;
-        const double *slot;
-        if (r < 0) r += TT_SENSOR_RING;
-        slot = s->ring[r] + v[i].ch;
-        for (c = 0; c < v[i].n; ++c) held[v[i].ch + c] = slot[c];
+        slot[i] = w - v[i].delay;
+        if (slot[i] < 0) slot[i] += TT_SENSOR_RING;
     }
-    for (c = 0; c < 3; ++c) { /* last and out from the same values (no copy of what was just stored) */
-        s->last.gyro[c] = out->gyro[c] = held[TT_SENSORS_GYRO + c];
-        s->last.accel[c] = out->accel[c] = held[TT_SENSORS_ACCEL + c];
+    { /* last and out from the same values (no copy of what was just stored) */
+        const double *g = s->ring[slot[0]], *acc = s->ring[slot[1]], *h = s->ring[slot[2]];
+        for (c = 0; c < 3; ++c) {
+            s->last.gyro[c] = out->gyro[c] = g[TT_SENSORS_GYRO + c];
+            s->last.accel[c] = out->accel[c] = acc[TT_SENSORS_ACCEL + c];
+        }
+        s->last.heading = out->heading = h[TT_SENSORS_HEADING];
     }
-    s->last.heading = out->heading = held[TT_SENSORS_HEADING];
     ++s->k;
     return TT_OK;
 }
