@@ -63,31 +63,28 @@ static double ziggurat_slow(uint64_t u, uint64_t v)
     }
 }
 
-double tt_rng_normal_at(uint64_t key, uint64_t counter_hash)
+/* the sign of bit 8 of a draw as a factor: a product by +-1 is exact, where a branch on a random
+ * bit would be mispredicted half the time */
+static const double sign_of_bit[2] = {1.0, -1.0};
+
+/* the normal of the draw u: inside the layer's rectangle (98.5 % of the draws) +-m W[i] */
+static double ziggurat(uint64_t u)
 {
-    const uint64_t u = tt_splitmix64(key ^ counter_hash);
     const unsigned i = (unsigned)(u & 0xffu);
     const uint64_t m = u >> 12;
-    if (m < zig_k[i]) { /* inside the layer's rectangle: 98.8 % of the draws */
-        const double x = (double)m * zig_w[i];
-        return (u & 0x100u) ? -x : x;
-    }
+    if (m < zig_k[i]) return (double)m * zig_w[i] * sign_of_bit[(u >> 8) & 1u];
     return ziggurat_slow(u, u);
 }
+
+double tt_rng_normal_at(uint64_t key, uint64_t counter_hash) { return ziggurat(tt_splitmix64(key ^ counter_hash)); }
 
 void tt_rng_normals_at(const uint64_t *key, int n, uint64_t counter_hash, double *z)
 {
     int a;
-    for (a = 0; a < n; ++a) {
-        const uint64_t u = tt_splitmix64(key[a] ^ counter_hash);
+    for (a = 0; a < n; ++a) { /* ziggurat() with its fast path written out (the compiler calls it) */
+        const uint64_t u = tt_splitmix64(key[a] ^ counter_hash), m = u >> 12;
         const unsigned i = (unsigned)(u & 0xffu);
-        const uint64_t m = u >> 12;
-        if (m < zig_k[i]) {
-            const double x = (double)m * zig_w[i];
-            z[a] = (u & 0x100u) ? -x : x;
-        } else {
-            z[a] = ziggurat_slow(u, u);
-        }
+        z[a] = m < zig_k[i] ? (double)m * zig_w[i] * sign_of_bit[(u >> 8) & 1u] : ziggurat_slow(u, u);
     }
 }
 
