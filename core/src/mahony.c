@@ -11,6 +11,17 @@
 #define mh_atan2 atan2
 #endif
 
+/* sin d: for |d| <= 2^-7 (a heading error under 0.45 deg) the Taylor polynomial to d^5, whose
+ * first omitted term d^7/5040 <= 4.5e-17 |d| is under half an ulp in double; else tt_sin */
+static tt_real small_sin(tt_real d)
+{
+    if (tt_fabs(d) <= TT_R(0.0078125)) {
+        const tt_real d2 = d * d;
+        return d * (TT_R(1.0) - d2 * (TT_R(1.0) / TT_R(6.0)) * (TT_R(1.0) - d2 * (TT_R(1.0) / TT_R(20.0))));
+    }
+    return tt_sin(d);
+}
+
 static int nonneg(tt_real x) { return x >= 0 && tt_isfinite(x); }
 
 tt_status tt_mahony_check(const tt_mahony_params *p, const char **field)
@@ -26,13 +37,17 @@ tt_status tt_mahony_check(const tt_mahony_params *p, const char **field)
     return TT_OK;
 }
 
-/* ZYX Euler angles of the unit quaternion q (tt_mahony.h). theta = atan2(-r31, |(r11, r21)|), which
- * is asin(-r31) for a unit q, needs no clipping and keeps its accuracy near +-90 deg. */
+/* ZYX Euler angles of the quaternion q (tt_mahony.h), of any norm > 0: the elements of R are
+ * written as quadratic forms (r11 = w^2 + x^2 - y^2 - z^2, ...), |q|^2 R(q/|q|), whose ratios the
+ * angles are, so the step can take the angles of its new q while it normalises it.
+ * theta = atan2(-r31, |(r11, r21)|), which is asin(-r31) for a unit q, needs no clipping and keeps
+ * its accuracy near +-90 deg. */
 static void euler(const tt_real q[4], tt_real Z[3])
 {
     const tt_real w = q[0], x = q[1], y = q[2], z = q[3];
-    const tt_real r11 = TT_R(1.0) - TT_R(2.0) * (y * y + z * z), r21 = TT_R(2.0) * (x * y + w * z);
-    Z[0] = mh_atan2(TT_R(2.0) * (w * x + y * z), TT_R(1.0) - TT_R(2.0) * (x * x + y * y));
+    const tt_real ww = w * w, xx = x * x, yy = y * y, zz = z * z;
+    const tt_real r11 = (ww + xx) - (yy + zz), r21 = TT_R(2.0) * (x * y + w * z);
+    Z[0] = mh_atan2(TT_R(2.0) * (w * x + y * z), (ww - xx) - (yy - zz));
     Z[1] = mh_atan2(TT_R(2.0) * (w * y - x * z), tt_sqrt(r11 * r11 + r21 * r21));
     Z[2] = mh_atan2(r21, r11);
 }
@@ -103,16 +118,21 @@ tt_status tt_mahony_step(const tt_mahony_params *p, tt_mahony_state *s, const tt
         /* gravity: v_a x v_hat with v_a = -a/|a|, inside the trust window only */
         n = tt_sqrt(accel[0] * accel[0] + accel[1] * accel[1] + accel[2] * accel[2]);
         if (n > 0 && tt_fabs(n - p->g) <= p->accel_band * p->g) {
+            /* (-a/|a|) x v_hat as -(a x v_hat)/|a|: the cross product does not wait for the root */
             const tt_real k = TT_R(-1.0) / n;
-            const tt_real va[3] = {k * accel[0], k * accel[1], k * accel[2]};
-            cross(va, down, mes);
+            tt_real c[3];
+            cross(accel, down, c);
+            for (i = 0; i < 3; ++i) mes[i] = k * c[i];
         }
 
-        /* heading: (h x m)_z R^T e3, h = [r11, r21] the estimated body x axis in NED's horizontal plane */
+        /* heading: (h x m)_z R^T e3, h = [r11, r21] the estimated body x axis in NED's horizontal
+         * plane: (h x m)_z = r11 sin psi_m - r21 cos psi_m = |h| sin(psi_m - psi_hat), psi_hat =
+         * atan2(r21, r11) the estimate's yaw, which s->last.Z[2] holds (Z(q) of the last step or
+         * reset); one sine of the small error in place of the sine and cosine of psi_m */
         if (psi_m && p->w_heading > 0) {
             const tt_real r11 = TT_R(1.0) - TT_R(2.0) * (qy * qy + qz * qz);
             const tt_real r21 = TT_R(2.0) * (qx * qy + qw * qz);
-            const tt_real e = p->w_heading * (r11 * tt_sin(*psi_m) - r21 * tt_cos(*psi_m));
+            const tt_real e = p->w_heading * tt_sqrt(r11 * r11 + r21 * r21) * small_sin(*psi_m - s->last.Z[2]);
             for (i = 0; i < 3; ++i) mes[i] += e * down[i];
         }
 
@@ -131,8 +151,8 @@ tt_status tt_mahony_step(const tt_mahony_params *p, tt_mahony_state *s, const tt
             st = TT_ERR_OUTPUT_NONFINITE;
         } else {
             const tt_real k = TT_R(1.0) / n;
+            euler(qn, Z); /* the angles of qn before it is normalised: the same ratios */
             for (i = 0; i < 4; ++i) qn[i] *= k;
-            euler(qn, Z);
             if (!tt_all_finite(qn, 4) || !tt_all_finite(bn, 3) || !tt_all_finite(Z, 3)
                 || !tt_all_finite(Om, 3))
                 st = TT_ERR_OUTPUT_NONFINITE;
@@ -143,11 +163,10 @@ tt_status tt_mahony_step(const tt_mahony_params *p, tt_mahony_state *s, const tt
         return st;
     }
     for (i = 0; i < 4; ++i) s->q[i] = qn[i];
-    for (i = 0; i < 3; ++i) {
+    for (i = 0; i < 3; ++i) { /* out and last from the same values (no copy of what was just stored) */
         s->b_hat[i] = bn[i];
-        s->last.Z[i] = Z[i];
-        s->last.Omega[i] = Om[i];
+        out->Z[i] = s->last.Z[i] = Z[i];
+        out->Omega[i] = s->last.Omega[i] = Om[i];
     }
-    *out = s->last;
     return TT_OK;
 }
