@@ -98,7 +98,42 @@ static void build(const tt_alloc_params *p, al_model *md)
     md->m = m;
 }
 
-static int pseudo_inverse(al_model *md);
+/* The pseudo-inverse P = B^T (B B^T)^-1, the inverse by Gauss-Jordan elimination of
+ * [B B^T | I] without pivoting: -1, or the first axis (0 thrust, 1 roll, 2 pitch, 3 yaw) whose
+ * row of B lies in the span of the rows before it, P then not formed. Pivot c is the squared
+ * norm of row c of B orthogonal to the rows before it; the row counts as in their span when
+ * that norm is not above TT_ALLOC_RANK_TOL times the row's own. */
+static int pseudo_inverse(al_model *md)
+{
+    tt_real A[4][8], diag[4];
+    int r, c, k;
+    for (r = 0; r < 4; ++r)
+        for (c = 0; c < 4; ++c) {
+            tt_real g = 0;
+            for (k = 0; k < md->m; ++k) g += md->B[r][k] * md->B[c][k];
+            A[r][c] = g;
+            A[r][4 + c] = r == c ? 1 : 0;
+            if (r == c) diag[r] = g;
+        }
+    for (c = 0; c < 4; ++c) {
+        const tt_real piv = A[c][c];
+        if (!(piv > TT_ALLOC_RANK_TOL * TT_ALLOC_RANK_TOL * diag[c]) || !tt_isfinite(piv)) return c;
+        for (k = 0; k < 8; ++k) A[c][k] /= piv;
+        for (r = 0; r < 4; ++r) {
+            const tt_real f = A[r][c];
+            if (r == c) continue;
+            for (k = 0; k < 8; ++k) A[r][k] -= f * A[c][k];
+        }
+    }
+    for (k = 0; k < TT_ALLOC_MAX_INPUTS; ++k)
+        for (c = 0; c < 4; ++c) {
+            tt_real v = 0; /* rows of P beyond the m inputs: 0 */
+            if (k < md->m)
+                for (r = 0; r < 4; ++r) v += md->B[r][k] * A[r][4 + c];
+            md->P[k][c] = v;
+        }
+    return -1;
+}
 
 /* 1 when |a| = 1 to within TT_ALLOC_UNIT_TOL; 0 for NaN or Inf. */
 static int unit(const tt_real a[3])
@@ -134,41 +169,6 @@ tt_status tt_alloc_check(const tt_alloc_params *p, const char **field)
     return TT_OK;
 }
 
-/* The pseudo-inverse P = B^T (B B^T)^-1, the inverse by Gauss-Jordan elimination of
- * [B B^T | I] without pivoting: -1, or the first axis (0 thrust, 1 roll, 2 pitch, 3 yaw) whose
- * row of B lies in the span of the rows before it, P then not formed. Pivot c is the squared
- * norm of row c of B orthogonal to the rows before it; the row counts as in their span when
- * that norm is not above TT_ALLOC_RANK_TOL times the row's own. */
-static int pseudo_inverse(al_model *md)
-{
-    tt_real A[4][8], diag[4];
-    int r, c, k;
-    for (r = 0; r < 4; ++r)
-        for (c = 0; c < 4; ++c) {
-            tt_real g = 0;
-            for (k = 0; k < md->m; ++k) g += md->B[r][k] * md->B[c][k];
-            A[r][c] = g;
-            A[r][4 + c] = r == c ? 1 : 0;
-            if (r == c) diag[r] = g;
-        }
-    for (c = 0; c < 4; ++c) {
-        const tt_real piv = A[c][c];
-        if (!(piv > TT_ALLOC_RANK_TOL * TT_ALLOC_RANK_TOL * diag[c]) || !tt_isfinite(piv)) return c;
-        for (k = 0; k < 8; ++k) A[c][k] /= piv;
-        for (r = 0; r < 4; ++r) {
-            const tt_real f = A[r][c];
-            if (r == c) continue;
-            for (k = 0; k < 8; ++k) A[r][k] -= f * A[c][k];
-        }
-    }
-    for (k = 0; k < TT_ALLOC_MAX_INPUTS; ++k)
-        for (c = 0; c < 4; ++c) {
-            tt_real v = 0;
-            for (r = 0; k < md->m && r < 4; ++r) v += md->B[r][k] * A[r][4 + c];
-            md->P[k][c] = v;
-        }
-    return -1;
-}
 
 /* v = B^+ d (B B^T is well conditioned for a tri-rotor: the residual is a few roundings of d,
  * core/tests/test_alloc.c). */
@@ -177,7 +177,6 @@ static void solve(const al_model *md, const tt_real d[4], tt_real v[TT_ALLOC_MAX
     int k;
     for (k = 0; k < md->m; ++k) v[k] = md->P[k][0] * d[0] + md->P[k][1] * d[1] + md->P[k][2] * d[2] + md->P[k][3] * d[3];
 }
-
 
 /* T_i [N] and alpha_i [rad] of the virtual inputs v, before any limit, and cos, sin of alpha_i
  * as v_i / T_i (rotors with 2 virtual inputs). */
@@ -377,8 +376,8 @@ static void actuate(const tt_alloc_params *p, const al_model *md, const tt_real 
     finish(p, md, (const tt_real(*)[2])c, o);
 }
 
-/* The model of p: B, its pseudo-inverse (md->valid = 0 when B B^T is not positive definite) and the
- * convex limit sets; p kept beside it. */
+/* The model of p: B, its pseudo-inverse (md->valid = 0 when B lacks an axis, pseudo_inverse) and
+ * the convex limit sets; p kept beside it. */
 static void derive(const tt_alloc_params *p, al_model *md)
 {
     int i;

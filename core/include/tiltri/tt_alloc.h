@@ -14,8 +14,8 @@
  * Exact allocation. In the virtual inputs v_i = (T_i cos alpha_i, T_i sin alpha_i) of a rotor
  * with servo, and v_i = T_i of a rotor without, the demand is linear: d = B v with B (4 x m,
  * m <= 6) constant. The allocator takes the minimum-norm solution v = B^+ d, B^+ = B^T (B B^T)^-1
- * (formed once by a 4 x 4 Cholesky factorisation and kept in the state while the params stay the
- * same: a step is one m x 4 product), then
+ * (formed once, by Gauss-Jordan elimination on B B^T, and kept in the state while the params stay
+ * the same: a step is one m x 4 product), then
  * T_i = sqrt(v_i1^2 + v_i2^2), alpha_i = atan2(v_i2, v_i1),
  * w_i = sqrt(T_i / k_f). When these respect every limit, the demand is met to rounding.
  * A servo whose range is a single angle (tilt_min = tilt_max, ideal = 0) is a fixed rotor at it.
@@ -104,7 +104,7 @@ typedef struct {
 typedef struct {
     tt_alloc_params p;                      /* the params it was derived from                  */
     tt_real B[4][TT_ALLOC_MAX_INPUTS];      /* [T; tau] per unit virtual input        [-; m]   */
-    tt_real P[TT_ALLOC_MAX_INPUTS][4];      /* B^+ = B^T (B B^T)^-1, by Cholesky     [-; 1/m]  */
+    tt_real P[TT_ALLOC_MAX_INPUTS][4];      /* B^+ = B^T (B B^T)^-1                  [-; 1/m]  */
     tt_real lock[TT_ALLOC_MAX_ROTORS];      /* tilt of a fixed axis (0 or the locked servo) [rad] */
     tt_real tmin, tmax;                     /* thrust range k_f w_min^2, k_f w_max^2  [N]      */
     tt_real n[TT_ALLOC_MAX_ROTORS][3][2];   /* normals of a rotor's convex set: tilt >= tilt_min,
@@ -113,7 +113,7 @@ typedef struct {
     int col[TT_ALLOC_MAX_ROTORS];           /* first column of rotor i in B            [-]     */
     int nv[TT_ALLOC_MAX_ROTORS];            /* 2: tilt free, 1: fixed axis             [-]     */
     int m;                                  /* number of virtual inputs                [-]     */
-    int valid;                              /* 1: derived from p, B B^T positive definite [-]  */
+    int valid;                              /* 1: derived from p, B of full row rank   [-]  */
 } tt_alloc_model;
 
 typedef struct {
@@ -139,8 +139,8 @@ void tt_alloc_reset(const tt_alloc_params *p, tt_alloc_state *s);
 
 /* Allocate demand = [T [N]; tau_x, tau_y, tau_z [N m]]. On error the state is left untouched
  * and *out is the last valid output: TT_ERR_INPUT_NONFINITE for NaN/Inf in the demand,
- * TT_ERR_OUTPUT_NONFINITE when the command would not be finite, TT_ERR_PARAM when B B^T is
- * not positive definite (params not validated). */
+ * TT_ERR_OUTPUT_NONFINITE when the command would not be finite, TT_ERR_PARAM when B lacks
+ * an axis (rank below 4: params not validated). */
 tt_status tt_alloc_step(const tt_alloc_params *p, tt_alloc_state *s, const tt_real demand[4],
                         tt_alloc_output *out);
 
