@@ -3,8 +3,6 @@
 #include "tiltri/tt_plant.h"
 #include "plant_internal.h"
 
-#include <string.h>
-
 static int finite_n(const double *x, int n)
 {
     int i;
@@ -218,7 +216,7 @@ static void attitude_start(const void *params, double h, void *work)
  * changed since, or a -0 for a +0, is not matched) */
 static int kept_trig(const tt_attitude_work *w, const double *x, att_trig *tr)
 {
-    if (!w->trig_ok || memcmp(w->trig_at, x, sizeof w->trig_at) != 0) return 0;
+    if (!w->trig_ok || !tt_same_bits(x, w->trig_at, 2)) return 0;
     tr->sphi = w->trig[0];
     tr->cphi = w->trig[1];
     tr->sth = w->trig[2];

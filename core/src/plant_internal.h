@@ -5,6 +5,8 @@
 #define TILTRI_PLANT_INTERNAL_H
 
 #include <math.h>
+#include <stdint.h>
+#include <string.h>
 
 #include "tiltri/tt_plant.h"
 
@@ -28,19 +30,38 @@ static inline void tt_att_trig(const double x[TT_PLANT_NX], att_trig *tr)
     tr->cth = cth;
 }
 
-/* sin, cos of a + d from s = sin a, c = cos a. For |d| <= 2^-7 (every RK4 stage of
- * an attitude loop: d = stage fraction * h * angle rate) by the addition formulas with
+/* 1 when a[i] and b[i] are the same bits for every i < n (a zero's sign included): whether trig
+ * kept at the angles b may stand for that of the angles a */
+static inline int tt_same_bits(const double *a, const double *b, int n)
+{
+    int i, same = 1;
+    for (i = 0; i < n; ++i) {
+        uint64_t ua, ub;
+        memcpy(&ua, &a[i], sizeof ua);
+        memcpy(&ub, &b[i], sizeof ub);
+        same &= ua == ub;
+    }
+    return same;
+}
+
+/* sin, cos of a + d from s = sin a, c = cos a for |d| <= 2^-7, by the addition formulas with
  * Taylor polynomials of sin d (to d^5) and cos d (to d^6): the first omitted terms,
- * d^7/5040 <= 4.5e-17 |d| and d^8/40320 <= 1.4e-21, are under half an ulp; otherwise
- * from libm at a + d. */
+ * d^7/5040 <= 4.5e-17 |d| and d^8/40320 <= 1.4e-21, are under half an ulp */
+static inline void tt_shift_small(double s, double c, double d, double *s_out, double *c_out)
+{
+    const double d2 = d * d;
+    const double sd = d * (1.0 - d2 * (1.0 / 6.0) * (1.0 - d2 * (1.0 / 20.0)));
+    const double cd = 1.0 - d2 * 0.5 * (1.0 - d2 * (1.0 / 12.0) * (1.0 - d2 * (1.0 / 30.0)));
+    *s_out = s * cd + c * sd;
+    *c_out = c * cd - s * sd;
+}
+
+/* sin, cos of a + d from s = sin a, c = cos a: tt_shift_small for |d| <= 2^-7 (every RK4 stage
+ * of an attitude loop: d = stage fraction * h * angle rate), otherwise from libm at a + d. */
 static inline void tt_shift_trig(double s, double c, double a_plus_d, double d, double *s_out, double *c_out)
 {
     if (fabs(d) <= 0x1p-7) {
-        const double d2 = d * d;
-        const double sd = d * (1.0 - d2 * (1.0 / 6.0) * (1.0 - d2 * (1.0 / 20.0)));
-        const double cd = 1.0 - d2 * 0.5 * (1.0 - d2 * (1.0 / 12.0) * (1.0 - d2 * (1.0 / 30.0)));
-        *s_out = s * cd + c * sd;
-        *c_out = c * cd - s * sd;
+        tt_shift_small(s, c, d, s_out, c_out);
     } else {
         *s_out = sin(a_plus_d);
         *c_out = cos(a_plus_d);

@@ -1,8 +1,6 @@
 /* vehicle.c - the rotor-level tilt tri-rotor behind the plant interface (tt_vehicle.h). */
 #include "tiltri/tt_vehicle.h"
 
-#include <stdint.h>
-#include <string.h>
 
 #include "plant_internal.h"
 #include "tiltri/tt_outer.h"
@@ -50,11 +48,9 @@ static void sin_cos(double a, double *s, double *c)
 
 static void trig_libm(const tt_vehicle_work *w, const double *x, veh_trig *tr)
 {
-    const double phi = x[0], theta = x[1], psi = x[2];
     int i;
-    sin_cos(phi, &tr->att.sphi, &tr->att.cphi);
-    sin_cos(theta, &tr->att.sth, &tr->att.cth);
-    sin_cos(psi, &tr->spsi, &tr->cpsi);
+    tt_att_trig(x, &tr->att);
+    sin_cos(x[2], &tr->spsi, &tr->cpsi);
     for (i = 0; i < NR; ++i) { /* a rotor without servo never reads its tilt's trig */
         if (w->servo[i]) {
             sin_cos(x[IA + i], &tr->sa[i], &tr->ca[i]);
@@ -76,19 +72,6 @@ static void end_key(const double *x, double key[9])
     }
 }
 
-/* 1 when a[i] and b[i] are the same bits for every i < n (a zero's sign included) */
-static int same_bits(const double *a, const double *b, int n)
-{
-    int i, same = 1;
-    for (i = 0; i < n; ++i) {
-        uint64_t ua, ub;
-        memcpy(&ua, &a[i], sizeof ua);
-        memcpy(&ub, &b[i], sizeof ub);
-        same &= ua == ub;
-    }
-    return same;
-}
-
 /* 1 when the work holds the trig and wrench of x under the faults in force (bit for bit: the
  * sign of a zero angle is part of it) */
 static int end_holds(const tt_vehicle_work *w, const double *x)
@@ -96,7 +79,7 @@ static int end_holds(const tt_vehicle_work *w, const double *x)
     double key[9];
     if (!w->end_valid || w->end_fault_k != w->fault_k) return 0;
     end_key(x, key);
-    return same_bits(key, w->end_x, 9);
+    return tt_same_bits(key, w->end_x, 9);
 }
 
 static void end_load(const tt_vehicle_work *w, veh_trig *tr)
@@ -137,7 +120,7 @@ static void end_store(tt_vehicle_work *w, const double *x, const veh_trig *tr, c
 }
 
 /* trig of an RK4 stage state xs from that of the step's start state x: plant_internal.h's
- * addition formulas (tt_shift_trig), for the six angles side by side so that the compiler can
+ * addition formulas (tt_shift_small), for the six angles side by side so that the compiler can
  * vectorise them; libm for an angle that moved by more than 2^-7 rad. A rotor without servo has
  * d = 0 and keeps sin 0, cos 1. */
 static void trig_stage(const tt_vehicle_work *w, const double *x, const veh_trig *t0, const double *xs, veh_trig *tr)
@@ -161,16 +144,12 @@ static void trig_stage(const tt_vehicle_work *w, const double *x, const veh_trig
         d[3 + i] = w->servo[i] ? xs[IA + i] - x[IA + i] : 0.0;
     }
     for (i = 0; i < 3 + NR; ++i) {
-        const double d2 = d[i] * d[i];
-        const double sd = d[i] * (1.0 - d2 * (1.0 / 6.0) * (1.0 - d2 * (1.0 / 20.0)));
-        const double cd = 1.0 - d2 * 0.5 * (1.0 - d2 * (1.0 / 12.0) * (1.0 - d2 * (1.0 / 30.0)));
-        s[i] = s0[i] * cd + c0[i] * sd;
-        c[i] = c0[i] * cd - s0[i] * sd;
+        tt_shift_small(s0[i], c0[i], d[i], &s[i], &c[i]);
         far |= !(fabs(d[i]) <= 0x1p-7);
     }
     if (far)
         for (i = 0; i < 3 + NR; ++i)
-            if (!(fabs(d[i]) <= 0x1p-7)) tt_shift_trig(s0[i], c0[i], a[i], d[i], &s[i], &c[i]);
+            if (!(fabs(d[i]) <= 0x1p-7)) sin_cos(a[i], &s[i], &c[i]);
     tr->att.sphi = s[0];
     tr->att.cphi = c[0];
     tr->att.sth = s[1];
