@@ -199,7 +199,7 @@ tt_status tt_sensors_step(const tt_sensors_params *p, tt_sensors_state *s, const
     const tt_sensor_draws *d[NS];
     double x[TT_SENSORS_NCH], bias[TT_SENSORS_NCH], held[TT_SENSORS_NCH];
     uint64_t ck = 0, ck_j = 0;
-    int i, c, have_ck = 0, derived = 0, w, slot[NS];
+    int i, c, have_ck = 0, w, slot[NS];
 
     if (!p || !s || !in || !out) return TT_ERR_NULL;
     for (c = 0; c < 3; ++c) {
@@ -232,7 +232,6 @@ tt_status tt_sensors_step(const tt_sensors_params *p, tt_sensors_state *s, const
         if (!draws_hold(p, &v[i], d[i])) { /* other params: their draws */
             draws_derive(p, &v[i], &fresh[i]);
             d[i] = &fresh[i];
-            derived = 1;
         }
         if (period != 1) { /* no division for the common period */
             if (s->k % period != 0) continue;
@@ -257,9 +256,8 @@ tt_status tt_sensors_step(const tt_sensors_params *p, tt_sensors_state *s, const
         s->bias[c] = bias[c];
         s->held[c] = held[c];
     }
-    if (derived)
-        for (i = 0; i < NS; ++i)
-            if (d[i] == &fresh[i]) s->draws[i] = fresh[i];
+    for (i = 0; i < NS; ++i)
+        if (d[i] == &fresh[i]) s->draws[i] = fresh[i];
     w = (int)(s->k % TT_SENSOR_RING);
     if (s->k == 0) { /* the past before sample 0 is taken to be sample 0 */
         for (i = 0; i < TT_SENSOR_RING; ++i)
