@@ -67,8 +67,9 @@ static double ziggurat_slow(uint64_t u, uint64_t v)
  * bit would be mispredicted half the time */
 static const double sign_of_bit[2] = {1.0, -1.0};
 
-/* the normal of the draw u: inside the layer's rectangle (98.5 % of the draws) +-m W[i] */
-static double ziggurat(uint64_t u)
+/* the normal of the draw u: inside the layer's rectangle (98.5 % of the draws) +-m W[i]; inline, so
+ * that tt_rng_normals_at's loop keeps the fast path in line (GCC calls it otherwise) */
+static inline double ziggurat(uint64_t u)
 {
     const unsigned i = (unsigned)(u & 0xffu);
     const uint64_t m = u >> 12;
@@ -81,11 +82,7 @@ double tt_rng_normal_at(uint64_t key, uint64_t counter_hash) { return ziggurat(t
 void tt_rng_normals_at(const uint64_t *key, int n, uint64_t counter_hash, double *z)
 {
     int a;
-    for (a = 0; a < n; ++a) { /* ziggurat() with its fast path written out (the compiler calls it) */
-        const uint64_t u = tt_splitmix64(key[a] ^ counter_hash), m = u >> 12;
-        const unsigned i = (unsigned)(u & 0xffu);
-        z[a] = m < zig_k[i] ? (double)m * zig_w[i] * sign_of_bit[(u >> 8) & 1u] : ziggurat_slow(u, u);
-    }
+    for (a = 0; a < n; ++a) z[a] = ziggurat(tt_splitmix64(key[a] ^ counter_hash));
 }
 
 double tt_rng_normal(uint64_t seed, uint64_t stream, uint64_t k)
