@@ -48,21 +48,22 @@ fuzz:
 	  || { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq clang libclang-rt-14-dev; }
 	mkdir -p $(FUZZ_DIR)/corpus $(FUZZ_DIR)/corpus_f32
 	clang -std=c99 -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all -Icore/include -Icore/tests \
-	  core/fuzz/fuzz_step.c core/src/*.c -lm -o $(FUZZ_DIR)/fuzz_step
+	  core/fuzz/fuzz_step.c core/src/*/*.c -lm -o $(FUZZ_DIR)/fuzz_step
 	clang -std=c99 -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all -Icore/include -Icore/tests \
-	  -DTT_SINGLE_PRECISION core/fuzz/fuzz_step.c core/src/*.c -lm -o $(FUZZ_DIR)/fuzz_step_f32
+	  -DTT_SINGLE_PRECISION core/fuzz/fuzz_step.c core/src/*/*.c -lm -o $(FUZZ_DIR)/fuzz_step_f32
 	$(FUZZ_DIR)/fuzz_step -max_total_time=$(FUZZ_SECONDS) -print_final_stats=1 $(FUZZ_DIR)/corpus
 	$(FUZZ_DIR)/fuzz_step_f32 -max_total_time=$(FUZZ_SECONDS) -print_final_stats=1 $(FUZZ_DIR)/corpus_f32
 
 # the controllers for a Cortex-M7 flight computer, float32, as a static library
 ARM_CFLAGS := -mcpu=cortex-m7 -mfpu=fpv5-d16 -mfloat-abi=hard -mthumb -DTT_SINGLE_PRECISION -std=c99 -O2 \
   -fno-math-errno -ffunction-sections -fdata-sections -Wall -Wextra -Wpedantic -Wdouble-promotion -Werror -Icore/include
-CONTROLLER_SOURCES := outer rastc smc alloc thrust lpf mahony astsmc indi pid stsmc
+# exactly the flight folder of the core: every law, the allocator, filters and estimator
+CONTROLLER_SOURCES := $(sort $(basename $(notdir $(wildcard core/src/flight/*.c))))
 embedded:
 	@command -v arm-none-eabi-gcc >/dev/null && test -f /usr/lib/arm-none-eabi/include/math.h \
 	  || { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq gcc-arm-none-eabi libnewlib-arm-none-eabi; }
 	mkdir -p $(EMBEDDED_DIR)
-	for f in $(CONTROLLER_SOURCES); do arm-none-eabi-gcc $(ARM_CFLAGS) -c core/src/$$f.c -o $(EMBEDDED_DIR)/$$f.o || exit 1; done
+	for f in $(CONTROLLER_SOURCES); do arm-none-eabi-gcc $(ARM_CFLAGS) -c core/src/flight/$$f.c -o $(EMBEDDED_DIR)/$$f.o || exit 1; done
 	arm-none-eabi-ar rcs $(EMBEDDED_DIR)/libtiltri_ctrl_m7.a $(addprefix $(EMBEDDED_DIR)/,$(addsuffix .o,$(CONTROLLER_SOURCES)))
 	$(PYTHON) benchmarks/embedded_size.py $(EMBEDDED_DIR)
 

@@ -17,8 +17,14 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release)
 endif()
 
-set(TILTRI_CORE_SOURCES
-  src/outer.c src/rastc.c src/smc.c src/plant.c src/command.c src/sim.c src/vehicle.c src/thrust.c src/alloc.c src/vehicle_fcs.c src/registry.c src/abi.c src/rng.c src/sensors.c src/lpf.c src/mahony.c src/sensing.c src/astsmc.c src/indi.c src/pid.c src/stsmc.c src/env.c)
+# The three sides of the core, each a folder (docs/extending.md): the flight software, which
+# `make embedded` builds alone for a flight controller; the simulated world; and the digital
+# loop with the registry that joins them. A flight file never includes a world header
+# (tests/test_layout.py).
+file(GLOB TILTRI_FLIGHT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/flight/*.c)
+file(GLOB TILTRI_WORLD_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/world/*.c)
+file(GLOB TILTRI_SIM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/sim/*.c)
+set(TILTRI_CORE_SOURCES ${TILTRI_FLIGHT_SOURCES} ${TILTRI_WORLD_SOURCES} ${TILTRI_SIM_SOURCES})
 
 # Warnings are errors in the core. Never -ffast-math: the finite checks must hold.
 set(TILTRI_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wdouble-promotion -Werror)
@@ -51,7 +57,7 @@ function(tiltri_core_library name type)
 endfunction()
 
 # the vehicle's RK4 runs over 19 states: there vectorising the stage sums pays (make bench)
-set_source_files_properties(src/vehicle.c PROPERTIES COMPILE_OPTIONS "$<$<CONFIG:Release>:-ftree-vectorize>")
+set_source_files_properties(src/world/vehicle.c PROPERTIES COMPILE_OPTIONS "$<$<CONFIG:Release>:-ftree-vectorize>")
 
 # double controllers (default) and float controllers (TT_SINGLE_PRECISION)
 tiltri_core_library(tiltri_core SHARED)

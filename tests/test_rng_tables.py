@@ -1,4 +1,4 @@
-"""The ziggurat's tables in core/src/rng_ziggurat.h are what core/tools/ziggurat_tables.py writes, and
+"""The ziggurat's tables in core/src/world/rng_ziggurat.h are what core/tools/ziggurat_tables.py writes, and
 they describe 256 layers of equal area under exp(-x^2/2)."""
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ import sys
 from helpers import ROOT
 
 SCRIPT = ROOT / "core" / "tools" / "ziggurat_tables.py"
-HEADER = ROOT / "core" / "src" / "rng_ziggurat.h"
+HEADER = ROOT / "core" / "src" / "world" / "rng_ziggurat.h"
 
 
 def test_the_committed_tables_are_the_scripts_output():

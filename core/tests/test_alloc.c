@@ -1,7 +1,7 @@
 /* test_alloc.c - the control allocator (tt_alloc.h) on three tilt tri-rotors. Runs in both precisions. */
 #include <stdlib.h>
 
-#include "tiltri/tt_alloc.h"
+#include "tiltri/flight/tt_alloc.h"
 #include "tt_test.h"
 
 #ifdef TT_SINGLE_PRECISION

@@ -1,6 +1,6 @@
 /* test_astsmc.c - properties of the adaptive-gain super-twisting law. Runs in both precisions. */
 #include "tt_test.h"
-#include "tiltri/tt_astsmc.h"
+#include "tiltri/flight/tt_astsmc.h"
 
 #ifdef TT_SINGLE_PRECISION
 #define RTOL 1e-5

@@ -3,8 +3,8 @@
  * the float build is held to the looser tolerances below, each derived where it is defined. */
 #include <stdlib.h>
 
-#include "tiltri/tt_lpf.h"
-#include "tiltri/tt_mahony.h"
+#include "tiltri/flight/tt_lpf.h"
+#include "tiltri/flight/tt_mahony.h"
 #include "tt_test.h"
 
 #define PI 3.14159265358979323846

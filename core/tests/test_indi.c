@@ -1,6 +1,6 @@
 /* test_indi.c - properties of the INDI law. Runs in both precisions. */
 #include "tt_test.h"
-#include "tiltri/tt_indi.h"
+#include "tiltri/flight/tt_indi.h"
 
 #ifdef TT_SINGLE_PRECISION
 #define RTOL 1e-5

@@ -3,7 +3,7 @@
 #include <complex.h>
 
 #include "tt_test.h"
-#include "tiltri/tt_pid.h"
+#include "tiltri/flight/tt_pid.h"
 
 #ifdef TT_SINGLE_PRECISION
 #define POLE_RTOL 2e-2 /* identified discrete poles vs continuous, relative (float law noise) */

@@ -7,8 +7,8 @@
 #include <stdint.h>
 #include <stdlib.h>
 
-#include "tiltri/tt_rng.h"
-#include "tiltri/tt_sensors.h"
+#include "tiltri/world/tt_rng.h"
+#include "tiltri/world/tt_sensors.h"
 
 #define GOLDEN UINT64_C(0x9e3779b97f4a7c15)
 #define NBIG 1000000L

@@ -1,7 +1,7 @@
 /* test_stsmc.c - properties of the fixed-gain super-twisting law (tt_stsmc.h). Runs in both
  * precisions. */
 #include "tt_test.h"
-#include "tiltri/tt_stsmc.h"
+#include "tiltri/flight/tt_stsmc.h"
 
 static void st_params(tt_stsmc_params *p)
 {

@@ -1,4 +1,4 @@
-"""Write core/src/rng_ziggurat.h: the tables of the 256-layer ziggurat for the standard normal
+"""Write core/src/world/rng_ziggurat.h: the tables of the 256-layer ziggurat for the standard normal
 (G. Marsaglia, W. W. Tsang, "The ziggurat method for generating random variables", J. Stat.
 Software 5(8), 2000; 256 layers and 52-bit abscissae as in numpy's generator, C. McFarland,
 "A modified ziggurat algorithm for generating exponentially and normally distributed
@@ -12,7 +12,7 @@ With f(x) = exp(-x^2/2) (unnormalised), the layers 1..255 are the rectangles [0,
          below it lie under the curve (x < x_{i-1});
   F[i] = f(x_i) (F[0] = 1).
 The doubles are written as C99 hexadecimal literals, so the header holds exactly the values
-computed here. Run: python3 core/tools/ziggurat_tables.py > core/src/rng_ziggurat.h
+computed here. Run: python3 core/tools/ziggurat_tables.py > core/src/world/rng_ziggurat.h
 """
 
 import math

@@ -12,13 +12,13 @@
  * The symbol named in the spec is the step function; tiltri also looks for SYMBOL_state_size
  * (bytes of state, zeroed at the start of every run) and SYMBOL_init (called after that).
  * params is the scenario's tt_outer_params (model inertia and the gains of [control]); the
- * switching gain is compiled in. The arithmetic follows core/src/outer.c and smc.c operation
+ * switching gain is compiled in. The arithmetic follows core/src/flight/outer.c and smc.c operation
  * by operation; no torque limit is applied.
  */
 #include <math.h>
 #include <stddef.h>
 
-#include "tiltri/tt_outer.h" /* tt_outer_params, tt_meas, tt_ref, tt_output, tt_status (double build) */
+#include "tiltri/flight/tt_outer.h" /* tt_outer_params, tt_meas, tt_ref, tt_output, tt_status (double build) */
 
 #define SMC_ETA 10.0 /* switching gain eta, every axis [rad/s^2]: the paper's */
 

@@ -5,7 +5,7 @@
 ``make_smc`` is a factory: tiltri calls it with the Scenario and runs what it returns, an object
 with ``init() -> state`` and ``step(state, meas, ref, dt) -> (state, out)``. The C loop calls
 ``step`` back at every sample (docs/user_laws.md); ``smc_numba.py`` and ``smc.c`` are the same
-law at native speed. The arithmetic follows ``core/src/outer.c`` and ``smc.c`` operation by
+law at native speed. The arithmetic follows ``core/src/flight/outer.c`` and ``smc.c`` operation by
 operation, so the three forms and the core's ``smc`` give the same trajectory. Like the core
 law it reads the model inertia and the gains of ``[control]``; unlike it, it applies no
 ``torque_limit_n_m``.

@@ -2,18 +2,18 @@
 #ifndef TILTRI_TILTRI_H
 #define TILTRI_TILTRI_H
 
-#include "tt_config.h"
-#include "tt_types.h"
-#include "tt_outer.h"
-#include "tt_rastc.h"
-#include "tt_smc.h"
-#include "tt_plant.h"
-#include "tt_command.h"
-#include "tt_sim.h"
-#include "tt_registry.h"
-#include "tt_vehicle_fcs.h"
-#include "tt_sensing.h"
-#include "tt_env.h"
+#include "tiltri/tt_config.h"
+#include "tiltri/tt_types.h"
+#include "tiltri/flight/tt_outer.h"
+#include "tiltri/flight/tt_rastc.h"
+#include "tiltri/flight/tt_smc.h"
+#include "tiltri/world/tt_plant.h"
+#include "tiltri/sim/tt_command.h"
+#include "tiltri/sim/tt_sim.h"
+#include "tiltri/sim/tt_registry.h"
+#include "tiltri/sim/tt_vehicle_fcs.h"
+#include "tiltri/sim/tt_sensing.h"
+#include "tiltri/sim/tt_env.h"
 
 #ifdef __cplusplus
 extern "C" {

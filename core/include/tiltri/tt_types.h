@@ -8,7 +8,7 @@
 #ifndef TILTRI_TT_TYPES_H
 #define TILTRI_TT_TYPES_H
 
-#include "tt_config.h"
+#include "tiltri/tt_config.h"
 
 #ifdef __cplusplus
 extern "C" {

@@ -1,0 +1,83 @@
+/*
+ * tt_env.h - the digital loop of tt_sim_run with the law replaced by an outside agent (a
+ * reinforcement-learning policy), advanced one controller sample per step, for a batch of
+ * independent worlds in one call.
+ *
+ * A world is a plant (tt_plant_model.h) with its loop settings, an optional actuation stage and
+ * its state. Each step takes one action per world: the body torque command u [N m] (3 values;
+ * on the rotor-level vehicle the actuation stage turns it into rotor speed and tilt commands as
+ * it does for a law), or, with TT_ENV_INPUT, the plant input itself (the plant's nu values; the
+ * vehicle's [w_cmd (3) rad/s, alpha_cmd (3) rad]). The sample then runs the very function
+ * tt_sim_run runs after its law (sim.c): actuation, input hold (and computation delay), the
+ * plant's discrete events, substeps RK4 steps with the non-finite check. So a world stepped with
+ * the torques a law commanded in tt_sim_run follows that run's trajectory exactly.
+ *
+ * Observation of a world at sample k (t_k = k substeps plant_dt), tt_env_obs_size values:
+ *   [0..2]   e = Z - y_d, attitude error                          [rad]
+ *   [3..5]   Omega, body rate                                     [rad/s]
+ *   [6..8]   y_d, commanded attitude                              [rad]
+ *   [9..11]  dy_d/dt                                              [rad/s]
+ *   [12..14] d2y_d/dt2                                            [rad/s^2]
+ *   [15..]   the plant's states after its attitude block, x[7..nx-1] (none on the paper's plant;
+ *            the vehicle's NED position m, NED velocity m/s, rotor speeds rad/s, tilts rad)
+ * The unmodelled-dynamics state zeta (x[6]) is not observed.
+ *
+ * No allocation, no globals: the caller owns every array.
+ */
+#ifndef TILTRI_TT_ENV_H
+#define TILTRI_TT_ENV_H
+
+#include "tiltri/sim/tt_sim.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define TT_ENV_OBS_ATT 15 /* observation values before the plant's extra states */
+
+/* What an action is. */
+typedef enum {
+    TT_ENV_TORQUE = 0, /* body torque command u (3)                         [N m]              */
+    TT_ENV_INPUT = 1   /* the plant's input (nu), past the actuation stage  [the plant's units] */
+} tt_env_action;
+
+typedef struct {
+    const tt_sim_params *sim; /* plant step, substeps, command, computation delay; n_samples: the
+                               * samples of an episode (the world ends at t = n_samples substeps plant_dt) */
+    tt_sim_plant plant;       /* this world's model, params and work area (started by tt_env_reset)   */
+    const tt_actuation *act;  /* TT_ENV_TORQUE: the stage from torque to plant input, with this world's
+                               * own state, initialised by the caller; NULL: the torque is the input  */
+    int action;               /* tt_env_action                                                         */
+} tt_env_params;
+
+typedef struct {
+    long k;                      /* samples stepped since the reset                                  */
+    int status;                  /* tt_status of the last step: TT_OK while the world runs           */
+    double x[TT_SIM_NX_MAX];     /* plant state at sample k (the plant's nx values) [the plant's units] */
+    double input[TT_SIM_NU_MAX]; /* plant input held over the last sample                            */
+    double next[TT_SIM_NU_MAX];  /* plant input computed at the last sample (with a computation delay
+                                  * it acts over the next one)                                        */
+} tt_env_state;
+
+/* Values of an action (3, or the plant's nu with TT_ENV_INPUT) and of an observation. */
+int tt_env_action_size(const tt_env_params *p);
+int tt_env_obs_size(const tt_env_params *p);
+
+/* Start a world at plant state x0 (nx values) and write its observation at t = 0 to obs.
+ * Checks what tt_sim_run checks (TT_ERR_PARAM) and NULLs (TT_ERR_NULL). */
+tt_status tt_env_reset(const tt_env_params *p, tt_env_state *s, const double *x0, double *obs);
+
+/* One controller sample of worlds 0..n_worlds-1: world w takes action + w * action_stride,
+ * writes its new observation to obs + w * obs_stride and its status to status[w]: TT_OK,
+ * TT_ERR_OUTPUT_NONFINITE (a non-finite action), the actuation stage's error, or
+ * TT_ERR_PLANT_NONFINITE (the state kept is the last finite one); a world that had stopped or
+ * had reached its end (k = n_samples) is not stepped and reports TT_ERR_PARAM until it is reset.
+ * Returns TT_OK, or TT_ERR_NULL / TT_ERR_PARAM for the arguments themselves. */
+tt_status tt_env_step(long n_worlds, const tt_env_params *p, tt_env_state *s, const double *action,
+                      long action_stride, double *obs, long obs_stride, int *status);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* TILTRI_TT_ENV_H */

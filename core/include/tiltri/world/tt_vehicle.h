@@ -1,0 +1,117 @@
+/*
+ * tt_vehicle.h - the rotor-level tilt tri-rotor (simulated world): a 6-DOF rigid body driven by
+ * up to three rotors with first-order motors and optional tilt servos, with the paper's
+ * disturbance d_tau, uncertainty Lambda and unmodeled dynamics zeta acting as external torques.
+ *
+ * State (TT_VEHICLE_NX = 19): [Z (3) rad, Omega (3) rad/s, zeta (1) | p (3) NED position m,
+ * v (3) NED velocity m/s | w (3) rotor speeds rad/s | alpha (3) tilt angles rad]. The first
+ * block is the attitude plant's state, so the law's measurement is the same on both plants.
+ * Input (TT_VEHICLE_NU = 6): [w_cmd (3) rad/s, alpha_cmd (3) rad], held over a controller sample.
+ *
+ *   p_dot = v,  v_dot = g e3 + R_nb(Z) F / m            (NED, e3 down; R_nb = Rz(psi) Ry(theta) Rx(phi))
+ *   attitude block: (1)-(5) of the paper with tau = M   (plant.c)
+ *   a_i = cos(alpha_i) a0_i + sin(alpha_i) (h_i x a0_i)
+ *   T_i = eta_i k_f w_i |w_i|;  F = sum T_i a_i;  M = sum T_i (r_i x a_i) - s_i eta_i k_m w_i |w_i| a_i
+ *   w_i_dot = (clip(w_cmd_i) - w_i) / (tau_up if the command is above w_i, else tau_down)
+ *   alpha_i_dot = clip((clip(alpha_cmd_i [+ bias]) - alpha_i) / tau_servo, -rate_i, rate_i)
+ *
+ * With ideal = 1 the actuators follow their commands exactly at each sample (w may be negative,
+ * no limits): the verification mode in which every commanded wrench is produced.
+ * Faults are piecewise constant from their onset (a change applies from the first plant step
+ * that starts at or after it): rotor effectiveness eta_i in [0, 1]; a servo stuck at its angle at
+ * onset, stuck at a given angle, biased, or rate-limited more.
+ */
+#ifndef TILTRI_TT_VEHICLE_H
+#define TILTRI_TT_VEHICLE_H
+
+#include "tiltri/world/tt_plant.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define TT_VEHICLE_MAX_ROTORS 3
+#define TT_VEHICLE_NX 19
+#define TT_VEHICLE_NU 6
+#define TT_VEHICLE_MAX_FAULTS 16 /* distinct onset times of rotor and servo faults */
+
+/* What a servo does from a fault's onset on. */
+typedef enum {
+    TT_SERVO_HEALTHY = 0,
+    TT_SERVO_STUCK = 1,    /* stays at its angle at onset                           */
+    TT_SERVO_STUCK_AT = 2, /* jumps to value [rad] at onset and stays there         */
+    TT_SERVO_BIAS = 3,     /* tracks the command + value [rad]                      */
+    TT_SERVO_RATE = 4      /* rate limit replaced by value [rad/s] (> 0)            */
+} tt_servo_fault;
+
+typedef struct {
+    tt_plant_params att;   /* J, d_tau, Lambda, zeta of the paper; K_u = 1, tau_f = 0, no events */
+    double mass;           /* m > 0                                           [kg]     */
+    double g;              /* gravity                                          [m/s^2]  */
+    int n_rotors;          /* 1..TT_VEHICLE_MAX_ROTORS                                  */
+    double pos[TT_VEHICLE_MAX_ROTORS][3];   /* rotor position r_i, body FRD    [m]      */
+    double axis0[TT_VEHICLE_MAX_ROTORS][3]; /* thrust axis a0_i at tilt 0, unit [-]     */
+    double hinge[TT_VEHICLE_MAX_ROTORS][3]; /* servo hinge h_i, unit, perpendicular to a0_i; 0: no servo */
+    double spin[TT_VEHICLE_MAX_ROTORS];     /* s_i = +1 or -1                   [-]     */
+    double k_f;            /* thrust coefficient, T = k_f w |w|                [N s^2]  */
+    double k_m;            /* reaction torque coefficient                      [N m s^2] */
+    double w_min, w_max;   /* rotor speed range                                [rad/s]  */
+    double tau_up, tau_down; /* motor time constants, speeding up / down       [s]      */
+    double tilt_min[TT_VEHICLE_MAX_ROTORS], tilt_max[TT_VEHICLE_MAX_ROTORS]; /* [rad]   */
+    double tau_servo;      /* servo time constant                              [s]      */
+    double rate_max[TT_VEHICLE_MAX_ROTORS]; /* servo rate limit > 0            [rad/s]  */
+    int ideal;             /* 1: actuators follow their commands exactly                */
+    int n_faults;          /* 0..TT_VEHICLE_MAX_FAULTS                                  */
+    double fault_t[TT_VEHICLE_MAX_FAULTS];  /* onsets, strictly increasing     [s]      */
+    double fault_eta[TT_VEHICLE_MAX_FAULTS][TT_VEHICLE_MAX_ROTORS]; /* rotor effectiveness from then, [0, 1] */
+    int fault_servo[TT_VEHICLE_MAX_FAULTS][TT_VEHICLE_MAX_ROTORS];  /* tt_servo_fault from then */
+    double fault_servo_value[TT_VEHICLE_MAX_FAULTS][TT_VEHICLE_MAX_ROTORS]; /* its value [rad] or [rad/s] */
+} tt_vehicle_params;
+
+typedef struct {
+    tt_attitude_work att;  /* the time-only inputs                                      */
+    int fault_k;           /* fault changes applied so far                              */
+    double stuck[TT_VEHICLE_MAX_ROTORS]; /* angle of a stuck servo                 [rad] */
+    /* the rotors' geometry, constant over a run (set by start): with b_i = h_i x a0_i, the
+     * axis a_i = c a0_i + s b_i and the moment per unit thrust r_i x a_i - spin_i (k_m / k_f) a_i
+     * = c m0_i + s m1_i */
+    int servo[TT_VEHICLE_MAX_ROTORS];      /* 1: rotor i has a tilt servo              */
+    double a0[TT_VEHICLE_MAX_ROTORS][3];   /* a0_i (0 past n_rotors)              [-]  */
+    double b[TT_VEHICLE_MAX_ROTORS][3];    /* h_i x a0_i (0 without servo)        [-]  */
+    double m0[TT_VEHICLE_MAX_ROTORS][3];   /* r_i x a0_i - spin_i (k_m / k_f) a0_i [m]  */
+    double m1[TT_VEHICLE_MAX_ROTORS][3];   /* r_i x b_i - spin_i (k_m / k_f) b_i  [m]  */
+    /* reciprocals of the params the derivative divides by (set by start) */
+    double Jinv[3];                        /* 1 / J                          [1/(kg m^2)] */
+    double inv_mass;                       /* 1 / mass                            [1/kg] */
+    double inv_tau_up, inv_tau_down;       /* 1 / tau_up, 1 / tau_down            [1/s]  */
+    double inv_tau_servo;                  /* 1 / tau_servo                       [1/s]  */
+    /* what the last step found at the state it ended in (the same operations at the same
+     * values as the record, the truth and the next step would use, done once): valid while
+     * that state's angles and rotor speeds and the faults in force are those it was taken at */
+    int end_valid;                         /* 1: the members below hold               */
+    int end_fault_k;                       /* fault_k they were taken with            */
+    double end_x[9];                       /* Z [rad], w [rad/s], alpha [rad] of that state */
+    double end_sin[6], end_cos[6];         /* of phi, theta, psi, alpha_1..3       [-]  */
+    double end_F[3];                       /* rotor force there, body              [N]  */
+    double end_M[3];                       /* rotor moment there, body             [N m] */
+} tt_vehicle_work;
+
+/* Check params: TT_OK, or TT_ERR_PARAM with *field (when not NULL) naming the member. */
+tt_status tt_vehicle_check(const tt_vehicle_params *p, const char **field);
+
+/* Force F (body, 3) [N] and moment M (body, 3) [N m] of the rotors at speeds w and tilts alpha,
+ * with rotor effectiveness eta (NULL: healthy). */
+void tt_vehicle_wrench(const tt_vehicle_params *p, const double w[3], const double alpha[3], const double *eta,
+                       double F[3], double M[3]);
+
+/* dx/dt (19) at state x with input u (6) held, faults of schedule entry fault_k in force. */
+void tt_vehicle_deriv(const tt_vehicle_params *p, const tt_vehicle_work *w, const tt_plant_exo *e,
+                      const double x[TT_VEHICLE_NX], const double u[TT_VEHICLE_NU], double dx[TT_VEHICLE_NX]);
+
+extern const tt_plant_model tt_vehicle_model;
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* TILTRI_TT_VEHICLE_H */

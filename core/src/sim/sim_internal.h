@@ -1,0 +1,32 @@
+/* sim_internal.h - the body of one controller sample of the digital loop, shared by tt_sim_run
+ * (the law computes the torque) and tt_env_step (an agent gives it), so that both are one
+ * implementation. Not part of the public API. */
+#ifndef TILTRI_SIM_INTERNAL_H
+#define TILTRI_SIM_INTERNAL_H
+
+#include "tiltri/sim/tt_sim.h"
+
+/* What sample k writes to the log: the log and what the loop knows beside the plant. */
+typedef struct {
+    const tt_log *log;
+    const tt_ref *ref;
+    const tt_sensing_record *srec;
+} tt_sim_row;
+
+/* Sample k (t = k substeps plant_dt) from the plant state x (nx values): the law's output out
+ * (u finite, else TT_ERR_OUTPUT_NONFINITE) through the actuation stage act (NULL: the input is
+ * u), or, when direct is not NULL, the plant input itself (nu finite values; out and act are not
+ * used); the input hold (input, next: nu values each, kept between samples; with a computation
+ * delay next acts over the next sample); the plant's discrete events; the log row when row is
+ * not NULL; then, unless last, the plant over substeps RK4 steps to sample k + 1. On a failure
+ * rep is filled (time, the last finite state, which is also left in x) and its status returned. */
+tt_status tt_sim_sample(const tt_sim_params *sp, const tt_sim_plant *plant, const tt_actuation *act, long k,
+                        int last, const tt_output *out, const double *direct, double *x, double *input, double *next,
+                        tt_actuation_record *arec, const tt_sim_row *row, tt_sim_report *rep);
+
+/* The checks of the loop before a run from x0: plant model sizes and functions (an input of 3
+ * torques unless with_act), plant step, substeps, n_samples, compute_delay, the plant's params,
+ * the command and x0 finite. TT_OK or TT_ERR_PARAM. */
+tt_status tt_sim_check(const tt_sim_params *sp, const tt_sim_plant *plant, const double *x0, int with_act);
+
+#endif /* TILTRI_SIM_INTERNAL_H */

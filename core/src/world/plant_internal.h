@@ -1,0 +1,108 @@
+/* plant_internal.h - the attitude dynamics (1)-(5) as pieces, shared by the plants of the core
+ * (plant.c, vehicle.c) so that the rotor-level vehicle integrates its attitude block with the
+ * very operations of the paper's plant. Not part of the public API. */
+#ifndef TILTRI_PLANT_INTERNAL_H
+#define TILTRI_PLANT_INTERNAL_H
+
+#include <math.h>
+#include <stdint.h>
+#include <string.h>
+
+#include "tiltri/world/tt_plant.h"
+
+/* sin and cos of roll and pitch: the only transcendental functions of the attitude state. */
+typedef struct {
+    double sphi, cphi, sth, cth;
+} att_trig;
+
+/* The pieces are inline: the vehicle's RK4 (vehicle.c) runs them in its own stages, with the
+ * very operations of the paper's plant. */
+
+/* trig of the attitude block x[0..1] by libm (from local copies of the angles, so that each
+ * pair is one sincos: a store through tr might otherwise alias x) */
+static inline void tt_att_trig(const double x[TT_PLANT_NX], att_trig *tr)
+{
+    const double phi = x[0], theta = x[1];
+    const double sphi = sin(phi), cphi = cos(phi), sth = sin(theta), cth = cos(theta);
+    tr->sphi = sphi;
+    tr->cphi = cphi;
+    tr->sth = sth;
+    tr->cth = cth;
+}
+
+/* 1 when a[i] and b[i] are the same bits for every i < n (a zero's sign included): whether trig
+ * kept at the angles b may stand for that of the angles a */
+static inline int tt_same_bits(const double *a, const double *b, int n)
+{
+    int i, same = 1;
+    for (i = 0; i < n; ++i) {
+        uint64_t ua, ub;
+        memcpy(&ua, &a[i], sizeof ua);
+        memcpy(&ub, &b[i], sizeof ub);
+        same &= ua == ub;
+    }
+    return same;
+}
+
+/* sin, cos of a + d from s = sin a, c = cos a for |d| <= 2^-7, by the addition formulas with
+ * Taylor polynomials of sin d (to d^5) and cos d (to d^6): the first omitted terms,
+ * d^7/5040 <= 4.5e-17 |d| and d^8/40320 <= 1.4e-21, are under half an ulp */
+static inline void tt_shift_small(double s, double c, double d, double *s_out, double *c_out)
+{
+    const double d2 = d * d;
+    const double sd = d * (1.0 - d2 * (1.0 / 6.0) * (1.0 - d2 * (1.0 / 20.0)));
+    const double cd = 1.0 - d2 * 0.5 * (1.0 - d2 * (1.0 / 12.0) * (1.0 - d2 * (1.0 / 30.0)));
+    *s_out = s * cd + c * sd;
+    *c_out = c * cd - s * sd;
+}
+
+/* sin, cos of a + d from s = sin a, c = cos a: tt_shift_small for |d| <= 2^-7 (every RK4 stage
+ * of an attitude loop: d = stage fraction * h * angle rate), otherwise from libm at a + d. */
+static inline void tt_shift_trig(double s, double c, double a_plus_d, double d, double *s_out, double *c_out)
+{
+    if (fabs(d) <= 0x1p-7) {
+        tt_shift_small(s, c, d, s_out, c_out);
+    } else {
+        *s_out = sin(a_plus_d);
+        *c_out = cos(a_plus_d);
+    }
+}
+
+/* trig of a stage state xs from the trig t0 of the step's start state x */
+static inline void tt_att_trig_stage(const double x[TT_PLANT_NX], const att_trig *t0, const double xs[TT_PLANT_NX],
+                                     att_trig *tr)
+{
+    tt_shift_trig(t0->sphi, t0->cphi, xs[0], xs[0] - x[0], &tr->sphi, &tr->cphi);
+    tt_shift_trig(t0->sth, t0->cth, xs[1], xs[1] - x[1], &tr->sth, &tr->cth);
+}
+
+/* d/dt of the attitude block [Z, Omega, zeta] under the body torque tau [N m], (1)-(5), (67)-(68) */
+static inline void tt_att_deriv(const tt_plant_params *p, const double Jinv[3], const tt_plant_exo *e,
+                                const double x[TT_PLANT_NX], const att_trig *tr, const double tau[3],
+                                double dx[TT_PLANT_NX])
+{
+    const double *Z = x, *W = x + 3, zeta = x[6];
+    const double sphi = tr->sphi, cphi = tr->cphi, sth = tr->sth, cth = tr->cth;
+    const double secth = 1.0 / cth, tth = sth * secth;
+    double JW[3], cross[3], rho = 0;
+    int i;
+
+    /* (1)-(2): Z_dot = R^-1 Omega */
+    dx[0] = W[0] + sphi * tth * W[1] + cphi * tth * W[2];
+    dx[1] = cphi * W[1] - sphi * W[2];
+    dx[2] = (sphi * W[1] + cphi * W[2]) * secth;
+
+    for (i = 0; i < 3; ++i) JW[i] = p->J[i] * W[i];
+    cross[0] = W[1] * JW[2] - W[2] * JW[1];
+    cross[1] = W[2] * JW[0] - W[0] * JW[2];
+    cross[2] = W[0] * JW[1] - W[1] * JW[0];
+
+    for (i = 0; i < 3; ++i) {
+        const double lam = -p->lambda_coef * Z[i] * e->sin_lambda + p->lambda_zeta * zeta * (Z[i] + W[i]); /* (67) */
+        dx[3 + i] = (tau[i] + lam - e->d_tau[i] - cross[i]) * Jinv[i];                       /* (3) */
+        rho += Z[i] * Z[i] + W[i] * W[i];
+    }
+    dx[6] = -p->zeta_decay * zeta + p->zeta_gain * rho + e->zeta_forcing; /* docs/model.md V */
+}
+
+#endif /* TILTRI_PLANT_INTERNAL_H */

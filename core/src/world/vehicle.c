@@ -1,0 +1,558 @@
+/* vehicle.c - the rotor-level tilt tri-rotor behind the plant interface (tt_vehicle.h). */
+#include "tiltri/world/tt_vehicle.h"
+
+
+#include "plant_internal.h"
+#include "tiltri/tt_check.h"
+
+#define NR TT_VEHICLE_MAX_ROTORS
+#define IP 7  /* position block  */
+#define IV 10 /* velocity block  */
+#define IW 13 /* rotor speeds    */
+#define IA 16 /* tilt angles     */
+
+static int finite_n(const double *x, int n)
+{
+    int i;
+    for (i = 0; i < n; ++i)
+        if (!isfinite(x[i])) return 0;
+    return 1;
+}
+
+static double dot3(const double a[3], const double b[3]) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+
+static void cross3(const double a[3], const double b[3], double c[3])
+{
+    c[0] = a[1] * b[2] - a[2] * b[1];
+    c[1] = a[2] * b[0] - a[0] * b[2];
+    c[2] = a[0] * b[1] - a[1] * b[0];
+}
+
+static int has_servo(const tt_vehicle_params *p, int i) { return dot3(p->hinge[i], p->hinge[i]) > 0; }
+
+/* sin and cos of every angle of the state: roll and pitch (att), yaw, and the tilts */
+typedef struct {
+    att_trig att;
+    double spsi, cpsi;
+    double sa[NR], ca[NR];
+} veh_trig;
+
+/* sin and cos of one angle from a local copy, so that the compiler pairs them into one sincos
+ * (stores through tr might otherwise alias x) */
+static void sin_cos(double a, double *s, double *c)
+{
+    const double sa = sin(a), ca = cos(a);
+    *s = sa;
+    *c = ca;
+}
+
+static void trig_libm(const tt_vehicle_work *w, const double *x, veh_trig *tr)
+{
+    int i;
+    tt_att_trig(x, &tr->att);
+    sin_cos(x[2], &tr->spsi, &tr->cpsi);
+    for (i = 0; i < NR; ++i) { /* a rotor without servo never reads its tilt's trig */
+        if (w->servo[i]) {
+            sin_cos(x[IA + i], &tr->sa[i], &tr->ca[i]);
+        } else {
+            tr->sa[i] = 0.0;
+            tr->ca[i] = 1.0;
+        }
+    }
+}
+
+/* the angles and rotor speeds of x, as the end state of a step is kept (tt_vehicle_work) */
+static void end_key(const double *x, double key[9])
+{
+    int q;
+    for (q = 0; q < 3; ++q) {
+        key[q] = x[q];
+        key[3 + q] = x[IW + q];
+        key[6 + q] = x[IA + q];
+    }
+}
+
+/* 1 when the work holds the trig and wrench of x under the faults in force (bit for bit: the
+ * sign of a zero angle is part of it) */
+static int end_holds(const tt_vehicle_work *w, const double *x)
+{
+    double key[9];
+    if (!w->end_valid || w->end_fault_k != w->fault_k) return 0;
+    end_key(x, key);
+    return tt_same_bits(key, w->end_x, 9);
+}
+
+static void end_load(const tt_vehicle_work *w, veh_trig *tr)
+{
+    int i;
+    tr->att.sphi = w->end_sin[0];
+    tr->att.cphi = w->end_cos[0];
+    tr->att.sth = w->end_sin[1];
+    tr->att.cth = w->end_cos[1];
+    tr->spsi = w->end_sin[2];
+    tr->cpsi = w->end_cos[2];
+    for (i = 0; i < NR; ++i) {
+        tr->sa[i] = w->end_sin[3 + i];
+        tr->ca[i] = w->end_cos[3 + i];
+    }
+}
+
+static void end_store(tt_vehicle_work *w, const double *x, const veh_trig *tr, const double F[3], const double M[3])
+{
+    int i;
+    end_key(x, w->end_x);
+    w->end_fault_k = w->fault_k;
+    w->end_sin[0] = tr->att.sphi;
+    w->end_cos[0] = tr->att.cphi;
+    w->end_sin[1] = tr->att.sth;
+    w->end_cos[1] = tr->att.cth;
+    w->end_sin[2] = tr->spsi;
+    w->end_cos[2] = tr->cpsi;
+    for (i = 0; i < NR; ++i) {
+        w->end_sin[3 + i] = tr->sa[i];
+        w->end_cos[3 + i] = tr->ca[i];
+    }
+    for (i = 0; i < 3; ++i) {
+        w->end_F[i] = F[i];
+        w->end_M[i] = M[i];
+    }
+    w->end_valid = 1;
+}
+
+/* trig of an RK4 stage state xs from that of the step's start state x: plant_internal.h's
+ * addition formulas (tt_shift_small), for the six angles side by side so that the compiler can
+ * vectorise them; libm for an angle that moved by more than 2^-7 rad. A rotor without servo has
+ * d = 0 and keeps sin 0, cos 1. */
+static void trig_stage(const tt_vehicle_work *w, const double *x, const veh_trig *t0, const double *xs, veh_trig *tr)
+{
+    double s0[3 + NR], c0[3 + NR], a[3 + NR], d[3 + NR], s[3 + NR], c[3 + NR];
+    int i, far = 0;
+    s0[0] = t0->att.sphi;
+    c0[0] = t0->att.cphi;
+    s0[1] = t0->att.sth;
+    c0[1] = t0->att.cth;
+    s0[2] = t0->spsi;
+    c0[2] = t0->cpsi;
+    for (i = 0; i < 3; ++i) {
+        a[i] = xs[i];
+        d[i] = xs[i] - x[i];
+    }
+    for (i = 0; i < NR; ++i) {
+        s0[3 + i] = t0->sa[i];
+        c0[3 + i] = t0->ca[i];
+        a[3 + i] = xs[IA + i];
+        d[3 + i] = w->servo[i] ? xs[IA + i] - x[IA + i] : 0.0;
+    }
+    for (i = 0; i < 3 + NR; ++i) {
+        tt_shift_small(s0[i], c0[i], d[i], &s[i], &c[i]);
+        far |= !(fabs(d[i]) <= 0x1p-7);
+    }
+    if (far)
+        for (i = 0; i < 3 + NR; ++i)
+            if (!(fabs(d[i]) <= 0x1p-7)) sin_cos(a[i], &s[i], &c[i]);
+    tr->att.sphi = s[0];
+    tr->att.cphi = c[0];
+    tr->att.sth = s[1];
+    tr->att.cth = c[1];
+    tr->spsi = s[2];
+    tr->cpsi = c[2];
+    for (i = 0; i < NR; ++i) {
+        tr->sa[i] = s[3 + i];
+        tr->ca[i] = c[3 + i];
+    }
+}
+
+static double clip(double x, double lo, double hi) { return x < lo ? lo : (x > hi ? hi : x); }
+
+tt_status tt_vehicle_check(const tt_vehicle_params *p, const char **field)
+{
+    int i, k;
+    if (!p) return TT_ERR_NULL;
+    if (tt_plant_params_check(&p->att) != TT_OK) return tt_reject(field, "att");
+    for (i = 0; i < 3; ++i)
+        if (p->att.K_u[i] != 1.0 || p->att.tau_f[i] != 0.0) return tt_reject(field, "att.K_u");
+    if (p->att.n_faults != 0) return tt_reject(field, "att.n_faults");
+    if (!(p->mass > 0) || !isfinite(p->mass)) return tt_reject(field, "mass");
+    if (!isfinite(p->g)) return tt_reject(field, "g");
+    if (p->n_rotors < 1 || p->n_rotors > NR) return tt_reject(field, "n_rotors");
+    for (i = 0; i < p->n_rotors; ++i) {
+        const double n2 = dot3(p->axis0[i], p->axis0[i]), h2 = dot3(p->hinge[i], p->hinge[i]);
+        if (!finite_n(p->pos[i], 3)) return tt_reject(field, "pos");
+        if (!finite_n(p->axis0[i], 3) || !(fabs(n2 - 1.0) < 1e-9)) return tt_reject(field, "axis0");
+        if (!finite_n(p->hinge[i], 3) || !(h2 == 0.0 || fabs(h2 - 1.0) < 1e-9)
+            || !(fabs(dot3(p->hinge[i], p->axis0[i])) < 1e-9))
+            return tt_reject(field, "hinge");
+        if (p->spin[i] != 1.0 && p->spin[i] != -1.0) return tt_reject(field, "spin");
+        if (!(p->tilt_min[i] <= p->tilt_max[i]) || !isfinite(p->tilt_min[i]) || !isfinite(p->tilt_max[i]))
+            return tt_reject(field, "tilt_min");
+        if (!(p->rate_max[i] > 0) || !isfinite(p->rate_max[i])) return tt_reject(field, "rate_max");
+    }
+    if (!(p->k_f > 0) || !isfinite(p->k_f)) return tt_reject(field, "k_f");
+    if (!(p->k_m >= 0) || !isfinite(p->k_m)) return tt_reject(field, "k_m");
+    if (!(p->w_min >= 0) || !(p->w_min < p->w_max) || !isfinite(p->w_max)) return tt_reject(field, "w_min");
+    if (!(p->tau_up > 0) || !(p->tau_down > 0) || !isfinite(p->tau_up + p->tau_down)) return tt_reject(field, "tau_up");
+    if (!(p->tau_servo > 0) || !isfinite(p->tau_servo)) return tt_reject(field, "tau_servo");
+    if (p->ideal != 0 && p->ideal != 1) return tt_reject(field, "ideal");
+    if (p->n_faults < 0 || p->n_faults > TT_VEHICLE_MAX_FAULTS) return tt_reject(field, "n_faults");
+    for (k = 0; k < p->n_faults; ++k) {
+        if (!isfinite(p->fault_t[k]) || (k > 0 && !(p->fault_t[k] > p->fault_t[k - 1]))) return tt_reject(field, "fault_t");
+        for (i = 0; i < NR; ++i) {
+            const int mode = p->fault_servo[k][i];
+            const double v = p->fault_servo_value[k][i];
+            if (!(p->fault_eta[k][i] >= 0 && p->fault_eta[k][i] <= 1)) return tt_reject(field, "fault_eta");
+            if (mode < TT_SERVO_HEALTHY || mode > TT_SERVO_RATE || !isfinite(v) || (mode == TT_SERVO_RATE && !(v > 0)))
+                return tt_reject(field, "fault_servo");
+        }
+    }
+    return TT_OK;
+}
+
+/* the rotor axis a_i at tilt alpha (s = sin alpha, c = cos alpha): a0 cos(alpha) + (h x a0) sin(alpha) */
+static void rotor_axis(const tt_vehicle_params *p, int i, double s, double c, double a[3])
+{
+    int q;
+    if (!has_servo(p, i)) {
+        for (q = 0; q < 3; ++q) a[q] = p->axis0[i][q];
+        return;
+    }
+    {
+        double b[3];
+        cross3(p->hinge[i], p->axis0[i], b);
+        for (q = 0; q < 3; ++q) a[q] = c * p->axis0[i][q] + s * b[q];
+    }
+}
+
+/* the constant geometry of the rotors, for wrench_fast */
+static void geometry(const tt_vehicle_params *p, tt_vehicle_work *w)
+{
+    int i, q;
+    for (i = 0; i < NR; ++i) {
+        double ra0[3], rb[3];
+        const double c = i < p->n_rotors ? p->spin[i] * (p->k_m / p->k_f) : 0.0; /* Q / T [m] */
+        w->servo[i] = i < p->n_rotors && has_servo(p, i);
+        for (q = 0; q < 3; ++q) w->a0[i][q] = w->b[i][q] = w->m0[i][q] = w->m1[i][q] = 0.0;
+        if (i >= p->n_rotors) continue;
+        cross3(p->pos[i], p->axis0[i], ra0);
+        for (q = 0; q < 3; ++q) {
+            w->a0[i][q] = p->axis0[i][q];
+            w->m0[i][q] = ra0[q] - c * p->axis0[i][q];
+        }
+        if (w->servo[i]) {
+            cross3(p->hinge[i], p->axis0[i], w->b[i]);
+            cross3(p->pos[i], w->b[i], rb);
+            for (q = 0; q < 3; ++q) w->m1[i][q] = rb[q] - c * w->b[i][q];
+        }
+    }
+}
+
+/* F, M of the rotors at speeds w with tilts of sines sa and cosines ca, from the geometry: with
+ * T_i = k_f eta_i w_i |w_i|, F = sum T_i (c_i a0_i + s_i b_i), M = sum T_i (c_i m0_i + s_i m1_i)
+ * (a rotor without servo has b_i = m1_i = 0, s_i = 0, c_i = 1) */
+static void wrench_fast(const tt_vehicle_params *p, const tt_vehicle_work *g, const double w[3], const double sa[3],
+                        const double ca[3], const double *eta, double F[3], double M[3])
+{
+    int i, q;
+    for (q = 0; q < 3; ++q) F[q] = M[q] = 0.0;
+    for (i = 0; i < p->n_rotors; ++i) {
+        const double T = p->k_f * (eta[i] * w[i] * fabs(w[i])); /* thrust [N] */
+        const double Tc = T * ca[i], Ts = T * sa[i];
+        for (q = 0; q < 3; ++q) {
+            F[q] += Tc * g->a0[i][q] + Ts * g->b[i][q];
+            M[q] += Tc * g->m0[i][q] + Ts * g->m1[i][q];
+        }
+    }
+}
+
+/* F, M of the rotors at speeds w with the tilts given by their sines and cosines */
+static void wrench_trig(const tt_vehicle_params *p, const double w[3], const double sa[3], const double ca[3],
+                        const double *eta, double F[3], double M[3])
+{
+    int i, q;
+    for (q = 0; q < 3; ++q) F[q] = M[q] = 0.0;
+    for (i = 0; i < p->n_rotors; ++i) {
+        const double e = eta ? eta[i] : 1.0, ww = e * w[i] * fabs(w[i]);
+        const double T = p->k_f * ww, Q = p->spin[i] * p->k_m * ww; /* thrust [N], reaction torque [N m] */
+        double a[3], ra[3];
+        rotor_axis(p, i, sa[i], ca[i], a);
+        cross3(p->pos[i], a, ra);
+        for (q = 0; q < 3; ++q) {
+            F[q] += T * a[q];
+            M[q] += T * ra[q] - Q * a[q];
+        }
+    }
+}
+
+void tt_vehicle_wrench(const tt_vehicle_params *p, const double w[3], const double alpha[3], const double *eta,
+                       double F[3], double M[3])
+{
+    double sa[NR], ca[NR];
+    int i;
+    for (i = 0; i < NR; ++i) {
+        sa[i] = sin(alpha[i]);
+        ca[i] = cos(alpha[i]);
+    }
+    wrench_trig(p, w, sa, ca, eta, F, M);
+}
+
+static const double ones[NR] = {1.0, 1.0, 1.0};
+
+/* rotor effectiveness in force after fault_k changes */
+static const double *fault_eta(const tt_vehicle_params *p, int fault_k)
+{
+    return fault_k ? p->fault_eta[fault_k - 1] : ones;
+}
+
+static int servo_mode(const tt_vehicle_params *p, int fault_k, int i, double *value)
+{
+    *value = fault_k ? p->fault_servo_value[fault_k - 1][i] : 0.0;
+    return fault_k ? p->fault_servo[fault_k - 1][i] : TT_SERVO_HEALTHY;
+}
+
+/* what the actuators aim at over a step, from the input held over it and the faults in force */
+typedef struct {
+    int motor[NR];     /* 1: rotor i's speed follows wc (not ideal, i < n_rotors)   */
+    int servo[NR];     /* 1: its tilt follows target (a servo neither stuck nor ideal) */
+    double wc[NR];     /* clipped speed command                               [rad/s] */
+    double target[NR]; /* clipped tilt command, bias included                  [rad]   */
+    double rate[NR];   /* tilt rate limit in force                             [rad/s] */
+} veh_aim;
+
+static void aim(const tt_vehicle_params *p, const tt_vehicle_work *w, const double *u, veh_aim *a)
+{
+    int i;
+    for (i = 0; i < NR; ++i) {
+        a->motor[i] = a->servo[i] = 0;
+        a->wc[i] = a->target[i] = a->rate[i] = 0.0;
+        if (p->ideal || i >= p->n_rotors) continue;
+        a->motor[i] = 1;
+        a->wc[i] = clip(u[i], p->w_min, p->w_max);
+        if (w->servo[i]) {
+            double value;
+            const int mode = servo_mode(p, w->fault_k, i, &value);
+            if (mode == TT_SERVO_STUCK || mode == TT_SERVO_STUCK_AT) continue;
+            a->servo[i] = 1;
+            a->rate[i] = mode == TT_SERVO_RATE ? value : p->rate_max[i];
+            a->target[i] = clip(u[3 + i] + (mode == TT_SERVO_BIAS ? value : 0.0), p->tilt_min[i], p->tilt_max[i]);
+        }
+    }
+}
+
+/* the derivative, given the trig of its angles, the rotors' force F and moment M (wrench_fast)
+ * and the actuators' aim */
+static void vehicle_f(const tt_vehicle_params *p, const tt_vehicle_work *w, const tt_plant_exo *e, const double *x,
+                      const veh_trig *tr, const double F[3], const double M[3], const veh_aim *a, double *dx)
+{
+    double R2[3];
+    int i;
+
+    tt_att_deriv(&p->att, w->Jinv, e, x, &tr->att, M, dx); /* (1)-(5) with tau = M */
+
+    /* p_dot = v; v_dot = g e3 + R_nb F / m, R_nb = Rz(psi) Ry(theta) Rx(phi) */
+    {
+        const double sps = tr->spsi, cps = tr->cpsi;
+        const double sph = tr->att.sphi, cph = tr->att.cphi, sth = tr->att.sth, cth = tr->att.cth;
+        const double Fm[3] = {F[0] * w->inv_mass, F[1] * w->inv_mass, F[2] * w->inv_mass};
+        R2[0] = cth * cps * Fm[0] + (sph * sth * cps - cph * sps) * Fm[1] + (cph * sth * cps + sph * sps) * Fm[2];
+        R2[1] = cth * sps * Fm[0] + (sph * sth * sps + cph * cps) * Fm[1] + (cph * sth * sps - sph * cps) * Fm[2];
+        R2[2] = -sth * Fm[0] + sph * cth * Fm[1] + cph * cth * Fm[2];
+    }
+    for (i = 0; i < 3; ++i) {
+        dx[IP + i] = x[IV + i];
+        dx[IV + i] = R2[i] + (i == 2 ? p->g : 0.0);
+    }
+
+    for (i = 0; i < NR; ++i) {
+        const double wc = a->wc[i];
+        dx[IW + i] = a->motor[i] ? (wc - x[IW + i]) * (wc > x[IW + i] ? w->inv_tau_up : w->inv_tau_down) : 0.0;
+        dx[IA + i] = a->servo[i] ? clip((a->target[i] - x[IA + i]) * w->inv_tau_servo, -a->rate[i], a->rate[i]) : 0.0;
+    }
+}
+
+/* apply the fault changes whose onset is at or before t (the start of a plant step) */
+static void apply_faults(const tt_vehicle_params *p, tt_vehicle_work *w, double t, double *x)
+{
+    while (w->fault_k < p->n_faults && t >= p->fault_t[w->fault_k]) {
+        int i;
+        ++w->fault_k;
+        for (i = 0; i < p->n_rotors; ++i) {
+            double value;
+            const int mode = servo_mode(p, w->fault_k, i, &value);
+            if (!has_servo(p, i)) continue;
+            if (mode == TT_SERVO_STUCK) {
+                const int before = w->fault_k > 1 ? p->fault_servo[w->fault_k - 2][i] : TT_SERVO_HEALTHY;
+                if (before != TT_SERVO_STUCK) w->stuck[i] = x[IA + i]; /* its angle at onset */
+                x[IA + i] = w->stuck[i];
+            } else if (mode == TT_SERVO_STUCK_AT) {
+                w->stuck[i] = value;
+                x[IA + i] = value;
+            }
+        }
+    }
+}
+
+static tt_status vehicle_check(const void *params, const char **field)
+{
+    return tt_vehicle_check((const tt_vehicle_params *)params, field);
+}
+
+static void vehicle_start(const void *params, double h, void *work)
+{
+    const tt_vehicle_params *p = (const tt_vehicle_params *)params;
+    tt_vehicle_work *w = (tt_vehicle_work *)work;
+    int i;
+    tt_plant_exo_seq_init(&p->att, 0.5 * h, &w->att.seq, &w->att.exo);
+    w->fault_k = 0;
+    w->end_valid = 0;
+    for (i = 0; i < NR; ++i) w->stuck[i] = 0.0;
+    geometry(p, w);
+    for (i = 0; i < 3; ++i) w->Jinv[i] = 1.0 / p->att.J[i];
+    w->inv_mass = 1.0 / p->mass;
+    w->inv_tau_up = 1.0 / p->tau_up;
+    w->inv_tau_down = 1.0 / p->tau_down;
+    w->inv_tau_servo = 1.0 / p->tau_servo;
+}
+
+static void vehicle_sample(const void *params, void *work, double t, const double *input, double *x)
+{
+    const tt_vehicle_params *p = (const tt_vehicle_params *)params;
+    tt_vehicle_work *w = (tt_vehicle_work *)work;
+    int i;
+    (void)t;
+    if (!p->ideal) return;
+    for (i = 0; i < p->n_rotors; ++i) { /* ideal actuators: exactly the command */
+        double value;
+        const int mode = servo_mode(p, w->fault_k, i, &value);
+        x[IW + i] = input[i];
+        if (!has_servo(p, i) || mode == TT_SERVO_STUCK || mode == TT_SERVO_STUCK_AT) continue;
+        x[IA + i] = input[3 + i] + (mode == TT_SERVO_BIAS ? value : 0.0);
+    }
+}
+
+/* F, M of the rotors at state x under effectiveness eta: kept by the last step when it ended there */
+static void rotor_wrench(const tt_vehicle_params *p, const tt_vehicle_work *w, const double *x, const double *eta,
+                         double F[3], double M[3])
+{
+    double sa[NR], ca[NR];
+    int i;
+    if (end_holds(w, x)) {
+        for (i = 0; i < 3; ++i) {
+            F[i] = w->end_F[i];
+            M[i] = w->end_M[i];
+        }
+        return;
+    }
+    for (i = 0; i < NR; ++i) {
+        if (w->servo[i]) {
+            sa[i] = sin(x[IA + i]);
+            ca[i] = cos(x[IA + i]);
+        } else {
+            sa[i] = 0.0;
+            ca[i] = 1.0;
+        }
+    }
+    wrench_fast(p, w, x + IW, sa, ca, eta, F, M);
+}
+
+static void vehicle_record(const void *params, const void *work, const double *x, const double *input,
+                           tt_plant_record *rec)
+{
+    const tt_vehicle_params *p = (const tt_vehicle_params *)params;
+    const tt_vehicle_work *w = (const tt_vehicle_work *)work;
+    const double *eta = fault_eta(p, w->fault_k);
+    double F[3], M[3];
+    int i;
+    (void)input;
+    rotor_wrench(p, w, x, eta, F, M);
+    for (i = 0; i < 3; ++i) {
+        rec->position[i] = x[IP + i];
+        rec->velocity[i] = x[IV + i];
+        rec->rotor_speed[i] = i < p->n_rotors ? x[IW + i] : 0.0;
+        rec->tilt[i] = i < p->n_rotors ? x[IA + i] : 0.0;
+        rec->thrust[i] = i < p->n_rotors ? eta[i] * p->k_f * x[IW + i] * fabs(x[IW + i]) : 0.0;
+        rec->wrench[1 + i] = M[i];
+    }
+    rec->wrench[0] = -F[2];
+}
+
+static tt_status vehicle_step(const void *params, void *work, long i, double h, const double *input, double *x)
+{
+    const tt_vehicle_params *p = (const tt_vehicle_params *)params;
+    tt_vehicle_work *w = (tt_vehicle_work *)work;
+    double k1[TT_VEHICLE_NX], k2[TT_VEHICLE_NX], k3[TT_VEHICLE_NX], k4[TT_VEHICLE_NX], xs[TT_VEHICLE_NX];
+    const double *eta;
+    double F[3], M[3];
+    tt_plant_exo mid, end;
+    veh_trig t0, ts;
+    veh_aim a;
+    int q;
+
+    apply_faults(p, w, (double)i * h, x); /* faults in force at the start of the step hold over it */
+    eta = fault_eta(p, w->fault_k);
+    aim(p, w, input, &a);
+    tt_plant_exo_seq_next(&p->att, &w->att.seq, &mid);
+    tt_plant_exo_seq_next(&p->att, &w->att.seq, &end);
+    if (end_holds(w, x)) { /* the last step ended here: its trig and wrench of x */
+        end_load(w, &t0);
+        for (q = 0; q < 3; ++q) {
+            F[q] = w->end_F[q];
+            M[q] = w->end_M[q];
+        }
+    } else {
+        trig_libm(w, x, &t0);
+        wrench_fast(p, w, x + IW, t0.sa, t0.ca, eta, F, M);
+    }
+    vehicle_f(p, w, &w->att.exo, x, &t0, F, M, &a, k1);
+    for (q = 0; q < TT_VEHICLE_NX; ++q) xs[q] = x[q] + 0.5 * h * k1[q];
+    trig_stage(w, x, &t0, xs, &ts);
+    wrench_fast(p, w, xs + IW, ts.sa, ts.ca, eta, F, M);
+    vehicle_f(p, w, &mid, xs, &ts, F, M, &a, k2);
+    for (q = 0; q < TT_VEHICLE_NX; ++q) xs[q] = x[q] + 0.5 * h * k2[q];
+    trig_stage(w, x, &t0, xs, &ts);
+    wrench_fast(p, w, xs + IW, ts.sa, ts.ca, eta, F, M);
+    vehicle_f(p, w, &mid, xs, &ts, F, M, &a, k3);
+    for (q = 0; q < TT_VEHICLE_NX; ++q) xs[q] = x[q] + h * k3[q];
+    trig_stage(w, x, &t0, xs, &ts);
+    wrench_fast(p, w, xs + IW, ts.sa, ts.ca, eta, F, M);
+    vehicle_f(p, w, &end, xs, &ts, F, M, &a, k4);
+    for (q = 0; q < TT_VEHICLE_NX; ++q) x[q] += h / 6.0 * (k1[q] + 2.0 * k2[q] + 2.0 * k3[q] + k4[q]);
+    w->att.exo = end;
+    w->end_valid = 0;
+    if (!finite_n(x, TT_VEHICLE_NX)) return TT_ERR_PLANT_NONFINITE;
+    /* the trig and wrench of the end state, which the record, the truth and the next step read */
+    trig_libm(w, x, &ts);
+    wrench_fast(p, w, x + IW, ts.sa, ts.ca, eta, F, M);
+    end_store(w, x, &ts, F, M);
+    return TT_OK;
+}
+
+void tt_vehicle_deriv(const tt_vehicle_params *p, const tt_vehicle_work *w, const tt_plant_exo *e,
+                      const double x[TT_VEHICLE_NX], const double u[TT_VEHICLE_NU], double dx[TT_VEHICLE_NX])
+{
+    double F[3], M[3];
+    veh_trig tr;
+    veh_aim a;
+    trig_libm(w, x, &tr);
+    wrench_fast(p, w, x + IW, tr.sa, tr.ca, fault_eta(p, w->fault_k), F, M);
+    aim(p, w, u, &a);
+    vehicle_f(p, w, e, x, &tr, F, M, &a, dx);
+}
+
+/* The accelerometer reads the rotors' force over the mass (gravity is not sensed). */
+static void vehicle_truth(const void *params, const void *work, const double *x, tt_truth *tr)
+{
+    const tt_vehicle_params *p = (const tt_vehicle_params *)params;
+    const tt_vehicle_work *w = (const tt_vehicle_work *)work;
+    double F[3], M[3];
+    int i;
+    rotor_wrench(p, w, x, fault_eta(p, w->fault_k), F, M);
+    for (i = 0; i < 3; ++i) {
+        tr->Z[i] = x[i];
+        tr->Omega[i] = x[3 + i];
+        tr->specific_force[i] = F[i] / p->mass;
+    }
+}
+
+const tt_plant_model tt_vehicle_model = {
+    "vehicle", TT_VEHICLE_NX, TT_VEHICLE_NU, sizeof(tt_vehicle_work), vehicle_check, vehicle_start, vehicle_sample,
+    vehicle_record, vehicle_step, vehicle_truth,
+};
