@@ -12,7 +12,7 @@ JOBS ?= 2
 SOURCES := $(shell find core src scenarios -type f \( -name '*.c' -o -name '*.h' -o -name '*.py' -o -name '*.toml' -o -name '*.csv' -o -name CMakeLists.txt \)) \
            pyproject.toml CMakeLists.txt
 
-.PHONY: paper test test-core test-asan test-py bench fuzz embedded contest browser clean
+.PHONY: docs paper test test-core test-asan test-py bench fuzz embedded contest browser clean
 
 paper: $(STAMP)
 	$(VENV)/bin/tiltri paper --out out/paper
@@ -22,6 +22,10 @@ paper: $(STAMP)
 	$(VENV)/bin/tiltri report out
 
 test: test-core test-asan test-py
+
+# the key tables of docs/scenarios.md, from the core's parameter tables (tt_params.h)
+docs: $(STAMP)
+	$(PY) -m tiltri.docs_tables docs/scenarios.md
 
 # the two shipped contests (docs/contest.md): every law tuned with the same budget, then compared
 # on held-out scenarios; each resumes where it stopped
@@ -42,17 +46,20 @@ test-asan:
 	ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
 	  ctest --test-dir $(CORE_ASAN) --output-on-failure
 
-# libFuzzer on the step API, double and float, FUZZ_SECONDS each (clang from Debian's packages)
+# libFuzzer on the step API, every target of core/fuzz, double and float, FUZZ_SECONDS each (clang from
+# Debian's packages)
 fuzz:
 	@command -v clang >/dev/null && test -n "$$(find /usr/lib/llvm-* -name 'libclang_rt.fuzzer-x86_64.a' 2>/dev/null)" \
 	  || { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq clang libclang-rt-14-dev; }
-	mkdir -p $(FUZZ_DIR)/corpus $(FUZZ_DIR)/corpus_f32
-	clang -std=c99 -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all -Icore/include -Icore/tests \
-	  core/fuzz/fuzz_step.c core/src/*/*.c -lm -o $(FUZZ_DIR)/fuzz_step
-	clang -std=c99 -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all -Icore/include -Icore/tests \
-	  -DTT_SINGLE_PRECISION core/fuzz/fuzz_step.c core/src/*/*.c -lm -o $(FUZZ_DIR)/fuzz_step_f32
-	$(FUZZ_DIR)/fuzz_step -max_total_time=$(FUZZ_SECONDS) -print_final_stats=1 $(FUZZ_DIR)/corpus
-	$(FUZZ_DIR)/fuzz_step_f32 -max_total_time=$(FUZZ_SECONDS) -print_final_stats=1 $(FUZZ_DIR)/corpus_f32
+	@set -e; for src in core/fuzz/fuzz_*.c; do t=$$(basename $$src .c); \
+	  mkdir -p $(FUZZ_DIR)/corpus_$$t $(FUZZ_DIR)/corpus_$${t}_f32; \
+	  clang -std=c99 -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all -Icore/include -Icore/tests \
+	    $$src core/src/*/*.c -lm -o $(FUZZ_DIR)/$$t; \
+	  clang -std=c99 -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all -Icore/include -Icore/tests \
+	    -DTT_SINGLE_PRECISION $$src core/src/*/*.c -lm -o $(FUZZ_DIR)/$${t}_f32; \
+	  $(FUZZ_DIR)/$$t -max_total_time=$(FUZZ_SECONDS) -print_final_stats=1 $(FUZZ_DIR)/corpus_$$t; \
+	  $(FUZZ_DIR)/$${t}_f32 -max_total_time=$(FUZZ_SECONDS) -print_final_stats=1 $(FUZZ_DIR)/corpus_$${t}_f32; \
+	done
 
 # the controllers for a Cortex-M7 flight computer, float32, as a static library
 ARM_CFLAGS := -mcpu=cortex-m7 -mfpu=fpv5-d16 -mfloat-abi=hard -mthumb -DTT_SINGLE_PRECISION -std=c99 -O2 \

@@ -32,7 +32,11 @@ def sizes(obj: Path) -> dict[str, int]:
 
 TEXT_MAX = 8192
 ALLOC_TEXT_MAX = 6144
-OBJECTS = ("outer", "rastc", "smc", "alloc", "thrust", "lpf", "mahony", "pid", "stsmc", "astsmc", "indi")
+#: the flight folder's objects that are not a law (each law is counted with outer.o)
+PARTS = {"outer": None, "alloc": "alloc (allocator)", "thrust": "thrust (command)", "lpf": "lpf (gyro filter)",
+         "mahony": "mahony (estimator)"}
+#: every object `make embedded` builds: the files of core/src/flight
+OBJECTS = tuple(sorted(p.stem for p in (Path(__file__).resolve().parents[1] / "core" / "src" / "flight").glob("*.c")))
 
 
 def main(folder: str) -> int:
@@ -46,11 +50,11 @@ def main(folder: str) -> int:
     print("Cortex-M7 (float32, -O2) controller sizes [bytes]:")
     print(f"  {'controller':<22}{'.text':>8}{'.rodata':>9}{'.data':>7}{'.bss':>6}")
     rows = {}
-    for name, parts in (("rastc (+ rastc_nocuc)", ("rastc", "outer")), ("smc", ("smc", "outer")),
-                        ("alloc (allocator)", ("alloc",)), ("thrust (command)", ("thrust", "outer")),
-                        ("lpf (gyro filter)", ("lpf", "outer")), ("mahony (estimator)", ("mahony", "outer")),
-                        ("pid", ("pid", "outer")), ("stsmc", ("stsmc", "outer")), ("astsmc", ("astsmc", "outer")),
-                        ("indi", ("indi", "outer"))):
+    laws = [n for n in OBJECTS if n not in PARTS]
+    table = [("rastc (+ rastc_nocuc)" if n == "rastc" else n, (n, "outer")) for n in ("rastc", "smc")] + \
+            [(PARTS[n], (n,) if n == "alloc" else (n, "outer")) for n in ("alloc", "thrust", "lpf", "mahony")] + \
+            [(n, (n, "outer")) for n in laws if n not in ("rastc", "smc")]
+    for name, parts in table:
         t = {sec: sum(per[p][sec] for p in parts) for sec in per["outer"]}
         print(f"  {name:<22}{t['.text']:>8}{t['.rodata']:>9}{t['.data']:>7}{t['.bss']:>6}")
         rows[name.split()[0]] = t

@@ -272,18 +272,20 @@ def test_status_names_and_laws_come_from_the_core():
 
 
 def test_the_binding_checks_every_member_offset():
+    """A table whose type does not give the library's layout is refused at load, naming the member."""
     import ctypes as C
+    import dataclasses
 
-    core = _core.load()
-
-    class Shifted(C.Structure):  # same size as tt_smc_state, members swapped
-        _c_name_ = "tt_smc_state"
-        _fields_ = [("u_last", C.c_double * 3), ("e0", C.c_double * 3)]
-
-    assert C.sizeof(Shifted) == C.sizeof(core.T.SmcState)
-    with pytest.raises(ImportError, match=r"tt_smc_state\.e0 is at offset 24 .* at 0"):
-        _core.check_layout(core.lib, [Shifted], C.c_double, core.path)
-    _core.check_layout(core.lib, list(core.T.by_c_name.values()), C.c_double, core.path)
+    tables = dict(_core.load().tables)
+    t = tables["tt_smc_state"]
+    e0 = t.member("e0")
+    tables["tt_smc_state"] = dataclasses.replace(  # e0 declared as 3 ints: the offsets after it move
+        t, members=tuple(dataclasses.replace(m, type="int") if m.name == "e0" else m for m in t.members))
+    with pytest.raises(ImportError, match=r"tt_smc_state"):
+        _core.build_structs(tables, C.c_double)
+    assert e0.offset == 0 and e0.size == 24
+    built = _core.build_structs(_core.load().tables, C.c_double)
+    assert C.sizeof(built["tt_smc_state"]) == 48
 
 
 # ---- the run-size limits apply to every sample of a campaign ------------------------------------

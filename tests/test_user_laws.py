@@ -59,10 +59,9 @@ def test_the_packed_layouts_are_the_cores_double_structs():
                              "th1_hat": slice(12, 13), "th2_hat": slice(13, 14), "r": slice(14, 15),
                              "theta_norm": slice(15, 16)}
     lib = _core.load("float64").lib
-    members = {}
-    for i in range(lib.tt_abi_field_count()):
-        m = lib.tt_abi_field(i).contents
-        members[(m.type.decode(), m.field.decode())] = (m.offset, m.size)
+    tables = _core.load("float64").tables
+    members = {(t, m.name): (m.offset, m.size) for t in ("tt_meas", "tt_ref", "tt_output")
+               for m in tables[t].members}
     for ctype, layout in (("tt_meas", MEAS_LAYOUT), ("tt_ref", REF_LAYOUT), ("tt_output", OUTPUT_LAYOUT)):
         assert lib.tt_abi_sizeof(ctype.encode()) == 8 * max(sl.stop for sl in layout.values())
         for name, sl in layout.items():

@@ -1,4 +1,7 @@
-foreach(t test_plant test_laws test_sim test_alloc test_vehicle test_sensors test_estimation test_astsmc test_indi test_pid test_stsmc test_env test_command)
+# every test_*.c of this folder, in double and in float
+file(GLOB TILTRI_C_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.c)
+foreach(path ${TILTRI_C_TESTS})
+  get_filename_component(t ${path} NAME_WE)
   add_executable(${t} ${t}.c)
   target_link_libraries(${t} PRIVATE tiltri_core)
   target_compile_options(${t} PRIVATE ${TILTRI_WARNINGS})

@@ -1,12 +1,13 @@
 """Thin ctypes binding over the C core (``core/``).
 
-The binding only mirrors the core's structs, fills them from a validated
+The binding builds the core's structs from its tables, fills them from a validated
 :class:`~tiltri.scenario.Scenario`, allocates the output arrays and calls
 ``tt_sim_run``. All of the math is in C. What the core defines is read from it,
 never re-typed here: the status codes and their meanings (``tt_status_name``,
 ``tt_status_str``), the laws (``tt_law``), the capacity limits (``tt_limit``) and
-the names of the plant states (``tt_plant``). At load time every mirror is checked
-against the layout the library reports, member by member (``tt_abi_field``).
+the names of the plant states (``tt_plant``), and every struct: its structure is built from the
+table the core exports (``tt_struct``, tt_params.h) and checked against the library's offsets
+and sizes, member by member, at load.
 """
 
 from __future__ import annotations
@@ -14,6 +15,8 @@ from __future__ import annotations
 import ctypes as C
 import enum
 import functools
+import keyword
+import math
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -41,54 +44,184 @@ def _arr(t, *shape):
     return t
 
 
-# ---- the registry of the core (tt_registry.h, tt_config.h) ------------------------------------
+# ---- the tables of the core's structs (tt_params.h, tt_registry.h) ----------------------------
 
-class LawInfo(C.Structure):
-    _c_name_ = "tt_law_info"
-    _fields_ = [("name", C.c_char_p), ("summary", C.c_char_p), ("params_type", C.c_char_p),
-                ("state_type", C.c_char_p), ("params_size", C.c_ulong), ("state_size", C.c_ulong),
-                ("setup", C.CFUNCTYPE(C.c_int, C.c_void_p, C.c_void_p, C.c_void_p, C.POINTER(C.c_char_p))),
-                ("paper", C.c_int)]
+class MemberInfo(C.Structure):
+    """tt_member_info: one member of a tabled struct. With StructInfo, the only struct this binding
+    declares by hand: every other structure is built from the tables these two read."""
 
-
-class LimitInfo(C.Structure):
-    _c_name_ = "tt_limit_info"
-    _fields_ = [("name", C.c_char_p), ("value", C.c_long), ("what", C.c_char_p)]
+    _fields_ = [("name", C.c_char_p), ("type", C.c_char_p), ("shape", C.c_int), ("n0", C.c_int), ("n1", C.c_int),
+                ("offset", C.c_ulong), ("size", C.c_ulong), ("unit", C.c_char_p), ("doc", C.c_char_p),
+                ("param", C.c_int), ("n_default", C.c_int), ("default", C.c_double * 4), ("lo", C.c_double),
+                ("hi", C.c_double), ("ends", C.c_int), ("key", C.c_char_p)]
 
 
-class PlantInfo(C.Structure):
-    _c_name_ = "tt_plant_info"
-    _fields_ = [("name", C.c_char_p), ("nx", C.c_int), ("state_names", C.POINTER(C.c_char_p)),
-                ("state_units", C.POINTER(C.c_char_p)), ("model", C.c_void_p), ("params_type", C.c_char_p)]
+class StructInfo(C.Structure):
+    _fields_ = [("name", C.c_char_p), ("size", C.c_ulong),
+                ("members", C.CFUNCTYPE(C.POINTER(MemberInfo), C.POINTER(C.c_int)))]
 
 
-class PlantModel(C.Structure):
-    _c_name_ = "tt_plant_model"
-    _fields_ = [("name", C.c_char_p), ("nx", C.c_int), ("nu", C.c_int), ("work_size", C.c_ulong)] + \
-               [(n, C.c_void_p) for n in ("check", "start", "sample", "record", "step", "truth")]
+#: the ends of an allowed range (tt_params.h)
+CLOSED, LO_OPEN, HI_OPEN, OPEN = 0, 1, 2, 3
+#: the bound a table writes for "none" (TT_INF)
+TABLE_INF = 1e308
 
 
-class SimPlant(C.Structure):
-    _c_name_ = "tt_sim_plant"
-    _fields_ = [("model", C.c_void_p), ("params", C.c_void_p), ("work", C.c_void_p)]
+@dataclass(frozen=True)
+class Member:
+    """A member of a core struct as its table declares it (tt_params.h)."""
+
+    name: str
+    type: str            #: C type of one element: "tt_real", "double", "int", a struct, a pointer
+    dims: tuple[int, ...]  #: () for one value, (n0,) or (n0, n1) for an array
+    offset: int          #: [bytes]
+    size: int            #: [bytes]
+    unit: str
+    doc: str
+    param: bool          #: a parameter (default, range and key hold)
+    default: tuple[float, ...] = ()
+    lo: float = -math.inf
+    hi: float = math.inf
+    ends: int = CLOSED
+    key: str = ""
+
+    @property
+    def count(self) -> int:
+        return math.prod(self.dims)
 
 
-class Actuation(C.Structure):
-    _c_name_ = "tt_actuation"
-    _fields_ = [("step", C.c_void_p), ("params", C.c_void_p), ("state", C.c_void_p)]
+@dataclass(frozen=True)
+class Table:
+    name: str
+    size: int
+    members: tuple[Member, ...]
+
+    def member(self, name: str) -> Member:
+        return next(m for m in self.members if m.name == name)
 
 
-class AbiMember(C.Structure):
-    _fields_ = [("type", C.c_char_p), ("field", C.c_char_p), ("offset", C.c_ulong), ("size", C.c_ulong)]
+def _read_tables(lib: C.CDLL) -> dict[str, Table]:
+    lib.tt_struct_count.restype, lib.tt_struct_count.argtypes = C.c_int, []
+    lib.tt_struct.restype, lib.tt_struct.argtypes = C.POINTER(StructInfo), [C.c_int]
+    lib.tt_struct_members.restype = C.POINTER(MemberInfo)
+    lib.tt_struct_members.argtypes = [C.c_int, C.POINTER(C.c_int)]
+    tables = {}
+    for i in range(lib.tt_struct_count()):
+        info, n = lib.tt_struct(i).contents, C.c_int()
+        rows = lib.tt_struct_members(i, C.byref(n))
+        members = []
+        for k in range(n.value):
+            m = rows[k]
+            dims = () if m.shape == 0 else (m.n0,) if m.shape == 1 else (m.n0, m.n1)
+            bound = (lambda x: -math.inf if x <= -TABLE_INF else math.inf if x >= TABLE_INF else float(x))
+            extra = dict(default=tuple(m.default[: m.n_default]), lo=bound(m.lo), hi=bound(m.hi), ends=m.ends,
+                         key=m.key.decode()) if m.param else {}
+            members.append(Member(m.name.decode(), m.type.decode(), dims, int(m.offset), int(m.size),
+                                  m.unit.decode(), m.doc.decode(), bool(m.param), **extra))
+        tables[info.name.decode()] = Table(info.name.decode(), int(info.size), tuple(members))
+    return tables
 
 
-def _declare_registry(lib: C.CDLL) -> None:
+def member_of_key(key: str) -> Member | None:
+    """The parameter a scenario key sets ("control.pid.rate_p_1_s"), from the tables; None for a
+    key no table names (a key the binding derives, or one of the paper's own blocks)."""
+    return _KEYS.get(key)
+
+
+def in_range(m: Member, x: float) -> bool:
+    """x lies in the member's allowed range (tt_params.h)."""
+    lo_ok = x > m.lo if m.ends in (LO_OPEN, OPEN) else x >= m.lo
+    hi_ok = x < m.hi if m.ends in (HI_OPEN, OPEN) else x <= m.hi
+    return math.isfinite(x) and lo_ok and hi_ok
+
+
+def range_text(m: Member) -> str:
+    """The allowed range as an interval: "(0, inf)", "[0, 1]"."""
+    lo = "-inf" if m.lo == -math.inf else f"{m.lo:g}"
+    hi = "inf" if m.hi == math.inf else f"{m.hi:g}"
+    left = "(" if m.ends in (LO_OPEN, OPEN) or m.lo == -math.inf else "["
+    right = ")" if m.ends in (HI_OPEN, OPEN) or m.hi == math.inf else "]"
+    return f"{left}{lo}, {hi}{right}"
+
+
+def class_name(c_name: str) -> str:
+    """The Python name of a core struct: tt_vehicle_fcs_params -> VehicleFcsParams."""
+    return "".join(w.capitalize() for w in c_name.removeprefix("tt_").split("_"))
+
+
+_SCALARS = {"double": C.c_double, "int": C.c_int, "long": C.c_long, "unsigned long": C.c_ulong,
+            "uint64_t": C.c_uint64, "const char *": C.c_char_p, "const char *const *": C.POINTER(C.c_char_p),
+            "double *": C.POINTER(C.c_double), "const double *": C.POINTER(C.c_double)}
+
+
+def _uses_real(tables: dict[str, Table], name: str) -> bool:
+    return any(m.type in ("tt_real", "tt_real2", "tt_real *", "tt_ctrl_step_fn") or
+               (m.type in tables and _uses_real(tables, m.type)) for m in tables[name].members)
+
+
+def build_structs(tables: dict[str, Table], real: type, shared: dict[str, type] | None = None) -> dict[str, type]:
+    """ctypes structures of every tabled struct for one precision of tt_real, each checked against
+    the library's offsets and sizes; a struct without tt_real is taken from ``shared`` when given."""
+    out: dict[str, type] = {}
+    fn: dict[str, Any] = {}
+
+    def step_fn() -> Any:  # tt_ctrl_step_fn (tt_sim.h), with the law's signals typed
+        if "step" not in fn:
+            fn["step"] = C.CFUNCTYPE(C.c_int, C.c_void_p, C.c_void_p, C.POINTER(make("tt_meas")),
+                                     C.POINTER(make("tt_ref")), real, C.POINTER(make("tt_output")))
+        return fn["step"]
+
+    def element(t: str) -> Any:
+        if t == "tt_real":
+            return real
+        if t == "tt_real2":
+            return real * 2
+        if t == "tt_real *":
+            return C.POINTER(real)
+        if t == "tt_ctrl_step_fn":
+            return step_fn()
+        if t == "tt_law_setup_fn":
+            return C.CFUNCTYPE(C.c_int, C.c_void_p, C.c_void_p, C.c_void_p, C.POINTER(C.c_char_p))
+        if t in _SCALARS:
+            return _SCALARS[t]
+        if t in tables:
+            return make(t)
+        if t.endswith("*") or t.endswith("_fn"):
+            return C.c_void_p
+        raise ImportError(f"the core's table names a member type the binding does not know: {t!r}")
+
+    def make(name: str) -> type:
+        if name in out:
+            return out[name]
+        if shared is not None and name in shared and not _uses_real(tables, name):
+            out[name] = shared[name]
+            return out[name]
+        table = tables[name]
+        fields = [(m.name, _arr(element(m.type), *m.dims)) for m in table.members]
+        cls = type(class_name(name), (C.Structure,), {"_fields_": fields, "_c_name_": name, "_table_": table})
+        if C.sizeof(cls) != table.size:
+            raise ImportError(f"{name}: the binding's structure has {C.sizeof(cls)} bytes, the library's "
+                              f"{table.size}; rebuild tiltri")
+        for m in table.members:
+            have = getattr(cls, m.name)
+            if (have.offset, have.size) != (m.offset, m.size):
+                raise ImportError(f"{name}.{m.name} is at offset {have.offset} with {have.size} bytes in the "
+                                  f"binding, at {m.offset} with {m.size} in the library; rebuild tiltri")
+        out[name] = cls
+        return cls
+
+    for name in tables:
+        make(name)
+    out["StepFn"] = step_fn()
+    return out
+
+
+def _declare_registry(lib: C.CDLL, S: dict[str, type]) -> None:
     for name, res, args in (("tt_status_name", C.c_char_p, [C.c_int]), ("tt_status_str", C.c_char_p, [C.c_int]),
-                            ("tt_law_count", C.c_int, []), ("tt_law", C.POINTER(LawInfo), [C.c_int]),
-                            ("tt_limit_count", C.c_int, []), ("tt_limit", C.POINTER(LimitInfo), [C.c_int]),
-                            ("tt_plant_count", C.c_int, []), ("tt_plant", C.POINTER(PlantInfo), [C.c_int]),
-                            ("tt_abi_sizeof", C.c_ulong, [C.c_char_p]), ("tt_abi_field_count", C.c_int, []),
-                            ("tt_abi_field", C.POINTER(AbiMember), [C.c_int])):
+                            ("tt_law_count", C.c_int, []), ("tt_law", C.POINTER(S["tt_law_info"]), [C.c_int]),
+                            ("tt_limit_count", C.c_int, []), ("tt_limit", C.POINTER(S["tt_limit_info"]), [C.c_int]),
+                            ("tt_plant_count", C.c_int, []), ("tt_plant", C.POINTER(S["tt_plant_info"]), [C.c_int]),
+                            ("tt_abi_sizeof", C.c_ulong, [C.c_char_p])):
         fn = getattr(lib, name)
         fn.restype, fn.argtypes = res, args
 
@@ -104,7 +237,9 @@ class Limit:
 
 def _read_registry():
     lib = C.CDLL(str(_lib_path("float64")))
-    _declare_registry(lib)
+    tables = _read_tables(lib)
+    structs = build_structs(tables, C.c_double)
+    _declare_registry(lib, structs)
     codes = {}
     for code in range(256):
         name = lib.tt_status_name(code)
@@ -123,10 +258,28 @@ def _read_registry():
         info = lib.tt_plant(i).contents
         plants[info.name.decode()] = (tuple(info.state_names[q].decode() for q in range(info.nx)),
                                       tuple(info.state_units[q].decode() for q in range(info.nx)))
-    return codes, texts, laws, paper, limits, plants
+    info = {}
+    for i in range(lib.tt_law_count()):
+        law = lib.tt_law(i).contents
+        info[law.name.decode()] = LawEntry(law.name.decode(), law.summary.decode(), law.params_type.decode(),
+                                           law.state_type.decode(), bool(law.paper))
+    return codes, texts, laws, paper, limits, plants, tables, structs, info
 
 
-_CODES, STATUS, LAWS, PAPER_LAWS, LIMITS, PLANTS = _read_registry()
+@dataclass(frozen=True)
+class LawEntry:
+    """A law of the registry (tt_law_info), in Python terms."""
+
+    name: str
+    summary: str
+    params_type: str
+    state_type: str
+    paper: bool
+
+
+_CODES, STATUS, LAWS, PAPER_LAWS, LIMITS, PLANTS, TABLES, _STRUCTS, LAW_INFO = _read_registry()
+#: every parameter by the scenario key that sets it
+_KEYS = {m.key: m for t in TABLES.values() for m in t.members if m.param and m.key}
 #: State names and units of the paper's attitude plant (the first 7 states of every plant).
 PLANT_STATES, PLANT_UNITS = PLANTS["attitude"]
 
@@ -150,267 +303,39 @@ VEHICLE_MAX_ROTORS = LIMITS["TT_VEHICLE_MAX_ROTORS"].value
 VEHICLE_MAX_FAULTS = LIMITS["TT_VEHICLE_MAX_FAULTS"].value
 ALLOC_MAX_ROTORS = LIMITS["TT_ALLOC_MAX_ROTORS"].value
 SIM_NX_MAX = LIMITS["TT_SIM_NX_MAX"].value
-
-
-class Types:
-    """ctypes mirrors of the core's structs for one precision of tt_real."""
-
-    def __init__(self, real: type):
-        R = real
-        self.real = R
-
-        class Outer(C.Structure):
-            _c_name_ = "tt_outer_params"
-            _fields_ = [("J", _arr(R, 3)), ("k0", _arr(R, 3)), ("k1", _arr(R, 3)), ("k2", _arr(R, 3)),
-                        ("u_max", _arr(R, 3)), ("anti_windup", C.c_int)]
-
-        class RastcParams(C.Structure):
-            _c_name_ = "tt_rastc_params"
-            _fields_ = [("outer", Outer), ("ups1", R), ("ups2", R), ("kappa", R), ("eps1", R),
-                        ("gamma_th1", R), ("th1_0", R), ("n_nodes", C.c_int), ("mu", _arr(R, RBF_MAX_NODES)),
-                        ("sigma", R), ("Gamma_Theta", R), ("lambda_Theta", R),
-                        ("Theta0", _arr(R, RBF_MAX_NODES, 3)), ("gamma0", R), ("r0", R), ("cuc", C.c_int)]
-
-        class RastcState(C.Structure):
-            _c_name_ = "tt_rastc_state"
-            _fields_ = [("e0", _arr(R, 3)), ("th1_hat", R), ("zint", _arr(R, 3)),
-                        ("Theta_hat", _arr(R, RBF_MAX_NODES, 3)), ("r", R), ("u_last", _arr(R, 3))]
-
-        class SmcParams(C.Structure):
-            _c_name_ = "tt_smc_params"
-            _fields_ = [("outer", Outer), ("eta", _arr(R, 3))]
-
-        class SmcState(C.Structure):
-            _c_name_ = "tt_smc_state"
-            _fields_ = [("e0", _arr(R, 3)), ("u_last", _arr(R, 3))]
-
-        class Meas(C.Structure):
-            _c_name_ = "tt_meas"
-            _fields_ = [("Z", _arr(R, 3)), ("Omega", _arr(R, 3))]
-
-        class Ref(C.Structure):
-            _c_name_ = "tt_ref"
-            _fields_ = [("yd", _arr(R, 3)), ("yd_dot", _arr(R, 3)), ("yd_ddot", _arr(R, 3))]
-
-        class Output(C.Structure):
-            _c_name_ = "tt_output"
-            _fields_ = [("u", _arr(R, 3)), ("e1", _arr(R, 3)), ("e2", _arr(R, 3)), ("v", _arr(R, 3)),
-                        ("th1_hat", R), ("th2_hat", R), ("r", R), ("theta_norm", R)]
-
-        NR = ALLOC_MAX_ROTORS
-
-        class ThrustParams(C.Structure):
-            _c_name_ = "tt_thrust_params"
-            _fields_ = [(n, R) for n in ("mass", "g", "kp", "kd", "z_ref", "cos_min")]
-
-        class AllocParams(C.Structure):
-            _c_name_ = "tt_alloc_params"
-            _fields_ = [("n_rotors", C.c_int), ("pos", _arr(R, NR, 3)), ("axis0", _arr(R, NR, 3)),
-                        ("hinge", _arr(R, NR, 3)), ("spin", _arr(C.c_int, NR)), ("k_f", R), ("k_m", R),
-                        ("w_min", R), ("w_max", R), ("tilt_min", _arr(R, NR)), ("tilt_max", _arr(R, NR)),
-                        ("ideal", C.c_int)]
-
-        class AllocOutput(C.Structure):
-            _c_name_ = "tt_alloc_output"
-            _fields_ = [("w_cmd", _arr(R, NR)), ("tilt_cmd", _arr(R, NR)), ("thrust", _arr(R, NR)),
-                        ("wrench", _arr(R, 4)), ("error", _arr(R, 4)), ("saturated", C.c_int)]
-
-        class AllocModel(C.Structure):
-            _c_name_ = "tt_alloc_model"
-            # B has TT_ALLOC_MAX_INPUTS = 2 virtual inputs per rotor columns (checked by check_layout)
-            _fields_ = [("p", AllocParams), ("B", _arr(R, 4, 2 * NR)), ("P", _arr(R, 2 * NR, 4)), ("lock", _arr(R, NR)),
-                        ("tmin", R), ("tmax", R), ("n", _arr(R, NR, 3, 2)), ("col", _arr(C.c_int, NR)),
-                        ("nv", _arr(C.c_int, NR)), ("m", C.c_int), ("valid", C.c_int)]
-
-        class AllocState(C.Structure):
-            _c_name_ = "tt_alloc_state"
-            _fields_ = [("last", AllocOutput), ("model", AllocModel)]
-
-        class FcsParams(C.Structure):
-            _c_name_ = "tt_vehicle_fcs_params"
-            _fields_ = [("thrust", ThrustParams), ("alloc", AllocParams)]
-
-        class FcsState(C.Structure):
-            _c_name_ = "tt_vehicle_fcs_state"
-            _fields_ = [("alloc", AllocState)]
-
-        class LpfParams(C.Structure):
-            _c_name_ = "tt_lpf_params"
-            _fields_ = [("cutoff_hz", R), ("sample_hz", R)]
-
-        class MahonyParams(C.Structure):
-            _c_name_ = "tt_mahony_params"
-            _fields_ = [("k_P", R), ("k_I", R), ("w_heading", R), ("g", R), ("accel_band", R), ("b0", _arr(R, 3))]
-
-        class SensingParams(C.Structure):
-            _c_name_ = "tt_sensing_params"
-            _fields_ = [("sensors", SensorsParams), ("lpf", LpfParams), ("mahony", MahonyParams),
-                        ("estimator", C.c_int)]
-
-        class PidParams(C.Structure):
-            _c_name_ = "tt_pid_params"
-            _fields_ = [("outer", Outer), ("att_p", _arr(R, 3)), ("yaw_weight", R), ("rate_max", _arr(R, 3)),
-                        ("rate_p", _arr(R, 3)), ("rate_i", _arr(R, 3)), ("rate_d", _arr(R, 3)),
-                        ("rate_ff", _arr(R, 3)), ("int_max", _arr(R, 3)), ("d_cutoff_hz", R)]
-
-        class StsmcParams(C.Structure):
-            _c_name_ = "tt_stsmc_params"
-            _fields_ = [("outer", Outer), ("k1", _arr(R, 3)), ("k2", _arr(R, 3))]
-
-        class AstsmcParams(C.Structure):
-            _c_name_ = "tt_astsmc_params"
-            _fields_ = [("outer", Outer)] + [(n, R) for n in ("alpha_0", "omega1", "gamma1", "mu", "alpha_m", "eta",
-                                                               "eps", "lambda")]
-
-        class IndiParams(C.Structure):
-            _c_name_ = "tt_indi_params"
-            _fields_ = [("outer", Outer), ("cutoff_hz", R)]
-
-        StepFn = C.CFUNCTYPE(C.c_int, C.c_void_p, C.c_void_p, C.POINTER(Meas), C.POINTER(Ref), R,
-                             C.POINTER(Output))
-
-        class Controller(C.Structure):
-            _c_name_ = "tt_controller"
-            _fields_ = [("step", StepFn), ("params", C.c_void_p), ("state", C.c_void_p),
-                        ("weights", C.POINTER(R)), ("n_weights", C.c_int)]
-
-        self.by_c_name: dict[str, type] = {}
-        for name, cls in list(locals().items()):
-            if isinstance(cls, type) and name[0].isupper():
-                setattr(self, name, cls)
-                if hasattr(cls, "_c_name_"):
-                    self.by_c_name[cls._c_name_] = cls
-
-
-class PlantParams(C.Structure):
-    _c_name_ = "tt_plant_params"
-    _fields_ = [(n, _arr(C.c_double, 3)) for n in ("J", "K_u", "tau_f")] + [
-                ("n_faults", C.c_int), ("fault_t", _arr(C.c_double, FAULT_MAX_EVENTS)),
-                ("fault_K_u", _arr(C.c_double, FAULT_MAX_EVENTS, 3)),
-                ("fault_tau_f", _arr(C.c_double, FAULT_MAX_EVENTS, 3))] + \
-               [(n, _arr(C.c_double, 3)) for n in ("dist_amp", "dist_freq", "dist_phase", "dist_offset")] + \
-               [(n, C.c_double) for n in ("lambda_coef", "lambda_freq", "lambda_zeta", "zeta_decay",
-                                          "zeta_gain", "zeta_forcing_amp", "zeta_forcing_freq")]
-
-
-class Sensor3Params(C.Structure):
-    _c_name_ = "tt_sensor3_params"
-    _fields_ = [("noise_density", C.c_double), ("bias", _arr(C.c_double, 3)), ("bias_walk", C.c_double),
-                ("scale", _arr(C.c_double, 3)), ("period", C.c_int), ("delay", C.c_int), ("seed", C.c_uint64),
-                ("stream", C.c_uint64)]
-
-
-class HeadingParams(C.Structure):
-    _c_name_ = "tt_heading_params"
-    _fields_ = [("noise_density", C.c_double), ("bias", C.c_double), ("bias_walk", C.c_double),
-                ("period", C.c_int), ("delay", C.c_int), ("seed", C.c_uint64), ("stream", C.c_uint64)]
-
-
-class SensorsParams(C.Structure):
-    _c_name_ = "tt_sensors_params"
-    _fields_ = [("dt", C.c_double), ("gyro", Sensor3Params), ("accel", Sensor3Params), ("heading", HeadingParams)]
-
-
-class Truth(C.Structure):
-    _c_name_ = "tt_truth"
-    _fields_ = [("Z", _arr(C.c_double, 3)), ("Omega", _arr(C.c_double, 3)), ("specific_force", _arr(C.c_double, 3))]
-
-
-class Sensing(C.Structure):
-    _c_name_ = "tt_sensing"
-    _fields_ = [("step", C.c_void_p), ("params", C.c_void_p), ("state", C.c_void_p)]
-
-
-_NRV = VEHICLE_MAX_ROTORS
-_NFV = VEHICLE_MAX_FAULTS
-
-
-class VehicleParams(C.Structure):
-    _c_name_ = "tt_vehicle_params"
-    _fields_ = [("att", PlantParams), ("mass", C.c_double), ("g", C.c_double), ("n_rotors", C.c_int),
-                ("pos", _arr(C.c_double, _NRV, 3)), ("axis0", _arr(C.c_double, _NRV, 3)),
-                ("hinge", _arr(C.c_double, _NRV, 3)), ("spin", _arr(C.c_double, _NRV))] + \
-               [(n, C.c_double) for n in ("k_f", "k_m", "w_min", "w_max", "tau_up", "tau_down")] + \
-               [("tilt_min", _arr(C.c_double, _NRV)), ("tilt_max", _arr(C.c_double, _NRV)),
-                ("tau_servo", C.c_double), ("rate_max", _arr(C.c_double, _NRV)), ("ideal", C.c_int),
-                ("n_faults", C.c_int), ("fault_t", _arr(C.c_double, _NFV)),
-                ("fault_eta", _arr(C.c_double, _NFV, _NRV)), ("fault_servo", _arr(C.c_int, _NFV, _NRV)),
-                ("fault_servo_value", _arr(C.c_double, _NFV, _NRV))]
-
-
-class Command(C.Structure):
-    _c_name_ = "tt_command"
-    _fields_ = [("n_steps", C.c_int), ("t_step", _arr(C.c_double, CMD_MAX_STEPS)),
-                ("value", _arr(C.c_double, CMD_MAX_STEPS + 1, 3)), ("transition", C.c_double),
-                ("n_knots", C.c_long), ("t_knot", _dp), ("coef", _dp)]
-
-
-class SimParams(C.Structure):
-    _c_name_ = "tt_sim_params"
-    _fields_ = [("plant_dt", C.c_double), ("substeps", C.c_int), ("n_samples", C.c_long), ("command", Command),
-                ("compute_delay", C.c_int)]
-
-
-LOG_FIELDS = ("t", "Z", "Omega", "zeta", "y_d", "u", "e1", "e2", "v", "th1_hat", "th2_hat", "r", "theta_norm",
-              "weights", "position", "velocity", "rotor_speed", "tilt", "thrust", "wrench", "wrench_cmd",
-              "alloc_error", "saturated", "gyro", "attitude_estimate")
-
-
-class Log(C.Structure):
-    _c_name_ = "tt_log"
-    _fields_ = [("stride", C.c_long)] + [(n, _dp) for n in LOG_FIELDS]
-
-
-class Report(C.Structure):
-    _c_name_ = "tt_sim_report"
-    _fields_ = [("status", C.c_int), ("rows", C.c_long), ("t_stop", C.c_double),
-                ("x_stop", _arr(C.c_double, SIM_NX_MAX)), ("nonfinite", C.c_int)]
-
-
 SIM_NU_MAX = LIMITS["TT_SIM_NU_MAX"].value
 
 
-class EnvParams(C.Structure):
-    _c_name_ = "tt_env_params"
-    _fields_ = [("sim", C.POINTER(SimParams)), ("plant", SimPlant), ("act", C.c_void_p), ("action", C.c_int)]
+class Types:
+    """The core's structures for one precision of tt_real, built from its tables: ``T.PidParams``,
+    ``T.Controller``, ... (class_name of the C name), and ``T.by_c_name``."""
+
+    def __init__(self, tables: dict[str, Table], real: type):
+        self.real = real
+        self.by_c_name = build_structs(tables, real, shared=_STRUCTS)
+        self.StepFn = self.by_c_name.pop("StepFn")
+        for c_name, cls in self.by_c_name.items():
+            setattr(self, class_name(c_name), cls)
 
 
-class EnvState(C.Structure):
-    _c_name_ = "tt_env_state"
-    _fields_ = [("k", C.c_long), ("status", C.c_int), ("x", _arr(C.c_double, SIM_NX_MAX)),
-                ("input", _arr(C.c_double, SIM_NU_MAX)), ("next", _arr(C.c_double, SIM_NU_MAX))]
-
+# the structures without tt_real, the same in both precisions
+PlantParams = _STRUCTS["tt_plant_params"]
+VehicleParams = _STRUCTS["tt_vehicle_params"]
+Command = _STRUCTS["tt_command"]
+SimParams = _STRUCTS["tt_sim_params"]
+Log = _STRUCTS["tt_log"]
+Report = _STRUCTS["tt_sim_report"]
+Truth = _STRUCTS["tt_truth"]
+Sensing = _STRUCTS["tt_sensing"]
+SimPlant = _STRUCTS["tt_sim_plant"]
+Actuation = _STRUCTS["tt_actuation"]
+PlantModel = _STRUCTS["tt_plant_model"]
+EnvParams = _STRUCTS["tt_env_params"]
+EnvState = _STRUCTS["tt_env_state"]
+LOG_FIELDS = tuple(m.name for m in TABLES["tt_log"].members if m.name != "stride")
 
 #: tt_env_action: an action is the torque command, or the plant's input itself
 ENV_TORQUE, ENV_INPUT = 0, 1
-
-
-def check_layout(lib: C.CDLL, mirrors: list[type], real: type, path: Path) -> None:
-    """Every mirror against the library's layout: its size, and each member's offset and size.
-
-    Raises ImportError naming the first mismatch (a binding out of step with its library)."""
-    members: dict[str, dict[str, tuple[int, int]]] = {}
-    for i in range(lib.tt_abi_field_count()):
-        m = lib.tt_abi_field(i).contents
-        members.setdefault(m.type.decode(), {})[m.field.decode()] = (int(m.offset), int(m.size))
-
-    def fail(what: str) -> None:
-        raise ImportError(f"{path}: {what}; rebuild tiltri")
-
-    if lib.tt_abi_sizeof(b"tt_real") != C.sizeof(real):
-        fail(f"tt_real has {lib.tt_abi_sizeof(b'tt_real')} bytes, the binding expects {C.sizeof(real)}")
-    for m in mirrors:
-        name = m._c_name_
-        if C.sizeof(m) != lib.tt_abi_sizeof(name.encode()):
-            fail(f"mirror of {name} has size {C.sizeof(m)}, the library says {lib.tt_abi_sizeof(name.encode())}")
-        want = members.get(name, {})
-        have = {f[0]: (getattr(m, f[0]).offset, getattr(m, f[0]).size) for f in m._fields_}
-        if set(have) != set(want):
-            fail(f"mirror of {name} has members {sorted(have)}, the library {sorted(want)}")
-        for field, (off, size) in want.items():
-            if have[field] != (off, size):
-                fail(f"{name}.{field} is at offset {have[field][0]} with {have[field][1]} bytes in the mirror, "
-                     f"at {off} with {size} in the library")
 
 
 class Core:
@@ -419,12 +344,10 @@ class Core:
     def __init__(self, path: Path, real: type):
         self.path = path
         self.lib = C.CDLL(str(path))
-        self.T = Types(real)
+        self.tables = _read_tables(self.lib)
+        self.T = Types(self.tables, real)
         T, lib = self.T, self.lib
-        _declare_registry(lib)
-        check_layout(lib, [*T.by_c_name.values(), PlantParams, VehicleParams, Command, SimParams, Log, Report,
-                           LawInfo, LimitInfo, PlantInfo, PlantModel, SimPlant, Actuation, Sensor3Params,
-                           HeadingParams, SensorsParams, Truth, Sensing, EnvParams, EnvState], real, path)
+        _declare_registry(lib, T.by_c_name)
         sig = {
             "tt_rastc_init": (C.c_int, [C.POINTER(T.RastcParams), C.POINTER(T.RastcState)]),
             "tt_rastc_reset": (None, [C.POINTER(T.RastcParams), C.POINTER(T.RastcState)]),
@@ -444,9 +367,9 @@ class Core:
             "tt_plant_deriv": (None, [C.POINTER(PlantParams), C.c_double, C.c_void_p, C.POINTER(C.c_double),
                                       C.POINTER(C.c_double), C.POINTER(C.c_double)]),
             "tt_plant_exogenous": (None, [C.POINTER(PlantParams), C.c_double, C.c_void_p]),
-            "tt_vehicle_fcs_init": (C.c_int, [C.POINTER(T.FcsParams), C.POINTER(T.FcsState),
+            "tt_vehicle_fcs_init": (C.c_int, [C.POINTER(T.VehicleFcsParams), C.POINTER(T.VehicleFcsState),
                                               C.POINTER(C.c_char_p)]),
-            "tt_actuation_vehicle": (None, [C.POINTER(Actuation), C.POINTER(T.FcsParams), C.POINTER(T.FcsState)]),
+            "tt_actuation_vehicle": (None, [C.POINTER(Actuation), C.POINTER(T.VehicleFcsParams), C.POINTER(T.VehicleFcsState)]),
             "tt_vehicle_check": (C.c_int, [C.POINTER(VehicleParams), C.POINTER(C.c_char_p)]),
             "tt_env_obs_size": (C.c_int, [C.POINTER(EnvParams)]),
             "tt_env_action_size": (C.c_int, [C.POINTER(EnvParams)]),
@@ -468,16 +391,18 @@ class Core:
         for i in range(lib.tt_law_count()):
             info = lib.tt_law(i).contents
             self.laws[info.name.decode()] = info
-        # how to fill each kind of params struct from a scenario
+        # how to fill each kind of params struct from a scenario: the paper's laws by hand (their
+        # keys are spread over the paper's blocks), every other law from its table
         self._fillers: dict[str, Callable[[Scenario], Any]] = {
-            "tt_rastc_params": self.rastc_params, "tt_smc_params": self.smc_params,
-            "tt_pid_params": self.pid_params, "tt_stsmc_params": self.stsmc_params,
-            "tt_astsmc_params": self.astsmc_params, "tt_indi_params": self.indi_params}
+            "tt_rastc_params": self.rastc_params, "tt_smc_params": self.smc_params}
+        for law, entry in LAW_INFO.items():
+            if entry.params_type not in self._fillers:
+                self._fillers[entry.params_type] = functools.partial(self.table_params, law)
 
     # ---- filling structs from a scenario -------------------------------------------------
     def outer(self, s: Scenario):
         c = s.control
-        return self.T.Outer(tuple(s.model_inertia), c.integral_gain_1_s2, c.attitude_gain_1_s, c.rate_gain_1_s,
+        return self.T.OuterParams(tuple(s.model_inertia), c.integral_gain_1_s2, c.attitude_gain_1_s, c.rate_gain_1_s,
                             c.torque_limit_n_m or (0.0, 0.0, 0.0), int(c.anti_windup))
 
     def rastc_params(self, s: Scenario, cuc: bool = True):
@@ -500,27 +425,26 @@ class Core:
     def smc_params(self, s: Scenario):
         return self.T.SmcParams(self.outer(s), s.control.smc.switching_gain_rad_s2)
 
-    def pid_params(self, s: Scenario):
-        c = s.control.pid
-        return self.T.PidParams(self.outer(s), c.attitude_p_1_s, c.yaw_weight, c.rate_max_rad_s, c.rate_p_1_s,
-                                c.rate_i_1_s2, c.rate_d, c.rate_ff_1_s, c.integrator_limit_rad_s2, c.d_cutoff_hz)
-
-    def stsmc_params(self, s: Scenario):
-        c = s.control.stsmc
-        return self.T.StsmcParams(self.outer(s), c.k1, c.k2)
-
-    def astsmc_params(self, s: Scenario):
-        c = s.control.astsmc
-        return self.T.AstsmcParams(self.outer(s), c.initial_gain, c.omega1, c.gamma1, c.band_rad_s, c.gain_floor,
-                                   c.floor_rate, c.eps, c.lambda_)
-
-    def indi_params(self, s: Scenario):
-        return self.T.IndiParams(self.outer(s), s.control.indi.filter_cutoff_hz)
+    def table_params(self, law: str, s: Scenario):
+        """The params of a law beyond the paper: outer from [control], each keyed member from the
+        law's block [control.LAW] (tt_params.h)."""
+        entry = LAW_INFO[law]
+        p = self.T.by_c_name[entry.params_type]()
+        block = getattr(s.control, law)
+        prefix = f"control.{law}."
+        for m in self.tables[entry.params_type].members:
+            if m.type == "tt_outer_params":
+                setattr(p, m.name, self.outer(s))
+            elif m.param and m.key.startswith(prefix):
+                key = m.key[len(prefix):]
+                value = getattr(block, key + "_" if keyword.iskeyword(key) else key)
+                setattr(p, m.name, value)
+        return p
 
     def fcs_params(self, s: Scenario):
         """The vehicle's flight-control actuation: thrust command and the allocator's airframe model."""
         v, a = s.vehicle, s.vehicle.airframe
-        p = self.T.FcsParams()
+        p = self.T.VehicleFcsParams()
         p.thrust = self.T.ThrustParams(s.model_mass, GRAVITY, v.altitude.kp_1_s2, v.altitude.kd_1_s,
                                        v.initial_position_m[2], 0.2)
         q = p.alloc
@@ -542,7 +466,7 @@ class Core:
         if s.plant != "vehicle":
             return None
         source = s.source if source is None else source
-        p, st, field = self.fcs_params(s), self.T.FcsState(), C.c_char_p()
+        p, st, field = self.fcs_params(s), self.T.VehicleFcsState(), C.c_char_p()
         status = self.lib.tt_vehicle_fcs_init(C.byref(p), C.byref(st), C.byref(field))
         if status != Status.OK:
             member = field.value.decode() if field.value else "?"

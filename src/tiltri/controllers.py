@@ -156,7 +156,7 @@ def _packed(struct: type) -> dict[str, slice]:
     return {name: slice(m.offset // 8, (m.offset + m.size) // 8) for name, m in members.items()}
 
 
-_T64 = _core.Types(C.c_double)
+_T64 = _core.load("float64").T
 #: tt_meas, tt_ref and tt_output of the double build as packed double arrays: the index range of
 #: each member (``OUTPUT_LAYOUT["u"] == slice(0, 3)``); checked against the core's layout at load.
 MEAS_LAYOUT: dict[str, slice] = _packed(_T64.Meas)

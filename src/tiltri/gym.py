@@ -170,7 +170,7 @@ class _Worlds:
         work = (C.c_double * ((model.work_size + 7) // 8))()
         act = core.setup_actuation(s) if cfg.action == "torque" else None  # None on the paper's plant
         p = self.params[w]
-        p.sim = C.pointer(sp)
+        p.sim = C.addressof(sp)  # kept alive by self.keep
         p.plant = _core.SimPlant(C.addressof(model), C.addressof(pp), C.addressof(work))
         p.act = None if act is None else C.addressof(act)
         p.action = _core.ENV_INPUT if cfg.action == "actuators" else _core.ENV_TORQUE

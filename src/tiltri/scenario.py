@@ -12,6 +12,7 @@ The layout is documented field by field in ``scenarios/paper.toml`` and in
 from __future__ import annotations
 
 import hashlib
+import keyword
 import math
 import os
 import tomllib
@@ -24,7 +25,7 @@ from typing import Annotated, Any, Iterator, Literal
 
 import numpy as np
 from pydantic import (AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field, PrivateAttr, ValidationError,
-                      model_validator)
+                      create_model, model_validator)
 
 from . import _core
 
@@ -458,50 +459,50 @@ class SMC(_Model):
     switching_gain_rad_s2: _vec3(Positive)
 
 
-class PID(_Model):
-    """[control.pid]: the PX4-style cascade (tt_pid.h): attitude P to a rate setpoint, rate PID."""
-
-    # hand-set defaults (ISE 10.7 deg^2 s on the paper scenario), not tuned
-    attitude_p_1_s: _vec3(NonNegative) = (10.0, 10.0, 10.0)
-    yaw_weight: _real(0.0, 1.0) = 1.0
-    rate_max_rad_s: _vec3(NonNegative) = (3.8, 3.8, 3.5)   #: 0: no limit
-    rate_p_1_s: _vec3(NonNegative) = (30.0, 30.0, 20.0)
-    rate_i_1_s2: _vec3(NonNegative) = (60.0, 60.0, 40.0)
-    rate_d: _vec3(NonNegative) = (0.05, 0.05, 0.0)
-    rate_ff_1_s: _vec3(NonNegative) = (0.0, 0.0, 0.0)
-    integrator_limit_rad_s2: _vec3(NonNegative) = (20.0, 20.0, 20.0)  #: 0: integrator off
-    d_cutoff_hz: NonNegative = 30.0                         #: 0: no D low-pass
-
-
-class STSMC(_Model):
-    """[control.stsmc]: fixed-gain super-twisting on e2 (tt_stsmc.h)."""
-
-    k1: _vec3(Positive) = (8.0, 8.0, 8.0)     #: [rad^(1/2)/s^(3/2)]
-    k2: _vec3(Positive) = (10.0, 10.0, 10.0)  #: [rad/s^3]
+def _table_field(m: _core.Member) -> tuple[Any, Any]:
+    """(annotation, default) of a scenario key from its member's table row: the range, the count
+    and the default are the core's (tt_params.h)."""
+    item = _real(m.lo, m.hi, m.ends in (_core.LO_OPEN, _core.OPEN), m.ends in (_core.HI_OPEN, _core.OPEN))
+    if m.type == "int":  # a count or a switch: an integer in the range
+        item = Annotated[int, Field(ge=int(m.lo) if math.isfinite(m.lo) else None,
+                                    le=int(m.hi) if math.isfinite(m.hi) else None)]
+    if not m.dims:
+        return item, (int(m.default[0]) if m.type == "int" else float(m.default[0]))
+    if m.dims != (3,):
+        raise ImportError(f"a law's scenario key is a number or 3 of them, not {m.dims} ({m.key})")
+    d = m.default * 3 if len(m.default) == 1 else m.default
+    return _vec3(item), tuple(float(x) for x in d)
 
 
-class ASTSMC(_Model):
-    """[control.astsmc]: adaptive-gain super-twisting on e2 (tt_astsmc.h)."""
+def law_block(law: str) -> type[BaseModel] | None:
+    """The ``[control.LAW]`` block of a law beyond the paper, built from its params table: each
+    member keyed ``control.LAW.KEY`` is a key with the member's range, unit and default."""
+    info = _core.LAW_INFO[law]
+    table = _core.TABLES[info.params_type]
+    prefix = f"control.{law}."
+    rows = [m for m in table.members if m.param and m.key.startswith(prefix)]
+    if info.paper or not rows:
+        return None
+    fields: dict[str, Any] = {}
+    for m in rows:
+        key = m.key[len(prefix):]
+        ann, default = _table_field(m)
+        if keyword.iskeyword(key):  # e.g. astsmc's lambda: the attribute is lambda_
+            fields[key + "_"] = (ann, Field(default, alias=key))
+        else:
+            fields[key] = (ann, default)
+    config = ConfigDict(extra="forbid", frozen=True, strict=True, populate_by_name=True)
+    model = create_model(f"Control_{law}", __config__=config, __doc__=f"[control.{law}]: {info.summary} "
+                         f"({info.params_type}).", **fields)
+    model._table_ = table
+    return model
 
-    initial_gain: Positive = 0.5   #: alpha(0)
-    omega1: Positive = 20.0
-    gamma1: Positive = 2.0
-    band_rad_s: Positive = 0.01    #: mu, the sliding band the gain adapts to
-    gain_floor: Positive = 0.05    #: alpha_m
-    floor_rate: Positive = 1.0     #: eta
-    eps: Positive = 0.5
-    lambda_: Annotated[Positive, Field(alias="lambda")] = 0.5
 
-    model_config = ConfigDict(extra="forbid", frozen=True, strict=True, populate_by_name=True)
+#: the blocks of the laws beyond the paper, by law, in the registry's order
+LAW_BLOCKS: dict[str, type[BaseModel]] = {law: m for law in _core.LAWS if (m := law_block(law)) is not None}
 
 
-class INDI(_Model):
-    """[control.indi]: incremental nonlinear dynamic inversion (tt_indi.h)."""
-
-    filter_cutoff_hz: NonNegative = 30.0  #: rate and torque low-pass; 0: none
-
-
-class Control(_Model):
+class _PaperControl(_Model):
     integral_gain_1_s2: _vec3(Positive)
     attitude_gain_1_s: _vec3(Positive)
     rate_gain_1_s: _vec3(Positive)
@@ -513,10 +514,12 @@ class Control(_Model):
     rbf: RBF
     dynamic_signal: DynamicSignal
     smc: SMC
-    pid: PID = PID()
-    stsmc: STSMC = STSMC()
-    astsmc: ASTSMC = ASTSMC()
-    indi: INDI = INDI()
+
+
+#: [control]: the outer gains and limits every law shares, the paper's blocks, and one block per law
+#: beyond the paper (LAW_BLOCKS), each with its table's defaults
+Control = create_model("Control", __base__=_PaperControl, __module__=__name__,
+                       **{law: (model, model()) for law, model in LAW_BLOCKS.items()})
 
 
 class Scenario(_Model):
@@ -818,29 +821,17 @@ _MEMBER_FIELDS = {
 }
 
 
-#: The same for the laws beyond the paper, by params type.
-_LAW_MEMBER_FIELDS = {
-    "tt_pid_params": {"att_p": "control.pid.attitude_p_1_s", "yaw_weight": "control.pid.yaw_weight",
-                      "rate_max": "control.pid.rate_max_rad_s", "rate_p": "control.pid.rate_p_1_s",
-                      "rate_i": "control.pid.rate_i_1_s2", "rate_d": "control.pid.rate_d",
-                      "rate_ff": "control.pid.rate_ff_1_s", "int_max": "control.pid.integrator_limit_rad_s2",
-                      "d_cutoff_hz": "control.pid.d_cutoff_hz"},
-    "tt_stsmc_params": {"k1": "control.stsmc.k1", "k2": "control.stsmc.k2"},
-    "tt_astsmc_params": {"alpha_0": "control.astsmc.initial_gain", "omega1": "control.astsmc.omega1",
-                         "gamma1": "control.astsmc.gamma1", "mu": "control.astsmc.band_rad_s",
-                         "alpha_m": "control.astsmc.gain_floor", "eta": "control.astsmc.floor_rate",
-                         "eps": "control.astsmc.eps", "lambda": "control.astsmc.lambda_"},
-    "tt_indi_params": {"cutoff_hz": "control.indi.filter_cutoff_hz"},
-}
-
-
 def scenario_field_of(member: str, s: Scenario | None = None, params_type: str = "") -> str:
     """The scenario field a member of a core params struct ("kappa", "outer.J") is filled from."""
     if member == "outer.J":
         explicit = s is None or s.control.model_inertia_kg_m2 is not None
         return "control.model_inertia_kg_m2" if explicit else "vehicle.inertia_kg_m2"
-    fields = _LAW_MEMBER_FIELDS.get(params_type, _MEMBER_FIELDS)
-    return fields.get(member, _MEMBER_FIELDS.get(member, f"control (core member {member})"))
+    table = _core.TABLES.get(params_type)
+    if table is not None and "." not in member:
+        row = next((m for m in table.members if m.name == member and m.key), None)
+        if row is not None and row.key.startswith("control."):
+            return row.key.replace(".lambda", ".lambda_") if row.key.endswith(".lambda") else row.key
+    return _MEMBER_FIELDS.get(member, f"control (core member {member})")
 
 
 def airframe_presets() -> dict[str, Path]:

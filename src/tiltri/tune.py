@@ -36,6 +36,7 @@ from typing import Annotated, Any
 import numpy as np
 from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field, model_validator
 
+from . import _core
 from ._io import atomic_path, write_text
 from .campaign import (CampaignError, _base_data, _distinct, _get, _known_controller, _parse_path, _put, _safe_name,
                        _show_steps, load_campaign, parallel_map, user_law_files)
@@ -201,6 +202,10 @@ def _resolve_gains(spec: ContestFile, law: str, base: dict, source: str) -> list
         if not (math.isfinite(low) and math.isfinite(high) and 0 < low < high):
             raise ContestError(source, field, [low, high], "bounds must be [low, high] with 0 < low < high "
                                "(gains are searched in log scale)")
+        member = _core.member_of_key(path)
+        if member is not None and not (_core.in_range(member, low) and _core.in_range(member, high)):
+            raise ContestError(source, field, [low, high], f"must lie in the allowed range {_core.range_text(member)} "
+                               f"of {path} (its member {member.name} in the core's table)")
         try:
             value = _get(base, steps)
         except (KeyError, IndexError, LookupError):

@@ -19,20 +19,6 @@
 extern "C" {
 #endif
 
-/* The layout of the public structs, so that a binding can check its mirrors of them:
- * tt_abi_sizeof("tt_rastc_params") is the size of a type (0 for a name it does not know;
- * "tt_real" is the controllers' real type), and tt_abi_field(i), i in 0..tt_abi_field_count()-1,
- * gives the offset and size of every member of every struct. */
-typedef struct {
-    const char *type;     /* the struct, e.g. "tt_rastc_params" */
-    const char *field;    /* the member, e.g. "kappa"           */
-    unsigned long offset; /* offsetof                   [bytes] */
-    unsigned long size;   /* sizeof the member          [bytes] */
-} tt_abi_member;
-
-unsigned long tt_abi_sizeof(const char *type);
-int tt_abi_field_count(void);
-const tt_abi_member *tt_abi_field(int i);
 
 #ifdef __cplusplus
 }

@@ -8,6 +8,7 @@
 #ifndef TILTRI_TT_TYPES_H
 #define TILTRI_TT_TYPES_H
 
+#include "tiltri/tt_params.h"
 #include "tiltri/tt_config.h"
 
 #ifdef __cplusplus
@@ -15,30 +16,30 @@ extern "C" {
 #endif
 
 /* What the attitude estimator provides each sample. */
-typedef struct {
-    tt_real Z[3];     /* attitude [phi, theta, psi]            [rad]   */
-    tt_real Omega[3]; /* body angular rate [p, q, r]            [rad/s] */
-} tt_meas;
+#define TT_TABLE_tt_meas(PARAM, MEMBER)                                      \
+    MEMBER(V, tt_real, Z, 3, 1, "rad", "attitude [phi, theta, psi]")         \
+    MEMBER(V, tt_real, Omega, 3, 1, "rad/s", "body angular rate [p, q, r]")
+TT_STRUCT(tt_meas);
 
 /* What the guidance layer commands each sample. */
-typedef struct {
-    tt_real yd[3];      /* commanded attitude y_d                [rad]     */
-    tt_real yd_dot[3];  /* its first time derivative             [rad/s]   */
-    tt_real yd_ddot[3]; /* its second time derivative            [rad/s^2] */
-} tt_ref;
+#define TT_TABLE_tt_ref(PARAM, MEMBER)                                          \
+    MEMBER(V, tt_real, yd, 3, 1, "rad", "commanded attitude y_d")               \
+    MEMBER(V, tt_real, yd_dot, 3, 1, "rad/s", "its first time derivative")      \
+    MEMBER(V, tt_real, yd_ddot, 3, 1, "rad/s^2", "its second time derivative")
+TT_STRUCT(tt_ref);
 
 /* What a controller step returns. Only u is needed in flight; the rest is
  * telemetry for logging and analysis. */
-typedef struct {
-    tt_real u[3];    /* commanded body torque u                 [N m]     */
-    tt_real e1[3];   /* attitude error e1 = Z - y_d, (11)       [rad]     */
-    tt_real e2[3];   /* rate error e2 = Omega - x2c, (13)       [rad/s]   */
-    tt_real v[3];    /* robust term: super-twisting v (24), or the SMC switching term [rad/s^2] */
-    tt_real th1_hat; /* adaptive super-twisting gain, (26)      [-]       */
-    tt_real th2_hat; /* second gain, algebraic in th1_hat       [-]       */
-    tt_real r;       /* dynamic signal r, (16); mixes rad^2 and (rad/s)^2, so unitless [-] */
-    tt_real theta_norm; /* Frobenius norm of the NN weights Theta_hat  [N m]     */
-} tt_output;
+#define TT_TABLE_tt_output(PARAM, MEMBER)                                                                    \
+    MEMBER(V, tt_real, u, 3, 1, "N m", "commanded body torque u")                                            \
+    MEMBER(V, tt_real, e1, 3, 1, "rad", "attitude error e1 = Z - y_d, (11)")                                 \
+    MEMBER(V, tt_real, e2, 3, 1, "rad/s", "rate error e2 = Omega - x2c, (13)")                               \
+    MEMBER(V, tt_real, v, 3, 1, "rad/s^2", "robust term: super-twisting v (24), or the SMC switching term")  \
+    MEMBER(S, tt_real, th1_hat, 1, 1, "-", "adaptive super-twisting gain, (26)")                             \
+    MEMBER(S, tt_real, th2_hat, 1, 1, "-", "second gain, algebraic in th1_hat")                              \
+    MEMBER(S, tt_real, r, 1, 1, "-", "dynamic signal r, (16); mixes rad^2 and (rad/s)^2, so unitless")       \
+    MEMBER(S, tt_real, theta_norm, 1, 1, "N m", "Frobenius norm of the NN weights Theta_hat")
+TT_STRUCT(tt_output);
 
 #ifdef __cplusplus
 }

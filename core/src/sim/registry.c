@@ -1,6 +1,8 @@
 /* registry.c - the table of laws, plants and capacity limits (tt_registry.h). */
 #include "tiltri/sim/tt_registry.h"
 
+#include "laws.h"
+
 #include <string.h>
 
 static tt_status rastc_setup_cuc(void *params, void *state, tt_controller *c, const char **field, int cuc)
@@ -61,27 +63,19 @@ static tt_status smc_setup(void *params, void *state, tt_controller *c, const ch
         return TT_OK;                                                                                    \
     }
 
-TT_STANDARD_LAW(pid)
-TT_STANDARD_LAW(stsmc)
-TT_STANDARD_LAW(astsmc)
-TT_STANDARD_LAW(indi)
+#define NO_SETUP(name, params, state, setup, paper, summary)
+#define STANDARD_SETUP(name, paper, summary) TT_STANDARD_LAW(name)
+TT_LAWS(NO_SETUP, STANDARD_SETUP)
+#undef NO_SETUP
+#undef STANDARD_SETUP
 
-static const tt_law_info laws[] = {
-    {"rastc", "NN-based robust adaptive super-twisting FTC, (24)-(27)", "tt_rastc_params", "tt_rastc_state",
-     sizeof(tt_rastc_params), sizeof(tt_rastc_state), rastc_setup, 1},
-    {"rastc_nocuc", "RASTC without coupled-uncertainty compensation", "tt_rastc_params", "tt_rastc_state",
-     sizeof(tt_rastc_params), sizeof(tt_rastc_state), rastc_nocuc_setup, 1},
-    {"smc", "first-order sliding mode on s = e2 (the paper's traditional SMC)", "tt_smc_params", "tt_smc_state",
-     sizeof(tt_smc_params), sizeof(tt_smc_state), smc_setup, 1},
-    {"pid", "PX4-style cascade: attitude P, rate PID with filtered D on the measurement", "tt_pid_params",
-     "tt_pid_state", sizeof(tt_pid_params), sizeof(tt_pid_state), pid_setup, 0},
-    {"stsmc", "fixed-gain super-twisting on e2 (Levant)", "tt_stsmc_params", "tt_stsmc_state",
-     sizeof(tt_stsmc_params), sizeof(tt_stsmc_state), stsmc_setup, 0},
-    {"astsmc", "adaptive-gain super-twisting on e2 (Shtessel, Taleb, Plestan 2012)", "tt_astsmc_params",
-     "tt_astsmc_state", sizeof(tt_astsmc_params), sizeof(tt_astsmc_state), astsmc_setup, 0},
-    {"indi", "incremental nonlinear dynamic inversion (Smeur, Chu, de Croon 2016)", "tt_indi_params",
-     "tt_indi_state", sizeof(tt_indi_params), sizeof(tt_indi_state), indi_setup, 0},
-};
+#define LAW_ROW(name, params, state, setup, paper, summary) \
+    {#name, summary, #params, #state, sizeof(params), sizeof(state), setup, paper},
+#define STANDARD_ROW(name, paper, summary) \
+    LAW_ROW(name, tt_##name##_params, tt_##name##_state, name##_setup, paper, summary)
+static const tt_law_info laws[] = {TT_LAWS(LAW_ROW, STANDARD_ROW)};
+#undef LAW_ROW
+#undef STANDARD_ROW
 
 #define COUNT(a) ((int)(sizeof(a) / sizeof((a)[0])))
 

@@ -49,6 +49,7 @@
 #ifndef TILTRI_TT_ALLOC_H
 #define TILTRI_TT_ALLOC_H
 
+#include "tiltri/tt_params.h"
 #include "tiltri/tt_config.h"
 
 #ifdef __cplusplus
@@ -71,55 +72,56 @@ extern "C" {
 #define TT_ALLOC_BISECT 40
 #endif
 
-typedef struct {
-    int n_rotors;                               /* rotors in use, 1..TT_ALLOC_MAX_ROTORS         */
-    tt_real pos[TT_ALLOC_MAX_ROTORS][3];        /* r_i, hub about the CG, body FRD          [m]  */
-    tt_real axis0[TT_ALLOC_MAX_ROTORS][3];      /* a0_i, unit thrust axis at tilt 0         [-]  */
-    tt_real hinge[TT_ALLOC_MAX_ROTORS][3];      /* h_i, unit servo hinge, h_i . a0_i = 0;
-                                                 * (0, 0, 0): the rotor has no servo        [-]  */
-    int spin[TT_ALLOC_MAX_ROTORS];              /* s_i, +1 or -1                            [-]  */
-    tt_real k_f;                                /* thrust coefficient, > 0                [N s^2] */
-    tt_real k_m;                                /* reaction-torque coefficient, >= 0    [N m s^2] */
-    tt_real w_min;                              /* rotor speed range, 0 <= w_min      [rad/s]    */
-    tt_real w_max;                              /*   < w_max                          [rad/s]    */
-    tt_real tilt_min[TT_ALLOC_MAX_ROTORS];      /* servo range, -pi <= tilt_min_i <= tilt_max_i */
-    tt_real tilt_max[TT_ALLOC_MAX_ROTORS];      /*   <= pi, spanning at most pi          [rad]    */
-    int ideal;                                  /* 1: no speed, tilt or sign limits; 0: limits  */
-} tt_alloc_params;
+#define TT_TABLE_tt_alloc_params(PARAM, MEMBER)                                                               \
+    MEMBER(S, int, n_rotors, 1, 1, "", "rotors in use, 1..TT_ALLOC_MAX_ROTORS")                               \
+    MEMBER(A, tt_real, pos, TT_ALLOC_MAX_ROTORS, 3, "m", "r_i, hub about the CG, body FRD")                   \
+    MEMBER(A, tt_real, axis0, TT_ALLOC_MAX_ROTORS, 3, "-", "a0_i, unit thrust axis at tilt 0")                \
+    MEMBER(A, tt_real, hinge, TT_ALLOC_MAX_ROTORS, 3, "-",                                                    \
+      "h_i, unit servo hinge, h_i . a0_i = 0; (0, 0, 0): the rotor has no servo")                             \
+    MEMBER(V, int, spin, TT_ALLOC_MAX_ROTORS, 1, "-", "s_i, +1 or -1")                                        \
+    MEMBER(S, tt_real, k_f, 1, 1, "N s^2", "thrust coefficient, > 0")                                         \
+    MEMBER(S, tt_real, k_m, 1, 1, "N m s^2", "reaction-torque coefficient, >= 0")                             \
+    MEMBER(S, tt_real, w_min, 1, 1, "rad/s", "rotor speed range, 0 <= w_min")                                 \
+    MEMBER(S, tt_real, w_max, 1, 1, "rad/s", "< w_max")                                                       \
+    MEMBER(V, tt_real, tilt_min, TT_ALLOC_MAX_ROTORS, 1, "", "servo range, -pi <= tilt_min_i <= tilt_max_i")  \
+    MEMBER(V, tt_real, tilt_max, TT_ALLOC_MAX_ROTORS, 1, "rad", "<= pi, spanning at most pi")                 \
+    MEMBER(S, int, ideal, 1, 1, "", "1: no speed, tilt or sign limits; 0: limits")
+TT_STRUCT(tt_alloc_params);
 
 /* What one step commands; entries of rotors i >= n_rotors are 0. */
-typedef struct {
-    tt_real w_cmd[TT_ALLOC_MAX_ROTORS];    /* rotor speed command w_i                   [rad/s]  */
-    tt_real tilt_cmd[TT_ALLOC_MAX_ROTORS]; /* servo tilt alpha_i; 0 without servo       [rad]    */
-    tt_real thrust[TT_ALLOC_MAX_ROTORS];   /* T_i = k_f w_i |w_i| of the command        [N]      */
-    tt_real wrench[4];  /* achieved [T; tau] of the command (forward model)      [N; N m] */
-    tt_real error[4];   /* wrench - demand; 0 after reset                        [N; N m] */
-    int saturated;      /* 1 when a limit was active and the demand was desaturated [-]   */
-} tt_alloc_output;
+#define TT_TABLE_tt_alloc_output(PARAM, MEMBER)                                                         \
+    MEMBER(V, tt_real, w_cmd, TT_ALLOC_MAX_ROTORS, 1, "rad/s", "rotor speed command w_i")               \
+    MEMBER(V, tt_real, tilt_cmd, TT_ALLOC_MAX_ROTORS, 1, "rad", "servo tilt alpha_i; 0 without servo")  \
+    MEMBER(V, tt_real, thrust, TT_ALLOC_MAX_ROTORS, 1, "N", "T_i = k_f w_i |w_i| of the command")       \
+    MEMBER(V, tt_real, wrench, 4, 1, "N; N m", "achieved [T; tau] of the command (forward model)")      \
+    MEMBER(V, tt_real, error, 4, 1, "N; N m", "wrench - demand; 0 after reset")                         \
+    MEMBER(S, int, saturated, 1, 1, "-", "1 when a limit was active and the demand was desaturated")
+TT_STRUCT(tt_alloc_output);
 
 /* What the allocator derives from its params alone: B, its pseudo-inverse and the convex
  * limit sets of the desaturation. tt_alloc_reset derives it; tt_alloc_step derives it again
  * only when its params differ, byte by byte, from those it was derived from (so a step never
  * uses a model of other params, and the model costs nothing in the steps between). */
-typedef struct {
-    tt_alloc_params p;                      /* the params it was derived from                  */
-    tt_real B[4][TT_ALLOC_MAX_INPUTS];      /* [T; tau] per unit virtual input        [-; m]   */
-    tt_real P[TT_ALLOC_MAX_INPUTS][4];      /* B^+ = B^T (B B^T)^-1                  [-; 1/m]  */
-    tt_real lock[TT_ALLOC_MAX_ROTORS];      /* tilt of a fixed axis (0 or the locked servo) [rad] */
-    tt_real tmin, tmax;                     /* thrust range k_f w_min^2, k_f w_max^2  [N]      */
-    tt_real n[TT_ALLOC_MAX_ROTORS][3][2];   /* normals of a rotor's convex set: tilt >= tilt_min,
-                                             * tilt <= tilt_max, beyond the tangent to T = tmin
-                                             * at mid-range (rotors with 2 virtual inputs)  [-] */
-    int col[TT_ALLOC_MAX_ROTORS];           /* first column of rotor i in B            [-]     */
-    int nv[TT_ALLOC_MAX_ROTORS];            /* 2: tilt free, 1: fixed axis             [-]     */
-    int m;                                  /* number of virtual inputs                [-]     */
-    int valid;                              /* 1: derived from p, B of full row rank   [-]  */
-} tt_alloc_model;
+#define TT_TABLE_tt_alloc_model(PARAM, MEMBER)                                                                                                            \
+    MEMBER(S, tt_alloc_params, p, 1, 1, "", "the params it was derived from")                                                                             \
+    MEMBER(A, tt_real, B, 4, TT_ALLOC_MAX_INPUTS, "-; m", "[T; tau] per unit virtual input")                                                              \
+    MEMBER(A, tt_real, P, TT_ALLOC_MAX_INPUTS, 4, "-; 1/m", "B^+ = B^T (B B^T)^-1")                                                                       \
+    MEMBER(V, tt_real, lock, TT_ALLOC_MAX_ROTORS, 1, "rad", "tilt of a fixed axis (0 or the locked servo)")                                               \
+    MEMBER(S, tt_real, tmin, 1, 1, "N", "thrust range k_f w_min^2, k_f w_max^2")                                                                          \
+    MEMBER(S, tt_real, tmax, 1, 1, "N", "thrust range k_f w_min^2, k_f w_max^2")                                                                          \
+    MEMBER(A, tt_real2, n, TT_ALLOC_MAX_ROTORS, 3, "-",                                                                                                   \
+      "normals of a rotor's convex set: tilt >= tilt_min, tilt <= tilt_max, beyond the tangent to T = tmin at mid-range (rotors with 2 virtual inputs)")  \
+    MEMBER(V, int, col, TT_ALLOC_MAX_ROTORS, 1, "-", "first column of rotor i in B")                                                                      \
+    MEMBER(V, int, nv, TT_ALLOC_MAX_ROTORS, 1, "-", "2: tilt free, 1: fixed axis")                                                                        \
+    MEMBER(S, int, m, 1, 1, "-", "number of virtual inputs")                                                                                              \
+    MEMBER(S, int, valid, 1, 1, "-", "1: derived from p, B of full row rank")
+TT_STRUCT(tt_alloc_model);
 
-typedef struct {
-    tt_alloc_output last; /* output of the last valid step (idle after reset), held on error */
-    tt_alloc_model model; /* derived from the params (see tt_alloc_model)                    */
-} tt_alloc_state;
+#define TT_TABLE_tt_alloc_state(PARAM, MEMBER)                                                  \
+    MEMBER(S, tt_alloc_output, last, 1, 1, "",                                                  \
+      "output of the last valid step (idle after reset), held on error")                        \
+    MEMBER(S, tt_alloc_model, model, 1, 1, "", "derived from the params (see tt_alloc_model)")
+TT_STRUCT(tt_alloc_state);
 
 /* Validate params: TT_OK, or TT_ERR_PARAM with *field (when field is not NULL) naming the first
  * rejected member: "n_rotors", then rotor by rotor "pos", "axis0", "hinge", "spin", "tilt_min",

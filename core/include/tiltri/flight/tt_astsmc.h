@@ -35,28 +35,32 @@
 #ifndef TILTRI_TT_ASTSMC_H
 #define TILTRI_TT_ASTSMC_H
 
+#include "tiltri/tt_params.h"
 #include "tiltri/flight/tt_outer.h"
 
 #ifdef __cplusplus
 extern "C" {
 #endif
 
-typedef struct {
-    tt_outer_params outer; /* J, k0, k1, k2, u_max, anti_windup shared with the other laws       */
-    tt_real alpha_0;  /* initial gain alpha_i(0) >= alpha_m, every axis        [rad^(1/2)/s^(3/2)] */
-    tt_real omega1;   /* omega1 > 0: with gamma1, the rate of alpha's rise and fall,
-                       * |alpha_dot| = omega1 sqrt(gamma1/2) outside the floor [rad^(1/2)/s^(5/2)] */
-    tt_real gamma1;   /* gamma1 > 0: Lyapunov weight of the gain error in the cited
-                       * paper; enters only through sqrt(gamma1/2)                         [-]  */
-    tt_real mu;       /* mu > 0: half-width of the sliding band |e2_i| <= mu the adaptation
-                       * aims for; alpha rises outside it, falls inside it             [rad/s] */
-    tt_real alpha_m;  /* alpha_m > 0: floor of the gain; at or below it alpha rises at eta
-                       * and the Euler step never takes alpha below it     [rad^(1/2)/s^(3/2)] */
-    tt_real eta;      /* eta > 0: rate at which alpha leaves the floor alpha_m [rad^(1/2)/s^(5/2)] */
-    tt_real eps;      /* eps > 0: couples beta to alpha, beta = 2 eps alpha + lambda + 4 eps^2;
-                       * same unit as alpha                                [rad^(1/2)/s^(3/2)] */
-    tt_real lambda;   /* lambda > 0: offset of beta over 2 eps alpha + 4 eps^2         [rad/s^3] */
-} tt_astsmc_params;
+#define TT_TABLE_tt_astsmc_params(PARAM, MEMBER)                                                                 \
+    MEMBER(S, tt_outer_params, outer, 1, 1, "", "J, k0, k1, k2, u_max, anti_windup shared with the other laws")  \
+    PARAM(S, tt_real, alpha_0, 1, 1, "rad^(1/2)/s^(3/2)", (0.5), 0, TT_INF, TT_OPEN,                             \
+      "control.astsmc.initial_gain", "initial gain alpha_i(0) >= alpha_m, every axis")                           \
+    PARAM(S, tt_real, omega1, 1, 1, "rad^(1/2)/s^(5/2)", (20), 0, TT_INF, TT_OPEN, "control.astsmc.omega1",      \
+      "with gamma1, the rate of alpha's rise and fall, |alpha_dot| = omega1 sqrt(gamma1/2) outside the floor")   \
+    PARAM(S, tt_real, gamma1, 1, 1, "-", (2), 0, TT_INF, TT_OPEN, "control.astsmc.gamma1",                       \
+      "Lyapunov weight of the gain error; enters only through sqrt(gamma1/2)")                                   \
+    PARAM(S, tt_real, mu, 1, 1, "rad/s", (0.01), 0, TT_INF, TT_OPEN, "control.astsmc.band_rad_s",                \
+      "half-width of the sliding band |e2_i| <= mu the gain adapts to")                                          \
+    PARAM(S, tt_real, alpha_m, 1, 1, "rad^(1/2)/s^(3/2)", (0.05), 0, TT_INF, TT_OPEN,                            \
+      "control.astsmc.gain_floor", "floor of the gain alpha_m; at or below it alpha rises at eta")               \
+    PARAM(S, tt_real, eta, 1, 1, "rad^(1/2)/s^(5/2)", (1), 0, TT_INF, TT_OPEN, "control.astsmc.floor_rate",      \
+      "rate at which alpha leaves the floor alpha_m")                                                            \
+    PARAM(S, tt_real, eps, 1, 1, "rad^(1/2)/s^(3/2)", (0.5), 0, TT_INF, TT_OPEN, "control.astsmc.eps",           \
+      "couples beta to alpha, beta = 2 eps alpha + lambda + 4 eps^2")                                            \
+    PARAM(S, tt_real, lambda, 1, 1, "rad/s^3", (0.5), 0, TT_INF, TT_OPEN, "control.astsmc.lambda",               \
+      "offset of beta over 2 eps alpha + 4 eps^2")
+TT_STRUCT(tt_astsmc_params);
 
 typedef struct {
     tt_real e0[3];     /* e0 = integral of e1, (13)                                      [rad s] */

@@ -44,17 +44,18 @@
 #ifndef TILTRI_TT_INDI_H
 #define TILTRI_TT_INDI_H
 
+#include "tiltri/tt_params.h"
 #include "tiltri/flight/tt_outer.h"
 
 #ifdef __cplusplus
 extern "C" {
 #endif
 
-typedef struct {
-    tt_outer_params outer; /* J (also G^-1), k0, k1, k2, u_max, anti_windup               */
-    tt_real cutoff_hz;     /* -3 dB frequency of the rate and torque filters, >= 0; 0 or
-                            * >= 1/(2 dt): pass-through                              [Hz] */
-} tt_indi_params;
+#define TT_TABLE_tt_indi_params(PARAM, MEMBER)                                                              \
+    MEMBER(S, tt_outer_params, outer, 1, 1, "", "J (also G^-1), k0, k1, k2, u_max, anti_windup")            \
+    PARAM(S, tt_real, cutoff_hz, 1, 1, "Hz", (30), 0, TT_INF, TT_HI_OPEN, "control.indi.filter_cutoff_hz",  \
+      "-3 dB frequency of the rate and torque low-pass; 0 or >= 1/(2 dt): none")
+TT_STRUCT(tt_indi_params);
 
 typedef struct {
     tt_real e0[3];        /* e0 = integral of e1, (13)                              [rad s]   */

@@ -33,17 +33,19 @@
 #ifndef TILTRI_TT_LPF_H
 #define TILTRI_TT_LPF_H
 
+#include "tiltri/tt_params.h"
 #include "tiltri/tt_config.h"
 
 #ifdef __cplusplus
 extern "C" {
 #endif
 
-typedef struct {
-    tt_real cutoff_hz; /* -3 dB frequency f_c, < sample_hz/2; <= 0: pass-through (output = input,
-                        * bit for bit)                                             [Hz] */
-    tt_real sample_hz; /* sample frequency f_s, > 0: the rate step is called at     [Hz] */
-} tt_lpf_params;
+#define TT_TABLE_tt_lpf_params(PARAM, MEMBER)                                                          \
+    PARAM(S, tt_real, cutoff_hz, 1, 1, "Hz", (0), -TT_INF, TT_INF, TT_OPEN, "sensors.gyro_cutoff_hz",  \
+      "-3 dB frequency f_c, < sample_hz/2; <= 0: pass-through (output = input, bit for bit)")          \
+    PARAM(S, tt_real, sample_hz, 1, 1, "Hz", (1000), 0, TT_INF, TT_OPEN, "",                           \
+      "sample frequency f_s: 1 / simulation.controller_period_s")
+TT_STRUCT(tt_lpf_params);
 
 typedef struct {
     /* [in]: the unit of the filtered signal, e.g. rad/s for a gyro */

@@ -54,22 +54,27 @@
 #ifndef TILTRI_TT_MAHONY_H
 #define TILTRI_TT_MAHONY_H
 
+#include "tiltri/tt_params.h"
 #include "tiltri/tt_types.h"
 
 #ifdef __cplusplus
 extern "C" {
 #endif
 
-typedef struct {
-    tt_real k_P;        /* proportional gain on omega_mes, >= 0; > 0 when k_I > 0    [1/s]    */
-    tt_real k_I;        /* bias-estimation gain, >= 0 (0: no bias estimation)        [1/s^2]  */
-    tt_real w_heading;  /* weight of the heading term relative to the gravity term,
-                         * >= 0 (0: heading ignored)                                 [-]      */
-    tt_real g;          /* gravity the trust window is centred on, > 0              [m/s^2]  */
-    tt_real accel_band; /* trust window half-width as a fraction of g, >= 0: the accel
-                         * is used while | |a| - g | <= accel_band g (e.g. 0.1)     [-]      */
-    tt_real b0[3];      /* initial gyro-bias estimate b_hat(0), FRD                  [rad/s]  */
-} tt_mahony_params;
+#define TT_TABLE_tt_mahony_params(PARAM, MEMBER)                                                          \
+    PARAM(S, tt_real, k_P, 1, 1, "1/s", (1), 0, TT_INF, TT_HI_OPEN, "estimator.k_p_1_s",                  \
+      "proportional gain on omega_mes; > 0 when k_I > 0")                                                 \
+    PARAM(S, tt_real, k_I, 1, 1, "1/s^2", (0.1), 0, TT_INF, TT_HI_OPEN, "estimator.k_i_1_s2",             \
+      "bias-estimation gain (0: no bias estimation)")                                                     \
+    PARAM(S, tt_real, w_heading, 1, 1, "-", (1), 0, TT_INF, TT_HI_OPEN, "estimator.heading_weight",       \
+      "weight of the heading term relative to the gravity term (0: heading ignored)")                     \
+    PARAM(S, tt_real, g, 1, 1, "m/s^2", (9.80665), 0, TT_INF, TT_OPEN, "",                                \
+      "gravity the trust window is centred on: standard gravity")                                         \
+    PARAM(S, tt_real, accel_band, 1, 1, "-", (0.1), 0, TT_INF, TT_HI_OPEN, "estimator.accel_band",        \
+      "trust window half-width as a fraction of g: the accel is used while | |a| - g | <= accel_band g")  \
+    PARAM(V, tt_real, b0, 3, 1, "rad/s", (0), -TT_INF, TT_INF, TT_OPEN, "estimator.initial_bias_deg_s",   \
+      "initial gyro-bias estimate b_hat(0), FRD")
+TT_STRUCT(tt_mahony_params);
 
 typedef struct {
     tt_real q[4];       /* attitude estimate, body FRD to NED, [w, x, y, z], unit    [-]      */

@@ -6,6 +6,7 @@
 #ifndef TILTRI_TT_OUTER_H
 #define TILTRI_TT_OUTER_H
 
+#include "tiltri/tt_params.h"
 #include "tiltri/tt_check.h"
 #include "tiltri/tt_types.h"
 
@@ -14,15 +15,20 @@ extern "C" {
 #endif
 
 /* Gains and model shared by the laws. Diagonal matrices are stored as their diagonals. */
-typedef struct {
-    tt_real J[3];  /* model inertia diag(J)                     [kg m^2] */
-    tt_real k0[3]; /* integral gain k0 on e0, (13)              [1/s^2]  */
-    tt_real k1[3]; /* proportional gain k1 on e1, (13)          [1/s]    */
-    tt_real k2[3]; /* rate-error gain k2 on e2, (24)            [1/s]    */
-    tt_real u_max[3]; /* torque limit per axis, |u_i| <= u_max_i; 0: no limit      [N m] */
-    int anti_windup;  /* 1: while an axis saturates, integral and adaptive states
-                       * that would drive it further into saturation are held       */
-} tt_outer_params;
+#define TT_TABLE_tt_outer_params(PARAM, MEMBER)                                                                         \
+    PARAM(V, tt_real, J, 3, 1, "kg m^2", (1), 0, TT_INF, TT_OPEN, "control.model_inertia_kg_m2",                        \
+      "model inertia diag(J); defaults to vehicle.inertia_kg_m2")                                                       \
+    PARAM(V, tt_real, k0, 3, 1, "1/s^2", (1), 0, TT_INF, TT_OPEN, "control.integral_gain_1_s2",                         \
+      "integral gain k0 on e0, (13)")                                                                                   \
+    PARAM(V, tt_real, k1, 3, 1, "1/s", (1), 0, TT_INF, TT_OPEN, "control.attitude_gain_1_s",                            \
+      "proportional gain k1 on e1, (13)")                                                                               \
+    PARAM(V, tt_real, k2, 3, 1, "1/s", (1), 0, TT_INF, TT_OPEN, "control.rate_gain_1_s",                                \
+      "rate-error gain k2 on e2, (24)")                                                                                 \
+    PARAM(V, tt_real, u_max, 3, 1, "N m", (0), 0, TT_INF, TT_HI_OPEN, "control.torque_limit_n_m",                       \
+      "torque limit per axis, |u_i| <= u_max_i; 0 (the key absent): no limit")                                          \
+    PARAM(S, int, anti_windup, 1, 1, "-", (1), 0, 1, TT_CLOSED, "control.anti_windup",                                  \
+      "1: while an axis saturates, integral and adaptive states that would drive it further into saturation are held")
+TT_STRUCT(tt_outer_params);
 
 /* Everything the inner loop needs from the outer loop at one sample. */
 typedef struct {

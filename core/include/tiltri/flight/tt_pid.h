@@ -53,25 +53,34 @@
 #ifndef TILTRI_TT_PID_H
 #define TILTRI_TT_PID_H
 
+#include "tiltri/tt_params.h"
 #include "tiltri/flight/tt_outer.h"
 
 #ifdef __cplusplus
 extern "C" {
 #endif
 
-typedef struct {
-    tt_outer_params outer;  /* J [kg m^2], u_max [N m], anti_windup read; k0, k1, k2 unused */
-    tt_real att_p[3];       /* attitude P gain per axis, >= 0                       [1/s]     */
-    tt_real yaw_weight;     /* yaw error's share of the rate setpoint, in [0, 1]    [-]       */
-    tt_real rate_max[3];    /* body-rate setpoint limit, >= 0; 0: no limit          [rad/s]   */
-    tt_real rate_p[3];      /* K_p on the rate error, >= 0                          [1/s]     */
-    tt_real rate_i[3];      /* K_i on the rate error, >= 0                          [1/s^2]   */
-    tt_real rate_d[3];      /* K_d on d(Omega_f)/dt, >= 0                           [-]       */
-    tt_real rate_ff[3];     /* K_ff on the rate setpoint, >= 0                      [1/s]     */
-    tt_real int_max[3];     /* integrator limit |I_i| <= int_max_i, >= 0; 0: off    [rad/s^2] */
-    tt_real d_cutoff_hz;    /* D-term low-pass cutoff, >= 0; 0: no filter; must be
-                             * below the Nyquist frequency 1/(2 dt) of every step    [Hz]      */
-} tt_pid_params;
+#define TT_TABLE_tt_pid_params(PARAM, MEMBER)                                                                    \
+    MEMBER(S, tt_outer_params, outer, 1, 1, "", "J [kg m^2], u_max [N m], anti_windup read; k0, k1, k2 unused")  \
+    PARAM(V, tt_real, att_p, 3, 1, "1/s", (10, 10, 10), 0, TT_INF, TT_HI_OPEN, "control.pid.attitude_p_1_s",     \
+      "attitude P gain per axis, >= 0")                                                                          \
+    PARAM(S, tt_real, yaw_weight, 1, 1, "-", (1), 0, 1, TT_CLOSED, "control.pid.yaw_weight",                     \
+      "yaw error's share of the rate setpoint, in [0, 1]")                                                       \
+    PARAM(V, tt_real, rate_max, 3, 1, "rad/s", (3.8, 3.8, 3.5), 0, TT_INF, TT_HI_OPEN,                           \
+      "control.pid.rate_max_rad_s", "body-rate setpoint limit, >= 0; 0: no limit")                               \
+    PARAM(V, tt_real, rate_p, 3, 1, "1/s", (30, 30, 20), 0, TT_INF, TT_HI_OPEN, "control.pid.rate_p_1_s",        \
+      "K_p on the rate error, >= 0")                                                                             \
+    PARAM(V, tt_real, rate_i, 3, 1, "1/s^2", (60, 60, 40), 0, TT_INF, TT_HI_OPEN, "control.pid.rate_i_1_s2",     \
+      "K_i on the rate error, >= 0")                                                                             \
+    PARAM(V, tt_real, rate_d, 3, 1, "-", (0.05, 0.05, 0), 0, TT_INF, TT_HI_OPEN, "control.pid.rate_d",           \
+      "K_d on d(Omega_f)/dt, >= 0")                                                                              \
+    PARAM(V, tt_real, rate_ff, 3, 1, "1/s", (0, 0, 0), 0, TT_INF, TT_HI_OPEN, "control.pid.rate_ff_1_s",         \
+      "K_ff on the rate setpoint, >= 0")                                                                         \
+    PARAM(V, tt_real, int_max, 3, 1, "rad/s^2", (20, 20, 20), 0, TT_INF, TT_HI_OPEN,                             \
+      "control.pid.integrator_limit_rad_s2", "integrator limit |I_i| <= int_max_i, >= 0; 0: off")                \
+    PARAM(S, tt_real, d_cutoff_hz, 1, 1, "Hz", (30), 0, TT_INF, TT_HI_OPEN, "control.pid.d_cutoff_hz",           \
+      "D-term low-pass cutoff, >= 0; 0: no filter; must be below the Nyquist frequency 1/(2 dt) of every step")
+TT_STRUCT(tt_pid_params);
 
 typedef struct {
     tt_real integ[3];  /* rate integrator I = int K_i e_w dt                      [rad/s^2] */

@@ -13,6 +13,7 @@
 #ifndef TILTRI_TT_RASTC_H
 #define TILTRI_TT_RASTC_H
 
+#include "tiltri/tt_params.h"
 #include "tiltri/flight/tt_outer.h"
 
 #ifdef __cplusplus
@@ -39,36 +40,49 @@ extern "C" {
 #define TT_CHI_DIRECT_MAX TT_R(1e120)
 #endif
 
-typedef struct {
-    tt_outer_params outer;  /* J, k0, k1, k2 shared with the baselines          */
-    /* super-twisting (25)-(26) */
-    tt_real ups1;           /* upsilon1 > 0, gain on e2/|e2|^(1/2)            [-]   */
-    tt_real ups2;           /* upsilon2 > 0, gain on e2                       [-]   */
-    tt_real kappa;          /* kappa > 0 in (26)                              [-]   */
-    tt_real eps1;           /* epsilon1 > 0 in (26)                           [-]   */
-    tt_real gamma_th1;      /* leakage gamma_theta1 >= 0 of th1_hat, (26)     [1/s] */
-    tt_real th1_0;          /* th1_hat(0) >= 0                                [-]   */
-    /* RBF network (22)-(23), (27) */
-    int n_nodes;            /* hidden nodes, 1..TT_RBF_MAX_NODES                    */
-    tt_real mu[TT_RBF_MAX_NODES];  /* scalar centre of node j on all 7 inputs  [-] */
-    tt_real sigma;          /* Gaussian width > 0                             [-]   */
-    tt_real Gamma_Theta;    /* learning rate Gamma_Theta > 0, (27)            [-]   */
-    tt_real lambda_Theta;   /* sigma-modification leakage >= 0, (27)          [-]   */
-    tt_real Theta0[TT_RBF_MAX_NODES][3]; /* Theta_hat(0)                     [N m] */
-    /* dynamic signal (16) */
-    tt_real gamma0;         /* decay rate gamma0 > 0                          [1/s] */
-    tt_real r0;             /* r(0) >= 0                                      [-]   */
-    int cuc;                /* 1: coupled-uncertainty compensation on (RASTC); 0: off */
-} tt_rastc_params;
+#define TT_TABLE_tt_rastc_params(PARAM, MEMBER)                                                                  \
+    MEMBER(S, tt_outer_params, outer, 1, 1, "", "J, k0, k1, k2 shared with the baselines")                       \
+    /* super-twisting (25)-(26) */                                                                               \
+    PARAM(S, tt_real, ups1, 1, 1, "-", (1), 0, TT_INF, TT_OPEN, "control.super_twisting.upsilon1",               \
+      "upsilon1 > 0, gain on e2/|e2|^(1/2)")                                                                     \
+    PARAM(S, tt_real, ups2, 1, 1, "-", (1), 0, TT_INF, TT_OPEN, "control.super_twisting.upsilon2",               \
+      "upsilon2 > 0, gain on e2")                                                                                \
+    PARAM(S, tt_real, kappa, 1, 1, "-", (1), 0, TT_INF, TT_OPEN, "control.super_twisting.kappa",                 \
+      "kappa > 0 in (26)")                                                                                       \
+    PARAM(S, tt_real, eps1, 1, 1, "-", (1), 0, TT_INF, TT_OPEN, "control.super_twisting.epsilon1",               \
+      "epsilon1 > 0 in (26)")                                                                                    \
+    PARAM(S, tt_real, gamma_th1, 1, 1, "1/s", (0), 0, TT_INF, TT_HI_OPEN,                                        \
+      "control.super_twisting.gain_leakage_1_s", "leakage gamma_theta1 >= 0 of th1_hat, (26)")                   \
+    PARAM(S, tt_real, th1_0, 1, 1, "-", (0), 0, TT_INF, TT_HI_OPEN, "control.super_twisting.initial_gain",       \
+      "th1_hat(0) >= 0")                                                                                         \
+    /* RBF network (22)-(23), (27) */                                                                            \
+    PARAM(S, int, n_nodes, 1, 1, "-", (1), 1, TT_RBF_MAX_NODES, TT_CLOSED, "",                                   \
+      "hidden nodes: the number of control.rbf.centers")                                                         \
+    PARAM(V, tt_real, mu, TT_RBF_MAX_NODES, 1, "-", (0), -TT_INF, TT_INF, TT_OPEN, "control.rbf.centers",        \
+      "scalar centre of node j on all 7 inputs")                                                                 \
+    PARAM(S, tt_real, sigma, 1, 1, "-", (1), 0, TT_INF, TT_OPEN, "control.rbf.width", "Gaussian width > 0")      \
+    PARAM(S, tt_real, Gamma_Theta, 1, 1, "-", (1), 0, TT_INF, TT_OPEN, "control.rbf.learning_rate",              \
+      "learning rate Gamma_Theta > 0, (27)")                                                                     \
+    PARAM(S, tt_real, lambda_Theta, 1, 1, "-", (0), 0, TT_INF, TT_HI_OPEN, "control.rbf.weight_leakage",         \
+      "sigma-modification leakage >= 0, (27)")                                                                   \
+    PARAM(A, tt_real, Theta0, TT_RBF_MAX_NODES, 3, "N m", (0), -TT_INF, TT_INF, TT_OPEN,                         \
+      "control.rbf.initial_weight", "Theta_hat(0): control.rbf.initial_weight in every element")                 \
+    /* dynamic signal (16) */                                                                                    \
+    PARAM(S, tt_real, gamma0, 1, 1, "1/s", (1), 0, TT_INF, TT_OPEN, "control.dynamic_signal.decay_1_s",          \
+      "decay rate gamma0 > 0")                                                                                   \
+    PARAM(S, tt_real, r0, 1, 1, "-", (0), 0, TT_INF, TT_HI_OPEN, "control.dynamic_signal.initial", "r(0) >= 0")  \
+    PARAM(S, int, cuc, 1, 1, "-", (1), 0, 1, TT_CLOSED, "",                                                      \
+      "1: coupled-uncertainty compensation on (rastc); 0: off (rastc_nocuc), set by the law")
+TT_STRUCT(tt_rastc_params);
 
-typedef struct {
-    tt_real e0[3];          /* e0 = integral of e1, (13)                      [rad s]   */
-    tt_real th1_hat;        /* adaptive gain, (26)                            [-]       */
-    tt_real zint[3];        /* integral term of v, (24)                       [rad/s^2] */
-    tt_real Theta_hat[TT_RBF_MAX_NODES][3]; /* NN weights, (27)              [N m]     */
-    tt_real r;              /* dynamic signal, (16)                           [-]       */
-    tt_real u_last[3];      /* last valid torque, held when a step fails      [N m]     */
-} tt_rastc_state;
+#define TT_TABLE_tt_rastc_state(PARAM, MEMBER)                                            \
+    MEMBER(V, tt_real, e0, 3, 1, "rad s", "e0 = integral of e1, (13)")                    \
+    MEMBER(S, tt_real, th1_hat, 1, 1, "-", "adaptive gain, (26)")                         \
+    MEMBER(V, tt_real, zint, 3, 1, "rad/s^2", "integral term of v, (24)")                 \
+    MEMBER(A, tt_real, Theta_hat, TT_RBF_MAX_NODES, 3, "N m", "NN weights, (27)")         \
+    MEMBER(S, tt_real, r, 1, 1, "-", "dynamic signal, (16)")                              \
+    MEMBER(V, tt_real, u_last, 3, 1, "N m", "last valid torque, held when a step fails")
+TT_STRUCT(tt_rastc_state);
 
 /* Validate params: TT_OK, or TT_ERR_PARAM with *field (when field is not NULL) naming the
  * first rejected member ("kappa", "outer.k1", ...). */

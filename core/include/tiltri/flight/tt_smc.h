@@ -6,21 +6,23 @@
 #ifndef TILTRI_TT_SMC_H
 #define TILTRI_TT_SMC_H
 
+#include "tiltri/tt_params.h"
 #include "tiltri/flight/tt_outer.h"
 
 #ifdef __cplusplus
 extern "C" {
 #endif
 
-typedef struct {
-    tt_outer_params outer; /* J, k0, k1, k2                                     */
-    tt_real eta[3];        /* switching gain per axis, > 0           [rad/s^2]  */
-} tt_smc_params;
+#define TT_TABLE_tt_smc_params(PARAM, MEMBER)                                                              \
+    MEMBER(S, tt_outer_params, outer, 1, 1, "", "J, k0, k1, k2")                                           \
+    PARAM(V, tt_real, eta, 3, 1, "rad/s^2", (1), 0, TT_INF, TT_OPEN, "control.smc.switching_gain_rad_s2",  \
+      "switching gain per axis, > 0")
+TT_STRUCT(tt_smc_params);
 
-typedef struct {
-    tt_real e0[3];         /* integral of e1                          [rad s]    */
-    tt_real u_last[3];     /* last valid torque                       [N m]      */
-} tt_smc_state;
+#define TT_TABLE_tt_smc_state(PARAM, MEMBER)                      \
+    MEMBER(V, tt_real, e0, 3, 1, "rad s", "integral of e1")       \
+    MEMBER(V, tt_real, u_last, 3, 1, "N m", "last valid torque")
+TT_STRUCT(tt_smc_state);
 
 /* Validate params: TT_OK, or TT_ERR_PARAM with *field (when not NULL) naming the member. */
 tt_status tt_smc_check(const tt_smc_params *p, const char **field);

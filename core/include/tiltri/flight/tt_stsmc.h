@@ -40,17 +40,20 @@
 #ifndef TILTRI_TT_STSMC_H
 #define TILTRI_TT_STSMC_H
 
+#include "tiltri/tt_params.h"
 #include "tiltri/flight/tt_outer.h"
 
 #ifdef __cplusplus
 extern "C" {
 #endif
 
-typedef struct {
-    tt_outer_params outer; /* J, k0, k1 (x2c), k2 (linear term on e2), u_max, anti_windup */
-    tt_real k1[3];         /* gain on |e2|^(1/2) sign(e2), > 0           [rad^(1/2) s^(-3/2)] */
-    tt_real k2[3];         /* gain of z' = k2 sign(e2), > 0              [rad/s^3]            */
-} tt_stsmc_params;
+#define TT_TABLE_tt_stsmc_params(PARAM, MEMBER)                                                                 \
+    MEMBER(S, tt_outer_params, outer, 1, 1, "", "J, k0, k1 (x2c), k2 (linear term on e2), u_max, anti_windup")  \
+    PARAM(V, tt_real, k1, 3, 1, "rad^(1/2)/s^(3/2)", (8, 8, 8), 0, TT_INF, TT_OPEN, "control.stsmc.k1",         \
+      "gain on |e2|^(1/2) sign(e2)")                                                                            \
+    PARAM(V, tt_real, k2, 3, 1, "rad/s^3", (10, 10, 10), 0, TT_INF, TT_OPEN, "control.stsmc.k2",                \
+      "gain of z' = k2 sign(e2)")
+TT_STRUCT(tt_stsmc_params);
 
 typedef struct {
     tt_real e0[3];     /* integral of e1, (13)                              [rad s]   */

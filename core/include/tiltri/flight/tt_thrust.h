@@ -11,20 +11,26 @@
 #ifndef TILTRI_TT_THRUST_H
 #define TILTRI_TT_THRUST_H
 
+#include "tiltri/tt_params.h"
 #include "tiltri/tt_config.h"
 
 #ifdef __cplusplus
 extern "C" {
 #endif
 
-typedef struct {
-    tt_real mass;    /* model mass, > 0                                  [kg]     */
-    tt_real g;       /* gravity, > 0                                     [m/s^2]  */
-    tt_real kp;      /* altitude gain, >= 0                              [1/s^2]  */
-    tt_real kd;      /* vertical-rate gain, >= 0                         [1/s]    */
-    tt_real z_ref;   /* NED down position to hold                        [m]      */
-    tt_real cos_min; /* floor of cos(phi) cos(theta) in the tilt term, in (0, 1] [-] */
-} tt_thrust_params;
+#define TT_TABLE_tt_thrust_params(PARAM, MEMBER)                                                         \
+    PARAM(S, tt_real, mass, 1, 1, "kg", (2.5), 0, TT_INF, TT_OPEN, "control.model_mass_kg",              \
+      "model mass; defaults to vehicle.mass_kg")                                                         \
+    PARAM(S, tt_real, g, 1, 1, "m/s^2", (9.80665), 0, TT_INF, TT_OPEN, "", "gravity: standard gravity")  \
+    PARAM(S, tt_real, kp, 1, 1, "1/s^2", (4), 0, TT_INF, TT_HI_OPEN, "vehicle.altitude.kp_1_s2",         \
+      "altitude gain, >= 0")                                                                             \
+    PARAM(S, tt_real, kd, 1, 1, "1/s", (4), 0, TT_INF, TT_HI_OPEN, "vehicle.altitude.kd_1_s",            \
+      "vertical-rate gain, >= 0")                                                                        \
+    PARAM(S, tt_real, z_ref, 1, 1, "m", (0), -TT_INF, TT_INF, TT_OPEN, "",                               \
+      "NED down position to hold: vehicle.initial_position_m[2]")                                        \
+    PARAM(S, tt_real, cos_min, 1, 1, "-", (0.2), 0, 1, TT_LO_OPEN, "",                                   \
+      "floor of cos(phi) cos(theta) in the tilt term")
+TT_STRUCT(tt_thrust_params);
 
 /* Validate: TT_OK, or TT_ERR_PARAM with *field (when not NULL) naming the member. */
 tt_status tt_thrust_check(const tt_thrust_params *p, const char **field);

@@ -18,6 +18,7 @@
 #ifndef TILTRI_TT_COMMAND_H
 #define TILTRI_TT_COMMAND_H
 
+#include "tiltri/tt_params.h"
 #include "tiltri/tt_types.h"
 
 #ifdef __cplusplus
@@ -26,16 +27,16 @@ extern "C" {
 
 #define TT_CMD_MAX_STEPS 64
 
-typedef struct {
-    int n_steps;                           /* number of steps, 0..TT_CMD_MAX_STEPS       */
-    double t_step[TT_CMD_MAX_STEPS];       /* step times, strictly increasing      [s]   */
-    double value[TT_CMD_MAX_STEPS + 1][3]; /* attitude after 0, 1, ... steps       [rad] */
-    double transition;                     /* minimum-jerk transition time, 0: raw steps [s] */
-    long n_knots;                          /* trajectory knots; 0: the set-points above  */
-    const double *t_knot;                  /* (n_knots) knot times, strictly increasing [s] */
-    const double *coef;                    /* (n_knots - 1, 3, 4) cubic coefficients
-                                            * [rad/s^3, rad/s^2, rad/s, rad]             */
-} tt_command;
+#define TT_TABLE_tt_command(PARAM, MEMBER)                                                      \
+    MEMBER(S, int, n_steps, 1, 1, "", "number of steps, 0..TT_CMD_MAX_STEPS")                   \
+    MEMBER(V, double, t_step, TT_CMD_MAX_STEPS, 1, "s", "step times, strictly increasing")      \
+    MEMBER(A, double, value, TT_CMD_MAX_STEPS + 1, 3, "rad", "attitude after 0, 1, ... steps")  \
+    MEMBER(S, double, transition, 1, 1, "s", "minimum-jerk transition time, 0: raw steps")      \
+    MEMBER(S, long, n_knots, 1, 1, "", "trajectory knots; 0: the set-points above")             \
+    MEMBER(S, const double *, t_knot, 1, 1, "s", "(n_knots) knot times, strictly increasing")   \
+    MEMBER(S, const double *, coef, 1, 1, "rad/s^3, rad/s^2, rad/s, rad",                       \
+      "(n_knots - 1, 3, 4) cubic coefficients")
+TT_STRUCT(tt_command);
 
 /* TT_OK, TT_ERR_NULL (c, or a trajectory's arrays) or TT_ERR_PARAM (a count out of range,
  * non-finite or non-increasing times, non-finite values, steps closer than the transition). */

@@ -27,6 +27,7 @@
 #ifndef TILTRI_TT_ENV_H
 #define TILTRI_TT_ENV_H
 
+#include "tiltri/tt_params.h"
 #include "tiltri/sim/tt_sim.h"
 
 #ifdef __cplusplus
@@ -41,23 +42,25 @@ typedef enum {
     TT_ENV_INPUT = 1   /* the plant's input (nu), past the actuation stage  [the plant's units] */
 } tt_env_action;
 
-typedef struct {
-    const tt_sim_params *sim; /* plant step, substeps, command, computation delay; n_samples: the
-                               * samples of an episode (the world ends at t = n_samples substeps plant_dt) */
-    tt_sim_plant plant;       /* this world's model, params and work area (started by tt_env_reset)   */
-    const tt_actuation *act;  /* TT_ENV_TORQUE: the stage from torque to plant input, with this world's
-                               * own state, initialised by the caller; NULL: the torque is the input  */
-    int action;               /* tt_env_action                                                         */
-} tt_env_params;
+#define TT_TABLE_tt_env_params(PARAM, MEMBER)                                                                                                        \
+    MEMBER(S, const tt_sim_params *, sim, 1, 1, "",                                                                                                  \
+      "plant step, substeps, command, computation delay; n_samples: the samples of an episode (the world ends at t = n_samples substeps plant_dt)")  \
+    MEMBER(S, tt_sim_plant, plant, 1, 1, "",                                                                                                         \
+      "this world's model, params and work area (started by tt_env_reset)")                                                                          \
+    MEMBER(S, const tt_actuation *, act, 1, 1, "",                                                                                                   \
+      "TT_ENV_TORQUE: the stage from torque to plant input, with this world's own state, initialised by the caller; NULL: the torque is the input")  \
+    MEMBER(S, int, action, 1, 1, "", "tt_env_action")
+TT_STRUCT(tt_env_params);
 
-typedef struct {
-    long k;                      /* samples stepped since the reset                                  */
-    int status;                  /* tt_status of the last step: TT_OK while the world runs           */
-    double x[TT_SIM_NX_MAX];     /* plant state at sample k (the plant's nx values) [the plant's units] */
-    double input[TT_SIM_NU_MAX]; /* plant input held over the last sample                            */
-    double next[TT_SIM_NU_MAX];  /* plant input computed at the last sample (with a computation delay
-                                  * it acts over the next one)                                        */
-} tt_env_state;
+#define TT_TABLE_tt_env_state(PARAM, MEMBER)                                                           \
+    MEMBER(S, long, k, 1, 1, "", "samples stepped since the reset")                                    \
+    MEMBER(S, int, status, 1, 1, "", "tt_status of the last step: TT_OK while the world runs")         \
+    MEMBER(V, double, x, TT_SIM_NX_MAX, 1, "the plant's units",                                        \
+      "plant state at sample k (the plant's nx values)")                                               \
+    MEMBER(V, double, input, TT_SIM_NU_MAX, 1, "", "plant input held over the last sample")            \
+    MEMBER(V, double, next, TT_SIM_NU_MAX, 1, "",                                                      \
+      "plant input computed at the last sample (with a computation delay it acts over the next one)")
+TT_STRUCT(tt_env_state);
 
 /* Values of an action (3, or the plant's nu with TT_ENV_INPUT) and of an observation. */
 int tt_env_action_size(const tt_env_params *p);

@@ -11,6 +11,7 @@
 #ifndef TILTRI_TT_SENSING_H
 #define TILTRI_TT_SENSING_H
 
+#include "tiltri/tt_params.h"
 #include "tiltri/flight/tt_lpf.h"
 #include "tiltri/flight/tt_mahony.h"
 #include "tiltri/sim/tt_plant_model.h"
@@ -20,12 +21,12 @@
 extern "C" {
 #endif
 
-typedef struct {
-    tt_sensors_params sensors; /* the simulated gyro, accelerometer and heading sensor   */
-    tt_lpf_params lpf;         /* gyro low-pass (cutoff <= 0: none)                       */
-    tt_mahony_params mahony;   /* attitude estimator                                      */
-    int estimator;             /* 1: the law gets the estimate; 0: the true attitude      */
-} tt_sensing_params;
+#define TT_TABLE_tt_sensing_params(PARAM, MEMBER)                                                            \
+    MEMBER(S, tt_sensors_params, sensors, 1, 1, "", "the simulated gyro, accelerometer and heading sensor")  \
+    MEMBER(S, tt_lpf_params, lpf, 1, 1, "", "gyro low-pass (cutoff <= 0: none)")                             \
+    MEMBER(S, tt_mahony_params, mahony, 1, 1, "", "attitude estimator")                                      \
+    MEMBER(S, int, estimator, 1, 1, "", "1: the law gets the estimate; 0: the true attitude")
+TT_STRUCT(tt_sensing_params);
 
 typedef struct {
     tt_sensors_state sensors;
@@ -34,18 +35,18 @@ typedef struct {
 } tt_sensing_state;
 
 /* What the stage reports at a sample (logged). */
-typedef struct {
-    double gyro[3];              /* the gyro as measured                          [rad/s] */
-    double attitude_estimate[3]; /* the attitude the law received                 [rad]   */
-} tt_sensing_record;
+#define TT_TABLE_tt_sensing_record(PARAM, MEMBER)                                       \
+    MEMBER(V, double, gyro, 3, 1, "rad/s", "the gyro as measured")                      \
+    MEMBER(V, double, attitude_estimate, 3, 1, "rad", "the attitude the law received")
+TT_STRUCT(tt_sensing_record);
 
 /* The stage as the loop calls it. */
-typedef struct {
-    tt_status (*step)(const void *params, void *state, const tt_truth *truth, tt_meas *meas,
-                      tt_sensing_record *rec);
-    const void *params;
-    void *state;
-} tt_sensing;
+typedef tt_status (*tt_sensing_step_fn)(const void *params, void *state, const tt_truth *truth, tt_meas *meas, tt_sensing_record *rec);
+#define TT_TABLE_tt_sensing(PARAM, MEMBER)             \
+    MEMBER(S, tt_sensing_step_fn, step, 1, 1, "", "")  \
+    MEMBER(S, const void *, params, 1, 1, "", "")      \
+    MEMBER(S, void *, state, 1, 1, "", "")
+TT_STRUCT(tt_sensing);
 
 /* Validate every part and start from the true state: the filter at the true rate, the estimate
  * at the true attitude. On TT_ERR_PARAM *part names the part ("sensors", "lpf", "mahony",

@@ -8,6 +8,7 @@
 #ifndef TILTRI_TT_VEHICLE_FCS_H
 #define TILTRI_TT_VEHICLE_FCS_H
 
+#include "tiltri/tt_params.h"
 #include "tiltri/flight/tt_alloc.h"
 #include "tiltri/sim/tt_sim.h"
 #include "tiltri/flight/tt_thrust.h"
@@ -17,14 +18,14 @@
 extern "C" {
 #endif
 
-typedef struct {
-    tt_thrust_params thrust; /* collective thrust command                 */
-    tt_alloc_params alloc;   /* the allocator's model of the airframe     */
-} tt_vehicle_fcs_params;
+#define TT_TABLE_tt_vehicle_fcs_params(PARAM, MEMBER)                                     \
+    MEMBER(S, tt_thrust_params, thrust, 1, 1, "", "collective thrust command")            \
+    MEMBER(S, tt_alloc_params, alloc, 1, 1, "", "the allocator's model of the airframe")
+TT_STRUCT(tt_vehicle_fcs_params);
 
-typedef struct {
-    tt_alloc_state alloc;
-} tt_vehicle_fcs_state;
+#define TT_TABLE_tt_vehicle_fcs_state(PARAM, MEMBER)  \
+    MEMBER(S, tt_alloc_state, alloc, 1, 1, "", "")
+TT_STRUCT(tt_vehicle_fcs_state);
 
 /* Validate both parts (*field names the member, e.g. "thrust.kp", "alloc.yaw") and reset. */
 tt_status tt_vehicle_fcs_init(const tt_vehicle_fcs_params *p, tt_vehicle_fcs_state *s, const char **field);

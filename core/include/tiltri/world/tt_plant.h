@@ -14,6 +14,7 @@
 #ifndef TILTRI_TT_PLANT_H
 #define TILTRI_TT_PLANT_H
 
+#include "tiltri/tt_params.h"
 #include "tiltri/tt_config.h"
 #include "tiltri/sim/tt_plant_model.h"
 
@@ -24,29 +25,29 @@ extern "C" {
 #define TT_PLANT_NX 7 /* [Z (3) rad, Omega (3) rad/s, zeta (1)] */
 #define TT_FAULT_MAX_EVENTS 16 /* fault changes in flight */
 
-typedef struct {
-    double J[3];            /* inertia diag(J) > 0                         [kg m^2] */
-    double K_u[3];          /* actuator effectiveness K_u in (0, 1] from t = 0   [-]  */
-    double tau_f[3];        /* additive actuator fault tau_f from t = 0         [N m] */
-    /* Faults that start in flight: from fault_t[k] on, K_u and tau_f are fault_K_u[k]
-     * and fault_tau_f[k] (full vectors; k ascending in time). A change applies from the
-     * first plant step that starts at or after fault_t[k]: faults are constant over a step. */
-    int n_faults;                               /* 0..TT_FAULT_MAX_EVENTS            */
-    double fault_t[TT_FAULT_MAX_EVENTS];        /* onset times, increasing   [s]     */
-    double fault_K_u[TT_FAULT_MAX_EVENTS][3];   /* effectiveness from then   [-]     */
-    double fault_tau_f[TT_FAULT_MAX_EVENTS][3]; /* additive fault from then  [N m]   */
-    double dist_amp[3];     /* disturbance amplitude                       [N m]    */
-    double dist_freq[3];    /* disturbance angular frequency               [rad/s]  */
-    double dist_phase[3];   /* disturbance phase                           [rad]    */
-    double dist_offset[3];  /* disturbance constant part                   [N m]    */
-    double lambda_coef;     /* c_L, the 2 of (67)                          [N m/rad] */
-    double lambda_freq;     /* w_L, the 1 rad/s of sin(t) in (67)          [rad/s]  */
-    double lambda_zeta;     /* c_z, the gain of zeta (Z + Omega) in (67)   [N m s/rad] */
-    double zeta_decay;      /* a > 0                                       [1/s]    */
-    double zeta_gain;       /* b                                           [1/s]    */
-    double zeta_forcing_amp;   /* F                                        [1/s]    */
-    double zeta_forcing_freq;  /* w_z                                      [rad/s]  */
-} tt_plant_params;
+#define TT_TABLE_tt_plant_params(PARAM, MEMBER)                                                        \
+    MEMBER(V, double, J, 3, 1, "kg m^2", "inertia diag(J) > 0")                                        \
+    MEMBER(V, double, K_u, 3, 1, "-", "actuator effectiveness K_u in (0, 1] from t = 0")               \
+    MEMBER(V, double, tau_f, 3, 1, "N m", "additive actuator fault tau_f from t = 0")                  \
+    /* Faults that start in flight: from fault_t[k] on, K_u and tau_f are fault_K_u[k] and             \
+     * fault_tau_f[k] (full vectors; k ascending in time). A change applies from the first plant step  \
+     * that starts at or after fault_t[k]: faults are constant over a step. */                         \
+    MEMBER(S, int, n_faults, 1, 1, "", "0..TT_FAULT_MAX_EVENTS")                                       \
+    MEMBER(V, double, fault_t, TT_FAULT_MAX_EVENTS, 1, "s", "onset times, increasing")                 \
+    MEMBER(A, double, fault_K_u, TT_FAULT_MAX_EVENTS, 3, "-", "effectiveness from then")               \
+    MEMBER(A, double, fault_tau_f, TT_FAULT_MAX_EVENTS, 3, "N m", "additive fault from then")          \
+    MEMBER(V, double, dist_amp, 3, 1, "N m", "disturbance amplitude")                                  \
+    MEMBER(V, double, dist_freq, 3, 1, "rad/s", "disturbance angular frequency")                       \
+    MEMBER(V, double, dist_phase, 3, 1, "rad", "disturbance phase")                                    \
+    MEMBER(V, double, dist_offset, 3, 1, "N m", "disturbance constant part")                           \
+    MEMBER(S, double, lambda_coef, 1, 1, "N m/rad", "c_L, the 2 of (67)")                              \
+    MEMBER(S, double, lambda_freq, 1, 1, "rad/s", "w_L, the 1 rad/s of sin(t) in (67)")                \
+    MEMBER(S, double, lambda_zeta, 1, 1, "N m s/rad", "c_z, the gain of zeta (Z + Omega) in (67)")     \
+    MEMBER(S, double, zeta_decay, 1, 1, "1/s", "a > 0")                                                \
+    MEMBER(S, double, zeta_gain, 1, 1, "1/s", "b")                                                     \
+    MEMBER(S, double, zeta_forcing_amp, 1, 1, "1/s", "F")                                              \
+    MEMBER(S, double, zeta_forcing_freq, 1, 1, "rad/s", "w_z")
+TT_STRUCT(tt_plant_params);
 
 /* Time-only inputs of the plant at one instant. */
 typedef struct {

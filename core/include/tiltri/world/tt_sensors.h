@@ -34,6 +34,7 @@
 
 #include <stdint.h>
 
+#include "tiltri/tt_params.h"
 #include "tiltri/tt_config.h"
 #include "tiltri/world/tt_rng.h"
 
@@ -57,34 +58,34 @@ extern "C" {
 #define TT_SENSORS_NCH 7
 
 /* A 3-axis sensor. Units: gyro | accelerometer.                                               */
-typedef struct {
-    double noise_density; /* N >= 0             [rad/s/sqrt(Hz)] | [m/s^2/sqrt(Hz)] */
-    double bias[3];       /* constant bias b_0, finite          [rad/s] | [m/s^2]            */
-    double bias_walk;     /* K >= 0             [rad/s^2/sqrt(Hz)] | [m/s^3/sqrt(Hz)] */
-    double scale[3];      /* scale factor s > 0 (1 + scale error)                      [-]  */
-    int period;           /* sample period, >= 1                        [controller samples] */
-    int delay;            /* transport delay, 0..TT_SENSOR_MAX_DELAY    [controller samples] */
-    uint64_t seed;        /* seed of its noise                                         [-]  */
-    uint64_t stream;      /* stream id, < TT_SENSOR_STREAM_MAX                         [-]  */
-} tt_sensor3_params;
+#define TT_TABLE_tt_sensor3_params(PARAM, MEMBER)                                                      \
+    MEMBER(S, double, noise_density, 1, 1, "m/s^2/sqrt(Hz)", "N >= 0             [rad/s/sqrt(Hz)] |")  \
+    MEMBER(V, double, bias, 3, 1, "m/s^2", "constant bias b_0, finite          [rad/s] |")             \
+    MEMBER(S, double, bias_walk, 1, 1, "m/s^3/sqrt(Hz)", "K >= 0             [rad/s^2/sqrt(Hz)] |")    \
+    MEMBER(V, double, scale, 3, 1, "-", "scale factor s > 0 (1 + scale error)")                        \
+    MEMBER(S, int, period, 1, 1, "controller samples", "sample period, >= 1")                          \
+    MEMBER(S, int, delay, 1, 1, "controller samples", "transport delay, 0..TT_SENSOR_MAX_DELAY")       \
+    MEMBER(S, uint64_t, seed, 1, 1, "-", "seed of its noise")                                          \
+    MEMBER(S, uint64_t, stream, 1, 1, "-", "stream id, < TT_SENSOR_STREAM_MAX")
+TT_STRUCT(tt_sensor3_params);
 
 /* The heading sensor (a magnetometer or GNSS heading after its own processing).              */
-typedef struct {
-    double noise_density; /* N >= 0                                          [rad/sqrt(Hz)]  */
-    double bias;          /* constant bias b_0, finite                       [rad]           */
-    double bias_walk;     /* K >= 0                                          [rad/s/sqrt(Hz)] */
-    int period;           /* sample period, >= 1                        [controller samples] */
-    int delay;            /* transport delay, 0..TT_SENSOR_MAX_DELAY    [controller samples] */
-    uint64_t seed;        /* seed of its noise                                         [-]  */
-    uint64_t stream;      /* stream id, < TT_SENSOR_STREAM_MAX                         [-]  */
-} tt_heading_params;
+#define TT_TABLE_tt_heading_params(PARAM, MEMBER)                                                 \
+    MEMBER(S, double, noise_density, 1, 1, "rad/sqrt(Hz)", "N >= 0")                              \
+    MEMBER(S, double, bias, 1, 1, "rad", "constant bias b_0, finite")                             \
+    MEMBER(S, double, bias_walk, 1, 1, "rad/s/sqrt(Hz)", "K >= 0")                                \
+    MEMBER(S, int, period, 1, 1, "controller samples", "sample period, >= 1")                     \
+    MEMBER(S, int, delay, 1, 1, "controller samples", "transport delay, 0..TT_SENSOR_MAX_DELAY")  \
+    MEMBER(S, uint64_t, seed, 1, 1, "-", "seed of its noise")                                     \
+    MEMBER(S, uint64_t, stream, 1, 1, "-", "stream id, < TT_SENSOR_STREAM_MAX")
+TT_STRUCT(tt_heading_params);
 
-typedef struct {
-    double dt;                 /* controller sample period, > 0                      [s]    */
-    tt_sensor3_params gyro;    /* body angular rate                                          */
-    tt_sensor3_params accel;   /* body specific force                                        */
-    tt_heading_params heading; /* yaw                                                        */
-} tt_sensors_params;
+#define TT_TABLE_tt_sensors_params(PARAM, MEMBER)                         \
+    MEMBER(S, double, dt, 1, 1, "s", "controller sample period, > 0")     \
+    MEMBER(S, tt_sensor3_params, gyro, 1, 1, "", "body angular rate")     \
+    MEMBER(S, tt_sensor3_params, accel, 1, 1, "", "body specific force")  \
+    MEMBER(S, tt_heading_params, heading, 1, 1, "", "yaw")
+TT_STRUCT(tt_sensors_params);
 
 /* The true values at a controller sample.                                                    */
 typedef struct {

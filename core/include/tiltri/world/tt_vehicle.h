@@ -24,6 +24,7 @@
 #ifndef TILTRI_TT_VEHICLE_H
 #define TILTRI_TT_VEHICLE_H
 
+#include "tiltri/tt_params.h"
 #include "tiltri/world/tt_plant.h"
 
 #ifdef __cplusplus
@@ -44,29 +45,36 @@ typedef enum {
     TT_SERVO_RATE = 4      /* rate limit replaced by value [rad/s] (> 0)            */
 } tt_servo_fault;
 
-typedef struct {
-    tt_plant_params att;   /* J, d_tau, Lambda, zeta of the paper; K_u = 1, tau_f = 0, no events */
-    double mass;           /* m > 0                                           [kg]     */
-    double g;              /* gravity                                          [m/s^2]  */
-    int n_rotors;          /* 1..TT_VEHICLE_MAX_ROTORS                                  */
-    double pos[TT_VEHICLE_MAX_ROTORS][3];   /* rotor position r_i, body FRD    [m]      */
-    double axis0[TT_VEHICLE_MAX_ROTORS][3]; /* thrust axis a0_i at tilt 0, unit [-]     */
-    double hinge[TT_VEHICLE_MAX_ROTORS][3]; /* servo hinge h_i, unit, perpendicular to a0_i; 0: no servo */
-    double spin[TT_VEHICLE_MAX_ROTORS];     /* s_i = +1 or -1                   [-]     */
-    double k_f;            /* thrust coefficient, T = k_f w |w|                [N s^2]  */
-    double k_m;            /* reaction torque coefficient                      [N m s^2] */
-    double w_min, w_max;   /* rotor speed range                                [rad/s]  */
-    double tau_up, tau_down; /* motor time constants, speeding up / down       [s]      */
-    double tilt_min[TT_VEHICLE_MAX_ROTORS], tilt_max[TT_VEHICLE_MAX_ROTORS]; /* [rad]   */
-    double tau_servo;      /* servo time constant                              [s]      */
-    double rate_max[TT_VEHICLE_MAX_ROTORS]; /* servo rate limit > 0            [rad/s]  */
-    int ideal;             /* 1: actuators follow their commands exactly                */
-    int n_faults;          /* 0..TT_VEHICLE_MAX_FAULTS                                  */
-    double fault_t[TT_VEHICLE_MAX_FAULTS];  /* onsets, strictly increasing     [s]      */
-    double fault_eta[TT_VEHICLE_MAX_FAULTS][TT_VEHICLE_MAX_ROTORS]; /* rotor effectiveness from then, [0, 1] */
-    int fault_servo[TT_VEHICLE_MAX_FAULTS][TT_VEHICLE_MAX_ROTORS];  /* tt_servo_fault from then */
-    double fault_servo_value[TT_VEHICLE_MAX_FAULTS][TT_VEHICLE_MAX_ROTORS]; /* its value [rad] or [rad/s] */
-} tt_vehicle_params;
+#define TT_TABLE_tt_vehicle_params(PARAM, MEMBER)                                                              \
+    MEMBER(S, tt_plant_params, att, 1, 1, "",                                                                  \
+      "J, d_tau, Lambda, zeta of the paper; K_u = 1, tau_f = 0, no events")                                    \
+    MEMBER(S, double, mass, 1, 1, "kg", "m > 0")                                                               \
+    MEMBER(S, double, g, 1, 1, "m/s^2", "gravity")                                                             \
+    MEMBER(S, int, n_rotors, 1, 1, "", "1..TT_VEHICLE_MAX_ROTORS")                                             \
+    MEMBER(A, double, pos, TT_VEHICLE_MAX_ROTORS, 3, "m", "rotor position r_i, body FRD")                      \
+    MEMBER(A, double, axis0, TT_VEHICLE_MAX_ROTORS, 3, "-", "thrust axis a0_i at tilt 0, unit")                \
+    MEMBER(A, double, hinge, TT_VEHICLE_MAX_ROTORS, 3, "",                                                     \
+      "servo hinge h_i, unit, perpendicular to a0_i; 0: no servo")                                             \
+    MEMBER(V, double, spin, TT_VEHICLE_MAX_ROTORS, 1, "-", "s_i = +1 or -1")                                   \
+    MEMBER(S, double, k_f, 1, 1, "N s^2", "thrust coefficient, T = k_f w |w|")                                 \
+    MEMBER(S, double, k_m, 1, 1, "N m s^2", "reaction torque coefficient")                                     \
+    MEMBER(S, double, w_min, 1, 1, "rad/s", "rotor speed range")                                               \
+    MEMBER(S, double, w_max, 1, 1, "rad/s", "rotor speed range")                                               \
+    MEMBER(S, double, tau_up, 1, 1, "s", "motor time constants, speeding up / down")                           \
+    MEMBER(S, double, tau_down, 1, 1, "s", "motor time constants, speeding up / down")                         \
+    MEMBER(V, double, tilt_min, TT_VEHICLE_MAX_ROTORS, 1, "rad", "")                                           \
+    MEMBER(V, double, tilt_max, TT_VEHICLE_MAX_ROTORS, 1, "rad", "")                                           \
+    MEMBER(S, double, tau_servo, 1, 1, "s", "servo time constant")                                             \
+    MEMBER(V, double, rate_max, TT_VEHICLE_MAX_ROTORS, 1, "rad/s", "servo rate limit > 0")                     \
+    MEMBER(S, int, ideal, 1, 1, "", "1: actuators follow their commands exactly")                              \
+    MEMBER(S, int, n_faults, 1, 1, "", "0..TT_VEHICLE_MAX_FAULTS")                                             \
+    MEMBER(V, double, fault_t, TT_VEHICLE_MAX_FAULTS, 1, "s", "onsets, strictly increasing")                   \
+    MEMBER(A, double, fault_eta, TT_VEHICLE_MAX_FAULTS, TT_VEHICLE_MAX_ROTORS, "0, 1",                         \
+      "rotor effectiveness from then")                                                                         \
+    MEMBER(A, int, fault_servo, TT_VEHICLE_MAX_FAULTS, TT_VEHICLE_MAX_ROTORS, "", "tt_servo_fault from then")  \
+    MEMBER(A, double, fault_servo_value, TT_VEHICLE_MAX_FAULTS, TT_VEHICLE_MAX_ROTORS, "rad/s",                \
+      "its value [rad] or")
+TT_STRUCT(tt_vehicle_params);
 
 typedef struct {
     tt_attitude_work att;  /* the time-only inputs                                      */

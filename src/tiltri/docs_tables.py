@@ -1,0 +1,77 @@
+"""The key tables of docs/scenarios.md, generated from the core's parameter tables (tt_params.h).
+
+``python -m tiltri.docs_tables docs/scenarios.md`` (``make docs``) rewrites every block of the page
+between ``<!-- tables: NAME -->`` and ``<!-- end tables -->``; tests/test_docs_tables.py fails when
+the page differs from what this writes. NAME is ``laws``: one table per law beyond the paper, its
+``[control.LAW]`` block.
+"""
+
+from __future__ import annotations
+
+import re
+import sys
+from pathlib import Path
+
+from . import _core
+
+_BLOCK = re.compile(r"(<!-- tables: (\w+) -->\n)(.*?)(<!-- end tables -->)", re.S)
+
+
+def _number(x: float) -> str:
+    return f"{x:g}"
+
+
+def _default(m: _core.Member) -> str:
+    d = m.default * (m.count if len(m.default) == 1 else 1)
+    return _number(d[0]) if not m.dims else "`[" + ", ".join(_number(x) for x in d) + "]`"
+
+
+def _allowed(m: _core.Member) -> str:
+    return (f"{m.dims[0]} × " if m.dims else "") + _core.range_text(m)
+
+
+def law_tables() -> str:
+    """Markdown: for each law beyond the paper, its block's keys with unit, range, default, meaning."""
+    out = []
+    for law, entry in _core.LAW_INFO.items():
+        prefix = f"control.{law}."
+        rows = [m for m in _core.TABLES[entry.params_type].members if m.param and m.key.startswith(prefix)]
+        if entry.paper or not rows:
+            continue
+        header = entry.params_type.removesuffix("_params")
+        out.append(f"#### `[control.{law}]`: {entry.summary} (`{header}.h`)\n")
+        out.append("| key | member | unit | allowed | default | meaning |\n|---|---|---|---|---|---|")
+        for m in rows:
+            doc = m.doc.replace("|", "\\|")  # a bar in the meaning would end the cell
+            out.append(f"| `{m.key[len(prefix):]}` | `{m.name}` | {m.unit} | {_allowed(m)} | {_default(m)} | {doc} |")
+        out.append("")
+    return "\n".join(out)
+
+
+GENERATORS = {"laws": law_tables}
+
+
+def render(text: str) -> str:
+    """The page with every generated block written anew."""
+    def one(m: re.Match) -> str:
+        name = m.group(2)
+        if name not in GENERATORS:
+            raise ValueError(f"unknown generated block {name!r} (known: {', '.join(GENERATORS)})")
+        return m.group(1) + GENERATORS[name]() + "\n" + m.group(4)
+
+    return _BLOCK.sub(one, text)
+
+
+def main(argv: list[str] | None = None) -> int:
+    paths = (argv if argv is not None else sys.argv[1:]) or ["docs/scenarios.md"]
+    for p in map(Path, paths):
+        text = p.read_text()
+        new = render(text)
+        if new != text:
+            p.write_text(new)
+            print(f"{p}: tables written")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
