@@ -19,9 +19,9 @@ from helpers import PAPER
 NEW = ("pid", "stsmc", "astsmc", "indi")
 
 
-def test_the_registry_adds_four_laws_to_the_papers_three():
+def test_the_registry_adds_five_laws_to_the_papers_three():
     assert tiltri.PAPER_CONTROLLERS == ("rastc", "rastc_nocuc", "smc")
-    assert tiltri.CORE_CONTROLLERS == tiltri.PAPER_CONTROLLERS + NEW
+    assert tiltri.CORE_CONTROLLERS == tiltri.PAPER_CONTROLLERS + NEW + ("geometric",)
 
 
 @pytest.mark.parametrize("law", NEW)
@@ -38,7 +38,8 @@ def test_each_new_law_flies_the_paper_scenario_in_both_precisions(paper, law):
 
 @pytest.mark.parametrize("law,block,key,member", [
     ("stsmc", "stsmc", "k1", "k1"), ("astsmc", "astsmc", "gain_floor", "alpha_m"),
-    ("indi", "indi", "filter_cutoff_hz", "cutoff_hz"), ("pid", "pid", "d_cutoff_hz", "d_cutoff_hz")])
+    ("indi", "indi", "filter_cutoff_hz", "cutoff_hz"), ("pid", "pid", "d_cutoff_hz", "d_cutoff_hz"),
+    ("geometric", "geometric", "k_r_n_m_rad", "k_R")])
 def test_a_value_the_core_refuses_names_its_scenario_field(paper, law, block, key, member):
     sub = getattr(paper.control, block)
     bad_value = (-1.0, 1.0, 1.0) if isinstance(getattr(sub, key), tuple) else -1.0

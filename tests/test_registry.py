@@ -47,7 +47,7 @@ def test_every_law_has_a_mirror_and_a_filler_of_its_structs(precision, paper):
 def test_every_law_params_type_has_a_scenario_block():
     blocks = {"tt_rastc_params": ("super_twisting", "rbf", "dynamic_signal"), "tt_smc_params": ("smc",),
               "tt_pid_params": ("pid",), "tt_stsmc_params": ("stsmc",), "tt_astsmc_params": ("astsmc",),
-              "tt_indi_params": ("indi",)}
+              "tt_indi_params": ("indi",), "tt_geometric_params": ("geometric",)}
     for info in _laws():
         for block in blocks[info.params_type.decode()]:
             assert block in Control.model_fields

@@ -114,9 +114,10 @@ static void test_registry(void)
     tt_controller c;
     const char *field = 0;
     int i;
-    CHECK(tt_law_count() == 7 && tt_law_find("indi") == 6 && tt_law(6)->paper == 0 && tt_law(2)->paper == 1);
+    CHECK(tt_law_count() == 8 && tt_law_find("indi") == 6 && tt_law(6)->paper == 0 && tt_law(2)->paper == 1
+          && tt_law_find("geometric") == 7 && tt_law(7)->paper == 0);
     CHECK(tt_law_find("rastc") == 0 && tt_law_find("rastc_nocuc") == 1 && tt_law_find("smc") == 2);
-    CHECK(tt_law_find("lqr") == -1 && tt_law_find(0) == -1 && tt_law(7) == 0 && tt_law(-1) == 0);
+    CHECK(tt_law_find("lqr") == -1 && tt_law_find(0) == -1 && tt_law(8) == 0 && tt_law(-1) == 0);
     for (i = 0; i < tt_law_count(); ++i) CHECK(tt_law_find(tt_law(i)->name) == i);
     paper_rastc(&p, 1);
     CHECK(tt_law(1)->setup(&p, &s, &c, &field) == TT_OK && p.cuc == 0 && c.n_weights == 3 * p.n_nodes);

@@ -9,6 +9,7 @@
 #define TILTRI_SIM_LAWS_H
 
 #include "tiltri/flight/tt_astsmc.h"
+#include "tiltri/flight/tt_geometric.h"
 #include "tiltri/flight/tt_indi.h"
 #include "tiltri/flight/tt_pid.h"
 #include "tiltri/flight/tt_rastc.h"
@@ -22,6 +23,7 @@
     STANDARD(pid, 0, "PX4-style cascade: attitude P, rate PID with filtered D on the measurement")              \
     STANDARD(stsmc, 0, "fixed-gain super-twisting on e2 (Levant)")                                               \
     STANDARD(astsmc, 0, "adaptive-gain super-twisting on e2 (Shtessel, Taleb, Plestan 2012)")                     \
-    STANDARD(indi, 0, "incremental nonlinear dynamic inversion (Smeur, Chu, de Croon 2016)")
+    STANDARD(indi, 0, "incremental nonlinear dynamic inversion (Smeur, Chu, de Croon 2016)")               \
+    STANDARD(geometric, 0, "geometric attitude tracking on SO(3) (Lee, Leok, McClamroch 2010)")
 
 #endif /* TILTRI_SIM_LAWS_H */
