@@ -320,7 +320,7 @@ def test_a_bad_contest_file_is_refused_naming_the_field(tmp_path, capsys, change
 
 
 def test_the_shipped_contests_load_with_disjoint_draws():
-    for name, laws in (("contest_paper", 7), ("contest_vehicle", 7)):
+    for name, laws in (("contest_paper", 8), ("contest_vehicle", 8)):
         c = load_contest(ROOT / "scenarios" / f"{name}.toml")
         assert len(c.spec.laws) == laws and c.spec.budget > 0
         assert {d.label for d in c.train}.isdisjoint({d.label for d in c.test})
