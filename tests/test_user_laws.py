@@ -236,8 +236,8 @@ def test_every_form_of_a_module_spec_loads_the_same_law(law_pkg, paper):
 
 
 @pytest.mark.parametrize("spec, why", [
-    ("lqr", "unknown controller 'lqr'; choose one of rastc, rastc_nocuc, smc, pid, stsmc, astsmc, indi, or a user "
-            "law: module:attribute, path/to/file.py:attribute or path/to/law.so:symbol"),
+    ("lqr", "unknown controller 'lqr'; choose one of rastc, rastc_nocuc, smc, pid, stsmc, astsmc, indi, geometric, "
+            "or a user law: module:attribute, path/to/file.py:attribute or path/to/law.so:symbol"),
     ("nosuchpkg.laws:make", "no module named 'nosuchpkg' on sys.path or in "),
     ("userpkg.laws:nothing", "userpkg.laws has no attribute 'nothing'"),
     ("userpkg/laws.py:not_a_law", "not_a_law(scenario) returned a int, not a controller"),

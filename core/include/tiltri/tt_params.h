@@ -6,8 +6,8 @@
  * a one-line meaning. The Python structures, the scenario's checks of each block, the key
  * tables of docs/scenarios.md and the ABI check are all built from that one table.
  *
- * The table of struct NAME is the macro TT_TABLE_NAME (the registry finds it by the struct's
- * name) of two row macros, PARAM for a parameter a scenario sets and MEMBER for
+ * The table of a struct is the macro TT_TABLE_ followed by the struct's name (the registry
+ * finds it by that name) of two row macros, PARAM for a parameter a scenario sets and MEMBER for
  * any other member (a state, a telemetry signal, a pointer):
  *
  *   #define TT_TABLE_tt_stsmc_params(PARAM, MEMBER)                                           \
@@ -51,7 +51,7 @@ enum { TT_SHAPE_S = 0, TT_SHAPE_V = 1, TT_SHAPE_A = 2 };
 #define TT_DECL_P(shape, type, name, n0, n1, unit, def, lo, hi, ends, key, doc) TT_DECL_##shape(type, name, n0, n1)
 #define TT_DECL_M(shape, type, name, n0, n1, unit, doc) TT_DECL_##shape(type, name, n0, n1)
 
-/* typedef struct { the members of its table, TT_TABLE_NAME } NAME */
+/* typedef struct { the members of its table } name */
 #define TT_STRUCT(name) typedef struct { TT_TABLE_##name(TT_DECL_P, TT_DECL_M) } name
 
 /* a pair of reals, the element of an array of pairs (a table's type is one token) */

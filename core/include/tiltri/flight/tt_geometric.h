@@ -33,12 +33,15 @@
 extern "C" {
 #endif
 
-/* Defaults: natural frequency 5 rad/s and damping 1 on the paper's J = diag(0.1, 0.2, 0.1). */
+/* Defaults (hand-set, not tuned): natural frequency 20 rad/s and damping 0.9 on the paper's
+ * J = diag(0.1, 0.2, 0.1), K_R = 400 J, K_Omega = 36 J. Without an integral term the law needs
+ * that stiffness against the paper's uncertainty Lambda = -2 Z sin t (2 N m/rad): at 5 rad/s
+ * (K_R = 25 J) the paper scenario diverges, at 20 rad/s its ISE is 21 deg^2 s. */
 #define TT_TABLE_tt_geometric_params(PARAM, MEMBER)                                                        \
     MEMBER(S, tt_outer_params, outer, 1, 1, "", "J [kg m^2], u_max [N m], anti_windup read; k0, k1, k2 unused") \
-    PARAM(V, tt_real, k_R, 3, 1, "N m/rad", (2.5, 5, 2.5), 0, TT_INF, TT_OPEN, "control.geometric.k_r_n_m_rad", \
+    PARAM(V, tt_real, k_R, 3, 1, "N m/rad", (40, 80, 40), 0, TT_INF, TT_OPEN, "control.geometric.k_r_n_m_rad", \
           "attitude gain K_R = diag(k_R) on e_R, (16)")                                                   \
-    PARAM(V, tt_real, k_Omega, 3, 1, "N m s/rad", (1, 2, 1), 0, TT_INF, TT_OPEN,                          \
+    PARAM(V, tt_real, k_Omega, 3, 1, "N m s/rad", (3.6, 7.2, 3.6), 0, TT_INF, TT_OPEN,                          \
           "control.geometric.k_omega_n_m_s_rad", "rate gain K_Omega = diag(k_Omega) on e_Omega, (16)")
 TT_STRUCT(tt_geometric_params);
 
