@@ -33,3 +33,21 @@ def test_a_changed_default_makes_the_page_stale(monkeypatch):
     monkeypatch.setitem(_core.TABLES, "tt_stsmc_params", changed)
     text = PAGE.read_text()
     assert docs_tables.render(text) != text
+
+
+def test_every_generated_section_key_is_a_key_of_its_scenario_model():
+    """The keys the page lists for a section are the fields of the section's model, with the range
+    the model enforces (a value just outside the table's bound is refused)."""
+    from tiltri.scenario import Disturbance, Estimator, UnmodeledDynamics, Uncertainty
+
+    for section, model in (("disturbance", Disturbance), ("uncertainty", Uncertainty),
+                           ("unmodeled_dynamics", UnmodeledDynamics), ("estimator", Estimator)):
+        keys = [line.split("`")[1] for line in docs_tables.section_table(section).splitlines()[2:]]
+        assert keys and set(keys) <= set(model.model_fields), section
+    import pydantic
+    import pytest
+
+    with pytest.raises(pydantic.ValidationError, match=r"\(0, inf\)"):
+        UnmodeledDynamics(decay_1_s=0.0)
+    with pytest.raises(pydantic.ValidationError, match=r"\[0, inf\)"):
+        Uncertainty(frequency_rad_s=-1e-9)

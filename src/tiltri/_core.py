@@ -554,22 +554,40 @@ class Core:
         return ctrl, ctrl.n_weights
 
 
+def scenario_value(s: Any, key: str) -> Any:
+    """The value of a scenario key ("disturbance.phase_deg"), None where the scenario has none."""
+    for part in key.split("."):
+        s = getattr(s, part + "_" if keyword.iskeyword(part) else part, None)
+        if s is None:
+            return None
+    return s
+
+
+def fill_keyed(obj: C.Structure, s: Any) -> C.Structure:
+    """Set every member of obj that its table keys to a scenario value (converted from the key's
+    unit: degrees to radians); members without a value keep theirs."""
+    for m in obj._table_.members:
+        if not (m.param and m.key) or "[" in m.key:
+            continue
+        v = scenario_value(s, m.key)
+        if v is None:
+            continue
+        if "_deg" in m.key.rsplit(".", 1)[-1] and m.unit.startswith("rad"):
+            v = np.deg2rad(v)
+        setattr(obj, m.name, tuple(v) if m.dims else v)
+    return obj
+
+
 def plant_params(s: Scenario) -> PlantParams:
-    """The plant struct of a scenario (SI)."""
-    f, d, lam, z = s.actuator_fault, s.disturbance, s.uncertainty, s.unmodeled_dynamics
-    pp = PlantParams()
-    pp.J, pp.K_u, pp.tau_f = s.vehicle.inertia_kg_m2, f.effectiveness, f.bias_torque_n_m
+    """The plant struct of a scenario (SI): every keyed member from its key, then the schedule of
+    the faults that start in flight."""
+    pp = fill_keyed(PlantParams(), s)
     schedule = s.fault_schedule
     pp.n_faults = len(schedule)
     for k, (t, K_u, tau_f) in enumerate(schedule):
         pp.fault_t[k] = t
         pp.fault_K_u[k][:] = K_u
         pp.fault_tau_f[k][:] = tau_f
-    pp.dist_amp, pp.dist_freq, pp.dist_phase, pp.dist_offset = (
-        d.amplitude_n_m, d.frequency_rad_s, tuple(np.deg2rad(d.phase_deg)), d.offset_n_m)
-    pp.lambda_coef, pp.lambda_freq, pp.lambda_zeta = lam.coefficient, lam.frequency_rad_s, lam.zeta_coupling
-    pp.zeta_decay, pp.zeta_gain = z.decay_1_s, z.state_gain
-    pp.zeta_forcing_amp, pp.zeta_forcing_freq = z.forcing_amplitude, z.forcing_frequency_rad_s
     return pp
 
 

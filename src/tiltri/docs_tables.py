@@ -2,32 +2,63 @@
 
 ``python -m tiltri.docs_tables docs/scenarios.md`` (``make docs``) rewrites every block of the page
 between ``<!-- tables: NAME -->`` and ``<!-- end tables -->``; tests/test_docs_tables.py fails when
-the page differs from what this writes. NAME is ``laws``: one table per law beyond the paper, its
-``[control.LAW]`` block.
+the page differs from what this writes. NAME is ``laws`` (one table per law beyond the paper, its
+``[control.LAW]`` block) or ``section.S`` (the keys of section S the tables set: ``section.disturbance``).
 """
 
 from __future__ import annotations
 
+import dataclasses
+import math
 import re
 import sys
 from pathlib import Path
 
 from . import _core
 
-_BLOCK = re.compile(r"(<!-- tables: (\w+) -->\n)(.*?)(<!-- end tables -->)", re.S)
+_BLOCK = re.compile(r"(<!-- tables: ([\w.]+) -->\n)(.*?)(<!-- end tables -->)", re.S)
 
 
 def _number(x: float) -> str:
     return f"{x:g}"
 
 
+def _scale(m: _core.Member) -> float:  # the key's unit to the member's (degrees to radians)
+    return math.pi / 180 if "_deg" in m.key.rsplit(".", 1)[-1] and m.unit.startswith("rad") else 1.0
+
+
 def _default(m: _core.Member) -> str:
-    d = m.default * (m.count if len(m.default) == 1 else 1)
+    if any(math.isnan(x) for x in m.default):
+        return "required"
+    d = tuple(x / _scale(m) for x in m.default * (m.count if len(m.default) == 1 else 1))
     return _number(d[0]) if not m.dims else "`[" + ", ".join(_number(x) for x in d) + "]`"
 
 
 def _allowed(m: _core.Member) -> str:
-    return (f"{m.dims[0]} × " if m.dims else "") + _core.range_text(m)
+    k = _scale(m)
+    shown = m if k == 1 else dataclasses.replace(m, lo=m.lo / k, hi=m.hi / k)
+    return (f"{m.dims[0]} × " if m.dims else "") + _core.range_text(shown)
+
+
+def _unit(m: _core.Member) -> str:
+    return m.unit.replace("rad", "deg", 1) if _scale(m) != 1 else m.unit
+
+
+def section_table(section: str) -> str:
+    """Markdown: the keys of one scenario section that the core's tables set."""
+    rows = [m for t in _core.TABLES.values() for m in t.members if m.param and m.key.rsplit(".", 1)[0] == section]
+    if not rows:
+        raise ValueError(f"no table keys a member of section {section!r}")
+    out = ["| key | member | unit | allowed | default | meaning |", "|---|---|---|---|---|---|"]
+    seen = set()
+    for m in rows:
+        key = m.key.rsplit(".", 1)[1]
+        if key in seen:
+            continue
+        seen.add(key)
+        doc = m.doc.replace("|", "\\|")
+        out.append(f"| `{key}` | `{m.name}` | {_unit(m)} | {_allowed(m)} | {_default(m)} | {doc} |")
+    return "\n".join(out) + "\n"
 
 
 def law_tables() -> str:
@@ -55,6 +86,8 @@ def render(text: str) -> str:
     """The page with every generated block written anew."""
     def one(m: re.Match) -> str:
         name = m.group(2)
+        if name.startswith("section."):
+            return m.group(1) + section_table(name.removeprefix("section.")) + m.group(4)
         if name not in GENERATORS:
             raise ValueError(f"unknown generated block {name!r} (known: {', '.join(GENERATORS)})")
         return m.group(1) + GENERATORS[name]() + "\n" + m.group(4)

@@ -299,15 +299,51 @@ class Sensors(_Model):
     gyro_cutoff_hz: NonNegative = 0.0  #: second-order Butterworth low-pass of the gyro; 0: none
 
 
-class Estimator(_Model):
-    """The Mahony explicit complementary filter on gyro, accelerometer and heading."""
+def _key_scale(m: _core.Member) -> float:
+    """The factor from a key's unit to its member's: pi/180 for a key in degrees of a member in
+    radians (``phase_deg`` of ``dist_phase`` [rad]), else 1."""
+    last = m.key.rsplit(".", 1)[-1]
+    return math.pi / 180.0 if "_deg" in last and m.unit.startswith("rad") else 1.0
 
-    k_p_1_s: NonNegative = 1.0         #: proportional gain k_P
-    k_i_1_s2: NonNegative = 0.1        #: bias-estimation gain k_I
-    heading_weight: NonNegative = 1.0  #: weight of the heading correction relative to gravity's
-    accel_band: NonNegative = 0.1      #: accelerometer trusted while ||a| - g| <= band g
-    initial_bias_deg_s: _vec3(Real) = (0.0, 0.0, 0.0)
 
+def _table_field(m: _core.Member) -> tuple[Any, Any]:
+    """(annotation, default) of a scenario key from its member's table row: the range, the count
+    and the default are the core's (tt_params.h), in the key's unit; no default: required."""
+    k = _key_scale(m)
+    item = _real(m.lo / k, m.hi / k, m.ends in (_core.LO_OPEN, _core.OPEN), m.ends in (_core.HI_OPEN, _core.OPEN))
+    if m.type == "int":  # a count or a switch: an integer in the range
+        item = Annotated[int, Field(ge=int(m.lo) if math.isfinite(m.lo) else None,
+                                    le=int(m.hi) if math.isfinite(m.hi) else None)]
+    required = any(math.isnan(x) for x in m.default)
+    if not m.dims:
+        return item, (... if required else int(m.default[0]) if m.type == "int" else float(m.default[0]) / k)
+    if m.dims != (3,):
+        raise ImportError(f"a scenario key is a number or 3 of them, not {m.dims} ({m.key})")
+    d = m.default * 3 if len(m.default) == 1 else m.default
+    return _vec3(item), (... if required else tuple(float(x) / k for x in d))
+
+
+def table_fields(section: str) -> dict[str, tuple[Any, Any]]:
+    """The keys of a scenario section that the core's tables set (``"disturbance"``: every
+    parameter keyed ``disturbance.KEY``), in table order, as create_model fields."""
+    fields: dict[str, tuple[Any, Any]] = {}
+    for t in _core.TABLES.values():
+        for m in t.members:
+            if m.param and m.key.rsplit(".", 1)[0] == section and m.key.rsplit(".", 1)[1] not in fields:
+                fields[m.key.rsplit(".", 1)[1]] = _table_field(m)
+    return fields
+
+
+def table_model(name: str, section: str, doc: str, base: type[BaseModel] | None = None,
+                **extra: Any) -> type[BaseModel]:
+    """A section of the scenario built from the core's tables: its keys (table_fields), then the
+    ``extra`` fields a table does not hold; ``base`` adds validators and properties."""
+    model = create_model(name, __base__=base or _Model, __module__=__name__, __doc__=doc,
+                         **table_fields(section), **extra)
+    return model
+
+
+class _EstimatorChecks(_Model):
     @model_validator(mode="after")
     def _gains(self):
         if self.k_i_1_s2 > 0 and not self.k_p_1_s > 0:
@@ -315,19 +351,24 @@ class Estimator(_Model):
         return self
 
 
+#: [estimator]: the Mahony explicit complementary filter on gyro, accelerometer and heading (tt_mahony.h)
+Estimator = table_model("Estimator", "estimator", "The Mahony explicit complementary filter (tt_mahony_params).",
+                        _EstimatorChecks)
+
+
 class Actuators(_Model):
     ideal: bool = False  #: motors and servos follow their commands exactly, without limits
 
 
-class AltitudeHold(_Model):
-    """The thrust command: T = m (g + kp (z - z0) + kd v_z) / (cos phi cos theta), NED z down."""
+#: [vehicle.altitude]: the thrust command T = m (g + kp (z - z0) + kd v_z) / (cos phi cos theta), NED z down
+AltitudeHold = table_model("AltitudeHold", "vehicle.altitude", "The thrust command's gains (tt_thrust_params).")
 
-    kp_1_s2: NonNegative = 4.0
-    kd_1_s: NonNegative = 4.0
+
+_INERTIA, _ = _table_field(_core.member_of_key("vehicle.inertia_kg_m2"))
 
 
 class Vehicle(_Model):
-    inertia_kg_m2: _vec3(Positive)
+    inertia_kg_m2: _INERTIA  # type: ignore[valid-type]
     initial_attitude_deg: Attitude = (0.0, 0.0, 0.0)
     initial_rate_deg_s: _vec3(Real) = (0.0, 0.0, 0.0)
     airframe: Airframe | None = None       #: None: the paper's torque-level plant
@@ -373,11 +414,7 @@ class FaultEvent(_Model):
         return self
 
 
-class ActuatorFault(_Model):
-    effectiveness: _vec3(Effectiveness) = (1.0, 1.0, 1.0)
-    bias_torque_n_m: _vec3(Real) = (0.0, 0.0, 0.0)
-    events: Annotated[tuple[FaultEvent, ...], BeforeValidator(_as_tuple)] = ()
-
+class _FaultSchedule(_Model):
     @property
     def schedule(self) -> list[tuple[float, tuple[float, ...], tuple[float, ...]]]:
         """Piecewise-constant faults: [(onset [s], K_u (3,), tau_f (3,) from then on)], by time."""
@@ -396,25 +433,17 @@ class ActuatorFault(_Model):
         return out
 
 
-class Disturbance(_Model):
-    amplitude_n_m: _vec3(Real) = (0.0, 0.0, 0.0)
-    frequency_rad_s: _vec3(NonNegative) = (0.0, 0.0, 0.0)
-    phase_deg: _vec3(Real) = (0.0, 0.0, 0.0)
-    offset_n_m: _vec3(Real) = (0.0, 0.0, 0.0)
-
-
-class Uncertainty(_Model):
-    coefficient: Real = 0.0
-    frequency_rad_s: NonNegative = 1.0
-    zeta_coupling: Real = 0.0
-
-
-class UnmodeledDynamics(_Model):
-    decay_1_s: Positive = 1.0
-    state_gain: Real = 0.0
-    forcing_amplitude: Real = 0.0
-    forcing_frequency_rad_s: NonNegative = 0.0
-    initial: Real = 0.0
+#: [actuator_fault]: tau = K_u u + tau_f, (3), from t = 0, and the faults that start in flight
+ActuatorFault = table_model("ActuatorFault", "actuator_fault", "Actuator faults of the paper's plant (tt_plant_params).",
+                            _FaultSchedule, events=(Annotated[tuple[FaultEvent, ...], BeforeValidator(_as_tuple)], ()))
+#: [disturbance]: d_tau_i = offset_i + amplitude_i sin(frequency_i t + phase_i), (68)
+Disturbance = table_model("Disturbance", "disturbance", "The disturbance torque (68) (tt_plant_params).")
+#: [uncertainty]: Lambda = -coefficient Z sin(frequency t) + zeta_coupling zeta (Z + Omega), (67)
+Uncertainty = table_model("Uncertainty", "uncertainty", "The model uncertainty (67) (tt_plant_params).")
+#: [unmodeled_dynamics]: zeta_dot = -decay zeta + state_gain x'x + forcing_amplitude sin(forcing_frequency t)
+UnmodeledDynamics = table_model("UnmodeledDynamics", "unmodeled_dynamics",
+                                "The unmodelled dynamics zeta (tt_plant_params); initial: zeta(0).",
+                                initial=(Real, 0.0))
 
 
 class Command(_Model):
@@ -457,21 +486,6 @@ class DynamicSignal(_Model):
 
 class SMC(_Model):
     switching_gain_rad_s2: _vec3(Positive)
-
-
-def _table_field(m: _core.Member) -> tuple[Any, Any]:
-    """(annotation, default) of a scenario key from its member's table row: the range, the count
-    and the default are the core's (tt_params.h)."""
-    item = _real(m.lo, m.hi, m.ends in (_core.LO_OPEN, _core.OPEN), m.ends in (_core.HI_OPEN, _core.OPEN))
-    if m.type == "int":  # a count or a switch: an integer in the range
-        item = Annotated[int, Field(ge=int(m.lo) if math.isfinite(m.lo) else None,
-                                    le=int(m.hi) if math.isfinite(m.hi) else None)]
-    if not m.dims:
-        return item, (int(m.default[0]) if m.type == "int" else float(m.default[0]))
-    if m.dims != (3,):
-        raise ImportError(f"a law's scenario key is a number or 3 of them, not {m.dims} ({m.key})")
-    d = m.default * 3 if len(m.default) == 1 else m.default
-    return _vec3(item), tuple(float(x) for x in d)
 
 
 def law_block(law: str) -> type[BaseModel] | None:

@@ -23,7 +23,8 @@
  * type    the C type of one element: tt_real (double, or float in the flight build), double,
  *         int, long, uint64_t, a pointer, or a struct of the core (then its own table applies)
  * unit    SI unit of the member ("-": dimensionless; "": none, e.g. a pointer or a struct)
- * default (v) or (v0, v1, ...): one value for every element, or one per element
+ * default (v) or (v0, v1, ...): one value for every element, or one per element; (TT_REQUIRED):
+ *         none, the scenario must give it
  * lo, hi  the allowed range of every element, TT_INF for no bound
  * ends    TT_CLOSED [lo, hi], TT_OPEN (lo, hi), TT_LO_OPEN (lo, hi], TT_HI_OPEN [lo, hi)
  * key     where a scenario sets it: "control.stsmc.k1"; a key with a unit of its own
@@ -38,6 +39,8 @@
 #include "tiltri/tt_config.h"
 
 #define TT_INF 1e308 /* "no bound" in a table's range (the tables hold doubles) */
+/* the default of a parameter a scenario must give (it has none) */
+#define TT_REQUIRED NAN
 
 /* which ends of [lo, hi] are open */
 enum { TT_CLOSED = 0, TT_LO_OPEN = 1, TT_HI_OPEN = 2, TT_OPEN = 3 };
