@@ -75,7 +75,7 @@ def spline_coefficients(t: np.ndarray, values: np.ndarray, boundary: str = "clam
 
 
 def _error(source: str, field: str, value, allowed: str, scenario: str):
-    from .scenario import ScenarioError
+    from .errors import ScenarioError
 
     return ScenarioError(source, field, value, f"{allowed} (command.csv of {scenario})")
 

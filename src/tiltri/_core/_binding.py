@@ -1,341 +1,23 @@
-"""Thin ctypes binding over the C core (``core/``).
-
-The binding builds the core's structs from its tables, fills them from a validated
-:class:`~tiltri.scenario.Scenario`, allocates the output arrays and calls
-``tt_sim_run``. All of the math is in C. What the core defines is read from it,
-never re-typed here: the status codes and their meanings (``tt_status_name``,
-``tt_status_str``), the laws (``tt_law``), the capacity limits (``tt_limit``) and
-the names of the plant states (``tt_plant``), and every struct: its structure is built from the
-table the core exports (``tt_struct``, tt_params.h) and checked against the library's offsets
-and sizes, member by member, at load.
-"""
+"""The binding proper: one loaded library, the structs a scenario fills, and the run of the loop."""
 
 from __future__ import annotations
 
 import ctypes as C
-import enum
 import functools
 import keyword
-import math
-from dataclasses import dataclass
-from importlib import resources
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Callable
 
 import numpy as np
 
+from ..errors import ScenarioError
+from ._registry import (Actuation, EnvParams, EnvState, GRAVITY, LAW_INFO, Log, PlantModel, PlantParams, Report,
+                        STATUS, Sensing, SimParams, SimPlant, Status, Truth, Types, VehicleParams,
+                        _declare_registry, scenario_field_of)
+from ._tables import _dp, _lib_path, _read_tables
+
 if TYPE_CHECKING:
-    from .scenario import Scenario
-
-_LIBS = {"float64": "libtiltri_core.so", "float32": "libtiltri_core_f32.so"}
-
-_dp = C.POINTER(C.c_double)
-
-
-def _lib_path(precision: str) -> Path:
-    if precision not in _LIBS:
-        raise ValueError(f"precision must be one of {sorted(_LIBS)}, not {precision!r}")
-    return Path(str(resources.files("tiltri") / "_lib" / _LIBS[precision]))
-
-
-def _arr(t, *shape):
-    for n in reversed(shape):
-        t = t * n
-    return t
-
-
-# ---- the tables of the core's structs (tt_params.h, tt_registry.h) ----------------------------
-
-class MemberInfo(C.Structure):
-    """tt_member_info: one member of a tabled struct. With StructInfo, the only struct this binding
-    declares by hand: every other structure is built from the tables these two read."""
-
-    _fields_ = [("name", C.c_char_p), ("type", C.c_char_p), ("shape", C.c_int), ("n0", C.c_int), ("n1", C.c_int),
-                ("offset", C.c_ulong), ("size", C.c_ulong), ("unit", C.c_char_p), ("doc", C.c_char_p),
-                ("param", C.c_int), ("n_default", C.c_int), ("default", C.c_double * 4), ("lo", C.c_double),
-                ("hi", C.c_double), ("ends", C.c_int), ("key", C.c_char_p)]
-
-
-class StructInfo(C.Structure):
-    _fields_ = [("name", C.c_char_p), ("size", C.c_ulong),
-                ("members", C.CFUNCTYPE(C.POINTER(MemberInfo), C.POINTER(C.c_int)))]
-
-
-#: the ends of an allowed range (tt_params.h)
-CLOSED, LO_OPEN, HI_OPEN, OPEN = 0, 1, 2, 3
-#: the bound a table writes for "none" (TT_INF)
-TABLE_INF = 1e308
-
-
-@dataclass(frozen=True)
-class Member:
-    """A member of a core struct as its table declares it (tt_params.h)."""
-
-    name: str
-    type: str            #: C type of one element: "tt_real", "double", "int", a struct, a pointer
-    dims: tuple[int, ...]  #: () for one value, (n0,) or (n0, n1) for an array
-    offset: int          #: [bytes]
-    size: int            #: [bytes]
-    unit: str
-    doc: str
-    param: bool          #: a parameter (default, range and key hold)
-    default: tuple[float, ...] = ()
-    lo: float = -math.inf
-    hi: float = math.inf
-    ends: int = CLOSED
-    key: str = ""
-
-    @property
-    def count(self) -> int:
-        return math.prod(self.dims)
-
-
-@dataclass(frozen=True)
-class Table:
-    name: str
-    size: int
-    members: tuple[Member, ...]
-
-    def member(self, name: str) -> Member:
-        return next(m for m in self.members if m.name == name)
-
-
-def _read_tables(lib: C.CDLL) -> dict[str, Table]:
-    lib.tt_struct_count.restype, lib.tt_struct_count.argtypes = C.c_int, []
-    lib.tt_struct.restype, lib.tt_struct.argtypes = C.POINTER(StructInfo), [C.c_int]
-    lib.tt_struct_members.restype = C.POINTER(MemberInfo)
-    lib.tt_struct_members.argtypes = [C.c_int, C.POINTER(C.c_int)]
-    tables = {}
-    for i in range(lib.tt_struct_count()):
-        info, n = lib.tt_struct(i).contents, C.c_int()
-        rows = lib.tt_struct_members(i, C.byref(n))
-        members = []
-        for k in range(n.value):
-            m = rows[k]
-            dims = () if m.shape == 0 else (m.n0,) if m.shape == 1 else (m.n0, m.n1)
-            bound = (lambda x: -math.inf if x <= -TABLE_INF else math.inf if x >= TABLE_INF else float(x))
-            extra = dict(default=tuple(m.default[: m.n_default]), lo=bound(m.lo), hi=bound(m.hi), ends=m.ends,
-                         key=m.key.decode()) if m.param else {}
-            members.append(Member(m.name.decode(), m.type.decode(), dims, int(m.offset), int(m.size),
-                                  m.unit.decode(), m.doc.decode(), bool(m.param), **extra))
-        tables[info.name.decode()] = Table(info.name.decode(), int(info.size), tuple(members))
-    return tables
-
-
-def member_of_key(key: str) -> Member | None:
-    """The parameter a scenario key sets ("control.pid.rate_p_1_s"), from the tables; None for a
-    key no table names (a key the binding derives, or one of the paper's own blocks)."""
-    return _KEYS.get(key)
-
-
-def in_range(m: Member, x: float) -> bool:
-    """x lies in the member's allowed range (tt_params.h)."""
-    lo_ok = x > m.lo if m.ends in (LO_OPEN, OPEN) else x >= m.lo
-    hi_ok = x < m.hi if m.ends in (HI_OPEN, OPEN) else x <= m.hi
-    return math.isfinite(x) and lo_ok and hi_ok
-
-
-def range_text(m: Member) -> str:
-    """The allowed range as an interval: "(0, inf)", "[0, 1]"."""
-    lo = "-inf" if m.lo == -math.inf else f"{m.lo:g}"
-    hi = "inf" if m.hi == math.inf else f"{m.hi:g}"
-    left = "(" if m.ends in (LO_OPEN, OPEN) or m.lo == -math.inf else "["
-    right = ")" if m.ends in (HI_OPEN, OPEN) or m.hi == math.inf else "]"
-    return f"{left}{lo}, {hi}{right}"
-
-
-def class_name(c_name: str) -> str:
-    """The Python name of a core struct: tt_vehicle_fcs_params -> VehicleFcsParams."""
-    return "".join(w.capitalize() for w in c_name.removeprefix("tt_").split("_"))
-
-
-_SCALARS = {"double": C.c_double, "int": C.c_int, "long": C.c_long, "unsigned long": C.c_ulong,
-            "uint64_t": C.c_uint64, "const char *": C.c_char_p, "const char *const *": C.POINTER(C.c_char_p),
-            "double *": C.POINTER(C.c_double), "const double *": C.POINTER(C.c_double)}
-
-
-def _uses_real(tables: dict[str, Table], name: str) -> bool:
-    return any(m.type in ("tt_real", "tt_real2", "tt_real *", "tt_ctrl_step_fn") or
-               (m.type in tables and _uses_real(tables, m.type)) for m in tables[name].members)
-
-
-def build_structs(tables: dict[str, Table], real: type, shared: dict[str, type] | None = None) -> dict[str, type]:
-    """ctypes structures of every tabled struct for one precision of tt_real, each checked against
-    the library's offsets and sizes; a struct without tt_real is taken from ``shared`` when given."""
-    out: dict[str, type] = {}
-    fn: dict[str, Any] = {}
-
-    def step_fn() -> Any:  # tt_ctrl_step_fn (tt_sim.h), with the law's signals typed
-        if "step" not in fn:
-            fn["step"] = C.CFUNCTYPE(C.c_int, C.c_void_p, C.c_void_p, C.POINTER(make("tt_meas")),
-                                     C.POINTER(make("tt_ref")), real, C.POINTER(make("tt_output")))
-        return fn["step"]
-
-    def element(t: str) -> Any:
-        if t == "tt_real":
-            return real
-        if t == "tt_real2":
-            return real * 2
-        if t == "tt_real *":
-            return C.POINTER(real)
-        if t == "tt_ctrl_step_fn":
-            return step_fn()
-        if t == "tt_law_setup_fn":
-            return C.CFUNCTYPE(C.c_int, C.c_void_p, C.c_void_p, C.c_void_p, C.POINTER(C.c_char_p))
-        if t in _SCALARS:
-            return _SCALARS[t]
-        if t in tables:
-            return make(t)
-        if t.endswith("*") or t.endswith("_fn"):
-            return C.c_void_p
-        raise ImportError(f"the core's table names a member type the binding does not know: {t!r}")
-
-    def make(name: str) -> type:
-        if name in out:
-            return out[name]
-        if shared is not None and name in shared and not _uses_real(tables, name):
-            out[name] = shared[name]
-            return out[name]
-        table = tables[name]
-        fields = [(m.name, _arr(element(m.type), *m.dims)) for m in table.members]
-        cls = type(class_name(name), (C.Structure,), {"_fields_": fields, "_c_name_": name, "_table_": table})
-        if C.sizeof(cls) != table.size:
-            raise ImportError(f"{name}: the binding's structure has {C.sizeof(cls)} bytes, the library's "
-                              f"{table.size}; rebuild tiltri")
-        for m in table.members:
-            have = getattr(cls, m.name)
-            if (have.offset, have.size) != (m.offset, m.size):
-                raise ImportError(f"{name}.{m.name} is at offset {have.offset} with {have.size} bytes in the "
-                                  f"binding, at {m.offset} with {m.size} in the library; rebuild tiltri")
-        out[name] = cls
-        return cls
-
-    for name in tables:
-        make(name)
-    out["StepFn"] = step_fn()
-    return out
-
-
-def _declare_registry(lib: C.CDLL, S: dict[str, type]) -> None:
-    for name, res, args in (("tt_status_name", C.c_char_p, [C.c_int]), ("tt_status_str", C.c_char_p, [C.c_int]),
-                            ("tt_law_count", C.c_int, []), ("tt_law", C.POINTER(S["tt_law_info"]), [C.c_int]),
-                            ("tt_limit_count", C.c_int, []), ("tt_limit", C.POINTER(S["tt_limit_info"]), [C.c_int]),
-                            ("tt_plant_count", C.c_int, []), ("tt_plant", C.POINTER(S["tt_plant_info"]), [C.c_int]),
-                            ("tt_abi_sizeof", C.c_ulong, [C.c_char_p])):
-        fn = getattr(lib, name)
-        fn.restype, fn.argtypes = res, args
-
-
-@dataclass(frozen=True)
-class Limit:
-    """A fixed capacity of the core's structs (tt_registry.h)."""
-
-    name: str   #: the C macro, e.g. ``TT_CMD_MAX_STEPS``
-    value: int
-    what: str   #: what it bounds, in words
-
-
-def _read_registry():
-    lib = C.CDLL(str(_lib_path("float64")))
-    tables = _read_tables(lib)
-    structs = build_structs(tables, C.c_double)
-    _declare_registry(lib, structs)
-    codes = {}
-    for code in range(256):
-        name = lib.tt_status_name(code)
-        if name is None:
-            break
-        codes[name.decode().removeprefix("TT_")] = code
-    texts = {code: lib.tt_status_str(code).decode() for code in codes.values()}
-    laws = tuple(lib.tt_law(i).contents.name.decode() for i in range(lib.tt_law_count()))
-    paper = tuple(lib.tt_law(i).contents.name.decode() for i in range(lib.tt_law_count()) if lib.tt_law(i).contents.paper)
-    limits = {}
-    for i in range(lib.tt_limit_count()):
-        info = lib.tt_limit(i).contents
-        limits[info.name.decode()] = Limit(info.name.decode(), int(info.value), info.what.decode())
-    plants = {}
-    for i in range(lib.tt_plant_count()):
-        info = lib.tt_plant(i).contents
-        plants[info.name.decode()] = (tuple(info.state_names[q].decode() for q in range(info.nx)),
-                                      tuple(info.state_units[q].decode() for q in range(info.nx)))
-    info = {}
-    for i in range(lib.tt_law_count()):
-        law = lib.tt_law(i).contents
-        info[law.name.decode()] = LawEntry(law.name.decode(), law.summary.decode(), law.params_type.decode(),
-                                           law.state_type.decode(), bool(law.paper))
-    return codes, texts, laws, paper, limits, plants, tables, structs, info
-
-
-@dataclass(frozen=True)
-class LawEntry:
-    """A law of the registry (tt_law_info), in Python terms."""
-
-    name: str
-    summary: str
-    params_type: str
-    state_type: str
-    paper: bool
-
-
-_CODES, STATUS, LAWS, PAPER_LAWS, LIMITS, PLANTS, TABLES, _STRUCTS, LAW_INFO = _read_registry()
-#: every parameter by the scenario key that sets it
-_KEYS = {m.key: m for t in TABLES.values() for m in t.members if m.param and m.key}
-#: State names and units of the paper's attitude plant (the first 7 states of every plant).
-PLANT_STATES, PLANT_UNITS = PLANTS["attitude"]
-
-#: The core's status codes by name (``Status.OK``, ``Status.ERR_PARAM``, ...), read from tt_status_name.
-Status = enum.IntEnum("Status", _CODES)
-#: Meaning of each code, read from tt_status_str.
-STATUS: dict[int, str]
-# The loop hands a law only finite plant states, so a law that finds its measurement non-finite
-# saw the state overflow its own arithmetic (float32 past 3.4e38): the run diverged too.
-DIVERGED = frozenset({Status.ERR_SINGULAR, Status.ERR_INPUT_NONFINITE, Status.ERR_OUTPUT_NONFINITE,
-                      Status.ERR_PLANT_NONFINITE})
-
-#: standard gravity [m/s^2]: the vehicle's g and the thrust command's
-GRAVITY = 9.80665
-
-RBF_MAX_NODES = LIMITS["TT_RBF_MAX_NODES"].value
-CMD_MAX_STEPS = LIMITS["TT_CMD_MAX_STEPS"].value
-FAULT_MAX_EVENTS = LIMITS["TT_FAULT_MAX_EVENTS"].value
-PLANT_NX = LIMITS["TT_PLANT_NX"].value
-VEHICLE_MAX_ROTORS = LIMITS["TT_VEHICLE_MAX_ROTORS"].value
-VEHICLE_MAX_FAULTS = LIMITS["TT_VEHICLE_MAX_FAULTS"].value
-ALLOC_MAX_ROTORS = LIMITS["TT_ALLOC_MAX_ROTORS"].value
-SIM_NX_MAX = LIMITS["TT_SIM_NX_MAX"].value
-SIM_NU_MAX = LIMITS["TT_SIM_NU_MAX"].value
-
-
-class Types:
-    """The core's structures for one precision of tt_real, built from its tables: ``T.PidParams``,
-    ``T.Controller``, ... (class_name of the C name), and ``T.by_c_name``."""
-
-    def __init__(self, tables: dict[str, Table], real: type):
-        self.real = real
-        self.by_c_name = build_structs(tables, real, shared=_STRUCTS)
-        self.StepFn = self.by_c_name.pop("StepFn")
-        for c_name, cls in self.by_c_name.items():
-            setattr(self, class_name(c_name), cls)
-
-
-# the structures without tt_real, the same in both precisions
-PlantParams = _STRUCTS["tt_plant_params"]
-VehicleParams = _STRUCTS["tt_vehicle_params"]
-Command = _STRUCTS["tt_command"]
-SimParams = _STRUCTS["tt_sim_params"]
-Log = _STRUCTS["tt_log"]
-Report = _STRUCTS["tt_sim_report"]
-Truth = _STRUCTS["tt_truth"]
-Sensing = _STRUCTS["tt_sensing"]
-SimPlant = _STRUCTS["tt_sim_plant"]
-Actuation = _STRUCTS["tt_actuation"]
-PlantModel = _STRUCTS["tt_plant_model"]
-EnvParams = _STRUCTS["tt_env_params"]
-EnvState = _STRUCTS["tt_env_state"]
-LOG_FIELDS = tuple(m.name for m in TABLES["tt_log"].members if m.name != "stride")
-
-#: tt_env_action: an action is the torque command, or the plant's input itself
-ENV_TORQUE, ENV_INPUT = 0, 1
+    from ..scenario import Scenario
 
 
 class Core:
@@ -461,8 +143,6 @@ class Core:
     def setup_actuation(self, s: Scenario, source: str | None = None):
         """(tt_actuation, keep-alive) of a vehicle scenario; None for the paper's plant. The flight
         software's check of the airframe (and the plant's) refuse with a ScenarioError."""
-        from .scenario import ScenarioError
-
         if s.plant != "vehicle":
             return None
         source = s.source if source is None else source
@@ -486,11 +166,9 @@ class Core:
 
     def setup_sensing(self, s: Scenario):
         """(tt_sensing, keep-alive) of a scenario with [sensors] or [estimator]; None: perfect sensing."""
-        from .scenario import Estimator, ScenarioError, Sensors
-
         if s.sensors is None and s.estimator is None:
             return None
-        sens, est = s.sensors or Sensors(), s.estimator
+        sens, est = s.sensors or s.section_default("sensors"), s.estimator
         dt = s.simulation.controller_period_s
         p = self.T.SensingParams()
         p.sensors.dt = dt
@@ -505,7 +183,7 @@ class Core:
         for k, (c, m) in enumerate(((g, sens.gyro), (a, sens.accel), (h, sens.heading))):
             c.period, c.delay, c.seed, c.stream = m.period_samples, m.delay_samples, sens.seed, k
         p.lpf.cutoff_hz, p.lpf.sample_hz = sens.gyro_cutoff_hz, 1.0 / dt
-        e = est or Estimator()
+        e = est or s.section_default("estimator")
         p.mahony.k_P, p.mahony.k_I, p.mahony.w_heading = e.k_p_1_s, e.k_i_1_s2, e.heading_weight
         p.mahony.g, p.mahony.accel_band = GRAVITY, e.accel_band
         p.mahony.b0[:] = tuple(np.deg2rad(e.initial_bias_deg_s))
@@ -530,8 +208,6 @@ class Core:
 
         The struct keeps its params and state alive (``_keep``). A parameter the core's check
         rejects raises ScenarioError naming the scenario field it came from."""
-        from .scenario import ScenarioError, scenario_field_of
-
         info = self.laws.get(name)
         if info is None:
             raise ValueError(f"unknown controller {name!r}; the core has {', '.join(self.laws)}")

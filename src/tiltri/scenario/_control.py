@@ -1,0 +1,87 @@
+"""[control]: the outer gains every law shares, the paper's blocks, and the block of each law
+beyond the paper, built from its params table."""
+
+from __future__ import annotations
+
+import keyword
+from typing import Annotated, Any
+
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, create_model
+
+from .. import _core
+from ._types import NonNegative, Positive, Real, _as_tuple, _capacity, _Model, _table_field, _vec3
+
+
+class SuperTwisting(_Model):
+    upsilon1: Positive
+    upsilon2: Positive
+    kappa: Positive
+    epsilon1: Positive
+    gain_leakage_1_s: NonNegative
+    initial_gain: NonNegative = 0.0
+
+
+class RBF(_Model):
+    centers: Annotated[tuple[Real, ...], BeforeValidator(_as_tuple), Field(min_length=1),
+                       _capacity("TT_RBF_MAX_NODES", "centres")]
+    width: Positive
+    learning_rate: Positive
+    weight_leakage: NonNegative
+    initial_weight: Real = 0.0
+
+
+class DynamicSignal(_Model):
+    decay_1_s: Positive
+    initial: NonNegative
+
+
+class SMC(_Model):
+    switching_gain_rad_s2: _vec3(Positive)
+
+
+def law_block(law: str) -> type[BaseModel] | None:
+    """The ``[control.LAW]`` block of a law beyond the paper, built from its params table: each
+    member keyed ``control.LAW.KEY`` is a key with the member's range, unit and default."""
+    info = _core.LAW_INFO[law]
+    table = _core.TABLES[info.params_type]
+    prefix = f"control.{law}."
+    rows = [m for m in table.members if m.param and m.key.startswith(prefix)]
+    if info.paper or not rows:
+        return None
+    fields: dict[str, Any] = {}
+    for m in rows:
+        key = m.key[len(prefix):]
+        ann, default = _table_field(m)
+        if keyword.iskeyword(key):  # e.g. astsmc's lambda: the attribute is lambda_
+            fields[key + "_"] = (ann, Field(default, alias=key))
+        else:
+            fields[key] = (ann, default)
+    config = ConfigDict(extra="forbid", frozen=True, strict=True, populate_by_name=True)
+    model = create_model(f"Control_{law}", __config__=config, __doc__=f"[control.{law}]: {info.summary} "
+                         f"({info.params_type}).", **fields)
+    model._table_ = table
+    return model
+
+
+#: the blocks of the laws beyond the paper, by law, in the registry's order
+LAW_BLOCKS: dict[str, type[BaseModel]] = {law: m for law in _core.LAWS if (m := law_block(law)) is not None}
+
+
+class _PaperControl(_Model):
+    integral_gain_1_s2: _vec3(Positive)
+    attitude_gain_1_s: _vec3(Positive)
+    rate_gain_1_s: _vec3(Positive)
+    model_inertia_kg_m2: _vec3(Positive) | None = None
+    model_mass_kg: Positive | None = None  # mass the thrust command assumes; defaults to vehicle.mass_kg
+    torque_limit_n_m: _vec3(Positive) | None = None  # per-axis |u_i| limit; none by default (the paper)
+    anti_windup: bool = True  # with a limit: hold states that would push a saturated axis further
+    super_twisting: SuperTwisting
+    rbf: RBF
+    dynamic_signal: DynamicSignal
+    smc: SMC
+
+
+#: [control]: the outer gains and limits every law shares, the paper's blocks, and one block per law
+#: beyond the paper (LAW_BLOCKS), each with its table's defaults
+Control = create_model("Control", __base__=_PaperControl, __module__=__name__,
+                       **{law: (model, model()) for law, model in LAW_BLOCKS.items()})

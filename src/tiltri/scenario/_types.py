@@ -1,0 +1,130 @@
+"""The value types of scenario files: intervals with their own messages, vectors of 3, the
+frozen strict model, and the keys built from the core's parameter tables (tt_params.h)."""
+
+from __future__ import annotations
+
+import math
+from typing import Annotated, Any
+
+from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field, create_model
+
+from .. import _core
+
+
+def _capacity(limit: str, noun: str):
+    """A length check against one of the core's capacity limits, with the limit in the message."""
+    cap = _core.LIMITS[limit]
+
+    def check(v: tuple) -> tuple:
+        if len(v) > cap.value:
+            raise ValueError(f"has {len(v)} {noun}; the core holds at most {cap.value} ({cap.what}: {cap.name}, "
+                             "docs/scenarios.md)")
+        return v
+
+    return AfterValidator(check)
+
+
+class _Interval:
+    """A real interval such as (0, 1]; used as a field constraint with its own message."""
+
+    def __init__(self, lo: float = -math.inf, hi: float = math.inf, lo_open: bool = False, hi_open: bool = False):
+        self.lo, self.hi, self.lo_open, self.hi_open = lo, hi, lo_open, hi_open
+
+    def __str__(self) -> str:
+        lo = "-inf" if self.lo == -math.inf else f"{self.lo:g}"
+        hi = "inf" if self.hi == math.inf else f"{self.hi:g}"
+        return f"{'(' if self.lo_open or self.lo == -math.inf else '['}{lo}, {hi}{')' if self.hi_open or self.hi == math.inf else ']'}"
+
+    def __call__(self, x: float) -> float:
+        ok = math.isfinite(x)
+        ok = ok and (x > self.lo if self.lo_open else x >= self.lo)
+        ok = ok and (x < self.hi if self.hi_open else x <= self.hi)
+        if not ok:
+            raise ValueError(f"must be a finite number in {self}")
+        return float(x)
+
+
+def _real(lo: float = -math.inf, hi: float = math.inf, lo_open: bool = False, hi_open: bool = False):
+    return Annotated[float, AfterValidator(_Interval(lo, hi, lo_open, hi_open))]
+
+
+def _as_tuple(v: Any) -> Any:
+    return tuple(v) if isinstance(v, list) else v
+
+
+Real = _real()
+Positive = _real(0.0, lo_open=True)
+NonNegative = _real(0.0)
+Effectiveness = _real(0.0, 1.0, lo_open=True)
+
+
+def _vec3(item: Any) -> Any:
+    return Annotated[tuple[item, item, item], BeforeValidator(_as_tuple)]
+
+
+class _Model(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True)
+
+
+def _attitude_deg(v: tuple[float, float, float]) -> tuple[float, float, float]:
+    if not abs(v[1]) < 90.0:  # R(Z) of (2) is singular at |theta| = 90 deg
+        raise ValueError("pitch (element [1]) must be in (-90, 90) deg")
+    return v
+
+
+Attitude = Annotated[_vec3(Real), AfterValidator(_attitude_deg)]
+
+
+def _unit(v: tuple[float, float, float]) -> tuple[float, float, float]:
+    n = math.sqrt(sum(x * x for x in v))
+    if not n > 0:
+        raise ValueError("must be a non-zero direction")
+    return tuple(x / n for x in v)
+
+
+def _direction_or_zero(v: tuple[float, float, float]) -> tuple[float, float, float]:
+    return v if not any(v) else _unit(v)
+
+
+def _key_scale(m: _core.Member) -> float:
+    """The factor from a key's unit to its member's: pi/180 for a key in degrees of a member in
+    radians (``phase_deg`` of ``dist_phase`` [rad]), else 1."""
+    last = m.key.rsplit(".", 1)[-1]
+    return math.pi / 180.0 if "_deg" in last and m.unit.startswith("rad") else 1.0
+
+
+def _table_field(m: _core.Member) -> tuple[Any, Any]:
+    """(annotation, default) of a scenario key from its member's table row: the range, the count
+    and the default are the core's (tt_params.h), in the key's unit; no default: required."""
+    k = _key_scale(m)
+    item = _real(m.lo / k, m.hi / k, m.ends in (_core.LO_OPEN, _core.OPEN), m.ends in (_core.HI_OPEN, _core.OPEN))
+    if m.type == "int":  # a count or a switch: an integer in the range
+        item = Annotated[int, Field(ge=int(m.lo) if math.isfinite(m.lo) else None,
+                                    le=int(m.hi) if math.isfinite(m.hi) else None)]
+    required = any(math.isnan(x) for x in m.default)
+    if not m.dims:
+        return item, (... if required else int(m.default[0]) if m.type == "int" else float(m.default[0]) / k)
+    if m.dims != (3,):
+        raise ImportError(f"a scenario key is a number or 3 of them, not {m.dims} ({m.key})")
+    d = m.default * 3 if len(m.default) == 1 else m.default
+    return _vec3(item), (... if required else tuple(float(x) / k for x in d))
+
+
+def table_fields(section: str) -> dict[str, tuple[Any, Any]]:
+    """The keys of a scenario section that the core's tables set (``"disturbance"``: every
+    parameter keyed ``disturbance.KEY``), in table order, as create_model fields."""
+    fields: dict[str, tuple[Any, Any]] = {}
+    for t in _core.TABLES.values():
+        for m in t.members:
+            if m.param and m.key.rsplit(".", 1)[0] == section and m.key.rsplit(".", 1)[1] not in fields:
+                fields[m.key.rsplit(".", 1)[1]] = _table_field(m)
+    return fields
+
+
+def table_model(name: str, section: str, doc: str, base: type[BaseModel] | None = None,
+                **extra: Any) -> type[BaseModel]:
+    """A section of the scenario built from the core's tables: its keys (table_fields), then the
+    ``extra`` fields a table does not hold; ``base`` adds validators and properties."""
+    model = create_model(name, __base__=base or _Model, __module__=__name__, __doc__=doc,
+                         **table_fields(section), **extra)
+    return model
