@@ -27,5 +27,5 @@ from .simulate import STATE_NAMES as STATE_NAMES
 from .simulate import Result as Result
 from .simulate import run_metrics as run_metrics
 from .simulate import simulate as simulate
+from ._version import __version__ as __version__
 
-__version__ = "0.1.0"

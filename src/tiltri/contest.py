@@ -127,7 +127,7 @@ def _write_rows(path: Path, rows: list[dict]) -> None:
 def _check_manifest(contest: Contest, out: Path, tuned: dict) -> None:
     """contest.json: what the test results belong to (digest, tuned gains), checked on a resume;
     then the tiltri version and every input file with its SHA-256, for the record."""
-    from . import __version__
+    from ._version import __version__
 
     key = {"contest": contest.spec.name, "digest": contest.digest,
            "tuned": [(t["law"], t["effort_weight"], t["gains"]) for t in tuned["tunings"]]}

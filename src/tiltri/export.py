@@ -50,7 +50,7 @@ def _columns(res) -> tuple[dict[str, np.ndarray], dict[str, str]]:
 
 
 def _metadata(res) -> dict:
-    from . import __version__
+    from ._version import __version__
 
     return {"scenario": res.scenario, "controller": res.controller, "plant": res.plant, "status": res.status,
             "reason": res.reason, "t_stop": res.t_stop, "tiltri": __version__}

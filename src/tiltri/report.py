@@ -793,7 +793,7 @@ def build_report(root: str | Path, output: str | Path | None = None) -> Report:
     import plotly
     from plotly.offline import get_plotlyjs
 
-    from . import __version__
+    from ._version import __version__
 
     root = Path(root)
     outputs = find_outputs(root)

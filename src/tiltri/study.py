@@ -109,7 +109,7 @@ def write_manifest(out: str | Path, study: str, keys: tuple[str, ...], results: 
     tables : stems of the tables written (``table1`` for table1.csv and table1.md).
     series : False writes no series (the manifest then lists none).
     """
-    from . import __version__
+    from ._version import __version__
 
     out = Path(out)
     runs = []
