@@ -46,7 +46,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 
-import tiltri.campaign as campaign  # noqa: E402
+import tiltri.campaign.runner as runner  # noqa: E402
 from tiltri.campaign import load_campaign, run_campaign  # noqa: E402
 from _verdict import verdict  # noqa: E402
 
@@ -89,7 +89,7 @@ def _runqueue_wait() -> float:
 
 
 # ---- per-chunk timing ----------------------------------------------------------------------
-# run_campaign calls tiltri.campaign.run_chunk in this process (1 worker) or submits it to the
+# run_campaign calls tiltri.campaign.runner.run_chunk in this process (1 worker) or submits it to the
 # pool, which pickles it by name; forked workers inherit the wrapped name. Each chunk appends
 # one line to a file of its process: start, end, CPU time, run-queue wait.
 
@@ -109,9 +109,9 @@ def _timed(fn):
     return run_chunk
 
 
-CHUNK_TIMES = callable(getattr(campaign, "run_chunk", None))
+CHUNK_TIMES = callable(getattr(runner, "run_chunk", None))
 if CHUNK_TIMES:
-    campaign.run_chunk = _timed(campaign.run_chunk)
+    runner.run_chunk = _timed(runner.run_chunk)
 
 
 def _read_chunks(folder: Path) -> dict[int, list[list[float]]]:

@@ -399,21 +399,21 @@ def test_distribution_numbers_must_be_finite(tmp_path, key, value):
 def test_an_error_in_a_worker_reaches_the_driver_whole(tmp_path, monkeypatch):
     import pickle
 
-    import tiltri.campaign as campaign
+    import tiltri.campaign.runner as runner
     from tiltri.scenario import ScenarioError
 
     err = CampaignError("c.toml", "sample 3: x", 1.5, "must be small")
     back = pickle.loads(pickle.dumps(err))
     assert (back.source, back.field, back.value, back.allowed, str(back)) == \
         (err.source, err.field, err.value, err.allowed, str(err))
-    real = campaign.run_metrics
+    real = runner.run_metrics
 
     def rejecting(scenario, name):  # a run-time refusal, as the core's parameter check gives
         if scenario.name == "test#13":
             raise ScenarioError(scenario.source, "control.smc.switching_gain_rad_s2", (1.0, 1.0, 1.0), "rejected")
         return real(scenario, name)
 
-    monkeypatch.setattr(campaign, "run_metrics", rejecting)  # the forked workers inherit it
+    monkeypatch.setattr(runner, "run_metrics", rejecting)  # run_chunk's; the forked workers inherit it
     plan = load_campaign(write_campaign(tmp_path, samples=20, chunk=2, duration=0.5))
     with pytest.raises(CampaignError) as info:
         run_campaign(plan, tmp_path / "out", workers=2, progress=False)

@@ -151,7 +151,7 @@ def test_the_parent_watch_alone_ends_an_orphan(tmp_path, leftovers):
     # the fallback where the kernel offers no parent-death signal: a thread watching the parent pid
     script = textwrap.dedent("""\
         import os, sys, time
-        from tiltri.campaign import _die_with
+        from tiltri.campaign.engine import _die_with
         parent = os.getpid()
         pid = os.fork()
         if pid == 0:

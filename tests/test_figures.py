@@ -9,6 +9,7 @@ import pytest
 
 import tiltri
 from tiltri import plots
+from tiltri.campaign.figures import campaign_cdf_figure, campaign_min_effectiveness_figure
 from tiltri.study import CASES, bundled_scenario
 
 LAWS = {"rastc": "RASTC", "rastc_nocuc": "RASTC without CUC", "smc": "SMC"}
@@ -180,7 +181,7 @@ def campaign_table():
 
 def test_campaign_scatter_has_one_panel_per_law_and_a_diverged_band():
     table = campaign_table()
-    fig = plots.campaign_min_effectiveness_figure(table)
+    fig = campaign_min_effectiveness_figure(table)
     try:
         by_label = {ax.get_label(): ax for ax in fig.axes}
         assert set(by_label) == {"ise:rastc", "ise:smc", "diverged:rastc", "diverged:smc"}
@@ -203,7 +204,7 @@ def test_campaign_scatter_has_one_panel_per_law_and_a_diverged_band():
 
 
 def test_campaign_cdf_ends_at_each_success_rate():
-    fig = plots.campaign_cdf_figure(campaign_table())
+    fig = campaign_cdf_figure(campaign_table())
     try:
         ax = fig.axes[0]
         lines = lines_by_label(ax)

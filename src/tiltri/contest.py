@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from ._io import atomic_path, write_text
-from .campaign import parallel_map
+from .campaign.engine import parallel_map
 from .controllers import PAPER_CONTROLLERS
 from .tune import Contest, ContestError, evaluate, score, tune, with_gains
 

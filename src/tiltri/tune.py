@@ -37,8 +37,10 @@ import numpy as np
 from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field, model_validator
 
 from ._io import atomic_path, write_text
-from .campaign import (CampaignError, _base_data, _distinct, _get, _known_controller, _parse_path, _put, _safe_name,
-                       _show_steps, load_campaign, parallel_map, user_law_files)
+from .campaign.config import (CampaignError, _distinct, _get, _known_controller, _parse_path, _put, _safe_name,
+                              _show_steps)
+from .campaign.engine import parallel_map
+from .campaign.loading import _base_data, load_campaign, user_law_files
 from .controllers import CORE_CONTROLLERS, load_controller
 from .scenario import ScenarioError, _as_tuple, parse_scenario, read_toml, recording_reads, validate
 from .simulate import run_metrics
