@@ -10,7 +10,7 @@ install(TARGETS tiltri_core tiltri_core_f32
         LIBRARY DESTINATION tiltri/_lib
         RUNTIME DESTINATION tiltri/_lib)
 
-# the shipped scenarios travel with the package (tiltri.study.bundled_scenario)
+# the shipped scenarios travel with the package (tiltri.studies.bundled_scenario)
 file(GLOB TILTRI_SCENARIOS ${CMAKE_CURRENT_SOURCE_DIR}/scenarios/*.toml)
 install(FILES ${TILTRI_SCENARIOS} DESTINATION tiltri/scenarios)
 file(GLOB TILTRI_TRAJECTORIES ${CMAKE_CURRENT_SOURCE_DIR}/scenarios/*.csv)

@@ -141,7 +141,7 @@ def test_paper_writes_the_response_companion_table(paper_out, paper_runs):
 
 
 def test_cases_write_the_response_companion_table(tmp_path):
-    from tiltri.study import run_cases
+    from tiltri.studies import run_cases
 
     results, _ = run_cases(tmp_path, cases=("case2",))
     rows = list(csv.DictReader((tmp_path / "table2_response.csv").open()))

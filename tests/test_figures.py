@@ -8,9 +8,10 @@ import pyarrow as pa
 import pytest
 
 import tiltri
-from tiltri import plots
 from tiltri.campaign.figures import campaign_cdf_figure, campaign_min_effectiveness_figure
-from tiltri.study import CASES, bundled_scenario
+from tiltri.studies import CASES, bundled_scenario
+from tiltri.studies.cases import cases_figure, cases_laws_figure
+from tiltri.studies.paper import attitude_figure, torque_figure, weights_figure
 
 LAWS = {"rastc": "RASTC", "rastc_nocuc": "RASTC without CUC", "smc": "SMC"}
 
@@ -27,7 +28,7 @@ def case_runs(case_scenarios) -> dict[tuple[str, str], tiltri.Result]:
 
 @pytest.fixture(scope="module")
 def torque_fig(paper_runs):
-    fig = plots.torque_figure(paper_runs)
+    fig = torque_figure(paper_runs)
     yield fig
     plt.close(fig)
 
@@ -87,7 +88,7 @@ def test_torque_insets_resolve_the_smc_chattering(torque_fig, paper_runs):
 
 @pytest.mark.parametrize("axis", [0, 1, 2])
 def test_error_panel_has_a_steady_state_inset(paper_runs, axis):
-    fig = plots.attitude_figure(paper_runs, axis)
+    fig = attitude_figure(paper_runs, axis)
     try:
         ax_err = fig.axes[1]
         (inset,) = ax_err.child_axes
@@ -108,7 +109,7 @@ def test_error_panel_has_a_steady_state_inset(paper_runs, axis):
 
 def test_case_figures_name_the_parameters_and_zoom_the_error(case_runs, case_scenarios):
     rastc = {case: case_runs[case, "rastc"] for case in CASES}
-    fig = plots.cases_figure(rastc, 2, scenarios=case_scenarios)
+    fig = cases_figure(rastc, 2, scenarios=case_scenarios)
     try:
         texts = [t.get_text() for t in fig.legends[0].get_texts()]
         for case, sc in case_scenarios.items():
@@ -127,7 +128,7 @@ def test_case_figures_name_the_parameters_and_zoom_the_error(case_runs, case_sce
 
 
 def test_cases_laws_figure_shows_every_law_in_every_case(case_runs, case_scenarios):
-    fig = plots.cases_laws_figure(case_runs, scenarios=case_scenarios)
+    fig = cases_laws_figure(case_runs, scenarios=case_scenarios)
     try:
         axes = np.array(fig.axes).reshape(3, len(CASES))
         for c, case in enumerate(CASES):
@@ -151,7 +152,7 @@ def test_weights_legend_names_exactly_the_active_nodes(paper_runs, paper):
     peak = np.abs(res.Theta_hat).max(axis=(0, 2))
     active = np.flatnonzero(peak > 1e-3 * peak.max())
     assert 0 < len(active) < len(peak)  # some nodes stay ~0 in the paper scenario
-    fig = plots.weights_figure(res, centers=paper.control.rbf.centers)
+    fig = weights_figure(res, centers=paper.control.rbf.centers)
     try:
         texts = [t.get_text() for t in fig.legends[0].get_texts()]
         named = [t for t in texts if t.startswith("node ")]

@@ -20,7 +20,7 @@ import numpy as np
 import pytest
 
 import tiltri
-from tiltri import study
+from tiltri import studies
 from tiltri.campaign import load_campaign, run_campaign
 from tiltri.cli import main
 from tiltri.contest import run_contest
@@ -46,10 +46,10 @@ def outputs(tmp_path_factory):
     root.mkdir()
     short = root.parent / "short_paper.toml"
     short.write_text(f'extends = "{PAPER}"\n[simulation]\nduration_s = 12.0\n')
-    paper_results, _ = study.run_paper(short, root / "paper")
-    study.run_cases(root / "cases", cases=("case1",))
-    study.run_vehicle(root / "vehicle", airframes=("tilt_all",), conditions=("healthy", "tail_rotor_eta0.6"))
-    study.run_sensing(root / "sensing", plants=("paper",), conditions=("perfect", "mpu6000"))
+    paper_results, _ = studies.run_paper(short, root / "paper")
+    studies.run_cases(root / "cases", cases=("case1",))
+    studies.run_vehicle(root / "vehicle", airframes=("tilt_all",), conditions=("healthy", "tail_rotor_eta0.6"))
+    studies.run_sensing(root / "sensing", plants=("paper",), conditions=("perfect", "mpu6000"))
     (root.parent / "short.toml").write_text(f'extends = "{PAPER}"\n[simulation]\nduration_s = 0.5\n')
     (root.parent / "campaign.toml").write_text(textwrap.dedent("""\
         name = "tiny"
@@ -136,7 +136,7 @@ def test_series_hold_the_runs_numbers(outputs):
 
 
 def test_studies_without_series_write_a_manifest_only(tmp_path):
-    study.run_cases(tmp_path, cases=("case2",), series=False)
+    studies.run_cases(tmp_path, cases=("case2",), series=False)
     m = json.loads((tmp_path / "manifest.json").read_text())
     assert not (tmp_path / "series").exists() and len(m["runs"]) == 3 and "series" not in m["runs"][0]
     html = build_report(tmp_path).path.read_text()

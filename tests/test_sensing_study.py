@@ -14,7 +14,9 @@ import numpy as np
 import pytest
 
 import tiltri
-from tiltri import cli, study
+from tiltri import cli
+from tiltri.studies import sensing as sensing_study
+from tiltri.studies import vehicle as vehicle_study
 from tiltri.scenario import read_toml
 
 from helpers import PAPER, ROOT
@@ -32,7 +34,7 @@ SCENARIOS = ROOT / "scenarios"
 @pytest.fixture(scope="module")
 def table4(tmp_path_factory):
     out = tmp_path_factory.mktemp("sensing")
-    results, rows = study.run_sensing(out)
+    results, rows = sensing_study.run_sensing(out)
     with (out / "table4.csv").open() as fh:
         csv_rows = list(csv.DictReader(fh))
     by_key = {(r["plant"], r["controller"], r["sensing"]): r for r in rows}
@@ -40,7 +42,7 @@ def table4(tmp_path_factory):
 
 
 def _sections(sensing: str) -> dict:
-    """The conditions as the study states them, written out here independently of tiltri.study."""
+    """The conditions as the study states them, written out here independently of tiltri.studies.sensing."""
     mpu = {"preset": "mpu6000", "seed": 1}
     return {"perfect": {},
             "icm42688p": {"sensors": {"preset": "icm42688p", "seed": 1}},
@@ -99,7 +101,7 @@ def test_rows_match_direct_runs_of_the_same_variants(table4, plant, law, sensing
 def test_perfect_rows_are_table1_on_the_paper_plant_and_table3_on_tilt_all(table4):
     by_key = table4[4]
     paper = tiltri.load_scenario(PAPER)
-    healthy = study.vehicle_variant("tilt_all", "healthy")
+    healthy = vehicle_study.vehicle_variant("tilt_all", "healthy")
     for law in LAWS:
         for plant, scenario in (("paper", paper), ("vehicle", healthy)):
             m = tiltri.simulate(scenario, law).metrics
@@ -205,18 +207,18 @@ def test_on_the_vehicle_the_estimator_follows_the_thrust_axis_and_the_attitude_r
 
 
 def test_a_diverged_run_keeps_its_row_with_nan_indices():
-    res = tiltri.simulate(study.vehicle_variant("tricopter_tail", "healthy"), "smc")  # diverges before 8 s (Table 3)
+    res = tiltri.simulate(vehicle_study.vehicle_variant("tricopter_tail", "healthy"), "smc")  # diverges before 8 s (Table 3)
     assert res.status == "diverged"
-    row = study.sensing_row("vehicle", "perfect", res)
+    row = sensing_study.sensing_row("vehicle", "perfect", res)
     assert list(row) == COLUMNS and row["status"] == "diverged"
     assert all(math.isnan(row[k]) for k in INDICES)
 
 
 def test_cli_prints_table4_notes_each_diverged_run_and_exits_0(table4, monkeypatch, capsys, tmp_path):
     _, results, rows, _, _ = table4
-    diverged = tiltri.simulate(study.vehicle_variant("tricopter_tail", "healthy"), "smc")
+    diverged = tiltri.simulate(vehicle_study.vehicle_variant("tricopter_tail", "healthy"), "smc")
     results = {**results, ("vehicle", "smc", "perfect"): diverged}
-    monkeypatch.setattr(study, "run_sensing", lambda out, series=True: (results, rows))  # the table is made once per module
+    monkeypatch.setattr(sensing_study, "run_sensing", lambda out, series=True: (results, rows))  # the table is made once per module
     assert cli.main(["sensing", "--out", str(tmp_path)]) == 0
     captured = capsys.readouterr()
     assert "Table 4" in captured.out and "estimate_error_max_deg" in captured.out

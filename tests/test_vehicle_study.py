@@ -12,7 +12,8 @@ import numpy as np
 import pytest
 
 import tiltri
-from tiltri import cli, study
+from tiltri import cli
+from tiltri.studies import vehicle as vehicle_study
 from tiltri.scenario import read_toml
 
 from helpers import PAPER, ROOT
@@ -32,14 +33,14 @@ SCENARIOS = ROOT / "scenarios"
 @pytest.fixture(scope="module")
 def table3(tmp_path_factory):
     out = tmp_path_factory.mktemp("vehicle")
-    results, rows = study.run_vehicle(out)
+    results, rows = vehicle_study.run_vehicle(out)
     with (out / "table3.csv").open() as fh:
         csv_rows = list(csv.DictReader(fh))
     return out, results, rows, csv_rows
 
 
 def _faults(airframe: str, condition: str) -> list[dict]:
-    """The conditions as the study states them, written out here independently of tiltri.study."""
+    """The conditions as the study states them, written out here independently of tiltri.studies.vehicle."""
     servo = 0 if airframe == "tilt_front" else 2  # tilt_front's tail is fixed: its front-left servo
     return {"healthy": [],
             "tail_rotor_eta0.6": [{"time_s": 8.0, "rotor": 2, "effectiveness": 0.6}],
@@ -164,7 +165,7 @@ def test_hover_scenario_settles_on_the_trim():
 
 def test_cli_prints_table3_and_notes_each_diverged_run_and_exits_0(table3, monkeypatch, capsys, tmp_path):
     _, results, rows, _ = table3
-    monkeypatch.setattr(study, "run_vehicle", lambda out, series=True: (results, rows))  # the table is made once per module
+    monkeypatch.setattr(vehicle_study, "run_vehicle", lambda out, series=True: (results, rows))  # the table is made once per module
     assert cli.main(["vehicle", "--out", str(tmp_path)]) == 0
     captured = capsys.readouterr()
     assert "Table 3" in captured.out and "e1_max_after_onset_deg" in captured.out

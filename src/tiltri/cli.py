@@ -80,7 +80,7 @@ def _series_written(args) -> str:
 
 
 def _cmd_paper(args) -> int:
-    from .study import run_paper
+    from .studies.paper import run_paper
 
     results, rows = run_paper(args.scenario, args.out, series=args.series)
     _print_table(rows, "Table 1: ISE and effort of the three controllers (paper scenario)")
@@ -93,7 +93,7 @@ def _cmd_paper(args) -> int:
 
 
 def _cmd_cases(args) -> int:
-    from .study import run_cases
+    from .studies.cases import run_cases
 
     results, rows = run_cases(args.out, series=args.series)
     _print_table(rows, "Table 2: the three controllers under cases 1-3", key="case")
@@ -127,7 +127,7 @@ def _print_study(results: dict, rows: list[dict], columns: tuple[str, ...], keys
 
 def _cmd_vehicle(args) -> int:
     """Table 3 on the rotor-level vehicle."""
-    from .study import VEHICLE_COLUMNS, run_vehicle
+    from .studies.vehicle import VEHICLE_COLUMNS, run_vehicle
 
     results, rows = run_vehicle(args.out, series=args.series)
     return _print_study(results, rows, VEHICLE_COLUMNS, ("airframe", "controller", "condition", "status"),
@@ -138,7 +138,7 @@ def _cmd_vehicle(args) -> int:
 
 def _cmd_sensing(args) -> int:
     """Table 4: the laws with simulated sensors and the estimator in the loop."""
-    from .study import SENSING_COLUMNS, run_sensing
+    from .studies.sensing import SENSING_COLUMNS, run_sensing
 
     results, rows = run_sensing(args.out, series=args.series)
     return _print_study(results, rows, SENSING_COLUMNS, ("plant", "controller", "sensing", "status"),

@@ -182,15 +182,15 @@ def run_contest(contest: Contest, out: str | Path, workers: int | None = None, s
         stream.close()
     df = read_contest_results(out)
     board = leaderboard(df, [v.name for v in vs], contest.spec.seed)
-    from .study import metrics_table_csv
+    from .studies import metrics_table_csv
 
     write_text(out / "leaderboard.csv", metrics_table_csv(board, LEADERBOARD_COLUMNS))
     write_text(out / "leaderboard.md", leaderboard_md(board, contest))
-    from . import plots
+    from . import contest_figures as figures
 
-    plots.save(plots.contest_front_figure(board), out, "fig_contest_front")
-    plots.save(plots.contest_box_figure(with_variants(df), [v.name for v in vs]), out, "fig_contest_box")
-    plots.save(plots.contest_cdf_figure(df, contest.spec.effort_weights), out, "fig_contest_cdf")
+    figures.save(figures.contest_front_figure(board), out, "fig_contest_front")
+    figures.save(figures.contest_box_figure(with_variants(df), [v.name for v in vs]), out, "fig_contest_box")
+    figures.save(figures.contest_cdf_figure(df, contest.spec.effort_weights), out, "fig_contest_cdf")
     return out
 
 

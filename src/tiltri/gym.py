@@ -65,7 +65,7 @@ def _positive(name: str, value: Any, allow_zero: bool = False) -> float:
 
 def _scenario(scenario: Scenario | str | os.PathLike | None) -> Scenario:
     if scenario is None:
-        from .study import bundled_scenario
+        from .studies import bundled_scenario
 
         return load_scenario(bundled_scenario("paper"))
     if isinstance(scenario, Scenario):

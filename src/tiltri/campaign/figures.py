@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..plots import _STYLE, _label, plt, save
+from ..studies._style import _STYLE, _label, plt, save
 
 __all__ = ["campaign_cdf_figure", "campaign_min_effectiveness_figure", "save"]
 

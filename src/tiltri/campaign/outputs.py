@@ -40,7 +40,7 @@ SUMMARY_COLUMNS = ("controller", "runs", "success_rate", "ise_median_rad2s", "is
 
 def summarize(table) -> str:
     """summary.csv: per controller, success rate and ISE statistics over the completed runs."""
-    from ..study import metrics_table_csv
+    from ..studies import metrics_table_csv
 
     rows = []
     controllers = table.column("controller").to_numpy(zero_copy_only=False)
