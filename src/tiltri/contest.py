@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from ._io import atomic_path, write_text
-from .campaign import parallel_map
+from .campaign.engine import parallel_map
 from .controllers import PAPER_CONTROLLERS
 from .tune import Contest, ContestError, evaluate, score, tune, with_gains
 
@@ -127,7 +127,7 @@ def _write_rows(path: Path, rows: list[dict]) -> None:
 def _check_manifest(contest: Contest, out: Path, tuned: dict) -> None:
     """contest.json: what the test results belong to (digest, tuned gains), checked on a resume;
     then the tiltri version and every input file with its SHA-256, for the record."""
-    from . import __version__
+    from ._version import __version__
 
     key = {"contest": contest.spec.name, "digest": contest.digest,
            "tuned": [(t["law"], t["effort_weight"], t["gains"]) for t in tuned["tunings"]]}
@@ -182,15 +182,15 @@ def run_contest(contest: Contest, out: str | Path, workers: int | None = None, s
         stream.close()
     df = read_contest_results(out)
     board = leaderboard(df, [v.name for v in vs], contest.spec.seed)
-    from .study import metrics_table_csv
+    from .studies import metrics_table_csv
 
     write_text(out / "leaderboard.csv", metrics_table_csv(board, LEADERBOARD_COLUMNS))
     write_text(out / "leaderboard.md", leaderboard_md(board, contest))
-    from . import plots
+    from . import contest_figures as figures
 
-    plots.save(plots.contest_front_figure(board), out, "fig_contest_front")
-    plots.save(plots.contest_box_figure(with_variants(df), [v.name for v in vs]), out, "fig_contest_box")
-    plots.save(plots.contest_cdf_figure(df, contest.spec.effort_weights), out, "fig_contest_cdf")
+    figures.save(figures.contest_front_figure(board), out, "fig_contest_front")
+    figures.save(figures.contest_box_figure(with_variants(df), [v.name for v in vs]), out, "fig_contest_box")
+    figures.save(figures.contest_cdf_figure(df, contest.spec.effort_weights), out, "fig_contest_cdf")
     return out
 
 
