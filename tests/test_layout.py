@@ -14,11 +14,9 @@ PKG = ROOT / "src" / "tiltri"
 INCLUDE = re.compile(r'^\s*#\s*include\s*"([^"]+)"', re.M)
 MAX_LINES = 600  #: the most lines of one module of the Python package
 
-# Modules of src/tiltri being rewritten elsewhere, with the import circle _core - scenario -
-# trajectory that the rewrite removes: both checks of the package below leave these files out
-# until it lands. This set must then be emptied (the rewrite does), so that the checks hold for
-# every module.
-_PENDING = {"_core.py", "scenario.py"}
+# Modules both checks of the package below leave out, while one is being rewritten (a file named
+# here must exist): none, every module is held to them.
+_PENDING: set[str] = set()
 
 
 def _includes(path: Path) -> list[str]:

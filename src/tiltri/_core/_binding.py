@@ -6,7 +6,7 @@ import ctypes as C
 import functools
 import keyword
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Callable
+from typing import Any, Callable
 
 import numpy as np
 
@@ -16,8 +16,9 @@ from ._registry import (Actuation, EnvParams, EnvState, GRAVITY, LAW_INFO, Log, 
                         _declare_registry, scenario_field_of)
 from ._tables import _dp, _lib_path, _read_tables
 
-if TYPE_CHECKING:
-    from ..scenario import Scenario
+#: a tiltri.scenario.Scenario: the binding reads its fields and never imports the loader, which
+#: imports the binding
+Scenario = Any
 
 
 class Core:
