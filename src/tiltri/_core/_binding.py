@@ -213,7 +213,7 @@ class Core:
         if info is None:
             raise ValueError(f"unknown controller {name!r}; the core has {', '.join(self.laws)}")
         params = self._fillers[info.params_type.decode()](s)
-        mirror = self.T.by_c_name.get(info.state_type.decode())  # a state Python never reads is opaque
+        mirror = self.T.by_c_name.get(info.state_type.decode())  # a state without a table is opaque
         state = mirror() if mirror is not None else (C.c_double * ((info.state_size + 7) // 8))()
         ctrl, field = self.T.Controller(), C.c_char_p()
         status = info.setup(C.addressof(params), C.addressof(state), C.addressof(ctrl), C.byref(field))
