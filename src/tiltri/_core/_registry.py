@@ -143,7 +143,7 @@ def member_of_key(key: str) -> Member | None:
 
 
 #: members the binding derives from a key of another member, and the outer loop's inertia
-_DERIVED_FIELDS = {"n_nodes": "control.rbf.centers"}
+_DERIVED_FIELDS = {"n_nodes": "control.rbf.centers", "mu": "control.rbf.centers", "Theta0": "control.rbf.initial_weight"}
 
 
 def scenario_field_of(member: str, s: Any = None, params_type: str = "") -> str:

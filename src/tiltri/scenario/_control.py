@@ -9,34 +9,19 @@ from typing import Annotated, Any
 from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, create_model
 
 from .. import _core
-from ._types import NonNegative, Positive, Real, _as_tuple, _capacity, _Model, _table_field, _vec3
+from ._types import Positive, Real, _as_tuple, _capacity, _Model, _table_field, _vec3, table_fields, table_model
 
 
-class SuperTwisting(_Model):
-    upsilon1: Positive
-    upsilon2: Positive
-    kappa: Positive
-    epsilon1: Positive
-    gain_leakage_1_s: NonNegative
-    initial_gain: NonNegative = 0.0
-
-
-class RBF(_Model):
-    centers: Annotated[tuple[Real, ...], BeforeValidator(_as_tuple), Field(min_length=1),
-                       _capacity("TT_RBF_MAX_NODES", "centres")]
-    width: Positive
-    learning_rate: Positive
-    weight_leakage: NonNegative
-    initial_weight: Real = 0.0
-
-
-class DynamicSignal(_Model):
-    decay_1_s: Positive
-    initial: NonNegative
-
-
-class SMC(_Model):
-    switching_gain_rad_s2: _vec3(Positive)
+#: [control.super_twisting]: the adaptive super-twisting gains of RASTC, (25)-(26)
+SuperTwisting = table_model("SuperTwisting", "control.super_twisting", "RASTC's super-twisting term (tt_rastc_params).")
+#: [control.rbf]: the RBF network of RASTC, (22)-(23), (27): its centres set n_nodes and mu
+RBF = table_model("RBF", "control.rbf", "RASTC's RBF network (tt_rastc_params).", first={
+    "centers": (Annotated[tuple[Real, ...], BeforeValidator(_as_tuple), Field(min_length=1),
+                          _capacity("TT_RBF_MAX_NODES", "centres")], ...)}, initial_weight=(Real, 0.0))
+#: [control.dynamic_signal]: the dynamic signal r of (16)
+DynamicSignal = table_model("DynamicSignal", "control.dynamic_signal", "RASTC's dynamic signal (tt_rastc_params).")
+#: [control.smc]: the paper's traditional SMC
+SMC = table_model("SMC", "control.smc", "The switching gain of the paper's SMC (tt_smc_params).")
 
 
 def law_block(law: str) -> type[BaseModel] | None:
@@ -67,10 +52,14 @@ def law_block(law: str) -> type[BaseModel] | None:
 LAW_BLOCKS: dict[str, type[BaseModel]] = {law: m for law in _core.LAWS if (m := law_block(law)) is not None}
 
 
+_OUTER_KEYS = table_fields("control", skip=("model_inertia_kg_m2", "model_mass_kg", "torque_limit_n_m",
+                                           "anti_windup"))  # the outer gains k0, k1, k2, (13) and (24)
+
+
 class _PaperControl(_Model):
-    integral_gain_1_s2: _vec3(Positive)
-    attitude_gain_1_s: _vec3(Positive)
-    rate_gain_1_s: _vec3(Positive)
+    integral_gain_1_s2: _OUTER_KEYS["integral_gain_1_s2"][0]  # type: ignore[valid-type]
+    attitude_gain_1_s: _OUTER_KEYS["attitude_gain_1_s"][0]  # type: ignore[valid-type]
+    rate_gain_1_s: _OUTER_KEYS["rate_gain_1_s"][0]  # type: ignore[valid-type]
     model_inertia_kg_m2: _vec3(Positive) | None = None
     model_mass_kg: Positive | None = None  # mass the thrust command assumes; defaults to vehicle.mass_kg
     torque_limit_n_m: _vec3(Positive) | None = None  # per-axis |u_i| limit; none by default (the paper)

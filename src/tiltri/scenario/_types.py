@@ -110,21 +110,25 @@ def _table_field(m: _core.Member) -> tuple[Any, Any]:
     return _vec3(item), (... if required else tuple(float(x) / k for x in d))
 
 
-def table_fields(section: str) -> dict[str, tuple[Any, Any]]:
+def table_fields(section: str, skip: tuple[str, ...] = ()) -> dict[str, tuple[Any, Any]]:
     """The keys of a scenario section that the core's tables set (``"disturbance"``: every
-    parameter keyed ``disturbance.KEY``), in table order, as create_model fields."""
+    parameter keyed ``disturbance.KEY``), in table order, as create_model fields; the keys in
+    ``skip`` are left to the caller (a key whose scenario form differs from its member's)."""
     fields: dict[str, tuple[Any, Any]] = {}
     for t in _core.TABLES.values():
         for m in t.members:
-            if m.param and m.key.rsplit(".", 1)[0] == section and m.key.rsplit(".", 1)[1] not in fields:
-                fields[m.key.rsplit(".", 1)[1]] = _table_field(m)
+            if not m.param or m.key.rsplit(".", 1)[0] != section:
+                continue
+            key = m.key.rsplit(".", 1)[1]
+            if key not in fields and key not in skip:
+                fields[key] = _table_field(m)
     return fields
 
 
 def table_model(name: str, section: str, doc: str, base: type[BaseModel] | None = None,
-                **extra: Any) -> type[BaseModel]:
-    """A section of the scenario built from the core's tables: its keys (table_fields), then the
-    ``extra`` fields a table does not hold; ``base`` adds validators and properties."""
-    model = create_model(name, __base__=base or _Model, __module__=__name__, __doc__=doc,
-                         **table_fields(section), **extra)
-    return model
+                first: dict[str, Any] | None = None, skip: tuple[str, ...] = (), **extra: Any) -> type[BaseModel]:
+    """A section of the scenario built from the core's tables: the ``first`` fields, its keys
+    (table_fields, less ``skip``), then the ``extra`` fields a table does not hold; ``base`` adds
+    validators and properties."""
+    return create_model(name, __base__=base or _Model, __module__=__name__, __doc__=doc, **(first or {}),
+                        **table_fields(section, skip), **extra)

@@ -18,11 +18,11 @@ extern "C" {
 #define TT_TABLE_tt_outer_params(PARAM, MEMBER)                                                                         \
     PARAM(V, tt_real, J, 3, 1, "kg m^2", (1), 0, TT_INF, TT_OPEN, "control.model_inertia_kg_m2",                        \
       "model inertia diag(J); defaults to vehicle.inertia_kg_m2")                                                       \
-    PARAM(V, tt_real, k0, 3, 1, "1/s^2", (1), 0, TT_INF, TT_OPEN, "control.integral_gain_1_s2",                         \
+    PARAM(V, tt_real, k0, 3, 1, "1/s^2", (TT_REQUIRED), 0, TT_INF, TT_OPEN, "control.integral_gain_1_s2",                         \
       "integral gain k0 on e0, (13)")                                                                                   \
-    PARAM(V, tt_real, k1, 3, 1, "1/s", (1), 0, TT_INF, TT_OPEN, "control.attitude_gain_1_s",                            \
+    PARAM(V, tt_real, k1, 3, 1, "1/s", (TT_REQUIRED), 0, TT_INF, TT_OPEN, "control.attitude_gain_1_s",                            \
       "proportional gain k1 on e1, (13)")                                                                               \
-    PARAM(V, tt_real, k2, 3, 1, "1/s", (1), 0, TT_INF, TT_OPEN, "control.rate_gain_1_s",                                \
+    PARAM(V, tt_real, k2, 3, 1, "1/s", (TT_REQUIRED), 0, TT_INF, TT_OPEN, "control.rate_gain_1_s",                                \
       "rate-error gain k2 on e2, (24)")                                                                                 \
     PARAM(V, tt_real, u_max, 3, 1, "N m", (0), 0, TT_INF, TT_HI_OPEN, "control.torque_limit_n_m",                       \
       "torque limit per axis, |u_i| <= u_max_i; 0 (the key absent): no limit")                                          \

@@ -43,34 +43,34 @@ extern "C" {
 #define TT_TABLE_tt_rastc_params(PARAM, MEMBER)                                                                  \
     MEMBER(S, tt_outer_params, outer, 1, 1, "", "J, k0, k1, k2 shared with the baselines")                       \
     /* super-twisting (25)-(26) */                                                                               \
-    PARAM(S, tt_real, ups1, 1, 1, "-", (1), 0, TT_INF, TT_OPEN, "control.super_twisting.upsilon1",               \
+    PARAM(S, tt_real, ups1, 1, 1, "-", (TT_REQUIRED), 0, TT_INF, TT_OPEN, "control.super_twisting.upsilon1",               \
       "upsilon1 > 0, gain on e2/|e2|^(1/2)")                                                                     \
-    PARAM(S, tt_real, ups2, 1, 1, "-", (1), 0, TT_INF, TT_OPEN, "control.super_twisting.upsilon2",               \
+    PARAM(S, tt_real, ups2, 1, 1, "-", (TT_REQUIRED), 0, TT_INF, TT_OPEN, "control.super_twisting.upsilon2",               \
       "upsilon2 > 0, gain on e2")                                                                                \
-    PARAM(S, tt_real, kappa, 1, 1, "-", (1), 0, TT_INF, TT_OPEN, "control.super_twisting.kappa",                 \
+    PARAM(S, tt_real, kappa, 1, 1, "-", (TT_REQUIRED), 0, TT_INF, TT_OPEN, "control.super_twisting.kappa",                 \
       "kappa > 0 in (26)")                                                                                       \
-    PARAM(S, tt_real, eps1, 1, 1, "-", (1), 0, TT_INF, TT_OPEN, "control.super_twisting.epsilon1",               \
+    PARAM(S, tt_real, eps1, 1, 1, "-", (TT_REQUIRED), 0, TT_INF, TT_OPEN, "control.super_twisting.epsilon1",               \
       "epsilon1 > 0 in (26)")                                                                                    \
-    PARAM(S, tt_real, gamma_th1, 1, 1, "1/s", (0), 0, TT_INF, TT_HI_OPEN,                                        \
+    PARAM(S, tt_real, gamma_th1, 1, 1, "1/s", (TT_REQUIRED), 0, TT_INF, TT_HI_OPEN,                                        \
       "control.super_twisting.gain_leakage_1_s", "leakage gamma_theta1 >= 0 of th1_hat, (26)")                   \
     PARAM(S, tt_real, th1_0, 1, 1, "-", (0), 0, TT_INF, TT_HI_OPEN, "control.super_twisting.initial_gain",       \
       "th1_hat(0) >= 0")                                                                                         \
     /* RBF network (22)-(23), (27) */                                                                            \
     PARAM(S, int, n_nodes, 1, 1, "-", (1), 1, TT_RBF_MAX_NODES, TT_CLOSED, "",                                   \
       "hidden nodes: the number of control.rbf.centers")                                                         \
-    PARAM(V, tt_real, mu, TT_RBF_MAX_NODES, 1, "-", (0), -TT_INF, TT_INF, TT_OPEN, "control.rbf.centers",        \
-      "scalar centre of node j on all 7 inputs")                                                                 \
-    PARAM(S, tt_real, sigma, 1, 1, "-", (1), 0, TT_INF, TT_OPEN, "control.rbf.width", "Gaussian width > 0")      \
-    PARAM(S, tt_real, Gamma_Theta, 1, 1, "-", (1), 0, TT_INF, TT_OPEN, "control.rbf.learning_rate",              \
+    PARAM(V, tt_real, mu, TT_RBF_MAX_NODES, 1, "-", (0), -TT_INF, TT_INF, TT_OPEN, "",                           \
+      "scalar centre of node j on all 7 inputs: control.rbf.centers")                                            \
+    PARAM(S, tt_real, sigma, 1, 1, "-", (TT_REQUIRED), 0, TT_INF, TT_OPEN, "control.rbf.width", "Gaussian width > 0")      \
+    PARAM(S, tt_real, Gamma_Theta, 1, 1, "-", (TT_REQUIRED), 0, TT_INF, TT_OPEN, "control.rbf.learning_rate",              \
       "learning rate Gamma_Theta > 0, (27)")                                                                     \
-    PARAM(S, tt_real, lambda_Theta, 1, 1, "-", (0), 0, TT_INF, TT_HI_OPEN, "control.rbf.weight_leakage",         \
+    PARAM(S, tt_real, lambda_Theta, 1, 1, "-", (TT_REQUIRED), 0, TT_INF, TT_HI_OPEN, "control.rbf.weight_leakage",         \
       "sigma-modification leakage >= 0, (27)")                                                                   \
-    PARAM(A, tt_real, Theta0, TT_RBF_MAX_NODES, 3, "N m", (0), -TT_INF, TT_INF, TT_OPEN,                         \
-      "control.rbf.initial_weight", "Theta_hat(0): control.rbf.initial_weight in every element")                 \
+    PARAM(A, tt_real, Theta0, TT_RBF_MAX_NODES, 3, "N m", (0), -TT_INF, TT_INF, TT_OPEN, "",                     \
+      "Theta_hat(0): control.rbf.initial_weight in every element")                                               \
     /* dynamic signal (16) */                                                                                    \
-    PARAM(S, tt_real, gamma0, 1, 1, "1/s", (1), 0, TT_INF, TT_OPEN, "control.dynamic_signal.decay_1_s",          \
+    PARAM(S, tt_real, gamma0, 1, 1, "1/s", (TT_REQUIRED), 0, TT_INF, TT_OPEN, "control.dynamic_signal.decay_1_s",          \
       "decay rate gamma0 > 0")                                                                                   \
-    PARAM(S, tt_real, r0, 1, 1, "-", (0), 0, TT_INF, TT_HI_OPEN, "control.dynamic_signal.initial", "r(0) >= 0")  \
+    PARAM(S, tt_real, r0, 1, 1, "-", (TT_REQUIRED), 0, TT_INF, TT_HI_OPEN, "control.dynamic_signal.initial", "r(0) >= 0")  \
     PARAM(S, int, cuc, 1, 1, "-", (1), 0, 1, TT_CLOSED, "",                                                      \
       "1: coupled-uncertainty compensation on (rastc); 0: off (rastc_nocuc), set by the law")
 TT_STRUCT(tt_rastc_params);

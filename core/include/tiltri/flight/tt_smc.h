@@ -15,7 +15,7 @@ extern "C" {
 
 #define TT_TABLE_tt_smc_params(PARAM, MEMBER)                                                              \
     MEMBER(S, tt_outer_params, outer, 1, 1, "", "J, k0, k1, k2")                                           \
-    PARAM(V, tt_real, eta, 3, 1, "rad/s^2", (1), 0, TT_INF, TT_OPEN, "control.smc.switching_gain_rad_s2",  \
+    PARAM(V, tt_real, eta, 3, 1, "rad/s^2", (TT_REQUIRED), 0, TT_INF, TT_OPEN, "control.smc.switching_gain_rad_s2",  \
       "switching gain per axis, > 0")
 TT_STRUCT(tt_smc_params);
 
