@@ -53,9 +53,9 @@ fuzz:
 	  || { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq clang libclang-rt-14-dev; }
 	@set -e; for src in core/fuzz/fuzz_*.c; do t=$$(basename $$src .c); \
 	  mkdir -p $(FUZZ_DIR)/corpus_$$t $(FUZZ_DIR)/corpus_$${t}_f32; \
-	  clang -std=c99 -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all -Icore/include -Icore/tests \
+	  clang -std=c99 -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all -Icore/include -Icore/tests -Icore/fuzz \
 	    $$src core/src/*/*.c -lm -o $(FUZZ_DIR)/$$t; \
-	  clang -std=c99 -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all -Icore/include -Icore/tests \
+	  clang -std=c99 -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all -Icore/include -Icore/tests -Icore/fuzz \
 	    -DTT_SINGLE_PRECISION $$src core/src/*/*.c -lm -o $(FUZZ_DIR)/$${t}_f32; \
 	  $(FUZZ_DIR)/$$t -max_total_time=$(FUZZ_SECONDS) -print_final_stats=1 $(FUZZ_DIR)/corpus_$$t; \
 	  $(FUZZ_DIR)/$${t}_f32 -max_total_time=$(FUZZ_SECONDS) -print_final_stats=1 $(FUZZ_DIR)/corpus_$${t}_f32; \

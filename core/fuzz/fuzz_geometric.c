@@ -9,33 +9,7 @@
 #include <string.h>
 
 #include "tiltri/flight/tt_geometric.h"
-
-typedef struct {
-    const uint8_t *p;
-    size_t n;
-} reader;
-
-static uint8_t rd_u8(reader *r)
-{
-    uint8_t v = 0;
-    if (r->n) v = *r->p++, r->n--;
-    return v;
-}
-
-static tt_real rd_raw(reader *r)
-{
-    tt_real v = 0;
-    size_t k = r->n < sizeof v ? r->n : sizeof v;
-    memcpy(&v, r->p, k);
-    r->p += k, r->n -= k;
-    return v;
-}
-
-static tt_real rd_value(reader *r, tt_real lo, tt_real hi)
-{
-    const uint8_t b = rd_u8(r);
-    return b == 255 ? rd_raw(r) : lo + (hi - lo) * (tt_real)b / TT_R(254.0);
-}
+#include "fuzz_input.h"
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
@@ -60,14 +34,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         tt_output out;
         tt_real dt;
         tt_status st;
-        for (i = 0; i < 3; ++i) {
-            m.Z[i] = rd_value(&r, TT_R(-7.0), TT_R(7.0));
-            m.Omega[i] = rd_value(&r, -50, 50);
-            ref.yd[i] = rd_value(&r, -4, 4);
-            ref.yd_dot[i] = rd_value(&r, -5, 5);
-            ref.yd_ddot[i] = rd_value(&r, -50, 50);
-        }
-        dt = rd_u8(&r) < 16 ? rd_raw(&r) : TT_R(1e-3);
+        rd_sample(&r, TT_R(7.0), 4, &m, &ref, &dt);  /* any attitude: the law has no singularity */
         s0 = s;
         st = tt_geometric_step(&p, &s, &m, &ref, dt, &out);
         if (st == TT_OK) {

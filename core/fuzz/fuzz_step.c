@@ -16,42 +16,7 @@
 
 #include "tiltri/tiltri.h"
 #include "paper_params.h"
-
-typedef struct {
-    const uint8_t *p;
-    size_t n;
-} reader;
-
-static uint8_t rd_u8(reader *r)
-{
-    uint8_t v = 0;
-    if (r->n) {
-        v = *r->p++;
-        --r->n;
-    }
-    return v;
-}
-
-static tt_real rd_raw(reader *r) /* any bit pattern */
-{
-    tt_real v = 0;
-    unsigned char buf[sizeof(tt_real)] = {0};
-    size_t i;
-    for (i = 0; i < sizeof buf; ++i) buf[i] = rd_u8(r);
-    memcpy(&v, buf, sizeof v);
-    return v;
-}
-
-static tt_real rd_scaled(reader *r, tt_real lo, tt_real hi) /* a finite value in [lo, hi] */
-{
-    const unsigned v = (unsigned)rd_u8(r) << 8 | rd_u8(r);
-    return lo + (hi - lo) * (tt_real)v / TT_R(65535.0);
-}
-
-static tt_real rd_value(reader *r, tt_real lo, tt_real hi) /* mostly plausible, sometimes raw */
-{
-    return rd_u8(r) < 32 ? rd_raw(r) : rd_scaled(r, lo, hi);
-}
+#include "fuzz_input.h"
 
 static void perturb(reader *r, tt_rastc_params *p)
 {
@@ -103,14 +68,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         tt_output out;
         tt_real dt;
         tt_status st;
-        for (i = 0; i < 3; ++i) {
-            m.Z[i] = rd_value(&r, TT_R(-1.5), TT_R(1.5));
-            m.Omega[i] = rd_value(&r, -50, 50);
-            ref.yd[i] = rd_value(&r, -1, 1);
-            ref.yd_dot[i] = rd_value(&r, -5, 5);
-            ref.yd_ddot[i] = rd_value(&r, -50, 50);
-        }
-        dt = rd_u8(&r) < 16 ? rd_raw(&r) : TT_R(1e-3);
+        rd_sample(&r, TT_R(1.5), 1, &m, &ref, &dt);
         if (law < 2) {
             rs0 = rs;
             st = tt_rastc_step(&rp, &rs, &m, &ref, dt, &out);
