@@ -24,7 +24,10 @@ endif()
 file(GLOB TILTRI_FLIGHT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/flight/*.c)
 file(GLOB TILTRI_WORLD_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/world/*.c)
 file(GLOB TILTRI_SIM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/sim/*.c)
-set(TILTRI_CORE_SOURCES ${TILTRI_FLIGHT_SOURCES} ${TILTRI_WORLD_SOURCES} ${TILTRI_SIM_SOURCES})
+# The loop first, then the world, then the flight software: the order of the objects sets the code
+# layout after link-time optimisation, and measured, it moves the vehicle's run by 20 % (flight
+# first: 23.5 ms a 20 s run, this order 19.4 ms, benchmarks/README.md).
+set(TILTRI_CORE_SOURCES ${TILTRI_SIM_SOURCES} ${TILTRI_WORLD_SOURCES} ${TILTRI_FLIGHT_SOURCES})
 
 # Warnings are errors in the core. Never -ffast-math: the finite checks must hold.
 set(TILTRI_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wdouble-promotion -Werror)
