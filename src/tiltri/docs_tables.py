@@ -15,8 +15,9 @@ import sys
 from pathlib import Path
 
 from . import _core
+from .scenario._types import key_dims
 
-_BLOCK = re.compile(r"(<!-- tables: ([\w.]+) -->\n)(.*?)(<!-- end tables -->)", re.S)
+_BLOCK = re.compile(r"(<!-- tables: ([\w.\[\]]+) -->\n)(.*?)(<!-- end tables -->)", re.S)
 
 
 def _number(x: float) -> str:
@@ -30,14 +31,17 @@ def _scale(m: _core.Member) -> float:  # the key's unit to the member's (degrees
 def _default(m: _core.Member) -> str:
     if any(math.isnan(x) for x in m.default):
         return "required"
-    d = tuple(x / _scale(m) for x in m.default * (m.count if len(m.default) == 1 else 1))
-    return _number(d[0]) if not m.dims else "`[" + ", ".join(_number(x) for x in d) + "]`"
+    dims = key_dims(m)
+    n = math.prod(dims) if dims else 1
+    d = tuple(x / _scale(m) for x in (m.default * n if len(m.default) == 1 else m.default))
+    return _number(d[0]) if not dims else "`[" + ", ".join(_number(x) for x in d) + "]`"
 
 
 def _allowed(m: _core.Member) -> str:
     k = _scale(m)
     shown = m if k == 1 else dataclasses.replace(m, lo=m.lo / k, hi=m.hi / k)
-    return (f"{m.dims[0]} × " if m.dims else "") + _core.range_text(shown)
+    dims = key_dims(m)
+    return (f"{dims[0]} × " if dims else "") + _core.range_text(shown)
 
 
 def _unit(m: _core.Member) -> str:

@@ -12,10 +12,10 @@
 
 #define ROW_P(shape, type, name, n0, n1, unit, def, lo, hi, ends, key, doc)                                   \
     {#name, #type, TT_SHAPE_##shape, n0, n1, offsetof(THIS_T, name), sizeof(((THIS_T *)0)->name), unit, doc, 1, \
-     COUNT(((const double[]){TT_LIST def})), {TT_LIST def}, lo, hi, ends, key},
+     COUNT(((const double[]){TT_LIST def})), {TT_LIST def}, lo, hi, ends, key, #n0, #n1},
 #define ROW_M(shape, type, name, n0, n1, unit, doc)                                                            \
     {#name, #type, TT_SHAPE_##shape, n0, n1, offsetof(THIS_T, name), sizeof(((THIS_T *)0)->name), unit, doc, 0, \
-     0, {0}, 0, 0, TT_CLOSED, ""},
+     0, {0}, 0, 0, TT_CLOSED, "", #n0, #n1},
 
 /* the members of a struct, from its table */
 #define MEMBERS(type)                                                                                          \

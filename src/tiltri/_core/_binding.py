@@ -14,7 +14,7 @@ from ..errors import ScenarioError
 from ._registry import (Actuation, EnvParams, EnvState, GRAVITY, LAW_INFO, Log, PlantModel, PlantParams, Report,
                         STATUS, Sensing, SimParams, SimPlant, Status, Truth, Types, VehicleParams,
                         _declare_registry, scenario_field_of)
-from ._tables import _dp, _lib_path, _read_tables
+from ._tables import Member, _dp, _lib_path, _read_tables
 
 #: a tiltri.scenario.Scenario: the binding reads its fields and never imports the loader, which
 #: imports the binding
@@ -130,15 +130,8 @@ class Core:
         p = self.T.VehicleFcsParams()
         p.thrust = self.T.ThrustParams(s.model_mass, GRAVITY, v.altitude.kp_1_s2, v.altitude.kd_1_s,
                                        v.initial_position_m[2], 0.2)
-        q = p.alloc
-        q.n_rotors = len(a.rotors)
-        for i, r in enumerate(a.rotors):
-            q.pos[i][:], q.axis0[i][:], q.hinge[i][:] = r.position_m, r.axis, r.hinge
-            q.spin[i] = r.spin
-            q.tilt_min[i], q.tilt_max[i] = np.deg2rad(r.tilt_min_deg), np.deg2rad(r.tilt_max_deg)
-        q.k_f, q.k_m = a.k_f_n_s2, a.k_m_n_m_s2
-        q.w_min, q.w_max = a.rotor_speed_min_rad_s, a.rotor_speed_max_rad_s
-        q.ideal = int(v.actuators.ideal)
+        fill_keyed(p.alloc, s, count=len(a.rotors))  # the allocator's model of the airframe, from its keys
+        p.alloc.n_rotors = len(a.rotors)
         return p
 
     def setup_actuation(self, s: Scenario, source: str | None = None):
@@ -240,18 +233,38 @@ def scenario_value(s: Any, key: str) -> Any:
     return s
 
 
-def fill_keyed(obj: C.Structure, s: Any) -> C.Structure:
-    """Set every member of obj that its table keys to a scenario value (converted from the key's
-    unit: degrees to radians); members without a value keep theirs."""
+def _in_member_unit(m: Member, v: Any) -> Any:
+    return np.deg2rad(v) if "_deg" in m.key.rsplit(".", 1)[-1] and m.unit.startswith("rad") else v
+
+
+def fill_keyed(obj: C.Structure, s: Any, count: int | None = None) -> C.Structure:
+    """Set every member of obj that its table keys to its scenario value, converted from the key's
+    unit (degrees to radians): a key per item of a list (``rotors[].axis``) sets element i from
+    item i, and a plain key of an array member sets its first ``count`` elements (all without
+    count). Members without a value keep theirs."""
     for m in obj._table_.members:
-        if not (m.param and m.key) or "[" in m.key:
+        if not (m.param and m.key):
+            continue
+        if "[]" in m.key:
+            items, last = scenario_value(s, m.key.split("[]")[0]), m.key.rsplit(".", 1)[-1]
+            for i, item in enumerate(items or ()):
+                v = _in_member_unit(m, getattr(item, last))
+                row = getattr(obj, m.name)
+                if len(m.dims) == 2:
+                    row[i][:] = tuple(v)
+                else:
+                    row[i] = v
             continue
         v = scenario_value(s, m.key)
         if v is None:
             continue
-        if "_deg" in m.key.rsplit(".", 1)[-1] and m.unit.startswith("rad"):
-            v = np.deg2rad(v)
-        setattr(obj, m.name, tuple(v) if m.dims else v)
+        v = _in_member_unit(m, v)
+        if len(m.dims) == 1 and not m.dim_names[0].isdigit():  # an array of items: one value for each
+            row = getattr(obj, m.name)
+            for i in range(m.dims[0] if count is None else count):
+                row[i] = v
+        else:
+            setattr(obj, m.name, tuple(v) if m.dims else v)
     return obj
 
 
@@ -269,21 +282,12 @@ def plant_params(s: Scenario) -> PlantParams:
 
 
 def vehicle_params(s: Scenario) -> VehicleParams:
-    """The rotor-level vehicle of a scenario with an airframe (SI)."""
-    v, a = s.vehicle, s.vehicle.airframe
-    vp = VehicleParams()
+    """The rotor-level vehicle of a scenario with an airframe (SI): every keyed member from its
+    key, the rotor count and gravity, then the schedule of its rotor and servo faults."""
+    v = s.vehicle
+    vp = fill_keyed(VehicleParams(), s, count=len(v.airframe.rotors))
     vp.att = plant_params(s)  # J, d_tau, Lambda, zeta; K_u = 1, tau_f = 0, no events (checked at load)
-    vp.mass, vp.g, vp.n_rotors = v.mass_kg, GRAVITY, len(a.rotors)
-    for i, r in enumerate(a.rotors):
-        vp.pos[i][:], vp.axis0[i][:], vp.hinge[i][:] = r.position_m, r.axis, r.hinge
-        vp.spin[i] = r.spin
-        vp.tilt_min[i], vp.tilt_max[i] = np.deg2rad(r.tilt_min_deg), np.deg2rad(r.tilt_max_deg)
-        vp.rate_max[i] = np.deg2rad(a.servo_rate_limit_deg_s)
-    vp.k_f, vp.k_m = a.k_f_n_s2, a.k_m_n_m_s2
-    vp.w_min, vp.w_max = a.rotor_speed_min_rad_s, a.rotor_speed_max_rad_s
-    vp.tau_up, vp.tau_down = a.motor_time_constant_up_s, a.motor_time_constant_down_s
-    vp.tau_servo = a.servo_time_constant_s
-    vp.ideal = int(v.actuators.ideal)
+    vp.g, vp.n_rotors = GRAVITY, len(v.airframe.rotors)
     schedule = v.fault_schedule
     vp.n_faults = len(schedule)
     for k, (t, eta, mode, value) in enumerate(schedule):

@@ -38,7 +38,8 @@ class MemberInfo(C.Structure):
     _fields_ = [("name", C.c_char_p), ("type", C.c_char_p), ("shape", C.c_int), ("n0", C.c_int), ("n1", C.c_int),
                 ("offset", C.c_ulong), ("size", C.c_ulong), ("unit", C.c_char_p), ("doc", C.c_char_p),
                 ("param", C.c_int), ("n_default", C.c_int), ("default", C.c_double * 4), ("lo", C.c_double),
-                ("hi", C.c_double), ("ends", C.c_int), ("key", C.c_char_p)]
+                ("hi", C.c_double), ("ends", C.c_int), ("key", C.c_char_p), ("n0_name", C.c_char_p),
+                ("n1_name", C.c_char_p)]
 
 
 class StructInfo(C.Structure):
@@ -69,6 +70,7 @@ class Member:
     hi: float = math.inf
     ends: int = CLOSED
     key: str = ""
+    dim_names: tuple[str, ...] = ()  #: the dimensions as the table writes them: "3", "TT_VEHICLE_MAX_ROTORS"
 
     @property
     def count(self) -> int:
@@ -101,8 +103,9 @@ def _read_tables(lib: C.CDLL) -> dict[str, Table]:
             bound = (lambda x: -math.inf if x <= -TABLE_INF else math.inf if x >= TABLE_INF else float(x))
             extra = dict(default=tuple(m.default[: m.n_default]), lo=bound(m.lo), hi=bound(m.hi), ends=m.ends,
                          key=m.key.decode()) if m.param else {}
+            names = tuple(x.decode().replace(" ", "") for x in (m.n0_name, m.n1_name))[: len(dims)]
             members.append(Member(m.name.decode(), m.type.decode(), dims, int(m.offset), int(m.size),
-                                  m.unit.decode(), m.doc.decode(), bool(m.param), **extra))
+                                  m.unit.decode(), m.doc.decode(), bool(m.param), dim_names=names, **extra))
         tables[info.name.decode()] = Table(info.name.decode(), int(info.size), tuple(members))
     return tables
 

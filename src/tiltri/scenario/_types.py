@@ -93,6 +93,16 @@ def _key_scale(m: _core.Member) -> float:
     return math.pi / 180.0 if "_deg" in last and m.unit.startswith("rad") else 1.0
 
 
+def key_dims(m: _core.Member) -> tuple[int, ...]:
+    """The shape of a key's value: a member's element where the key is per item of a list
+    (``rotors[].axis`` of ``axis0[rotor][3]``), one value for every element where an array has a
+    plain key (``servo_rate_limit_deg_s`` of ``rate_max[rotor]``), else the member's."""
+    if "[]" in m.key:
+        return m.dims[1:]
+    items = len(m.dims) == 1 and not m.dim_names[0].isdigit()  # sized by a capacity: an array of items
+    return () if items else m.dims
+
+
 def _table_field(m: _core.Member) -> tuple[Any, Any]:
     """(annotation, default) of a scenario key from its member's table row: the range, the count
     and the default are the core's (tt_params.h), in the key's unit; no default: required."""
@@ -102,10 +112,11 @@ def _table_field(m: _core.Member) -> tuple[Any, Any]:
         item = Annotated[int, Field(ge=int(m.lo) if math.isfinite(m.lo) else None,
                                     le=int(m.hi) if math.isfinite(m.hi) else None)]
     required = any(math.isnan(x) for x in m.default)
-    if not m.dims:
+    dims = key_dims(m)
+    if not dims:
         return item, (... if required else int(m.default[0]) if m.type == "int" else float(m.default[0]) / k)
-    if m.dims != (3,):
-        raise ImportError(f"a scenario key is a number or 3 of them, not {m.dims} ({m.key})")
+    if dims != (3,):
+        raise ImportError(f"a scenario key is a number or 3 of them, not {dims} ({m.key})")
     d = m.default * 3 if len(m.default) == 1 else m.default
     return _vec3(item), (... if required else tuple(float(x) / k for x in d))
 
@@ -126,9 +137,19 @@ def table_fields(section: str, skip: tuple[str, ...] = ()) -> dict[str, tuple[An
 
 
 def table_model(name: str, section: str, doc: str, base: type[BaseModel] | None = None,
-                first: dict[str, Any] | None = None, skip: tuple[str, ...] = (), **extra: Any) -> type[BaseModel]:
+                first: dict[str, Any] | None = None, skip: tuple[str, ...] = (),
+                override: dict[str, Any] | None = None, wrap: dict[str, Any] | None = None,
+                order: tuple[str, ...] = (), **extra: Any) -> type[BaseModel]:
     """A section of the scenario built from the core's tables: the ``first`` fields, its keys
-    (table_fields, less ``skip``), then the ``extra`` fields a table does not hold; ``base`` adds
-    validators and properties."""
-    return create_model(name, __base__=base or _Model, __module__=__name__, __doc__=doc, **(first or {}),
-                        **table_fields(section, skip), **extra)
+    (table_fields, less ``skip``), then the ``extra`` fields a table does not hold. ``override``
+    gives a key another form in the file than its member's (a switch as ``true``/``false``, a spin
+    as +1 or -1), ``wrap`` adds a validator to a key's (normalising a direction), ``order`` puts
+    the keys it names first in that order; ``base`` adds validators and properties."""
+    fields = {**(first or {}), **table_fields(section, skip), **extra}
+    for key, form in (override or {}).items():
+        fields[key] = form
+    for key, validator in (wrap or {}).items():
+        ann, default = fields[key]
+        fields[key] = (Annotated[ann, validator], default)
+    fields = {k: fields[k] for k in order} | {k: v for k, v in fields.items() if k not in order}
+    return create_model(name, __base__=base or _Model, __module__=__name__, __doc__=doc, **fields)

@@ -13,16 +13,7 @@ from ._types import (Attitude, NonNegative, Positive, Real, _as_tuple, _directio
                      _table_field, _unit, _vec3, Effectiveness, table_model)
 
 
-class Rotor(_Model):
-    """One rotor of an airframe: where it is, which way it pushes, its spin and its tilt servo."""
-
-    position_m: _vec3(Real)                      #: hub position about the CG, body FRD [m]
-    axis: Annotated[_vec3(Real), AfterValidator(_unit)] = (0.0, 0.0, -1.0)  #: thrust direction at tilt 0
-    spin: Literal[1, -1]                         #: +1: turns positively about its axis
-    hinge: Annotated[_vec3(Real), AfterValidator(_direction_or_zero)] = (0.0, 0.0, 0.0)  #: servo hinge; 0: none
-    tilt_min_deg: Real = 0.0
-    tilt_max_deg: Real = 0.0
-
+class _RotorChecks(_Model):
     @model_validator(mode="after")
     def _consistent(self):
         if any(self.hinge) and abs(sum(a * b for a, b in zip(self.hinge, self.axis, strict=True))) > 1e-9:
@@ -32,27 +23,26 @@ class Rotor(_Model):
         return self
 
 
-class Airframe(_Model):
-    """A rotor-level airframe (presets in scenarios/airframes/, any value overridable)."""
+#: [[vehicle.airframe.rotors]]: one rotor, where it is, which way it pushes, its spin and its tilt servo
+Rotor = table_model("Rotor", "vehicle.airframe.rotors[]", "One rotor of an airframe (tt_vehicle_params, per rotor).",
+                    _RotorChecks, override={"spin": (Literal[1, -1], ...)},
+                    wrap={"axis": AfterValidator(_unit), "hinge": AfterValidator(_direction_or_zero)},
+                    order=("position_m", "axis", "spin", "hinge"))
 
-    preset: str = ""
-    name: str = ""
-    description: str = ""
-    k_f_n_s2: Positive                     #: thrust coefficient, T = k_f w |w|
-    k_m_n_m_s2: NonNegative                #: reaction torque coefficient
-    rotor_speed_min_rad_s: NonNegative
-    rotor_speed_max_rad_s: Positive
-    motor_time_constant_up_s: Positive
-    motor_time_constant_down_s: Positive
-    servo_time_constant_s: Positive
-    servo_rate_limit_deg_s: Positive
-    rotors: Annotated[tuple[Rotor, ...], BeforeValidator(_as_tuple), Field(min_length=1, max_length=3)]
 
+class _AirframeChecks(_Model):
     @model_validator(mode="after")
     def _speeds(self):
         if not self.rotor_speed_min_rad_s < self.rotor_speed_max_rad_s:
             raise ValueError("rotor_speed_min_rad_s must be below rotor_speed_max_rad_s")
         return self
+
+
+#: [vehicle.airframe]: a rotor-level airframe (presets in scenarios/airframes/, any value overridable)
+Airframe = table_model("Airframe", "vehicle.airframe", "A rotor-level airframe (tt_vehicle_params).", _AirframeChecks,
+                       first={"preset": (str, ""), "name": (str, ""), "description": (str, "")},
+                       rotors=(Annotated[tuple[Rotor, ...], BeforeValidator(_as_tuple),
+                                         Field(min_length=1, max_length=_core.VEHICLE_MAX_ROTORS)], ...))
 
 
 class VehicleFault(_Model):
@@ -96,8 +86,9 @@ class VehicleFault(_Model):
         return 4, math.radians(self.rate_deg_s)
 
 
-class Actuators(_Model):
-    ideal: bool = False  #: motors and servos follow their commands exactly, without limits
+#: [vehicle.actuators]: ideal = true: motors and servos follow their commands exactly, without limits
+Actuators = table_model("Actuators", "vehicle.actuators", "The actuators' model (tt_vehicle_params).",
+                        override={"ideal": (bool, False)})
 
 
 #: [vehicle.altitude]: the thrust command T = m (g + kp (z - z0) + kd v_z) / (cos phi cos theta), NED z down
@@ -105,6 +96,7 @@ AltitudeHold = table_model("AltitudeHold", "vehicle.altitude", "The thrust comma
 
 
 _INERTIA, _ = _table_field(_core.member_of_key("vehicle.inertia_kg_m2"))
+_MASS, _MASS_DEFAULT = _table_field(_core.member_of_key("vehicle.mass_kg"))
 
 
 class Vehicle(_Model):
@@ -112,7 +104,7 @@ class Vehicle(_Model):
     initial_attitude_deg: Attitude = (0.0, 0.0, 0.0)
     initial_rate_deg_s: _vec3(Real) = (0.0, 0.0, 0.0)
     airframe: Airframe | None = None       #: None: the paper's torque-level plant
-    mass_kg: Positive = 2.5                #: used with an airframe
+    mass_kg: _MASS = _MASS_DEFAULT         # type: ignore[valid-type]  #: used with an airframe
     initial_position_m: _vec3(Real) = (0.0, 0.0, 0.0)  #: NED, with an airframe
     actuators: Actuators = Actuators()
     altitude: AltitudeHold = AltitudeHold()

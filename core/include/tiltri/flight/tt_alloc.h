@@ -72,29 +72,40 @@ extern "C" {
 #define TT_ALLOC_BISECT 40
 #endif
 
-#define TT_TABLE_tt_alloc_params(PARAM, MEMBER)                                                               \
-    MEMBER(S, int, n_rotors, 1, 1, "", "rotors in use, 1..TT_ALLOC_MAX_ROTORS")                               \
-    MEMBER(A, tt_real, pos, TT_ALLOC_MAX_ROTORS, 3, "m", "r_i, hub about the CG, body FRD")                   \
-    MEMBER(A, tt_real, axis0, TT_ALLOC_MAX_ROTORS, 3, "-", "a0_i, unit thrust axis at tilt 0")                \
-    MEMBER(A, tt_real, hinge, TT_ALLOC_MAX_ROTORS, 3, "-",                                                    \
-      "h_i, unit servo hinge, h_i . a0_i = 0; (0, 0, 0): the rotor has no servo")                             \
-    MEMBER(V, int, spin, TT_ALLOC_MAX_ROTORS, 1, "-", "s_i, +1 or -1")                                        \
-    MEMBER(S, tt_real, k_f, 1, 1, "N s^2", "thrust coefficient, > 0")                                         \
-    MEMBER(S, tt_real, k_m, 1, 1, "N m s^2", "reaction-torque coefficient, >= 0")                             \
-    MEMBER(S, tt_real, w_min, 1, 1, "rad/s", "rotor speed range, 0 <= w_min")                                 \
-    MEMBER(S, tt_real, w_max, 1, 1, "rad/s", "< w_max")                                                       \
-    MEMBER(V, tt_real, tilt_min, TT_ALLOC_MAX_ROTORS, 1, "", "servo range, -pi <= tilt_min_i <= tilt_max_i")  \
-    MEMBER(V, tt_real, tilt_max, TT_ALLOC_MAX_ROTORS, 1, "rad", "<= pi, spanning at most pi")                 \
-    MEMBER(S, int, ideal, 1, 1, "", "1: no speed, tilt or sign limits; 0: limits")
+#define TT_TABLE_tt_alloc_params(PARAM, MEMBER)                                                                          \
+    MEMBER(S, int, n_rotors, 1, 1, "-", "rotors in use, 1..TT_ALLOC_MAX_ROTORS")                                         \
+    /* the allocator's model of the airframe: the keys of the vehicle's (tt_vehicle.h) */                                \
+    PARAM(A, tt_real, pos, TT_ALLOC_MAX_ROTORS, 3, "m", (TT_REQUIRED), -TT_INF, TT_INF, TT_OPEN,                         \
+          "vehicle.airframe.rotors[].position_m", "r_i, hub about the CG, body FRD")                                     \
+    PARAM(A, tt_real, axis0, TT_ALLOC_MAX_ROTORS, 3, "-", (0, 0, -1), -TT_INF, TT_INF, TT_OPEN,                          \
+          "vehicle.airframe.rotors[].axis", "a0_i, unit thrust axis at tilt 0")                                          \
+    PARAM(A, tt_real, hinge, TT_ALLOC_MAX_ROTORS, 3, "-", (0), -TT_INF, TT_INF, TT_OPEN,                                 \
+          "vehicle.airframe.rotors[].hinge", "h_i, unit servo hinge, h_i . a0_i = 0; (0, 0, 0): the rotor has no servo") \
+    PARAM(V, int, spin, TT_ALLOC_MAX_ROTORS, 1, "-", (TT_REQUIRED), -1, 1, TT_CLOSED,                                    \
+          "vehicle.airframe.rotors[].spin", "s_i, +1 or -1")                                                             \
+    PARAM(S, tt_real, k_f, 1, 1, "N s^2", (TT_REQUIRED), 0, TT_INF, TT_OPEN, "vehicle.airframe.k_f_n_s2",                \
+          "thrust coefficient")                                                                                          \
+    PARAM(S, tt_real, k_m, 1, 1, "N m s^2", (TT_REQUIRED), 0, TT_INF, TT_HI_OPEN,                                        \
+          "vehicle.airframe.k_m_n_m_s2", "reaction-torque coefficient")                                                  \
+    PARAM(S, tt_real, w_min, 1, 1, "rad/s", (TT_REQUIRED), 0, TT_INF, TT_HI_OPEN,                                        \
+          "vehicle.airframe.rotor_speed_min_rad_s", "lowest rotor speed, 0 <= w_min < w_max")                            \
+    PARAM(S, tt_real, w_max, 1, 1, "rad/s", (TT_REQUIRED), 0, TT_INF, TT_OPEN,                                           \
+          "vehicle.airframe.rotor_speed_max_rad_s", "highest rotor speed")                                               \
+    PARAM(V, tt_real, tilt_min, TT_ALLOC_MAX_ROTORS, 1, "rad", (0), -TT_INF, TT_INF, TT_OPEN,                            \
+          "vehicle.airframe.rotors[].tilt_min_deg", "lowest servo tilt, -pi <= tilt_min_i <= tilt_max_i")                \
+    PARAM(V, tt_real, tilt_max, TT_ALLOC_MAX_ROTORS, 1, "rad", (0), -TT_INF, TT_INF, TT_OPEN,                            \
+          "vehicle.airframe.rotors[].tilt_max_deg", "highest servo tilt, <= pi, spanning at most pi")                    \
+    PARAM(S, int, ideal, 1, 1, "-", (0), 0, 1, TT_CLOSED, "vehicle.actuators.ideal",                                     \
+          "1: no speed, tilt or sign limits; 0: limits")
 TT_STRUCT(tt_alloc_params);
 
 /* What one step commands; entries of rotors i >= n_rotors are 0. */
-#define TT_TABLE_tt_alloc_output(PARAM, MEMBER)                                                         \
-    MEMBER(V, tt_real, w_cmd, TT_ALLOC_MAX_ROTORS, 1, "rad/s", "rotor speed command w_i")               \
-    MEMBER(V, tt_real, tilt_cmd, TT_ALLOC_MAX_ROTORS, 1, "rad", "servo tilt alpha_i; 0 without servo")  \
-    MEMBER(V, tt_real, thrust, TT_ALLOC_MAX_ROTORS, 1, "N", "T_i = k_f w_i |w_i| of the command")       \
-    MEMBER(V, tt_real, wrench, 4, 1, "N; N m", "achieved [T; tau] of the command (forward model)")      \
-    MEMBER(V, tt_real, error, 4, 1, "N; N m", "wrench - demand; 0 after reset")                         \
+#define TT_TABLE_tt_alloc_output(PARAM, MEMBER)                                                        \
+    MEMBER(V, tt_real, w_cmd, TT_ALLOC_MAX_ROTORS, 1, "rad/s", "rotor speed command w_i")              \
+    MEMBER(V, tt_real, tilt_cmd, TT_ALLOC_MAX_ROTORS, 1, "rad", "servo tilt alpha_i; 0 without servo") \
+    MEMBER(V, tt_real, thrust, TT_ALLOC_MAX_ROTORS, 1, "N", "T_i = k_f w_i |w_i| of the command")      \
+    MEMBER(V, tt_real, wrench, 4, 1, "N; N m", "achieved [T; tau] of the command (forward model)")     \
+    MEMBER(V, tt_real, error, 4, 1, "N; N m", "wrench - demand; 0 after reset")                        \
     MEMBER(S, int, saturated, 1, 1, "-", "1 when a limit was active and the demand was desaturated")
 TT_STRUCT(tt_alloc_output);
 
@@ -102,24 +113,24 @@ TT_STRUCT(tt_alloc_output);
  * limit sets of the desaturation. tt_alloc_reset derives it; tt_alloc_step derives it again
  * only when its params differ, byte by byte, from those it was derived from (so a step never
  * uses a model of other params, and the model costs nothing in the steps between). */
-#define TT_TABLE_tt_alloc_model(PARAM, MEMBER)                                                                                                            \
-    MEMBER(S, tt_alloc_params, p, 1, 1, "", "the params it was derived from")                                                                             \
-    MEMBER(A, tt_real, B, 4, TT_ALLOC_MAX_INPUTS, "-; m", "[T; tau] per unit virtual input")                                                              \
-    MEMBER(A, tt_real, P, TT_ALLOC_MAX_INPUTS, 4, "-; 1/m", "B^+ = B^T (B B^T)^-1")                                                                       \
-    MEMBER(V, tt_real, lock, TT_ALLOC_MAX_ROTORS, 1, "rad", "tilt of a fixed axis (0 or the locked servo)")                                               \
-    MEMBER(S, tt_real, tmin, 1, 1, "N", "thrust range k_f w_min^2, k_f w_max^2")                                                                          \
-    MEMBER(S, tt_real, tmax, 1, 1, "N", "thrust range k_f w_min^2, k_f w_max^2")                                                                          \
-    MEMBER(A, tt_real2, n, TT_ALLOC_MAX_ROTORS, 3, "-",                                                                                                   \
-      "normals of a rotor's convex set: tilt >= tilt_min, tilt <= tilt_max, beyond the tangent to T = tmin at mid-range (rotors with 2 virtual inputs)")  \
-    MEMBER(V, int, col, TT_ALLOC_MAX_ROTORS, 1, "-", "first column of rotor i in B")                                                                      \
-    MEMBER(V, int, nv, TT_ALLOC_MAX_ROTORS, 1, "-", "2: tilt free, 1: fixed axis")                                                                        \
-    MEMBER(S, int, m, 1, 1, "-", "number of virtual inputs")                                                                                              \
+#define TT_TABLE_tt_alloc_model(PARAM, MEMBER)                                                                                                           \
+    MEMBER(S, tt_alloc_params, p, 1, 1, "", "the params it was derived from")                                                                            \
+    MEMBER(A, tt_real, B, 4, TT_ALLOC_MAX_INPUTS, "-; m", "[T; tau] per unit virtual input")                                                             \
+    MEMBER(A, tt_real, P, TT_ALLOC_MAX_INPUTS, 4, "-; 1/m", "B^+ = B^T (B B^T)^-1")                                                                      \
+    MEMBER(V, tt_real, lock, TT_ALLOC_MAX_ROTORS, 1, "rad", "tilt of a fixed axis (0 or the locked servo)")                                              \
+    MEMBER(S, tt_real, tmin, 1, 1, "N", "thrust range k_f w_min^2, k_f w_max^2")                                                                         \
+    MEMBER(S, tt_real, tmax, 1, 1, "N", "thrust range k_f w_min^2, k_f w_max^2")                                                                         \
+    MEMBER(A, tt_real2, n, TT_ALLOC_MAX_ROTORS, 3, "-",                                                                                                  \
+      "normals of a rotor's convex set: tilt >= tilt_min, tilt <= tilt_max, beyond the tangent to T = tmin at mid-range (rotors with 2 virtual inputs)") \
+    MEMBER(V, int, col, TT_ALLOC_MAX_ROTORS, 1, "-", "first column of rotor i in B")                                                                     \
+    MEMBER(V, int, nv, TT_ALLOC_MAX_ROTORS, 1, "-", "2: tilt free, 1: fixed axis")                                                                       \
+    MEMBER(S, int, m, 1, 1, "-", "number of virtual inputs")                                                                                             \
     MEMBER(S, int, valid, 1, 1, "-", "1: derived from p, B of full row rank")
 TT_STRUCT(tt_alloc_model);
 
-#define TT_TABLE_tt_alloc_state(PARAM, MEMBER)                                                  \
-    MEMBER(S, tt_alloc_output, last, 1, 1, "",                                                  \
-      "output of the last valid step (idle after reset), held on error")                        \
+#define TT_TABLE_tt_alloc_state(PARAM, MEMBER)                           \
+    MEMBER(S, tt_alloc_output, last, 1, 1, "",                           \
+      "output of the last valid step (idle after reset), held on error") \
     MEMBER(S, tt_alloc_model, model, 1, 1, "", "derived from the params (see tt_alloc_model)")
 TT_STRUCT(tt_alloc_state);
 

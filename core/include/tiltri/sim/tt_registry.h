@@ -84,6 +84,8 @@ typedef struct {
     double lo, hi;          /* allowed range of every element (+-TT_INF: unbounded)          */
     int ends;               /* TT_CLOSED, TT_LO_OPEN, TT_HI_OPEN or TT_OPEN                  */
     const char *key;        /* the scenario key that sets it, "" when the binding derives it */
+    const char *n0_name;    /* n0 and n1 as the table writes them: "3", or a capacity such as   */
+    const char *n1_name;    /* "TT_VEHICLE_MAX_ROTORS" (an array of items, not a vector)         */
 } tt_member_info;
 
 typedef const tt_member_info *(*tt_members_fn)(int *n);

@@ -25,39 +25,39 @@ extern "C" {
 #define TT_PLANT_NX 7 /* [Z (3) rad, Omega (3) rad/s, zeta (1)] */
 #define TT_FAULT_MAX_EVENTS 16 /* fault changes in flight */
 
-#define TT_TABLE_tt_plant_params(PARAM, MEMBER)                                                                      \
-    PARAM(V, double, J, 3, 1, "kg m^2", (TT_REQUIRED), 0, TT_INF, TT_OPEN, "vehicle.inertia_kg_m2",                  \
-          "J = diag(...), (66)")                                                                                     \
-    PARAM(V, double, K_u, 3, 1, "-", (1), 0, 1, TT_LO_OPEN, "actuator_fault.effectiveness", "K_u from t = 0, (3)")   \
-    PARAM(V, double, tau_f, 3, 1, "N m", (0), -TT_INF, TT_INF, TT_OPEN, "actuator_fault.bias_torque_n_m",            \
-          "tau_f from t = 0, (3)")                                                                                   \
-    /* Faults that start in flight: from fault_t[k] on, K_u and tau_f are fault_K_u[k] and                           \
-     * fault_tau_f[k] (full vectors; k ascending in time). A change applies from the first plant step                \
-     * that starts at or after fault_t[k]: faults are constant over a step (actuator_fault.events). */               \
-    MEMBER(S, int, n_faults, 1, 1, "", "0..TT_FAULT_MAX_EVENTS")                                                     \
-    MEMBER(V, double, fault_t, TT_FAULT_MAX_EVENTS, 1, "s", "onset times, increasing")                               \
-    MEMBER(A, double, fault_K_u, TT_FAULT_MAX_EVENTS, 3, "-", "effectiveness from then")                             \
-    MEMBER(A, double, fault_tau_f, TT_FAULT_MAX_EVENTS, 3, "N m", "additive fault from then")                        \
-    /* d_tau_i = offset_i + amplitude_i sin(frequency_i t + phase_i), (68) */                                        \
-    PARAM(V, double, dist_amp, 3, 1, "N m", (0), -TT_INF, TT_INF, TT_OPEN, "disturbance.amplitude_n_m",              \
-          "amplitude_i")                                                                                             \
-    PARAM(V, double, dist_freq, 3, 1, "rad/s", (0), 0, TT_INF, TT_HI_OPEN, "disturbance.frequency_rad_s",            \
-          "frequency_i")                                                                                             \
-    PARAM(V, double, dist_phase, 3, 1, "rad", (0), -TT_INF, TT_INF, TT_OPEN, "disturbance.phase_deg", "phase_i")     \
-    PARAM(V, double, dist_offset, 3, 1, "N m", (0), -TT_INF, TT_INF, TT_OPEN, "disturbance.offset_n_m", "offset_i")  \
-    /* Lambda = -coefficient Z sin(frequency t) + zeta_coupling zeta (Z + Omega), (67) */                            \
-    PARAM(S, double, lambda_coef, 1, 1, "N m/rad", (0), -TT_INF, TT_INF, TT_OPEN, "uncertainty.coefficient",         \
-          "c_L, the 2 of (67)")                                                                                      \
-    PARAM(S, double, lambda_freq, 1, 1, "rad/s", (1), 0, TT_INF, TT_HI_OPEN, "uncertainty.frequency_rad_s",          \
-          "w_L, the 1 rad/s of sin(t) in (67)")                                                                      \
-    PARAM(S, double, lambda_zeta, 1, 1, "N m s/rad", (0), -TT_INF, TT_INF, TT_OPEN,                                  \
-          "uncertainty.zeta_coupling", "c_z, the gain of zeta (Z + Omega) in (67)")                                  \
-    /* zeta_dot = -decay zeta + state_gain x'x + forcing_amplitude sin(forcing_frequency t) */                       \
-    PARAM(S, double, zeta_decay, 1, 1, "1/s", (1), 0, TT_INF, TT_OPEN, "unmodeled_dynamics.decay_1_s", "a")          \
-    PARAM(S, double, zeta_gain, 1, 1, "1/s", (0), -TT_INF, TT_INF, TT_OPEN, "unmodeled_dynamics.state_gain", "b")    \
-    PARAM(S, double, zeta_forcing_amp, 1, 1, "1/s", (0), -TT_INF, TT_INF, TT_OPEN,                                   \
-          "unmodeled_dynamics.forcing_amplitude", "F")                                                               \
-    PARAM(S, double, zeta_forcing_freq, 1, 1, "rad/s", (0), 0, TT_INF, TT_HI_OPEN,                                   \
+#define TT_TABLE_tt_plant_params(PARAM, MEMBER)                                                                     \
+    PARAM(V, double, J, 3, 1, "kg m^2", (TT_REQUIRED), 0, TT_INF, TT_OPEN, "vehicle.inertia_kg_m2",                 \
+          "J = diag(...), (66)")                                                                                    \
+    PARAM(V, double, K_u, 3, 1, "-", (1), 0, 1, TT_LO_OPEN, "actuator_fault.effectiveness", "K_u from t = 0, (3)")  \
+    PARAM(V, double, tau_f, 3, 1, "N m", (0), -TT_INF, TT_INF, TT_OPEN, "actuator_fault.bias_torque_n_m",           \
+          "tau_f from t = 0, (3)")                                                                                  \
+    /* Faults that start in flight: from fault_t[k] on, K_u and tau_f are fault_K_u[k] and                          \
+     * fault_tau_f[k] (full vectors; k ascending in time). A change applies from the first plant step               \
+     * that starts at or after fault_t[k]: faults are constant over a step (actuator_fault.events). */              \
+    MEMBER(S, int, n_faults, 1, 1, "", "0..TT_FAULT_MAX_EVENTS")                                                    \
+    MEMBER(V, double, fault_t, TT_FAULT_MAX_EVENTS, 1, "s", "onset times, increasing")                              \
+    MEMBER(A, double, fault_K_u, TT_FAULT_MAX_EVENTS, 3, "-", "effectiveness from then")                            \
+    MEMBER(A, double, fault_tau_f, TT_FAULT_MAX_EVENTS, 3, "N m", "additive fault from then")                       \
+    /* d_tau_i = offset_i + amplitude_i sin(frequency_i t + phase_i), (68) */                                       \
+    PARAM(V, double, dist_amp, 3, 1, "N m", (0), -TT_INF, TT_INF, TT_OPEN, "disturbance.amplitude_n_m",             \
+          "amplitude_i")                                                                                            \
+    PARAM(V, double, dist_freq, 3, 1, "rad/s", (0), 0, TT_INF, TT_HI_OPEN, "disturbance.frequency_rad_s",           \
+          "frequency_i")                                                                                            \
+    PARAM(V, double, dist_phase, 3, 1, "rad", (0), -TT_INF, TT_INF, TT_OPEN, "disturbance.phase_deg", "phase_i")    \
+    PARAM(V, double, dist_offset, 3, 1, "N m", (0), -TT_INF, TT_INF, TT_OPEN, "disturbance.offset_n_m", "offset_i") \
+    /* Lambda = -coefficient Z sin(frequency t) + zeta_coupling zeta (Z + Omega), (67) */                           \
+    PARAM(S, double, lambda_coef, 1, 1, "N m/rad", (0), -TT_INF, TT_INF, TT_OPEN, "uncertainty.coefficient",        \
+          "c_L, the 2 of (67)")                                                                                     \
+    PARAM(S, double, lambda_freq, 1, 1, "rad/s", (1), 0, TT_INF, TT_HI_OPEN, "uncertainty.frequency_rad_s",         \
+          "w_L, the 1 rad/s of sin(t) in (67)")                                                                     \
+    PARAM(S, double, lambda_zeta, 1, 1, "N m s/rad", (0), -TT_INF, TT_INF, TT_OPEN,                                 \
+          "uncertainty.zeta_coupling", "c_z, the gain of zeta (Z + Omega) in (67)")                                 \
+    /* zeta_dot = -decay zeta + state_gain x'x + forcing_amplitude sin(forcing_frequency t) */                      \
+    PARAM(S, double, zeta_decay, 1, 1, "1/s", (1), 0, TT_INF, TT_OPEN, "unmodeled_dynamics.decay_1_s", "a")         \
+    PARAM(S, double, zeta_gain, 1, 1, "1/s", (0), -TT_INF, TT_INF, TT_OPEN, "unmodeled_dynamics.state_gain", "b")   \
+    PARAM(S, double, zeta_forcing_amp, 1, 1, "1/s", (0), -TT_INF, TT_INF, TT_OPEN,                                  \
+          "unmodeled_dynamics.forcing_amplitude", "F")                                                              \
+    PARAM(S, double, zeta_forcing_freq, 1, 1, "rad/s", (0), 0, TT_INF, TT_HI_OPEN,                                  \
           "unmodeled_dynamics.forcing_frequency_rad_s", "w_z")
 TT_STRUCT(tt_plant_params);
 

@@ -45,35 +45,50 @@ typedef enum {
     TT_SERVO_RATE = 4      /* rate limit replaced by value [rad/s] (> 0)            */
 } tt_servo_fault;
 
-#define TT_TABLE_tt_vehicle_params(PARAM, MEMBER)                                                              \
-    MEMBER(S, tt_plant_params, att, 1, 1, "",                                                                  \
-      "J, d_tau, Lambda, zeta of the paper; K_u = 1, tau_f = 0, no events")                                    \
-    MEMBER(S, double, mass, 1, 1, "kg", "m > 0")                                                               \
-    MEMBER(S, double, g, 1, 1, "m/s^2", "gravity")                                                             \
-    MEMBER(S, int, n_rotors, 1, 1, "", "1..TT_VEHICLE_MAX_ROTORS")                                             \
-    MEMBER(A, double, pos, TT_VEHICLE_MAX_ROTORS, 3, "m", "rotor position r_i, body FRD")                      \
-    MEMBER(A, double, axis0, TT_VEHICLE_MAX_ROTORS, 3, "-", "thrust axis a0_i at tilt 0, unit")                \
-    MEMBER(A, double, hinge, TT_VEHICLE_MAX_ROTORS, 3, "",                                                     \
-      "servo hinge h_i, unit, perpendicular to a0_i; 0: no servo")                                             \
-    MEMBER(V, double, spin, TT_VEHICLE_MAX_ROTORS, 1, "-", "s_i = +1 or -1")                                   \
-    MEMBER(S, double, k_f, 1, 1, "N s^2", "thrust coefficient, T = k_f w |w|")                                 \
-    MEMBER(S, double, k_m, 1, 1, "N m s^2", "reaction torque coefficient")                                     \
-    MEMBER(S, double, w_min, 1, 1, "rad/s", "rotor speed range")                                               \
-    MEMBER(S, double, w_max, 1, 1, "rad/s", "rotor speed range")                                               \
-    MEMBER(S, double, tau_up, 1, 1, "s", "motor time constants, speeding up / down")                           \
-    MEMBER(S, double, tau_down, 1, 1, "s", "motor time constants, speeding up / down")                         \
-    MEMBER(V, double, tilt_min, TT_VEHICLE_MAX_ROTORS, 1, "rad", "")                                           \
-    MEMBER(V, double, tilt_max, TT_VEHICLE_MAX_ROTORS, 1, "rad", "")                                           \
-    MEMBER(S, double, tau_servo, 1, 1, "s", "servo time constant")                                             \
-    MEMBER(V, double, rate_max, TT_VEHICLE_MAX_ROTORS, 1, "rad/s", "servo rate limit > 0")                     \
-    MEMBER(S, int, ideal, 1, 1, "", "1: actuators follow their commands exactly")                              \
-    MEMBER(S, int, n_faults, 1, 1, "", "0..TT_VEHICLE_MAX_FAULTS")                                             \
-    MEMBER(V, double, fault_t, TT_VEHICLE_MAX_FAULTS, 1, "s", "onsets, strictly increasing")                   \
-    MEMBER(A, double, fault_eta, TT_VEHICLE_MAX_FAULTS, TT_VEHICLE_MAX_ROTORS, "0, 1",                         \
-      "rotor effectiveness from then")                                                                         \
-    MEMBER(A, int, fault_servo, TT_VEHICLE_MAX_FAULTS, TT_VEHICLE_MAX_ROTORS, "", "tt_servo_fault from then")  \
-    MEMBER(A, double, fault_servo_value, TT_VEHICLE_MAX_FAULTS, TT_VEHICLE_MAX_ROTORS, "rad/s",                \
-      "its value [rad] or")
+#define TT_TABLE_tt_vehicle_params(PARAM, MEMBER)                                                                   \
+    MEMBER(S, tt_plant_params, att, 1, 1, "", "J, d_tau, Lambda, zeta of the paper; K_u = 1, tau_f = 0, no events") \
+    PARAM(S, double, mass, 1, 1, "kg", (2.5), 0, TT_INF, TT_OPEN, "vehicle.mass_kg", "the vehicle's mass m")        \
+    MEMBER(S, double, g, 1, 1, "m/s^2", "gravity: standard gravity")                                                \
+    MEMBER(S, int, n_rotors, 1, 1, "-", "1..TT_VEHICLE_MAX_ROTORS: the number of vehicle.airframe.rotors")          \
+    /* per rotor i, from the airframe's [[rotors]] (a key with rotors[] sets rotor i from table i) */               \
+    PARAM(A, double, pos, TT_VEHICLE_MAX_ROTORS, 3, "m", (TT_REQUIRED), -TT_INF, TT_INF, TT_OPEN,                   \
+          "vehicle.airframe.rotors[].position_m", "hub position r_i about the CG, body FRD")                        \
+    PARAM(A, double, axis0, TT_VEHICLE_MAX_ROTORS, 3, "-", (0, 0, -1), -TT_INF, TT_INF, TT_OPEN,                    \
+          "vehicle.airframe.rotors[].axis", "thrust axis a0_i at tilt 0 (normalised)")                              \
+    PARAM(A, double, hinge, TT_VEHICLE_MAX_ROTORS, 3, "-", (0), -TT_INF, TT_INF, TT_OPEN,                           \
+          "vehicle.airframe.rotors[].hinge", "servo hinge h_i (normalised), perpendicular to a0_i; 0: no servo")    \
+    PARAM(V, double, spin, TT_VEHICLE_MAX_ROTORS, 1, "-", (TT_REQUIRED), -1, 1, TT_CLOSED,                          \
+          "vehicle.airframe.rotors[].spin", "s_i = +1 or -1: +1 turns positively about its axis")                   \
+    PARAM(S, double, k_f, 1, 1, "N s^2", (TT_REQUIRED), 0, TT_INF, TT_OPEN, "vehicle.airframe.k_f_n_s2",            \
+          "thrust coefficient, T = k_f w |w|")                                                                      \
+    PARAM(S, double, k_m, 1, 1, "N m s^2", (TT_REQUIRED), 0, TT_INF, TT_HI_OPEN,                                    \
+          "vehicle.airframe.k_m_n_m_s2", "reaction torque coefficient")                                             \
+    PARAM(S, double, w_min, 1, 1, "rad/s", (TT_REQUIRED), 0, TT_INF, TT_HI_OPEN,                                    \
+          "vehicle.airframe.rotor_speed_min_rad_s", "lowest rotor speed")                                           \
+    PARAM(S, double, w_max, 1, 1, "rad/s", (TT_REQUIRED), 0, TT_INF, TT_OPEN,                                       \
+          "vehicle.airframe.rotor_speed_max_rad_s", "highest rotor speed, above w_min")                             \
+    PARAM(S, double, tau_up, 1, 1, "s", (TT_REQUIRED), 0, TT_INF, TT_OPEN,                                          \
+          "vehicle.airframe.motor_time_constant_up_s", "motor time constant speeding up")                           \
+    PARAM(S, double, tau_down, 1, 1, "s", (TT_REQUIRED), 0, TT_INF, TT_OPEN,                                        \
+          "vehicle.airframe.motor_time_constant_down_s", "motor time constant slowing down")                        \
+    PARAM(V, double, tilt_min, TT_VEHICLE_MAX_ROTORS, 1, "rad", (0), -TT_INF, TT_INF, TT_OPEN,                      \
+          "vehicle.airframe.rotors[].tilt_min_deg", "lowest servo tilt")                                            \
+    PARAM(V, double, tilt_max, TT_VEHICLE_MAX_ROTORS, 1, "rad", (0), -TT_INF, TT_INF, TT_OPEN,                      \
+          "vehicle.airframe.rotors[].tilt_max_deg", "highest servo tilt, at least tilt_min")                        \
+    PARAM(S, double, tau_servo, 1, 1, "s", (TT_REQUIRED), 0, TT_INF, TT_OPEN,                                       \
+          "vehicle.airframe.servo_time_constant_s", "servo time constant")                                          \
+    PARAM(V, double, rate_max, TT_VEHICLE_MAX_ROTORS, 1, "rad/s", (TT_REQUIRED), 0, TT_INF, TT_OPEN,                \
+          "vehicle.airframe.servo_rate_limit_deg_s", "servo rate limit (one value, every servo)")                   \
+    PARAM(S, int, ideal, 1, 1, "-", (0), 0, 1, TT_CLOSED, "vehicle.actuators.ideal",                                \
+          "1: motors and servos follow their commands exactly, without limits")                                     \
+    /* rotor and servo faults: vehicle.faults, as a schedule */                                                     \
+    MEMBER(S, int, n_faults, 1, 1, "-", "0..TT_VEHICLE_MAX_FAULTS")                                                 \
+    MEMBER(V, double, fault_t, TT_VEHICLE_MAX_FAULTS, 1, "s", "onsets, strictly increasing")                        \
+    MEMBER(A, double, fault_eta, TT_VEHICLE_MAX_FAULTS, TT_VEHICLE_MAX_ROTORS, "-",                                 \
+          "rotor effectiveness from then, [0, 1]")                                                                  \
+    MEMBER(A, int, fault_servo, TT_VEHICLE_MAX_FAULTS, TT_VEHICLE_MAX_ROTORS, "-", "tt_servo_fault from then")      \
+    MEMBER(A, double, fault_servo_value, TT_VEHICLE_MAX_FAULTS, TT_VEHICLE_MAX_ROTORS, "rad, rad/s",                \
+          "its value: an angle, or a rate")
 TT_STRUCT(tt_vehicle_params);
 
 typedef struct {
