@@ -46,6 +46,24 @@ def test_run_save_writes_a_file_that_reads_back_to_the_same_numbers(tmp_path, su
     assert df.attrs["units"]["e2_pitch"] == SIGNALS["e2"][0] and df.attrs["metadata"]["status"] == "completed"
 
 
+@pytest.mark.parametrize("plant", ["paper", "vehicle"])
+def test_the_three_formats_read_back_to_one_frame(tmp_path, plant):
+    """read_result gives the same columns, numbers, units and metadata from .parquet, .csv and .mat."""
+    scenario = PAPER if plant == "paper" else PAPER.parent / "vehicle_rotor_fault.toml"
+    res = tiltri.simulate(scenario, "rastc_nocuc")
+    frames = {}
+    for suffix in (".parquet", ".csv", ".mat"):
+        res.save(tmp_path / f"run{suffix}")
+        frames[suffix] = read_result(tmp_path / f"run{suffix}")
+    ref = res.to_pandas()
+    for suffix, df in frames.items():
+        assert list(df.columns) == list(ref.columns), suffix
+        np.testing.assert_array_equal(df.to_numpy(), ref.to_numpy(), err_msg=suffix)
+        assert df.attrs["units"] == ref.attrs["units"], suffix
+        assert df.attrs["metadata"] == ref.attrs["metadata"], suffix
+    assert "rotor_speed_2" in frames[".mat"] if plant == "vehicle" else "rotor_speed_2" not in frames[".mat"]
+
+
 def test_a_vehicle_run_exports_its_rotor_signals(tmp_path):
     out = tmp_path / "v.parquet"
     res = tiltri.simulate(PAPER.parent / "vehicle_rotor_fault.toml", "rastc_nocuc")

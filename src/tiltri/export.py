@@ -109,12 +109,44 @@ def save_result(res, path: str | Path, compact: bool = False) -> Path:
     return path
 
 
+def _from_mat(path: Path):
+    """A ``.mat`` of save_result as the same DataFrame as its ``.parquet``: one column per component,
+    in SIGNALS' order, the units per column and the metadata."""
+    import pandas as pd
+    from scipy.io import loadmat
+
+    mat = loadmat(path, simplify_cells=True)
+    cols, units = {}, {}
+    for name, (unit, labels) in SIGNALS.items():
+        if name not in mat:
+            continue
+        a = np.asarray(mat[name], dtype=float)
+        if labels is None:
+            cols[name], units[name] = a.reshape(-1), unit
+        else:
+            a = a.reshape(len(a), -1)
+            for i, label in enumerate(labels):
+                cols[f"{name}_{label}"], units[f"{name}_{label}"] = a[:, i], unit
+    def value(v):  # MATLAB gives an empty string back as an empty array, and has no None (saved as "")
+        if isinstance(v, np.ndarray) and v.size == 0:
+            return ""
+        return v.item() if isinstance(v, (np.generic, np.ndarray)) else v
+
+    meta = {k: value(v) for k, v in dict(mat.get("metadata", {})).items()}
+    df = pd.DataFrame(cols)
+    df.attrs["units"], df.attrs["metadata"] = units, meta
+    return df
+
+
 def read_result(path: str | Path):
-    """Read a ``.parquet`` or ``.csv`` written by :func:`save_result` back as a DataFrame with
-    ``attrs["units"]`` and ``attrs["metadata"]`` (for ``.mat`` use ``scipy.io.loadmat``)."""
+    """Read a ``.parquet``, ``.csv`` or ``.mat`` written by :func:`save_result` back as a DataFrame
+    with ``attrs["units"]`` (column -> unit) and ``attrs["metadata"]``: the same columns and
+    numbers whichever the format."""
     import pandas as pd
 
     path = Path(path)
+    if path.suffix.lower() == ".mat":
+        return _from_mat(path)
     if path.suffix.lower() == ".parquet":
         import pyarrow.parquet as pq
 
