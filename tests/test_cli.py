@@ -9,6 +9,7 @@ import sys
 
 import pytest
 
+from tiltri._version import __version__
 from tiltri.metrics import RESPONSE_METRIC_NAMES
 
 from helpers import PAPER
@@ -161,3 +162,8 @@ def test_run_json_carries_the_recovery_after_each_fault_onset():
     assert m["recovery_s"] == m["recovery_times_s"][0] == pytest.approx(0.905, abs=2e-3)
     text = tiltri("run", PAPER.parent / "vehicle_rotor_fault.toml").stdout
     assert "recovery after each fault onset: 8 s: 0.905 s" in text and "2 % settling" in text
+
+
+def test_version_prints_the_package_version():
+    proc = subprocess.run([sys.executable, "-m", "tiltri.cli", "--version"], capture_output=True, text=True)
+    assert proc.returncode == 0 and proc.stdout.strip() == f"tiltri {__version__}", proc.stdout + proc.stderr

@@ -382,7 +382,10 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from ._version import __version__
+
     p = _Parser(prog="tiltri", description="Fault-tolerant attitude control of tilt tri-rotor UAVs.")
+    p.add_argument("--version", action="version", version=f"tiltri {__version__}")
     sub = p.add_subparsers(dest="command", required=True)
 
     pp = sub.add_parser("paper", help="the paper's study: Table 1 and Figs 3-9")
