@@ -362,3 +362,23 @@ def test_a_user_law_enters_the_contest_by_its_spec(tmp_path):
     bad = path.read_text().replace(f'laws = ["smc", "{spec}"]', 'laws = ["smc", "no_such_module_x:law"]')
     path.write_text(bad.replace(f'[bounds."{spec}"]', '[bounds."no_such_module_x:law"]'))
     assert main(["tune", str(path), "--out", str(tmp_path / "bad")]) == 2
+
+
+@pytest.mark.parametrize("budget,population,ok", [(5, None, False), (6, None, True), (9, 10, False), (10, 10, True)])
+def test_a_budget_below_one_generation_is_refused_at_load(tmp_path, budget, population, ok):
+    """Each law has 2 gains: pycma's population is 4 + floor(3 ln 2) = 6, or the file's."""
+    extra = "" if population is None else f"population = {population}\n"
+    path = _contest(tmp_path, budget=budget)
+    text = path.read_text()
+    path.write_text(text.replace("seed = 3\n", f"seed = 3\n{extra}", 1))
+    if ok:
+        assert load_contest(path).spec.budget == budget
+        return
+    with pytest.raises(ContestError) as info:
+        load_contest(path)
+    assert info.value.field == "budget" and info.value.value == budget
+    assert f"{population or 6} candidates" in info.value.allowed
+    proc = subprocess.run([sys.executable, "-m", "tiltri.cli", "contest", str(path), "--out", str(tmp_path / "o")],
+                          capture_output=True, text=True)
+    assert proc.returncode == 2 and "budget" in proc.stderr and "Traceback" not in proc.stderr
+    assert not (tmp_path / "o").exists()

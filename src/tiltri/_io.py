@@ -7,11 +7,13 @@ temporary file is created private (mode 0600); before the rename it is given the
 
 from __future__ import annotations
 
+import json
+import math
 import os
 import tempfile
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Iterator
+from typing import Any, Iterator
 
 
 def _read_umask() -> int:
@@ -53,3 +55,41 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
 def write_text(path: str | Path, text: str) -> None:
     with atomic_path(path) as tmp:
         tmp.write_text(text, encoding="utf-8")
+
+
+def finite_json(obj: Any) -> Any:
+    """obj with every non-finite float replaced by None (JSON has no NaN or Infinity): in a dict,
+    key = null and, beside it, ``key_note`` saying which value it was ("NaN", "Infinity",
+    "-Infinity"); in a list, null at its place and, in the enclosing dict, ``key_notes`` listing
+    the places."""
+    def note(x: float) -> str:
+        return "NaN" if math.isnan(x) else ("Infinity" if x > 0 else "-Infinity")
+
+    def walk(v: Any) -> tuple[Any, Any]:  # (clean value, note or None)
+        if isinstance(v, float) and not math.isfinite(v):
+            return None, note(v)
+        if isinstance(v, dict):
+            out: dict = {}
+            for k, x in v.items():
+                clean, why = walk(x)
+                out[k] = clean
+                if why is not None:
+                    out[f"{k}_note" if not isinstance(why, dict) else f"{k}_notes"] = why
+            return out, None
+        if isinstance(v, (list, tuple)):
+            items, notes = [], {}
+            for i, x in enumerate(v):
+                clean, why = walk(x)
+                items.append(clean)
+                if why is not None:
+                    notes[str(i)] = why
+            return items, (notes or None)
+        return v, None
+
+    clean, why = walk(obj)
+    return clean if why is None else {"value": clean, "value_notes": why}
+
+
+def json_text(obj: Any, **kw: Any) -> str:
+    """json.dumps of finite_json(obj): always valid JSON (allow_nan=False)."""
+    return json.dumps(finite_json(obj), allow_nan=False, **kw)

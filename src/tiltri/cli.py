@@ -19,6 +19,7 @@ from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
 
+from ._io import json_text
 from .controllers import CORE_CONTROLLERS, SPEC_FORMS, ControllerError
 from .metrics import METRIC_NAMES
 from .scenario import ScenarioError, ScenarioWarning, check_precision, load_scenario
@@ -351,7 +352,7 @@ def _cmd_run(args) -> int:
         res.save(args.save)
         record["saved"] = str(args.save)
     if args.json:
-        print(json.dumps(record))
+        print(json_text(record))
     else:
         if args.save is not None:
             print(f"wrote {args.save}")

@@ -28,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ._io import atomic_path, write_text
+from ._io import atomic_path, json_text, write_text
 from .campaign.engine import parallel_map
 from .controllers import PAPER_CONTROLLERS
 from .tune import Contest, ContestError, evaluate, score, tune, with_gains
@@ -142,7 +142,7 @@ def _check_manifest(contest: Contest, out: Path, tuned: dict) -> None:
         record = {**key, "tiltri": __version__, "source": str(Path(contest.source).resolve()),
                   "inputs": [{"path": p, "sha256": h} for p, h in contest.inputs.items()],
                   "test": [d.label for d in contest.test]}
-        write_text(path, json.dumps(record, indent=2) + "\n")
+        write_text(path, json_text(record, indent=2) + "\n")
 
 
 def read_contest_results(out: str | Path):

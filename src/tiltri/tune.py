@@ -37,7 +37,7 @@ import numpy as np
 from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field, model_validator
 
 from . import _core
-from ._io import atomic_path, write_text
+from ._io import atomic_path, json_text, write_text
 from .campaign.config import (CampaignError, _distinct, _get, _known_controller, _parse_path, _put, _safe_name,
                               _show_steps)
 from .campaign.engine import parallel_map
@@ -264,6 +264,12 @@ def _load_contest(path: Path) -> Contest:
                                "the test draws must be disjoint from the training draws (another seed, or "
                                "another first/samples range)")
     gains = {law: _resolve_gains(spec, law, train[0].data, source) for law in spec.laws}
+    for law in spec.laws:  # a budget below one generation would tune nothing
+        pop = population_of(len(gains[law]), spec.population)
+        if spec.budget < pop:
+            raise ContestError(source, "budget", spec.budget,
+                               f"must be at least one generation of the search: {pop} candidates for {law}'s "
+                               f"{len(gains[law])} gains ({'population' if spec.population else 'pycma default 4 + 3 ln n'})")
     for law in spec.laws:  # the bounds' extremes must give a valid scenario for the law
         for x in (0.0, 1.0):
             d = with_gains(train[0].data, gains[law], {g.column: g.value(x) for g in gains[law]})
@@ -332,6 +338,12 @@ class _Normal:
 
     def __call__(self, lam: int, n: int) -> np.ndarray:
         return self.rng.standard_normal((lam, n))
+
+
+def population_of(n_gains: int, population: int | None = None) -> int:
+    """Candidates in one CMA-ES generation over n_gains gains: the file's ``population``, else
+    pycma's default 4 + floor(3 ln n) (n at least 2: one gain is searched with a second, unread one)."""
+    return population if population is not None else 4 + int(3 * math.log(max(n_gains, 2)))
 
 
 def _strategy(x0: np.ndarray, sigma0: float, budget: int, population: int | None, seed) -> Any:
@@ -502,6 +514,6 @@ def tune(contest: Contest, out: str | Path, workers: int | None = None, schedule
             sys.stderr.write(f"tune: generation {gen}: {best}\n")
             sys.stderr.flush()
     tuned = _tuned_json(contest, tunings)
-    write_text(out / TUNED_FILE, json.dumps(tuned, indent=2) + "\n")
+    write_text(out / TUNED_FILE, json_text(tuned, indent=2) + "\n")
     (out / STATE_FILE).unlink(missing_ok=True)
     return tuned

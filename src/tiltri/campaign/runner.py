@@ -10,7 +10,7 @@ import time
 import warnings
 from pathlib import Path
 
-from .._io import atomic_path, write_text
+from .._io import atomic_path, json_text, write_text
 from ..metrics import METRIC_NAMES, RESPONSE_METRIC_NAMES
 from ..scenario import Scenario, ScenarioError
 from ..simulate import run_metrics
@@ -86,7 +86,7 @@ def _check_manifest(plan: Plan, out: Path) -> None:
             raise CampaignError(plan.source, "--out", str(out),
                                 f"holds results of a different campaign ({why}); choose another --out or remove it")
     else:
-        write_text(manifest, json.dumps(want, indent=2) + "\n")
+        write_text(manifest, json_text(want, indent=2) + "\n")
 
 
 class _Progress:

@@ -8,11 +8,10 @@ from __future__ import annotations
 import csv
 import hashlib
 import io
-import json
 from importlib import resources
 from pathlib import Path
 
-from .._io import write_text
+from .._io import json_text, write_text
 from ..metrics import METRIC_NAMES, RESPONSE_METRIC_NAMES
 from ..scenario import Scenario
 
@@ -116,5 +115,5 @@ def write_manifest(out: str | Path, study: str, keys: tuple[str, ...], results: 
         "keys": list(keys), "runs": runs,
     }
     path = out / "manifest.json"
-    write_text(path, json.dumps(manifest, indent=1) + "\n")
+    write_text(path, json_text(manifest, indent=1) + "\n")
     return path
