@@ -109,3 +109,60 @@ def test_example_prints_the_pd_and_rastc_indices(capsys, paper):
     expected_pd = tiltri.simulate(paper, PD(paper.model_inertia)).metrics.ise_deg2s
     assert printed == [pytest.approx(expected_pd, abs=5e-4), pytest.approx(7.033, abs=5e-4)]
     assert all(ln.endswith("(completed)") for ln in lines)
+
+
+_BROKEN_LAWS = '''
+import numpy as np
+
+
+class Raises:
+    def init(self):
+        return 0
+
+    def step(self, state, meas, ref, dt):
+        if state >= 3:
+            raise ZeroDivisionError("bad law")
+        return state + 1, np.zeros(3)
+
+
+class WrongShape:
+    def init(self):
+        return None
+
+    def step(self, state, meas, ref, dt):
+        return state, np.zeros(2)
+
+
+def raises(scenario):
+    return Raises()
+
+
+def wrong_shape(scenario):
+    return WrongShape()
+'''
+
+
+@pytest.mark.parametrize("attr, said", [
+    ("raises", "the user law's step raised ZeroDivisionError: bad law (in the step of "),
+    ("wrong_shape", "the user law's step returned u of shape (2,) (must be (3,)): [0. 0.]")])
+def test_a_user_law_that_raises_or_breaks_the_protocol_is_one_line_and_exit_2(tmp_path, attr, said):
+    import json
+    import subprocess
+    import sys
+
+    from helpers import PAPER
+
+    law = tmp_path / "broken.py"
+    law.write_text(_BROKEN_LAWS)
+    spec = f"{law}:{attr}"
+    proc = subprocess.run([sys.executable, "-m", "tiltri.cli", "run", str(PAPER), "--controller", spec],
+                          capture_output=True, text=True)
+    assert proc.returncode == 2, proc.stderr
+    assert "Traceback" not in proc.stderr and len(proc.stderr.strip().splitlines()) == 1, proc.stderr
+    assert said in proc.stderr and spec in proc.stderr
+    if attr == "raises":
+        assert "at t = 0.003 s" in proc.stderr  # the fourth sample
+    proc = subprocess.run([sys.executable, "-m", "tiltri.cli", "run", str(PAPER), "--controller", spec, "--json"],
+                          capture_output=True, text=True)
+    record = json.loads(proc.stdout)
+    assert proc.returncode == 2 and record["status"] == "error" and said in record["error"]["message"]

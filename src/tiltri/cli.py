@@ -335,6 +335,14 @@ def _cmd_run(args) -> int:
             res = simulate(scenario, args.controller, precision=args.precision)
         except ControllerError as exc:  # named as the option it came from
             raise ControllerError("tiltri run", "--controller", exc.value, exc.allowed) from None
+        except Exception as exc:  # a user law's step that raised or broke the protocol: one line, bad input
+            if args.controller in CORE_CONTROLLERS:
+                raise
+            where = next((n for n in getattr(exc, "__notes__", ()) if n.startswith("raised in the step")), "")
+            what = str(exc) if str(exc).startswith("returned ") else f"raised {type(exc).__name__}: {exc}"
+            raise ControllerError("tiltri run", "--controller", args.controller,
+                                  f"the user law's step {what}" + (f" ({where.removeprefix('raised ')})" if where else "")) \
+                from None
     except ScenarioError as exc:
         if args.json:
             print(_json_error(exc, str(exc), str(args.scenario), args.controller))

@@ -96,6 +96,11 @@ def core_controller(name: str, scenario: Scenario):
     return make
 
 
+def _short(a: np.ndarray) -> str:
+    text = np.array2string(a, threshold=6, precision=4)
+    return text if len(text) <= 80 else text[:77] + "..."
+
+
 def python_controller(controller: Controller):
     """A factory for _core.run that calls a Python controller from the C loop.
 
@@ -118,7 +123,7 @@ def python_controller(controller: Controller):
                 for name in ("u", "e1", "e2", "v"):
                     vec = np.asarray(getattr(o, name), float)
                     if vec.shape != (3,):
-                        raise ValueError(f"controller output {name} must have shape (3,), got {vec.shape}")
+                        raise ValueError(f"returned {name} of shape {vec.shape} (must be (3,)): {_short(vec)}")
                     getattr(oc, name)[:] = tuple(vec)
                 oc.th1_hat, oc.th2_hat, oc.r, oc.theta_norm = o.th1_hat, o.th2_hat, o.r, o.theta_norm
                 return _core.Status.OK

@@ -164,8 +164,11 @@ def _run(scenario, controller, precision, record_weights=False, fields=None):
         check_precision(scenario, precision)
     make, name, box = _resolve(scenario, controller)
     arrays, rep = _core.run(scenario, make, precision, record_weights, fields)
-    if box is not None and box["error"] is not None:
-        raise box["error"]
+    if box is not None and box["error"] is not None:  # a Python law's exception, with where it stopped
+        exc = box["error"]
+        if isinstance(exc, Exception):
+            exc.add_note(f"raised in the step of {name} at t = {rep.t_stop:g} s")
+        raise exc
     user_law = not (isinstance(controller, str) and controller in CORE_CONTROLLERS)
     if rep.status == _core.Status.ERR_PARAM and not (user_law and rep.rows > 0):  # rows: the law's own refusal
         raise ScenarioError(scenario.source, "<scenario>", None, "rejected by the core's plant or loop check"
