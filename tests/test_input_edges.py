@@ -310,3 +310,36 @@ def test_every_campaign_sample_is_held_to_the_run_size_limits(tmp_path, monkeypa
     assert "2,001 rows" in str(err) and "TILTRI_MAX_LOG_ROWS" in str(err)
     proc = cli("campaign", path, "--out", tmp_path / "out", env={"TILTRI_MAX_LOG_ROWS": "1500"})
     assert proc.returncode == 2 and "2,001 rows" in _one_line(proc.stderr) and not (tmp_path / "out").exists()
+
+
+# ---- type errors in the file's language, and a missing extends target ----------------------------
+
+@pytest.mark.parametrize("section, key, text, said", [
+    ("simulation", "duration_s", "true", "simulation.duration_s = true: expected a number in (0, inf), got true"),
+    ("simulation", "duration_s", '"20"', "simulation.duration_s = '20': expected a number in (0, inf), got \"20\""),
+    ("control", "anti_windup", "3", "control.anti_windup = 3: expected true or false, got 3"),
+    ("vehicle", "inertia_kg_m2", '[0.1, "a", 0.1]',
+     "vehicle.inertia_kg_m2[1] = 'a': expected a number in (0, inf), got \"a\""),
+    ("disturbance", "phase_deg", "[0, 0, false]",
+     "disturbance.phase_deg[2] = false: expected a number in (-inf, inf), got false"),
+])
+def test_a_value_of_the_wrong_type_is_named_in_the_files_words(tmp_path, section, key, text, said):
+    f = tmp_path / "bad.toml"
+    f.write_text(f'extends = "{PAPER}"\n[{section}]\n{key} = {text}\n')
+    with pytest.raises(ScenarioError) as info:
+        tiltri.load_scenario(f)
+    assert str(info.value) == f"{f}: {said}"
+    assert "Input should" not in str(info.value) and "True" not in str(info.value)
+
+
+def test_a_missing_extends_target_names_the_file_and_field_that_refer_to_it(tmp_path):
+    f = tmp_path / "child.toml"
+    f.write_text('extends = "nope.toml"\n')
+    with pytest.raises(ScenarioError) as info:
+        tiltri.load_scenario(f)
+    assert info.value.source == str(f) and info.value.field == "extends" and info.value.value == "nope.toml"
+    assert f"names {tmp_path / 'nope.toml'}, which does not exist" in str(info.value)
+    (tmp_path / "dir.toml").mkdir()
+    f.write_text('extends = "dir.toml"\n')
+    with pytest.raises(ScenarioError, match="which is not a file"):
+        tiltri.load_scenario(f)

@@ -11,6 +11,8 @@ __all__ = ["ScenarioError", "ScenarioWarning"]
 
 def _show(value: Any) -> str:
     """A value for a message: in full when short, summarised when long (never a 29 kB array)."""
+    if isinstance(value, bool):  # as the file writes it
+        return "true" if value else "false"
     if isinstance(value, (list, tuple)) and len(value) > 6:
         return f"<{len(value)} entries: {value[0]!r}, {value[1]!r}, ..., {value[-1]!r}>"
     text = repr(value)

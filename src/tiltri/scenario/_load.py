@@ -55,7 +55,74 @@ def _allowed(root: type[BaseModel], err: dict) -> str:
         return "required key is missing"
     if msg.startswith("Value error, "):
         return msg[len("Value error, "):]
+    if kind.endswith("_type") or kind.endswith("_parsing"):  # a value of the wrong TOML type
+        field = _field_at(root, loc)
+        expected = _expected(field.annotation, field.metadata) if field is not None else None
+        if expected and isinstance(loc[-1], int) and ", each " in expected:  # one element of a vector
+            expected = expected.split(", each ", 1)[1]
+        if expected:
+            return f"expected {expected}, got {_toml(err.get('input'))}"
     return msg
+
+
+def _field_at(root: type[BaseModel], loc: tuple) -> Any:
+    """The pydantic field the error's location ends in (indices into a vector skipped)."""
+    keys = tuple(p for p in loc if isinstance(p, str) and not p.startswith(("function-", "tuple[")))
+    if not keys:
+        return None
+    model = _model_at(root, keys)
+    return None if model is None else model.model_fields.get(keys[-1])
+
+
+def _expected(ann: Any, metadata: list) -> str | None:
+    """What a field takes, in the file's words: "a number in (0, inf)", "true or false", "3 numbers"."""
+    import typing
+
+    from ._types import _Interval
+
+    def interval(meta: list) -> str | None:
+        for m in meta:
+            f = getattr(m, "func", None)
+            if isinstance(f, _Interval):
+                return str(f)
+        return None
+
+    def words(a: Any, meta: list) -> str | None:
+        origin, args = typing.get_origin(a), typing.get_args(a)
+        if origin is typing.Annotated:
+            return words(args[0], list(a.__metadata__) + meta)
+        if a is bool:
+            return "true or false"
+        if a is str:
+            return "a string"
+        if a is float or a is int:
+            rng = interval(meta)
+            kind = "a whole number" if a is int else "a number"
+            return f"{kind} in {rng}" if rng else kind
+        if origin is tuple:
+            inner = [x for x in args if x is not Ellipsis]
+            each = words(inner[0], []) if inner else None
+            n = "" if Ellipsis in args else f"{len(args)} "
+            return f"{n}values, each {each}" if each else None
+        if origin in (typing.Union, getattr(__import__("types"), "UnionType", None)):
+            options = [words(x, meta) for x in args if x is not type(None)]
+            return " or ".join(o for o in options if o) or None
+        return None
+
+    return words(ann, list(metadata))
+
+
+def _toml(v: Any) -> str:
+    """A value as a TOML file writes it."""
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, str):
+        return '"' + v.replace('"', '\\"') + '"'
+    if isinstance(v, (list, tuple)):
+        return "an array"
+    if isinstance(v, dict):
+        return "a table"
+    return repr(v)
 
 
 def airframe_presets() -> dict[str, Path]:
@@ -193,6 +260,9 @@ def read_toml(path: str | Path, _seen: tuple[Path, ...] = ()) -> dict:
     base_path = (path.parent / parent).resolve()
     if base_path in _seen:
         raise ScenarioError(str(path), "extends", parent, "forms a cycle of files extending each other")
+    if not base_path.is_file():
+        raise ScenarioError(str(path), "extends", parent, f"names {base_path}, which "
+                            + ("is not a file" if base_path.exists() else "does not exist"))
     return merge(read_toml(base_path, _seen + (path.resolve(),)), data)
 
 
