@@ -167,3 +167,58 @@ def test_run_json_carries_the_recovery_after_each_fault_onset():
 def test_version_prints_the_package_version():
     proc = subprocess.run([sys.executable, "-m", "tiltri.cli", "--version"], capture_output=True, text=True)
     assert proc.returncode == 0 and proc.stdout.strip() == f"tiltri {__version__}", proc.stdout + proc.stderr
+
+
+# ---- outputs that cannot be written: refused before any simulation, one line, exit 2 -------------
+
+ROOT = PAPER.parents[1]
+
+
+@pytest.mark.parametrize("args, option", [
+    (["run", str(PAPER), "--save", "/proc/x.parquet"], "--save"),
+    (["paper", "--out", "/proc/x"], "--out"),
+    (["cases", "--out", "/proc/x"], "--out"),
+    (["vehicle", "--out", "/proc/x"], "--out"),
+    (["sensing", "--out", "/proc/x"], "--out"),
+    (["campaign", str(ROOT / "scenarios" / "campaign_envelope.toml"), "--out", "/proc/x"], "--out"),
+    (["tune", str(ROOT / "scenarios" / "contest_paper.toml"), "--out", "/proc/x"], "--out"),
+    (["contest", str(ROOT / "scenarios" / "contest_paper.toml"), "--out", "/proc/x"], "--out"),
+    (["report", str(ROOT / "docs"), "--output", "/proc/x.html"], "--output"),
+])
+def test_an_output_that_cannot_be_written_is_refused_before_any_run(args, option):
+    import time
+
+    start = time.monotonic()
+    proc = subprocess.run([sys.executable, "-m", "tiltri.cli", *args], capture_output=True, text=True)
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr, proc.stderr
+    assert proc.stderr.strip().splitlines() == [f"error: tiltri {args[0]}: {option} = '{args[args.index(option) + 1]}':"
+                                                " cannot be written (No such file or directory)"]
+    assert time.monotonic() - start < 20  # a study, a campaign or a contest would take far longer
+
+
+def test_an_out_that_is_a_file_and_an_output_that_is_a_folder_are_refused(tmp_path):
+    f = tmp_path / "a_file"
+    f.write_text("x")
+    proc = subprocess.run([sys.executable, "-m", "tiltri.cli", "paper", "--out", str(f)], capture_output=True, text=True)
+    assert proc.returncode == 2 and "names a file, not a folder" in proc.stderr and f.read_text() == "x"
+    proc = subprocess.run([sys.executable, "-m", "tiltri.cli", "report", str(tmp_path), "--output", str(tmp_path)],
+                          capture_output=True, text=True)
+    assert proc.returncode == 2 and "names a folder, not a file" in proc.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a_file"]  # the probes leave nothing behind
+
+
+def test_a_save_that_fails_during_the_run_exits_74_with_one_json_object(tmp_path, monkeypatch, capsys):
+    import errno
+
+    from tiltri import cli, export
+
+    def full(*a, **k):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(export, "save_result", full)
+    code = cli.main(["run", str(PAPER), "--controller", "smc", "--save", str(tmp_path / "r.parquet"), "--json"])
+    out, err = capsys.readouterr()
+    assert code == 74 and "No space left on device" in err and len(err.strip().splitlines()) == 1
+    record = json.loads(out)
+    assert record["status"] == "error" and record["error"]["field"] == "--save" and "saved" not in record
+    assert not list(tmp_path.iterdir())

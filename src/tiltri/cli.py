@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import warnings
 from pathlib import Path
@@ -25,6 +26,44 @@ from .metrics import METRIC_NAMES
 from .scenario import ScenarioError, ScenarioWarning, check_precision, load_scenario
 
 EXIT_OK, EXIT_BAD_INPUT, EXIT_DIVERGED = 0, 2, 3
+EXIT_IO = 74  #: EX_IOERR (sysexits.h): an output could not be written (a full disk, a lost mount)
+
+
+def _nearest_existing(path: Path) -> Path:
+    path = path.absolute()
+    while not path.exists() and path != path.parent:
+        path = path.parent
+    return path
+
+
+def _unwritable(path: Path, kind: str) -> str | None:
+    """Why an output path cannot be written (None: it can), tried by making and removing a
+    temporary entry where the output will go, without leaving anything behind."""
+    import tempfile
+
+    if kind == "folder" and path.exists() and not path.is_dir():
+        return "names a file, not a folder"
+    if kind == "file" and path.is_dir():
+        return "names a folder, not a file"
+    where = path if kind == "folder" and path.is_dir() else _nearest_existing(path if kind == "folder" else path.parent)
+    if not where.is_dir():
+        return f"cannot be written: {where} is not a folder"
+    try:
+        probe = tempfile.mkdtemp(prefix=".tiltri-probe-", dir=where)
+        os.rmdir(probe)
+    except OSError as exc:
+        return f"cannot be written ({exc.strerror or exc})"
+    return None
+
+
+def _check_outputs(args) -> None:
+    """Every output of the command can be written: checked before any simulation starts."""
+    for option, attr, kind in (("--out", "out", "folder"), ("--save", "save", "file"), ("--output", "output", "file")):
+        path = getattr(args, attr, None)
+        if path is not None:
+            why = _unwritable(Path(path), kind)
+            if why is not None:
+                raise ScenarioError(f"tiltri {args.command}", option, str(path), why)
 
 
 def _positive_int(text: str) -> int:
@@ -320,7 +359,8 @@ def _finite_or_none(metrics: dict) -> dict:
 def _json_error(exc: ScenarioError | None, message: str, scenario=None, controller=None) -> str:
     if isinstance(exc, ControllerError):  # a bad --controller is a usage error: no file, no scenario field
         exc = None
-    error = {"file": exc.source if exc else None, "field": exc.field if exc else None, "message": message}
+    file = exc.source if exc and not exc.source.startswith("tiltri ") else None  # an option, not a file
+    error = {"file": file, "field": exc.field if exc else None, "message": message}
     return json.dumps({"status": "error", "scenario": scenario, "controller": controller, "metrics": None,
                        "error": error})
 
@@ -346,6 +386,7 @@ def _cmd_run(args) -> int:
     except ScenarioError as exc:
         if args.json:
             print(_json_error(exc, str(exc), str(args.scenario), args.controller))
+            exc.json_printed = True
         raise
     record = {"status": res.status, "scenario": str(args.scenario), "controller": args.controller,
               "precision": args.precision,
@@ -357,7 +398,15 @@ def _cmd_run(args) -> int:
     if vm is not None:  # the rotor-level vehicle
         record["vehicle_metrics"] = _finite_or_none(vm.as_dict()) if res.status == "completed" else None
     if args.save is not None:
-        res.save(args.save)
+        try:
+            res.save(args.save)
+        except OSError as exc:  # checked writable at the start: the disk filled, a mount went away
+            message = f"tiltri run: --save {args.save}: cannot be written ({exc.strerror or exc}); nothing was saved"
+            print(f"error: {message}", file=sys.stderr)
+            if args.json:
+                record.update(status="error", error={"file": str(args.save), "field": "--save", "message": message})
+                print(json_text(record))
+            return EXIT_IO
         record["saved"] = str(args.save)
     if args.json:
         print(json_text(record))
@@ -480,9 +529,13 @@ def main(argv: list[str] | None = None) -> int:
     except SystemExit as exc:  # --help
         return int(exc.code or 0)
     try:
+        _check_outputs(args)
         return args.func(args)
     except ScenarioError as exc:
         print(f"error: {exc}", file=sys.stderr)
+        if getattr(args, "json", False) and not getattr(exc, "json_printed", False):
+            print(_json_error(exc, str(exc), str(getattr(args, "scenario", "")) or None,
+                              getattr(args, "controller", None)))
         return EXIT_BAD_INPUT
 
 
