@@ -435,3 +435,18 @@ def test_a_results_folder_of_other_metric_columns_is_refused_not_mixed(tmp_path)
     (out / "manifest.json").write_text(json.dumps(manifest))
     with pytest.raises(CampaignError, match="other metric columns"):
         run_campaign(load_campaign(path), out, workers=1, progress=False)
+
+
+def test_an_unreachable_scheduler_is_one_line_and_exit_2_within_10_s(tmp_path):
+    import subprocess
+    import sys
+    import time
+
+    start = time.monotonic()
+    proc = subprocess.run([sys.executable, "-m", "tiltri.cli", "campaign",
+                           str(PAPER.parent / "campaign_envelope.toml"), "--samples", "4", "--out", str(tmp_path / "c"),
+                           "--scheduler", "tcp://127.0.0.1:1"], capture_output=True, text=True)
+    assert time.monotonic() - start < 10
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr, proc.stderr
+    lines = [line for line in proc.stderr.splitlines() if not line.startswith("campaign: ")]  # progress aside
+    assert len(lines) == 1 and "--scheduler = 'tcp://127.0.0.1:1': no Dask scheduler answered" in lines[0]

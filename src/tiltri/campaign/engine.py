@@ -13,6 +13,8 @@ import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from typing import Any, Iterator
 
+from ..errors import ScenarioError
+
 __all__ = ["parallel_map"]
 
 _PR_SET_PDEATHSIG = 1  # linux/prctl.h
@@ -111,10 +113,19 @@ def _local_map(fn, shared: Any, todo: list[tuple[int, Any]], workers: int) -> It
     pool.shutdown()
 
 
+#: how long to wait for a Dask scheduler to answer before giving up [s]
+SCHEDULER_TIMEOUT_S = 5
+
+
 def _dask_map(fn, shared: Any, todo: list[tuple[int, Any]], scheduler: str, key: str) -> Iterator[tuple[int, Any]]:
     from distributed import Client, as_completed as dask_completed
 
-    with Client(scheduler, timeout="30s") as client:
+    try:
+        client = Client(scheduler, timeout=f"{SCHEDULER_TIMEOUT_S}s")
+    except (OSError, TimeoutError, ValueError) as exc:  # nothing listens there, or not a scheduler address
+        raise ScenarioError("tiltri", "--scheduler", scheduler,
+                            f"no Dask scheduler answered within {SCHEDULER_TIMEOUT_S} s ({exc})") from None
+    with client:
         shared_f = client.scatter(shared, broadcast=True)
         futures = [client.submit(fn, shared_f, task, key=f"{key}-{k}", pure=False) for k, task in todo]
         index = {f.key: k for f, (k, _) in zip(futures, todo, strict=True)}
