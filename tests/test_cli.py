@@ -222,3 +222,44 @@ def test_a_save_that_fails_during_the_run_exits_74_with_one_json_object(tmp_path
     record = json.loads(out)
     assert record["status"] == "error" and record["error"]["field"] == "--save" and "saved" not in record
     assert not list(tmp_path.iterdir())
+
+
+def test_ctrl_c_during_a_study_exits_130_and_leaves_it_incomplete(tmp_path):
+    """An interrupted study has no manifest (an earlier run's is removed first), so the report calls it
+    incomplete instead of showing its partial tables as a result."""
+    import os
+    import signal
+    import time
+
+    out = tmp_path / "paper"
+    out.mkdir()
+    (out / "manifest.json").write_text('{"study": "paper"}\n')  # an earlier, complete run
+    (out / "table1.csv").write_text("controller,ise_rad2s\nrastc,1\n")
+    proc = subprocess.Popen([sys.executable, "-m", "tiltri.cli", "paper", "--out", str(out)], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, start_new_session=True)
+    deadline = time.monotonic() + 60
+    while (out / "manifest.json").exists() and time.monotonic() < deadline:
+        time.sleep(0.02)
+    time.sleep(0.5)  # the runs are under way
+    os.killpg(proc.pid, signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130 and "Traceback" not in err and "KeyboardInterrupt" not in err, err
+    assert "interrupted: tiltri paper stopped before it finished" in err
+    assert not (out / "manifest.json").exists()
+    rep = subprocess.run([sys.executable, "-m", "tiltri.cli", "report", str(out), "--output", str(tmp_path / "r.html")],
+                         capture_output=True, text=True)
+    assert rep.returncode == 2 and "an incomplete study" in rep.stderr and not (tmp_path / "r.html").exists()
+
+
+def test_a_corrupt_series_file_is_named_by_the_report(tmp_path):
+    from tiltri.studies.paper import run_paper
+
+    out = tmp_path / "paper"
+    run_paper(PAPER, out)
+    bad = sorted((out / "series").glob("*.parquet"))[0]
+    bad.write_bytes(b"not parquet")
+    rep = subprocess.run([sys.executable, "-m", "tiltri.cli", "report", str(out), "--output", str(tmp_path / "r.html")],
+                         capture_output=True, text=True)
+    assert rep.returncode == 2 and "Traceback" not in rep.stderr
+    assert rep.stderr.strip() == f"error: {bad}: cannot be read as Parquet (Parquet magic bytes not found in footer. " \
+        "Either the file is corrupted or this is not a parquet file.)"

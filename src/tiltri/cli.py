@@ -26,6 +26,7 @@ from .metrics import METRIC_NAMES
 from .scenario import ScenarioError, ScenarioWarning, check_precision, load_scenario
 
 EXIT_OK, EXIT_BAD_INPUT, EXIT_DIVERGED = 0, 2, 3
+EXIT_INTERRUPTED = 130  #: 128 + SIGINT, as a shell reports Ctrl-C
 EXIT_IO = 74  #: EX_IOERR (sysexits.h): an output could not be written (a full disk, a lost mount)
 
 
@@ -380,9 +381,9 @@ def _cmd_run(args) -> int:
                 raise
             where = next((n for n in getattr(exc, "__notes__", ()) if n.startswith("raised in the step")), "")
             what = str(exc) if str(exc).startswith("returned ") else f"raised {type(exc).__name__}: {exc}"
+            at = f" ({where.removeprefix('raised ')})" if where else ""
             raise ControllerError("tiltri run", "--controller", args.controller,
-                                  f"the user law's step {what}" + (f" ({where.removeprefix('raised ')})" if where else "")) \
-                from None
+                                  f"the user law's step {what}{at}") from None
     except ScenarioError as exc:
         if args.json:
             print(_json_error(exc, str(exc), str(args.scenario), args.controller))
@@ -531,6 +532,9 @@ def main(argv: list[str] | None = None) -> int:
     try:
         _check_outputs(args)
         return args.func(args)
+    except KeyboardInterrupt:  # Ctrl-C: a study is complete only once its manifest is written
+        print(f"interrupted: tiltri {args.command} stopped before it finished", file=sys.stderr)
+        return EXIT_INTERRUPTED
     except ScenarioError as exc:
         print(f"error: {exc}", file=sys.stderr)
         if getattr(args, "json", False) and not getattr(exc, "json_printed", False):

@@ -156,7 +156,10 @@ class _Runs:
 
             if not file.is_file():
                 raise ReportError(f"{file}: missing (the manifest lists it)")
-            names = pq.read_schema(file).names
+            try:
+                names = pq.read_schema(file).names
+            except Exception as exc:  # pyarrow raises several types for a damaged or foreign file
+                raise ReportError(f"{file}: cannot be read as Parquet ({exc})") from None
             if name not in names:
                 self.cache[path, name] = None
             else:

@@ -90,6 +90,8 @@ def _kind(folder: Path) -> str | None:
             return "campaign"
     if (folder / "contest.json").is_file() and (folder / "leaderboard.csv").is_file():
         return "contest"
+    if (folder / "series").is_dir() or any((folder / f"table{k}.csv").is_file() for k in range(1, 5)):
+        return "incomplete"  # a study's files without the manifest it writes last
     if any(p.is_file() for p in folder.glob("*.csv")):
         return "tables"
     return None
@@ -110,6 +112,9 @@ def find_outputs(root: str | Path) -> list[tuple[str, Path]]:
     for here, dirs, _ in os.walk(root):
         dirs[:] = sorted(d for d in dirs if not d.startswith("."))
         kind = _kind(Path(here))
+        if kind == "incomplete":
+            raise ReportError(f"{here}: an incomplete study: it has a study's tables or series but no manifest.json, "
+                              "which a study writes last (it was interrupted, or is still running); run it again")
         if kind is not None:
             found.append((kind, Path(here)))
             dirs[:] = []

@@ -15,7 +15,7 @@ from .._io import json_text, write_text
 from ..metrics import METRIC_NAMES, RESPONSE_METRIC_NAMES
 from ..scenario import Scenario
 
-__all__ = ["bundled_scenario", "metrics_table_csv", "metrics_table_md", "write_manifest", "sha256_file",
+__all__ = ["begin_study", "bundled_scenario", "metrics_table_csv", "metrics_table_md", "write_manifest", "sha256_file",
            "MANIFEST_FORMAT", "TABLE_COLUMNS", "RESPONSE_COLUMNS"]
 
 TABLE_COLUMNS = ("controller",) + METRIC_NAMES
@@ -77,6 +77,14 @@ def sha256_file(path: str | Path) -> str:
 def _entry(out: Path, path: str | Path) -> dict:
     path = Path(path)
     return {"path": path.relative_to(out).as_posix(), "sha256": sha256_file(path)}
+
+
+def begin_study(out_dir: str | Path) -> Path:
+    """The study's output folder, without a manifest: a study is complete only when its manifest
+    is written, last, so one from an earlier run must not mark a run that is interrupted now."""
+    out = Path(out_dir)
+    (out / "manifest.json").unlink(missing_ok=True)
+    return out
 
 
 def write_manifest(out: str | Path, study: str, keys: tuple[str, ...], results: dict, scenarios: list[Scenario],

@@ -12,8 +12,8 @@ from .._io import write_text
 from ..controllers import PAPER_CONTROLLERS
 from ..scenario import Scenario, load_scenario, recording_reads
 from ..simulate import Result, simulate
-from ._common import (RESPONSE_COLUMNS, TABLE_COLUMNS, bundled_scenario, metrics_table_csv, metrics_table_md,
-                      write_manifest)
+from ._common import (RESPONSE_COLUMNS, TABLE_COLUMNS, begin_study, bundled_scenario, metrics_table_csv,
+                      metrics_table_md, write_manifest)
 from ._style import AXES, _SHORT, _STYLE, _label, _sym, plt, save
 from .paper import attitude_figure
 
@@ -36,7 +36,7 @@ def run_cases(out_dir: str | Path = "out/cases", cases: tuple[str, ...] = CASES,
     rows : list[dict]
         Table 2 rows (case, controller and metrics, those of table2_response.csv included).
     """
-    out = Path(out_dir)
+    out = begin_study(out_dir)
     with recording_reads() as inputs:
         scenarios = {case: load_scenario(bundled_scenario(case)) for case in cases}
     results = {(case, name): simulate(sc, name) for case, sc in scenarios.items() for name in PAPER_CONTROLLERS}

@@ -16,7 +16,7 @@ from .._io import write_text
 from ..controllers import PAPER_CONTROLLERS
 from ..scenario import Scenario, load_scenario, recording_reads
 from ..simulate import Result, simulate
-from ._common import (RESPONSE_COLUMNS, bundled_scenario, metrics_table_csv, metrics_table_md, sha256_file,
+from ._common import (RESPONSE_COLUMNS, begin_study, bundled_scenario, metrics_table_csv, metrics_table_md, sha256_file,
                       write_manifest)
 from ._style import AXES, _STYLE, _TORQUE_ORDER, _label, _sym, _zoom_inset, plt, save, steady_window
 
@@ -43,7 +43,7 @@ def run_paper(scenario: Scenario | str | Path | None = None, out_dir: str | Path
             scenario = load_scenario(scenario)
     if not inputs and Path(scenario.source).is_file():  # given as a Scenario read earlier
         inputs[str(Path(scenario.source).resolve())] = sha256_file(scenario.source)
-    out = Path(out_dir)
+    out = begin_study(out_dir)
     results = {name: simulate(scenario, name, record_weights=(name == "rastc")) for name in PAPER_CONTROLLERS}
     rows = [{"controller": name, **res.metrics.as_dict()} for name, res in results.items()]
     write_text(out / "table1.csv", metrics_table_csv(rows))

@@ -15,7 +15,7 @@ from ..controllers import PAPER_CONTROLLERS
 from ..metrics import compute_metrics
 from ..scenario import Scenario, parse_scenario, read_toml, recording_reads
 from ..simulate import Result, simulate
-from ._common import bundled_scenario, metrics_table_csv, metrics_table_md, write_manifest
+from ._common import begin_study, bundled_scenario, metrics_table_csv, metrics_table_md, write_manifest
 from ._style import _DIVERGED, _STYLE, _TORQUE_ORDER, _label, _sym, _zoom_inset, plt, save, steady_window
 
 __all__ = ["run_sensing", "sensing_variant", "sensing_row", "sensing_title", "sensing_torque_figure",
@@ -127,7 +127,7 @@ def run_sensing(out_dir: str | Path = "out/sensing", plants: tuple[str, ...] = S
     rows : list[dict]
         Table 4 rows (:data:`SENSING_COLUMNS`), plant by plant, law by law, condition by condition.
     """
-    out = Path(out_dir)
+    out = begin_study(out_dir)
     with recording_reads() as inputs:
         bases = {plant: _sensing_base(plant) for plant in plants}
         variants = {(p, c): sensing_variant(p, c, bases[p]) for p in plants for c in conditions}

@@ -14,7 +14,7 @@ from .._io import write_text
 from ..controllers import PAPER_CONTROLLERS
 from ..scenario import Scenario, parse_scenario, read_toml, recording_reads
 from ..simulate import Result, simulate
-from ._common import bundled_scenario, metrics_table_csv, metrics_table_md, write_manifest
+from ._common import begin_study, bundled_scenario, metrics_table_csv, metrics_table_md, write_manifest
 from ._style import AXES, _DIVERGED, _SHORT, _STYLE, _label, _sym, plt, save
 
 __all__ = ["run_vehicle", "vehicle_variant", "vehicle_row", "vehicle_condition_title", "vehicle_errors_figure",
@@ -116,7 +116,7 @@ def run_vehicle(out_dir: str | Path = "out/vehicle", airframes: tuple[str, ...] 
     rows : list[dict]
         Table 3 rows (:data:`VEHICLE_COLUMNS`), airframe by airframe, law by law, condition by condition.
     """
-    out = Path(out_dir)
+    out = begin_study(out_dir)
     with recording_reads() as inputs:
         base = read_toml(bundled_scenario("vehicle_paper"))
         variants = {(af, cond): vehicle_variant(af, cond, base) for af in airframes for cond in conditions}
