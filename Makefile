@@ -12,6 +12,13 @@ JOBS ?= 2
 SOURCES := $(shell find core src scenarios -type f \( -name '*.c' -o -name '*.h' -o -name '*.py' -o -name '*.toml' -o -name '*.csv' -o -name CMakeLists.txt \)) \
            pyproject.toml CMakeLists.txt
 
+# Debian packages a target needs and this machine lacks: installed with apt-get as root, or, without
+# apt-get or root, one message naming them (the target then stops)
+apt_install = if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null; then \
+	  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq $(1); \
+	else echo "make $@: needs the Debian packages $(1); install them (apt-get install $(1), as root) and run it again" >&2; \
+	  exit 1; fi
+
 .PHONY: docs paper test test-core test-asan test-py bench fuzz embedded contest browser clean
 
 paper: $(STAMP)
@@ -50,7 +57,7 @@ test-asan:
 # Debian's packages)
 fuzz:
 	@command -v clang >/dev/null && test -n "$$(find /usr/lib/llvm-* -name 'libclang_rt.fuzzer-x86_64.a' 2>/dev/null)" \
-	  || { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq clang libclang-rt-14-dev; }
+	  || { $(call apt_install,clang libclang-rt-14-dev); }
 	@set -e; for src in core/fuzz/fuzz_*.c; do t=$$(basename $$src .c); \
 	  mkdir -p $(FUZZ_DIR)/corpus_$$t $(FUZZ_DIR)/corpus_$${t}_f32; \
 	  clang -std=c99 -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all -Icore/include -Icore/tests -Icore/fuzz \
@@ -68,16 +75,18 @@ ARM_CFLAGS := -mcpu=cortex-m7 -mfpu=fpv5-d16 -mfloat-abi=hard -mthumb -DTT_SINGL
 CONTROLLER_SOURCES := $(sort $(basename $(notdir $(wildcard core/src/flight/*.c))))
 embedded:
 	@command -v arm-none-eabi-gcc >/dev/null && test -f /usr/lib/arm-none-eabi/include/math.h \
-	  || { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq gcc-arm-none-eabi libnewlib-arm-none-eabi; }
+	  || { $(call apt_install,gcc-arm-none-eabi libnewlib-arm-none-eabi); }
 	mkdir -p $(EMBEDDED_DIR)
 	for f in $(CONTROLLER_SOURCES); do arm-none-eabi-gcc $(ARM_CFLAGS) -c core/src/flight/$$f.c -o $(EMBEDDED_DIR)/$$f.o || exit 1; done
 	arm-none-eabi-ar rcs $(EMBEDDED_DIR)/libtiltri_ctrl_m7.a $(addprefix $(EMBEDDED_DIR)/,$(addsuffix .o,$(CONTROLLER_SOURCES)))
 	$(PYTHON) benchmarks/embedded_size.py $(EMBEDDED_DIR)
 
 # headless Chromium and its WebDriver (Debian's packages), for the report's browser test
+CHROMIUM ?= /usr/bin/chromium
+CHROMEDRIVER ?= /usr/bin/chromedriver
 browser:
-	@test -x /usr/bin/chromium && test -x /usr/bin/chromedriver \
-	  || { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium chromium-driver; }
+	@test -x $(CHROMIUM) && test -x $(CHROMEDRIVER) \
+	  || { $(call apt_install,chromium chromium-driver); }
 
 test-py: $(STAMP) browser
 	$(PY) -m pytest -q
