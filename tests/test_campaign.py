@@ -450,3 +450,36 @@ def test_an_unreachable_scheduler_is_one_line_and_exit_2_within_10_s(tmp_path):
     assert proc.returncode == 2 and "Traceback" not in proc.stderr, proc.stderr
     lines = [line for line in proc.stderr.splitlines() if not line.startswith("campaign: ")]  # progress aside
     assert len(lines) == 1 and "--scheduler = 'tcp://127.0.0.1:1': no Dask scheduler answered" in lines[0]
+
+
+def test_a_write_that_fails_mid_campaign_exits_74_and_the_campaign_resumes_whole(tmp_path, monkeypatch, capsys):
+    """A full disk (an injected ENOSPC on the third chunk's rename): one line naming the file, exit 74,
+    no chunk under a final name half-written; run again, the campaign completes to the same result."""
+    import errno
+    import os
+
+    from tiltri import cli
+
+    path = write_campaign(tmp_path, samples=8, chunk=2, duration=0.5)
+    real_replace = os.replace
+
+    def full(src, dst, *a, **k):
+        if str(dst).endswith("chunk-000002.parquet"):
+            raise OSError(errno.ENOSPC, "No space left on device", str(dst))
+        return real_replace(src, dst, *a, **k)
+
+    out = tmp_path / "out"
+    monkeypatch.setattr(os, "replace", full)
+    code = cli.main(["campaign", str(path), "--out", str(out), "--workers", "1"])
+    err = capsys.readouterr().err
+    assert code == 74, err
+    lines = [line for line in err.splitlines() if not line.startswith("campaign: ")]
+    assert len(lines) == 1 and "chunk-000002.parquet" in lines[0] and "No space left on device" in lines[0]
+    assert "run the same command again to resume" in lines[0]
+    assert not (out / "results" / "chunk-000002.parquet").exists()
+    assert not [p for p in (out / "results").iterdir() if p.name.startswith(".")]  # no temporary left
+    monkeypatch.setattr(os, "replace", real_replace)
+    assert cli.main(["campaign", str(path), "--out", str(out), "--workers", "1"]) == 0
+    clean = tmp_path / "clean"
+    assert cli.main(["campaign", str(path), "--out", str(clean), "--workers", "1"]) == 0
+    assert (out / "summary.csv").read_bytes() == (clean / "summary.csv").read_bytes()

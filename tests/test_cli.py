@@ -263,3 +263,27 @@ def test_a_corrupt_series_file_is_named_by_the_report(tmp_path):
     assert rep.returncode == 2 and "Traceback" not in rep.stderr
     assert rep.stderr.strip() == f"error: {bad}: cannot be read as Parquet (Parquet magic bytes not found in footer. " \
         "Either the file is corrupted or this is not a parquet file.)"
+
+
+def test_a_full_disk_during_a_study_exits_74_naming_the_file_and_leaves_no_partial_file(tmp_path, monkeypatch,
+                                                                                         capsys):
+    import errno
+    import os
+
+    from tiltri import cli
+
+    real_replace = os.replace
+
+    def full(src, dst, *a, **k):
+        if str(dst).endswith("table1.md"):
+            raise OSError(errno.ENOSPC, "No space left on device", str(dst))
+        return real_replace(src, dst, *a, **k)
+
+    monkeypatch.setattr(os, "replace", full)
+    out = tmp_path / "paper"
+    assert cli.main(["paper", "--out", str(out), "--no-series"]) == 74
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [f"error: tiltri paper: cannot write {out / 'table1.md'} (No space left on device); "
+                   "no file is left half-written"]
+    assert not (out / "table1.md").exists() and not (out / "manifest.json").exists()
+    assert not [p.name for p in out.iterdir() if p.name.startswith(".")]

@@ -535,6 +535,15 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:  # Ctrl-C: a study is complete only once its manifest is written
         print(f"interrupted: tiltri {args.command} stopped before it finished", file=sys.stderr)
         return EXIT_INTERRUPTED
+    except OSError as exc:  # a full disk, a lost mount: every file is written whole or not at all
+        what = f"cannot write {exc.filename}" if exc.filename else "an output could not be written"
+        again = "; run the same command again to resume" if args.command in ("campaign", "tune", "contest") else ""
+        print(f"error: tiltri {args.command}: {what} ({exc.strerror or exc}); no file is left half-written{again}",
+              file=sys.stderr)
+        if getattr(args, "json", False):
+            print(json_text({"status": "error", "error": {"file": exc.filename, "field": None,
+                                                          "message": f"{what} ({exc.strerror or exc})"}}))
+        return EXIT_IO
     except ScenarioError as exc:
         print(f"error: {exc}", file=sys.stderr)
         if getattr(args, "json", False) and not getattr(exc, "json_printed", False):
