@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import json
+import math
 import subprocess
 import sys
 
@@ -86,8 +87,13 @@ def test_divergence_exits_3_with_time_and_state(tmp_path):
     assert proc.returncode == 3, proc.stdout + proc.stderr
     record = json.loads(proc.stdout)
     assert record["status"] == "diverged" and record["metrics"] is None and record["controller"] == "smc"
-    assert record["reason"] == "non-finite plant state" and 0 < record["t_stop"] < 20 and record["nonfinite"]
+    # it stops at the attitude envelope (|pitch| = 89 deg), with the last state inside it, long before
+    # the Euler kinematics' singularity would overflow the state
+    assert record["reason"].startswith("attitude left its envelope") and 0 < record["t_stop"] < 20
+    assert record["nonfinite"] == [] and "in the step from t = " in record["message"]
     assert "diverged" in proc.stderr and "t = " in proc.stderr and "theta=" in proc.stderr
+    theta = float(proc.stderr.split("theta=")[1].split(",")[0])
+    assert abs(theta) < math.radians(89.0)
     assert "yaw_rate=" in proc.stderr and " r=" not in proc.stderr  # r is the dynamic signal's name
 
 

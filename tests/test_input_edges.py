@@ -343,3 +343,19 @@ def test_a_missing_extends_target_names_the_file_and_field_that_refer_to_it(tmp_
     f.write_text('extends = "dir.toml"\n')
     with pytest.raises(ScenarioError, match="which is not a file"):
         tiltri.load_scenario(f)
+
+
+def test_a_run_that_tips_over_stops_at_the_attitude_envelope_with_a_physical_state():
+    """|pitch| reaching simulation.max_pitch_deg ends the run, diverged, with the last state inside the
+    envelope and no non-finite state; the bound is the scenario's (a lower one stops earlier)."""
+    d = paper_dict()
+    d["uncertainty"]["coefficient"] = 2000.0
+    res = tiltri.simulate(tiltri.parse_scenario(d), "smc")
+    assert res.status == "diverged" and res.reason.startswith("attitude left its envelope") and not res.nonfinite
+    assert np.all(np.isfinite(res.x_stop)) and abs(res.x_stop[1]) < np.radians(89.0)
+    d["simulation"]["max_pitch_deg"] = 30.0
+    low = tiltri.simulate(tiltri.parse_scenario(d), "smc")
+    assert low.reason.startswith("attitude left its envelope") and "= 30 deg" in low.reason and low.t_stop <= res.t_stop and abs(low.x_stop[1]) < np.radians(30.0)
+    d["simulation"]["max_pitch_deg"] = 91.0
+    with pytest.raises(ScenarioError, match=r"simulation.max_pitch_deg = 91.0: must be a finite number in \[0, 90\]"):
+        tiltri.parse_scenario(d)

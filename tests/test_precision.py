@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
@@ -27,14 +29,20 @@ def test_float32_is_really_single_precision(paper, paper_runs):
     assert 1e-9 < diff < 1e-2  # not bit-identical to double, yet the same law
 
 
-def test_a_state_beyond_float32_is_a_divergence_not_an_error(capsys):
+def test_a_state_beyond_float32_is_a_divergence_not_an_error(capsys, tmp_path):
     """On the contest's vehicle INDI's default gains diverge; in float32 the state overflows the
     law's arithmetic before the double plant does: the run is reported diverged, with the reason."""
     from tiltri.cli import main
 
-    path = ROOT / "scenarios" / "contest" / "vehicle_base.toml"
+    # without the attitude envelope (max_pitch_deg = 0), which otherwise stops the run first
+    base = ROOT / "scenarios" / "contest" / "vehicle_base.toml"
+    path = tmp_path / "unbounded.toml"
+    path.write_text(f'extends = "{base}"\n[simulation]\nmax_pitch_deg = 0.0\n')
     res = tiltri.simulate(tiltri.load_scenario(path), "indi", precision="float32")
     assert res.status == "diverged" and 0.5 < res.t_stop < 2.0
     assert "left the range of indi's float32 arithmetic" in res.reason
+    bounded = tiltri.simulate(tiltri.load_scenario(base), "indi", precision="float32")
+    assert bounded.status == "diverged" and bounded.reason.startswith("attitude left its envelope")
+    assert bounded.t_stop <= res.t_stop and abs(bounded.x_stop[1]) < math.radians(89.0)
     assert main(["run", str(path), "--controller", "indi", "--precision", "float32"]) == 3
     assert "diverged" in capsys.readouterr().err

@@ -64,6 +64,15 @@ static tt_status huge_torque(const void *p, void *s, const tt_meas *m, const tt_
     return TT_OK;
 }
 
+static tt_status pitch_torque(const void *p, void *s, const tt_meas *m, const tt_ref *ref, tt_real dt,
+                              tt_output *out)
+{
+    (void)p; (void)s; (void)m; (void)ref; (void)dt;
+    memset(out, 0, sizeof *out);
+    out->u[1] = (tt_real)2.0; /* tips the plant over in pitch */
+    return TT_OK;
+}
+
 static tt_status fails_at_third(const void *p, void *s, const tt_meas *m, const tt_ref *ref, tt_real dt,
                                 tt_output *out)
 {
@@ -94,6 +103,18 @@ static void test_divergence_reported(void)
     CHECK(isfinite(rep.x_stop[0]) && isfinite(rep.x_stop[3]) && isfinite(rep.x_stop[6])); /* last finite */
     CHECK(rep.nonfinite != 0 && (rep.nonfinite & ~0x7F) == 0);
     printf("diverged at t = %.3f s after %ld rows\n", rep.t_stop, rep.rows);
+
+    /* the attitude envelope: a run that tips over stops where |pitch| reaches theta_max, with
+     * that finite state, well before any overflow; without a bound it runs on */
+    c.step = pitch_torque;
+    sp.theta_max = 1.5;
+    CHECK(run_attitude(&sp, &pp, x0, &c, &log, &rep) == TT_ERR_ENVELOPE);
+    CHECK(rep.status == TT_ERR_ENVELOPE && rep.nonfinite == 0 && rep.t_stop > 0.1 && rep.t_stop < 2.0);
+    CHECK(fabs(rep.x_stop[1]) < 1.5 && fabs(rep.x_stop[1]) > 1.0 && isfinite(rep.x_stop[4])); /* the last inside */
+    printf("left the envelope at t = %.4f s, pitch %.4f rad\n", rep.t_stop, rep.x_stop[1]);
+    sp.theta_max = 0;
+    CHECK(run_attitude(&sp, &pp, x0, &c, &log, &rep) != TT_ERR_ENVELOPE);
+    CHECK(rep.t_stop > 0.1);
 
     c.step = fails_at_third;
     c.state = &calls;

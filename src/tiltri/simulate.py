@@ -129,6 +129,8 @@ class Result:
         if self.nonfinite:
             return (f"{self.reason} ({', '.join(self.nonfinite)} became non-finite) after t = {self.t_stop:.6g} s "
                     f"(last finite state: {state})")
+        if self.reason.startswith("attitude left its envelope"):
+            return f"{self.reason} in the step from t = {self.t_stop:.6g} s (the last state inside it: {state})"
         return f"{self.reason} at t = {self.t_stop:.6g} s (state: {state})"
 
 
@@ -178,6 +180,8 @@ def _run(scenario, controller, precision, record_weights=False, fields=None):
                            f"{_core.STATUS.get(rep.status, f'status {rep.status}')}")
     status = "completed" if rep.status == _core.Status.OK else "diverged"
     reason = "" if status == "completed" else _core.STATUS[rep.status]
+    if rep.status == _core.Status.ERR_ENVELOPE:
+        reason += f" (|pitch| reached simulation.max_pitch_deg = {scenario.simulation.max_pitch_deg:g} deg)"
     if rep.status == _core.Status.ERR_INPUT_NONFINITE:
         reason += f" (the plant state left the range of {name}'s {precision} arithmetic)"
     return scenario, name, arrays, rep, status, reason

@@ -54,7 +54,8 @@ typedef enum {
     TT_ERR_OUTPUT_NONFINITE = 6, /* the law produced NaN/Inf; state not committed */
     TT_ERR_PLANT_NONFINITE = 7,  /* the simulated plant state became NaN/Inf */
     TT_ERR_CALLBACK = 8,         /* a controller supplied from outside the core failed */
-    TT_STATUS_COUNT = 9          /* number of codes above (not a status)              */
+    TT_ERR_ENVELOPE = 9,         /* the plant left its stated envelope (|pitch| at its bound) */
+    TT_STATUS_COUNT = 10         /* number of codes above (not a status)              */
 } tt_status;
 
 /* Human-readable meaning of a status code (static string, never NULL). */

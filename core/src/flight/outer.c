@@ -18,6 +18,7 @@ static const struct {
     {"TT_ERR_OUTPUT_NONFINITE", "non-finite control output"},
     {"TT_ERR_PLANT_NONFINITE", "non-finite plant state"},
     {"TT_ERR_CALLBACK", "external controller failed"},
+    {"TT_ERR_ENVELOPE", "attitude left its envelope"},
 };
 
 const char *tt_status_str(int status)

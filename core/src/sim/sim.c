@@ -162,6 +162,13 @@ tt_status tt_sim_sample(const tt_sim_params *sp, const tt_sim_plant *plant, cons
             for (q = 0; q < nx; ++q) x[q] = x_prev[q]; /* the last finite state stays */
             return TT_ERR_PLANT_NONFINITE;
         }
+        if (sp->theta_max > 0 && !(fabs(x[1]) < sp->theta_max)) {
+            /* a physical bound, before the Euler kinematics' singularity overflows the state: the
+             * run ends with the last state inside the envelope, at the start of the step that left it */
+            stop(rep, TT_ERR_ENVELOPE, k + 1, (double)i * sp->plant_dt, x_prev, nx);
+            for (q = 0; q < nx; ++q) x[q] = x_prev[q];
+            return TT_ERR_ENVELOPE;
+        }
     }
     if (sp->compute_delay)
         for (q = 0; q < pm->nu; ++q) input[q] = next[q]; /* acts over the next sample */

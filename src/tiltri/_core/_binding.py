@@ -302,6 +302,7 @@ def sim_params(s: Scenario) -> SimParams:
     sp.substeps = s.simulation.substeps
     sp.n_samples = s.simulation.n_samples
     sp.compute_delay = int(s.simulation.computation_delay)
+    sp.theta_max = np.deg2rad(s.simulation.max_pitch_deg)
     sp.command.n_steps = len(s.command.step_times_s)
     for i, t in enumerate(s.command.step_times_s):
         sp.command.t_step[i] = t

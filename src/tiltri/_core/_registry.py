@@ -86,8 +86,9 @@ Status = enum.IntEnum("Status", _CODES)
 STATUS: dict[int, str]
 # The loop hands a law only finite plant states, so a law that finds its measurement non-finite
 # saw the state overflow its own arithmetic (float32 past 3.4e38): the run diverged too.
+# A run that leaves its attitude envelope (TT_ERR_ENVELOPE) has diverged at a physical bound.
 DIVERGED = frozenset({Status.ERR_SINGULAR, Status.ERR_INPUT_NONFINITE, Status.ERR_OUTPUT_NONFINITE,
-                      Status.ERR_PLANT_NONFINITE})
+                      Status.ERR_PLANT_NONFINITE, Status.ERR_ENVELOPE})
 
 #: standard gravity [m/s^2]: the vehicle's g and the thrust command's
 GRAVITY = 9.80665

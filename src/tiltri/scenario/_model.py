@@ -11,8 +11,11 @@ from pydantic import BeforeValidator, PrivateAttr
 from .. import _core
 from ._control import Control
 from ._sensing import Estimator, Sensors
-from ._types import Attitude, NonNegative, Positive, _as_tuple, _capacity, _Model
+from ._types import Attitude, NonNegative, Positive, _as_tuple, _capacity, _Model, _table_field
 from ._world import ActuatorFault, Disturbance, UnmodeledDynamics, Uncertainty, Vehicle
+
+
+_MAX_PITCH, _MAX_PITCH_DEFAULT = _table_field(_core.member_of_key("simulation.max_pitch_deg"))
 
 
 class Simulation(_Model):
@@ -20,6 +23,7 @@ class Simulation(_Model):
     plant_step_s: Positive = 1e-3
     controller_period_s: Positive = 1e-3
     computation_delay: bool = False  #: the torque computed at a sample acts from the next one
+    max_pitch_deg: _MAX_PITCH = _MAX_PITCH_DEFAULT  # type: ignore[valid-type]  #: the run stops at |pitch| = it
 
     @property
     def substeps(self) -> int:

@@ -33,11 +33,11 @@ extern "C" {
 typedef tt_status (*tt_ctrl_step_fn)(const void *params, void *state, const tt_meas *m,
                                      const tt_ref *ref, tt_real dt, tt_output *out);
 
-#define TT_TABLE_tt_controller(PARAM, MEMBER)                                                                  \
-    MEMBER(S, tt_ctrl_step_fn, step, 1, 1, "", "")                                                             \
-    MEMBER(S, const void *, params, 1, 1, "", "")                                                              \
-    MEMBER(S, void *, state, 1, 1, "", "")                                                                     \
-    MEMBER(S, const tt_real *, weights, 1, 1, "", "optional values logged each sample (NN weights), or NULL")  \
+#define TT_TABLE_tt_controller(PARAM, MEMBER)                                                                 \
+    MEMBER(S, tt_ctrl_step_fn, step, 1, 1, "", "")                                                            \
+    MEMBER(S, const void *, params, 1, 1, "", "")                                                             \
+    MEMBER(S, void *, state, 1, 1, "", "")                                                                    \
+    MEMBER(S, const tt_real *, weights, 1, 1, "", "optional values logged each sample (NN weights), or NULL") \
     MEMBER(S, int, n_weights, 1, 1, "", "how many")
 TT_STRUCT(tt_controller);
 
@@ -46,72 +46,75 @@ void tt_controller_rastc(tt_controller *c, const tt_rastc_params *p, tt_rastc_st
 /* Fill c with the SMC adapter; no weights. */
 void tt_controller_smc(tt_controller *c, const tt_smc_params *p, tt_smc_state *s);
 
-#define TT_TABLE_tt_sim_params(PARAM, MEMBER)                                                                                                         \
-    MEMBER(S, double, plant_dt, 1, 1, "s", "RK4 step h > 0")                                                                                          \
-    MEMBER(S, int, substeps, 1, 1, "", "plant steps per controller sample, >= 1")                                                                     \
-    MEMBER(S, long, n_samples, 1, 1, "", "samples after t = 0; the log has n_samples + 1 rows")                                                       \
-    MEMBER(S, tt_command, command, 1, 1, "", "attitude command")                                                                                      \
-    MEMBER(S, int, compute_delay, 1, 1, "",                                                                                                           \
-      "1: the input computed at sample k acts from sample k + 1 (one sample of computation delay; the first input acts over the first two samples)")
+#define TT_TABLE_tt_sim_params(PARAM, MEMBER)                                                                                                        \
+    MEMBER(S, double, plant_dt, 1, 1, "s", "RK4 step h > 0")                                                                                         \
+    MEMBER(S, int, substeps, 1, 1, "", "plant steps per controller sample, >= 1")                                                                    \
+    MEMBER(S, long, n_samples, 1, 1, "", "samples after t = 0; the log has n_samples + 1 rows")                                                      \
+    MEMBER(S, tt_command, command, 1, 1, "", "attitude command")                                                                                     \
+    MEMBER(S, int, compute_delay, 1, 1, "",                                                                                                          \
+      "1: the input computed at sample k acts from sample k + 1 (one sample of computation delay; the first input acts over the first two samples)") \
+    PARAM(S, double, theta_max, 1, 1, "rad", (1.5533430342749532), 0, 1.5707963267948966, TT_CLOSED,                                                 \
+      "simulation.max_pitch_deg",                                                                                                                    \
+      "the run stops (TT_ERR_ENVELOPE) when |pitch| reaches it, short of the Euler kinematics' singularity at 90 deg; 0: no bound")
 TT_STRUCT(tt_sim_params);
 
 /* Caller-owned output buffers; any pointer may be NULL to skip it. Row k of a signal starts
  * at ptr + k * stride (stride 0: packed, i.e. 3 for vectors, 1 for scalars, n_weights for the
  * weights); a stride that interleaves every signal in one row-major table writes a single
  * memory stream, which is faster than many. */
-#define TT_TABLE_tt_log(PARAM, MEMBER)                                                                  \
-    MEMBER(S, long, stride, 1, 1, "", "doubles from one row to the next; 0: packed")                    \
-    MEMBER(S, double *, t, 1, 1, "s", "(rows)        sample time")                                      \
-    MEMBER(S, double *, Z, 1, 1, "rad", "(rows, 3)     attitude")                                       \
-    MEMBER(S, double *, Omega, 1, 1, "rad/s", "(rows, 3)     body rate")                                \
-    MEMBER(S, double *, zeta, 1, 1, "-", "(rows)        unmodeled dynamics state")                      \
-    MEMBER(S, double *, y_d, 1, 1, "rad", "(rows, 3)     command")                                      \
-    MEMBER(S, double *, u, 1, 1, "N m", "(rows, 3)     commanded torque")                               \
-    MEMBER(S, double *, e1, 1, 1, "rad", "(rows, 3)")                                                   \
-    MEMBER(S, double *, e2, 1, 1, "rad/s", "(rows, 3)")                                                 \
-    MEMBER(S, double *, v, 1, 1, "rad/s^2", "(rows, 3)     robust term")                                \
-    MEMBER(S, double *, th1_hat, 1, 1, "-", "(rows)")                                                   \
-    MEMBER(S, double *, th2_hat, 1, 1, "-", "(rows)")                                                   \
-    MEMBER(S, double *, r, 1, 1, "-", "(rows)        dynamic signal")                                   \
-    MEMBER(S, double *, theta_norm, 1, 1, "N m", "(rows)     |Theta_hat|_F")                            \
-    MEMBER(S, double *, weights, 1, 1, "", "(rows, n_weights) or NULL")                                 \
-    /* the plant's record (tt_plant_record) and the actuation's (tt_actuation_record) */                \
-    MEMBER(S, double *, position, 1, 1, "m", "(rows, 3)  NED position")                                 \
-    MEMBER(S, double *, velocity, 1, 1, "m/s", "(rows, 3)  NED velocity")                               \
-    MEMBER(S, double *, rotor_speed, 1, 1, "rad/s", "(rows, 3)")                                        \
-    MEMBER(S, double *, tilt, 1, 1, "rad", "(rows, 3)")                                                 \
-    MEMBER(S, double *, thrust, 1, 1, "N", "(rows, 3)")                                                 \
-    MEMBER(S, double *, wrench, 1, 1, "N, N m", "(rows, 4)  [T; tau] produced")                         \
-    MEMBER(S, double *, wrench_cmd, 1, 1, "N, N m", "(rows, 4)  [T; tau] demanded")                     \
-    MEMBER(S, double *, alloc_error, 1, 1, "N, N m", "(rows, 4)  allocated - demanded")                 \
-    MEMBER(S, double *, saturated, 1, 1, "", "(rows)     1 when an actuator limit was active, else 0")  \
-    /* the sensing stage's record (tt_sensing_record); without one, the truth */                        \
-    MEMBER(S, double *, gyro, 1, 1, "rad/s", "(rows, 3)  gyro as measured")                             \
+#define TT_TABLE_tt_log(PARAM, MEMBER)                                                                 \
+    MEMBER(S, long, stride, 1, 1, "", "doubles from one row to the next; 0: packed")                   \
+    MEMBER(S, double *, t, 1, 1, "s", "(rows)        sample time")                                     \
+    MEMBER(S, double *, Z, 1, 1, "rad", "(rows, 3)     attitude")                                      \
+    MEMBER(S, double *, Omega, 1, 1, "rad/s", "(rows, 3)     body rate")                               \
+    MEMBER(S, double *, zeta, 1, 1, "-", "(rows)        unmodeled dynamics state")                     \
+    MEMBER(S, double *, y_d, 1, 1, "rad", "(rows, 3)     command")                                     \
+    MEMBER(S, double *, u, 1, 1, "N m", "(rows, 3)     commanded torque")                              \
+    MEMBER(S, double *, e1, 1, 1, "rad", "(rows, 3)")                                                  \
+    MEMBER(S, double *, e2, 1, 1, "rad/s", "(rows, 3)")                                                \
+    MEMBER(S, double *, v, 1, 1, "rad/s^2", "(rows, 3)     robust term")                               \
+    MEMBER(S, double *, th1_hat, 1, 1, "-", "(rows)")                                                  \
+    MEMBER(S, double *, th2_hat, 1, 1, "-", "(rows)")                                                  \
+    MEMBER(S, double *, r, 1, 1, "-", "(rows)        dynamic signal")                                  \
+    MEMBER(S, double *, theta_norm, 1, 1, "N m", "(rows)     |Theta_hat|_F")                           \
+    MEMBER(S, double *, weights, 1, 1, "", "(rows, n_weights) or NULL")                                \
+    /* the plant's record (tt_plant_record) and the actuation's (tt_actuation_record) */               \
+    MEMBER(S, double *, position, 1, 1, "m", "(rows, 3)  NED position")                                \
+    MEMBER(S, double *, velocity, 1, 1, "m/s", "(rows, 3)  NED velocity")                              \
+    MEMBER(S, double *, rotor_speed, 1, 1, "rad/s", "(rows, 3)")                                       \
+    MEMBER(S, double *, tilt, 1, 1, "rad", "(rows, 3)")                                                \
+    MEMBER(S, double *, thrust, 1, 1, "N", "(rows, 3)")                                                \
+    MEMBER(S, double *, wrench, 1, 1, "N, N m", "(rows, 4)  [T; tau] produced")                        \
+    MEMBER(S, double *, wrench_cmd, 1, 1, "N, N m", "(rows, 4)  [T; tau] demanded")                    \
+    MEMBER(S, double *, alloc_error, 1, 1, "N, N m", "(rows, 4)  allocated - demanded")                \
+    MEMBER(S, double *, saturated, 1, 1, "", "(rows)     1 when an actuator limit was active, else 0") \
+    /* the sensing stage's record (tt_sensing_record); without one, the truth */                       \
+    MEMBER(S, double *, gyro, 1, 1, "rad/s", "(rows, 3)  gyro as measured")                            \
     MEMBER(S, double *, attitude_estimate, 1, 1, "rad", "(rows, 3)  attitude the law received")
 TT_STRUCT(tt_log);
 
 /* What an actuation stage reports at a sample (logged). */
-#define TT_TABLE_tt_actuation_record(PARAM, MEMBER)                                               \
-    MEMBER(V, double, wrench_cmd, 4, 1, "N, N m", "[T; tau] demanded of the actuators")           \
-    MEMBER(V, double, alloc_error, 4, 1, "N, N m", "the allocator's achieved - demanded wrench")  \
+#define TT_TABLE_tt_actuation_record(PARAM, MEMBER)                                              \
+    MEMBER(V, double, wrench_cmd, 4, 1, "N, N m", "[T; tau] demanded of the actuators")          \
+    MEMBER(V, double, alloc_error, 4, 1, "N, N m", "the allocator's achieved - demanded wrench") \
     MEMBER(S, int, saturated, 1, 1, "", "1 when an actuator limit was active")
 TT_STRUCT(tt_actuation_record);
 
 /* Between the law and the plant: from the law's output and the plant state x at time t [s] to
  * the plant input (the plant's nu values). NULL in tt_sim_run: the input is the torque u. */
 typedef tt_status (*tt_actuation_step_fn)(const void *params, void *state, double t, const double *x, const tt_output *out, double *input, tt_actuation_record *rec);
-#define TT_TABLE_tt_actuation(PARAM, MEMBER)             \
-    MEMBER(S, tt_actuation_step_fn, step, 1, 1, "", "")  \
-    MEMBER(S, const void *, params, 1, 1, "", "")        \
+#define TT_TABLE_tt_actuation(PARAM, MEMBER)            \
+    MEMBER(S, tt_actuation_step_fn, step, 1, 1, "", "") \
+    MEMBER(S, const void *, params, 1, 1, "", "")       \
     MEMBER(S, void *, state, 1, 1, "", "")
 TT_STRUCT(tt_actuation);
 
-#define TT_TABLE_tt_sim_report(PARAM, MEMBER)                                                                 \
-    MEMBER(S, int, status, 1, 1, "", "tt_status of the run")                                                  \
-    MEMBER(S, long, rows, 1, 1, "", "log rows written")                                                       \
-    MEMBER(S, double, t_stop, 1, 1, "s", "time of the last finite plant state")                               \
-    MEMBER(V, double, x_stop, TT_SIM_NX_MAX, 1, "", "that state (the plant's nx values)")                     \
-    MEMBER(S, int, nonfinite, 1, 1, "",                                                                       \
+#define TT_TABLE_tt_sim_report(PARAM, MEMBER)                                             \
+    MEMBER(S, int, status, 1, 1, "", "tt_status of the run")                              \
+    MEMBER(S, long, rows, 1, 1, "", "log rows written")                                   \
+    MEMBER(S, double, t_stop, 1, 1, "s", "time of the last finite plant state")           \
+    MEMBER(V, double, x_stop, TT_SIM_NX_MAX, 1, "", "that state (the plant's nx values)") \
+    MEMBER(S, int, nonfinite, 1, 1, "",                                                   \
       "TT_ERR_PLANT_NONFINITE: bit q set when state q became NaN/Inf in the step after t_stop; 0 otherwise")
 TT_STRUCT(tt_sim_report);
 
