@@ -41,8 +41,9 @@ def test_smc_respects_the_limit_and_loses_control_below_the_disturbance():
     # 0.8 N m at K_u = 0.9 is less than the 0.5 N m disturbance + 0.15 N m bias + Lambda after 10 s
     res = tiltri.simulate(scenario_with(control={"torque_limit_n_m": [0.8, 0.8, 0.8]}), "smc")
     assert res.status == "diverged" and 10.0 < res.t_stop < 20.0
-    assert np.all(np.isfinite(res.x_stop)) and res.nonfinite
-    assert "became non-finite" in res.diverged_message and "last finite state" in res.diverged_message
+    # it tips over: the run stops at the attitude envelope with a finite state inside it, no overflow
+    assert np.all(np.isfinite(res.x_stop)) and not res.nonfinite and abs(res.x_stop[1]) < np.radians(89.0)
+    assert res.reason.startswith("attitude left its envelope") and "the last state inside it" in res.diverged_message
 
 
 def test_no_limit_is_the_paper(paper, paper_runs):
