@@ -8,14 +8,12 @@ the page differs from what this writes. NAME is ``laws`` (one table per law beyo
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import re
 import sys
 from pathlib import Path
 
 from . import _core
-from .scenario._types import key_dims
 
 _BLOCK = re.compile(r"(<!-- tables: ([\w.\[\]]+) -->\n)(.*?)(<!-- end tables -->)", re.S)
 
@@ -24,28 +22,22 @@ def _number(x: float) -> str:
     return f"{x:g}"
 
 
-def _scale(m: _core.Member) -> float:  # the key's unit to the member's (degrees to radians)
-    return math.pi / 180 if "_deg" in m.key.rsplit(".", 1)[-1] and m.unit.startswith("rad") else 1.0
-
-
 def _default(m: _core.Member) -> str:
-    if any(math.isnan(x) for x in m.default):
+    if m.required:
         return "required"
-    dims = key_dims(m)
+    dims = m.key_dims
     n = math.prod(dims) if dims else 1
-    d = tuple(x / _scale(m) for x in (m.default * n if len(m.default) == 1 else m.default))
+    d = tuple(x / m.key_scale for x in (m.default * n if len(m.default) == 1 else m.default))
     return _number(d[0]) if not dims else "`[" + ", ".join(_number(x) for x in d) + "]`"
 
 
 def _allowed(m: _core.Member) -> str:
-    k = _scale(m)
-    shown = m if k == 1 else dataclasses.replace(m, lo=m.lo / k, hi=m.hi / k)
-    dims = key_dims(m)
-    return (f"{dims[0]} × " if dims else "") + _core.range_text(shown)
+    dims = m.key_dims
+    return (f"{dims[0]} × " if dims else "") + str(m.key_interval)
 
 
 def _unit(m: _core.Member) -> str:
-    return m.unit.replace("rad", "deg", 1) if _scale(m) != 1 else m.unit
+    return m.unit.replace("rad", "deg", 1) if m.key_scale != 1 else m.unit
 
 
 def section_table(section: str) -> str:
@@ -60,7 +52,7 @@ def section_table(section: str) -> str:
         if key in seen:
             continue
         seen.add(key)
-        doc = m.doc.replace("|", "\\|")
+        doc = m.doc.replace("|", "\\|")  # a bar in the meaning would end the cell
         out.append(f"| `{key}` | `{m.name}` | {_unit(m)} | {_allowed(m)} | {_default(m)} | {doc} |")
     return "\n".join(out) + "\n"
 
@@ -69,17 +61,11 @@ def law_tables() -> str:
     """Markdown: for each law beyond the paper, its block's keys with unit, range, default, meaning."""
     out = []
     for law, entry in _core.LAW_INFO.items():
-        prefix = f"control.{law}."
-        rows = [m for m in _core.TABLES[entry.params_type].members if m.param and m.key.startswith(prefix)]
-        if entry.paper or not rows:
+        if entry.paper or not any(m.param and m.key.startswith(f"control.{law}.")
+                                  for m in _core.TABLES[entry.params_type].members):
             continue
         header = entry.params_type.removesuffix("_params")
-        out.append(f"#### `[control.{law}]`: {entry.summary} (`{header}.h`)\n")
-        out.append("| key | member | unit | allowed | default | meaning |\n|---|---|---|---|---|---|")
-        for m in rows:
-            doc = m.doc.replace("|", "\\|")  # a bar in the meaning would end the cell
-            out.append(f"| `{m.key[len(prefix):]}` | `{m.name}` | {m.unit} | {_allowed(m)} | {_default(m)} | {doc} |")
-        out.append("")
+        out += [f"#### `[control.{law}]`: {entry.summary} (`{header}.h`)\n", section_table(f"control.{law}")]
     return "\n".join(out)
 
 

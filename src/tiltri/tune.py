@@ -205,8 +205,8 @@ def _resolve_gains(spec: ContestFile, law: str, base: dict, source: str) -> list
             raise ContestError(source, field, [low, high], "bounds must be [low, high] with 0 < low < high "
                                "(gains are searched in log scale)")
         member = _core.member_of_key(path)
-        if member is not None and not (_core.in_range(member, low) and _core.in_range(member, high)):
-            raise ContestError(source, field, [low, high], f"must lie in the allowed range {_core.range_text(member)} "
+        if member is not None and not (member.interval.contains(low) and member.interval.contains(high)):
+            raise ContestError(source, field, [low, high], f"must lie in the allowed range {member.interval} "
                                f"of {path} (its member {member.name} in the core's table)")
         try:
             value = _get(base, steps)

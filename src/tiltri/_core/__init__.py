@@ -93,5 +93,4 @@ from ._tables import _read_tables as _read_tables
 from ._tables import _uses_real as _uses_real
 from ._tables import build_structs as build_structs
 from ._tables import class_name as class_name
-from ._tables import in_range as in_range
-from ._tables import range_text as range_text
+from ._tables import Interval as Interval

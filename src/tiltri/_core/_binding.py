@@ -111,17 +111,8 @@ class Core:
     def table_params(self, law: str, s: Scenario):
         """The params of a law beyond the paper: outer from [control], each keyed member from the
         law's block [control.LAW] (tt_params.h)."""
-        entry = LAW_INFO[law]
-        p = self.T.by_c_name[entry.params_type]()
-        block = getattr(s.control, law)
-        prefix = f"control.{law}."
-        for m in self.tables[entry.params_type].members:
-            if m.type == "tt_outer_params":
-                setattr(p, m.name, self.outer(s))
-            elif m.param and m.key.startswith(prefix):
-                key = m.key[len(prefix):]
-                value = getattr(block, key + "_" if keyword.iskeyword(key) else key)
-                setattr(p, m.name, value)
+        p = fill_keyed(self.T.by_c_name[LAW_INFO[law].params_type](), s)
+        p.outer = self.outer(s)
         return p
 
     def fcs_params(self, s: Scenario):
@@ -234,7 +225,7 @@ def scenario_value(s: Any, key: str) -> Any:
 
 
 def _in_member_unit(m: Member, v: Any) -> Any:
-    return np.deg2rad(v) if "_deg" in m.key.rsplit(".", 1)[-1] and m.unit.startswith("rad") else v
+    return np.deg2rad(v) if m.key_scale != 1.0 else v
 
 
 def fill_keyed(obj: C.Structure, s: Any, count: int | None = None) -> C.Structure:
@@ -259,7 +250,7 @@ def fill_keyed(obj: C.Structure, s: Any, count: int | None = None) -> C.Structur
         if v is None:
             continue
         v = _in_member_unit(m, v)
-        if len(m.dims) == 1 and not m.dim_names[0].isdigit():  # an array of items: one value for each
+        if m.items:  # an array of items with a plain key: one value for each
             row = getattr(obj, m.name)
             for i in range(m.dims[0] if count is None else count):
                 row[i] = v

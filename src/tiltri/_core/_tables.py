@@ -10,8 +10,6 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-
-
 _LIBS = {"float64": "libtiltri_core.so", "float32": "libtiltri_core_f32.so"}
 
 _dp = C.POINTER(C.c_double)
@@ -53,6 +51,29 @@ CLOSED, LO_OPEN, HI_OPEN, OPEN = 0, 1, 2, 3
 TABLE_INF = 1e308
 
 
+class Interval:
+    """A real interval such as (0, 1]: the allowed range of a table's member, and a scenario
+    key's check with its own message (an unbounded end is open)."""
+
+    def __init__(self, lo: float = -math.inf, hi: float = math.inf, lo_open: bool = False, hi_open: bool = False):
+        self.lo, self.hi, self.lo_open, self.hi_open = lo, hi, lo_open, hi_open
+
+    def __str__(self) -> str:
+        lo = "-inf" if self.lo == -math.inf else f"{self.lo:g}"
+        hi = "inf" if self.hi == math.inf else f"{self.hi:g}"
+        return f"{'(' if self.lo_open or self.lo == -math.inf else '['}{lo}, {hi}{')' if self.hi_open or self.hi == math.inf else ']'}"
+
+    def contains(self, x: float) -> bool:
+        ok = math.isfinite(x)
+        ok = ok and (x > self.lo if self.lo_open else x >= self.lo)
+        return ok and (x < self.hi if self.hi_open else x <= self.hi)
+
+    def __call__(self, x: float) -> float:
+        if not self.contains(x):
+            raise ValueError(f"must be a finite number in {self}")
+        return float(x)
+
+
 @dataclass(frozen=True)
 class Member:
     """A member of a core struct as its table declares it (tt_params.h)."""
@@ -75,6 +96,42 @@ class Member:
     @property
     def count(self) -> int:
         return math.prod(self.dims)
+
+    @property
+    def required(self) -> bool:
+        """A parameter without a default (TT_REQUIRED): the scenario must give it."""
+        return any(math.isnan(x) for x in self.default)
+
+    @property
+    def interval(self) -> Interval:
+        """The allowed range of every element, in the member's unit."""
+        return Interval(self.lo, self.hi, self.ends in (LO_OPEN, OPEN), self.ends in (HI_OPEN, OPEN))
+
+    @property
+    def key_scale(self) -> float:
+        """The factor from the key's unit to the member's: pi/180 for a key in degrees of a member in
+        radians (``phase_deg`` of ``dist_phase`` [rad]), else 1."""
+        return math.pi / 180.0 if "_deg" in self.key.rsplit(".", 1)[-1] and self.unit.startswith("rad") else 1.0
+
+    @property
+    def key_interval(self) -> Interval:
+        """The allowed range in the key's unit."""
+        k = self.key_scale
+        return Interval(self.lo / k, self.hi / k, self.ends in (LO_OPEN, OPEN), self.ends in (HI_OPEN, OPEN))
+
+    @property
+    def items(self) -> bool:
+        """An array of items (sized by a capacity such as TT_VEHICLE_MAX_ROTORS), not a vector of 3."""
+        return len(self.dims) == 1 and not self.dim_names[0].isdigit()
+
+    @property
+    def key_dims(self) -> tuple[int, ...]:
+        """The shape of the key's value: the member's element where the key is per item of a list
+        (``rotors[].axis`` of ``axis0[rotor][3]``), one value for every element where an array of
+        items has a plain key (``servo_rate_limit_deg_s`` of ``rate_max[rotor]``), else the member's."""
+        if "[]" in self.key:
+            return self.dims[1:]
+        return () if self.items else self.dims
 
 
 @dataclass(frozen=True)
@@ -108,24 +165,6 @@ def _read_tables(lib: C.CDLL) -> dict[str, Table]:
                                   m.unit.decode(), m.doc.decode(), bool(m.param), dim_names=names, **extra))
         tables[info.name.decode()] = Table(info.name.decode(), int(info.size), tuple(members))
     return tables
-
-
-
-def in_range(m: Member, x: float) -> bool:
-    """x lies in the member's allowed range (tt_params.h)."""
-    lo_ok = x > m.lo if m.ends in (LO_OPEN, OPEN) else x >= m.lo
-    hi_ok = x < m.hi if m.ends in (HI_OPEN, OPEN) else x <= m.hi
-    return math.isfinite(x) and lo_ok and hi_ok
-
-
-def range_text(m: Member) -> str:
-    """The allowed range as an interval: "(0, inf)", "[0, 1]"."""
-    lo = "-inf" if m.lo == -math.inf else f"{m.lo:g}"
-    hi = "inf" if m.hi == math.inf else f"{m.hi:g}"
-    left = "(" if m.ends in (LO_OPEN, OPEN) or m.lo == -math.inf else "["
-    right = ")" if m.ends in (HI_OPEN, OPEN) or m.hi == math.inf else "]"
-    return f"{left}{lo}, {hi}{right}"
-
 
 
 def class_name(c_name: str) -> str:

@@ -3,13 +3,12 @@ beyond the paper, built from its params table."""
 
 from __future__ import annotations
 
-import keyword
-from typing import Annotated, Any
+from typing import Annotated
 
 from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, create_model
 
 from .. import _core
-from ._types import Positive, Real, _as_tuple, _capacity, _Model, _table_field, _vec3, table_fields, table_model
+from ._types import Positive, Real, _as_tuple, _capacity, _Model, _vec3, table_fields, table_model
 
 
 #: [control.super_twisting]: the adaptive super-twisting gains of RASTC, (25)-(26)
@@ -24,28 +23,18 @@ DynamicSignal = table_model("DynamicSignal", "control.dynamic_signal", "RASTC's 
 SMC = table_model("SMC", "control.smc", "The switching gain of the paper's SMC (tt_smc_params).")
 
 
+class _LawBlock(_Model):
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True, populate_by_name=True)
+
+
 def law_block(law: str) -> type[BaseModel] | None:
     """The ``[control.LAW]`` block of a law beyond the paper, built from its params table: each
     member keyed ``control.LAW.KEY`` is a key with the member's range, unit and default."""
     info = _core.LAW_INFO[law]
-    table = _core.TABLES[info.params_type]
-    prefix = f"control.{law}."
-    rows = [m for m in table.members if m.param and m.key.startswith(prefix)]
-    if info.paper or not rows:
+    if info.paper or not table_fields(f"control.{law}"):
         return None
-    fields: dict[str, Any] = {}
-    for m in rows:
-        key = m.key[len(prefix):]
-        ann, default = _table_field(m)
-        if keyword.iskeyword(key):  # e.g. astsmc's lambda: the attribute is lambda_
-            fields[key + "_"] = (ann, Field(default, alias=key))
-        else:
-            fields[key] = (ann, default)
-    config = ConfigDict(extra="forbid", frozen=True, strict=True, populate_by_name=True)
-    model = create_model(f"Control_{law}", __config__=config, __doc__=f"[control.{law}]: {info.summary} "
-                         f"({info.params_type}).", **fields)
-    model._table_ = table
-    return model
+    return table_model(f"Control_{law}", f"control.{law}", f"[control.{law}]: {info.summary} ({info.params_type}).",
+                       _LawBlock)
 
 
 #: the blocks of the laws beyond the paper, by law, in the registry's order

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import hashlib
 import tomllib
+import types
+import typing
 from contextlib import contextmanager
 from contextvars import ContextVar
 from pathlib import Path
@@ -76,8 +78,6 @@ def _field_at(root: type[BaseModel], loc: tuple) -> Any:
 
 def _expected(ann: Any, metadata: list) -> str | None:
     """What a field takes, in the file's words: "a number in (0, inf)", "true or false", "3 numbers"."""
-    import typing
-
     from ._types import _Interval
 
     def interval(meta: list) -> str | None:
@@ -104,7 +104,7 @@ def _expected(ann: Any, metadata: list) -> str | None:
             each = words(inner[0], []) if inner else None
             n = "" if Ellipsis in args else f"{len(args)} "
             return f"{n}values, each {each}" if each else None
-        if origin in (typing.Union, getattr(__import__("types"), "UnionType", None)):
+        if origin in (typing.Union, types.UnionType):
             options = [words(x, meta) for x in args if x is not type(None)]
             return " or ".join(o for o in options if o) or None
         return None

@@ -3,6 +3,7 @@ frozen strict model, and the keys built from the core's parameter tables (tt_par
 
 from __future__ import annotations
 
+import keyword
 import math
 from typing import Annotated, Any
 
@@ -24,24 +25,7 @@ def _capacity(limit: str, noun: str):
     return AfterValidator(check)
 
 
-class _Interval:
-    """A real interval such as (0, 1]; used as a field constraint with its own message."""
-
-    def __init__(self, lo: float = -math.inf, hi: float = math.inf, lo_open: bool = False, hi_open: bool = False):
-        self.lo, self.hi, self.lo_open, self.hi_open = lo, hi, lo_open, hi_open
-
-    def __str__(self) -> str:
-        lo = "-inf" if self.lo == -math.inf else f"{self.lo:g}"
-        hi = "inf" if self.hi == math.inf else f"{self.hi:g}"
-        return f"{'(' if self.lo_open or self.lo == -math.inf else '['}{lo}, {hi}{')' if self.hi_open or self.hi == math.inf else ']'}"
-
-    def __call__(self, x: float) -> float:
-        ok = math.isfinite(x)
-        ok = ok and (x > self.lo if self.lo_open else x >= self.lo)
-        ok = ok and (x < self.hi if self.hi_open else x <= self.hi)
-        if not ok:
-            raise ValueError(f"must be a finite number in {self}")
-        return float(x)
+_Interval = _core.Interval  # a real interval with its own message, the tables' ranges too
 
 
 def _real(lo: float = -math.inf, hi: float = math.inf, lo_open: bool = False, hi_open: bool = False):
@@ -86,33 +70,15 @@ def _direction_or_zero(v: tuple[float, float, float]) -> tuple[float, float, flo
     return v if not any(v) else _unit(v)
 
 
-def _key_scale(m: _core.Member) -> float:
-    """The factor from a key's unit to its member's: pi/180 for a key in degrees of a member in
-    radians (``phase_deg`` of ``dist_phase`` [rad]), else 1."""
-    last = m.key.rsplit(".", 1)[-1]
-    return math.pi / 180.0 if "_deg" in last and m.unit.startswith("rad") else 1.0
-
-
-def key_dims(m: _core.Member) -> tuple[int, ...]:
-    """The shape of a key's value: a member's element where the key is per item of a list
-    (``rotors[].axis`` of ``axis0[rotor][3]``), one value for every element where an array has a
-    plain key (``servo_rate_limit_deg_s`` of ``rate_max[rotor]``), else the member's."""
-    if "[]" in m.key:
-        return m.dims[1:]
-    items = len(m.dims) == 1 and not m.dim_names[0].isdigit()  # sized by a capacity: an array of items
-    return () if items else m.dims
-
-
 def _table_field(m: _core.Member) -> tuple[Any, Any]:
     """(annotation, default) of a scenario key from its member's table row: the range, the count
     and the default are the core's (tt_params.h), in the key's unit; no default: required."""
-    k = _key_scale(m)
-    item = _real(m.lo / k, m.hi / k, m.ends in (_core.LO_OPEN, _core.OPEN), m.ends in (_core.HI_OPEN, _core.OPEN))
+    k = m.key_scale
+    item = Annotated[float, AfterValidator(m.key_interval)]
     if m.type == "int":  # a count or a switch: an integer in the range
         item = Annotated[int, Field(ge=int(m.lo) if math.isfinite(m.lo) else None,
                                     le=int(m.hi) if math.isfinite(m.hi) else None)]
-    required = any(math.isnan(x) for x in m.default)
-    dims = key_dims(m)
+    required, dims = m.required, m.key_dims
     if not dims:
         return item, (... if required else int(m.default[0]) if m.type == "int" else float(m.default[0]) / k)
     if dims != (3,):
@@ -131,7 +97,12 @@ def table_fields(section: str, skip: tuple[str, ...] = ()) -> dict[str, tuple[An
             if not m.param or m.key.rsplit(".", 1)[0] != section:
                 continue
             key = m.key.rsplit(".", 1)[1]
-            if key not in fields and key not in skip:
+            if key in skip or key in fields or key + "_" in fields:
+                continue
+            if keyword.iskeyword(key):  # e.g. astsmc's lambda: the attribute is lambda_, the key lambda
+                ann, default = _table_field(m)
+                fields[key + "_"] = (ann, Field(default, alias=key))
+            else:
                 fields[key] = _table_field(m)
     return fields
 
