@@ -74,12 +74,34 @@ def test_a_gyro_bias_is_learnt_by_the_estimator():
      "[0, inf)"),
     ({"sensors": {"gyro": {"delay_samples": 33}}}, "sensors.gyro.delay_samples", "32"),
     ({"sensors": {"preset": "bmi088"}}, "sensors.preset", "icm42688p, mpu6000"),
+    ({"sensors": {"accel": {"scale_error": [0.0, -1.0, 0.0]}}}, "sensors.accel.scale_error[1]", "(-1, inf)"),
+    ({"sensors": {"heading": {"period_samples": 0}}}, "sensors.heading.period_samples", "1"),
+    ({"sensors": {"gyro_cutoff_hz": -5.0}}, "sensors.gyro_cutoff_hz", "[0, inf)"),
     ({"estimator": {"k_p_1_s": 0.0, "k_i_1_s2": 0.2}}, "estimator", "k_p_1_s must be positive"),
 ])
 def test_bad_sensing_input_names_the_field(sections, field, fragment):
     with pytest.raises(ScenarioError) as info:
         with_sensing(**sections)
     assert info.value.field == field and fragment in str(info.value)
+
+
+@pytest.mark.parametrize("section,table", [("sensors.gyro", "tt_gyro_params"), ("sensors.accel", "tt_accel_params"),
+                                           ("sensors.heading", "tt_heading_params"), ("sensors", "tt_lpf_params")])
+def test_every_sensing_key_is_a_row_of_the_core_tables(section, table):
+    """The [sensors] block is built from the core's tables: each keyed row is a key with its
+    default (in the key's unit) and nothing else is, bar the scenario's own preset, name and seed."""
+    from tiltri._core import TABLES
+    from tiltri.scenario import Sensors
+
+    rows = {m.key.rsplit(".", 1)[1]: m for m in TABLES[table].members if m.param and m.key}
+    model = Sensors if section == "sensors" else Sensors.model_fields[section.split(".")[1]].annotation
+    own = {"preset", "name", "seed", "gyro", "accel", "heading"} if section == "sensors" else set()
+    assert set(model.model_fields) - own == set(rows)
+    for key, m in rows.items():
+        default = np.asarray(model.model_fields[key].default, dtype=float) * m.key_scale
+        want = np.asarray(m.default, dtype=float)
+        np.testing.assert_allclose(default, want[0] if default.ndim == 0 else np.broadcast_to(want, default.shape),
+                                   rtol=1e-15)
 
 
 def test_each_campaign_sample_draws_its_own_sensor_seed_from_seed_and_index(tmp_path):

@@ -301,7 +301,7 @@ static void test_bias_random_walk(void)
     CHECK(fabs(m2) < 5 * K / sqrt(3.0 * (double)n_seeds));
 }
 
-/* No noise, bias or walk, scale 1, period 1, delay 0: the input, bit for bit (-0, subnormals and
+/* No noise, bias or walk, scale error 0, period 1, delay 0: the input, bit for bit (-0, subnormals and
  * large values included); a noisy gyro leaves the other sensors exact. */
 static void test_ideal_bit_identical(void)
 {
@@ -359,8 +359,8 @@ static void noisy(tt_sensors_params *p)
     for (a = 0; a < 3; ++a) {
         p->gyro.bias[a] = 0.01 * (a + 1);
         p->accel.bias[a] = -0.1 * (a + 1);
-        p->gyro.scale[a] = 1.0 + 0.01 * a;
-        p->accel.scale[a] = 1.0 - 0.02 * a;
+        p->gyro.scale_error[a] = 0.01 * a;
+        p->accel.scale_error[a] = -0.02 * a;
     }
     p->gyro.seed = p->accel.seed = p->heading.seed = 77;
 }
@@ -407,7 +407,7 @@ static void test_hold(void)
     int k, a, changes = 0;
     tt_sensors_ideal(&p, 1e-3);
     p.gyro.noise_density = 2e-3;
-    p.gyro.scale[1] = 1.05;
+    p.gyro.scale_error[1] = 0.05;
     p.gyro.bias[2] = 0.02;
     p.gyro.period = 4;
     p.gyro.seed = 5;
@@ -423,7 +423,7 @@ static void test_hold(void)
             truth(&in, k);
             for (a = 0; a < 3; ++a) {
                 const double n = tt_rng_normal(5, TT_SENSOR_STREAM(1, a, TT_SENSOR_NOISE), (uint64_t)(k / 4));
-                const double y = p.gyro.scale[a] * in.rate[a] + p.gyro.bias[a] + sig * n;
+                const double y = (1.0 + p.gyro.scale_error[a]) * in.rate[a] + p.gyro.bias[a] + sig * n;
                 CHECK_CLOSE(o[k].gyro[a], y, 1e-15);
             }
             CHECK(o[k].heading == in.yaw);
@@ -514,7 +514,7 @@ static void test_bad_params(void)
         case 2: q.gyro.noise_density = -1e-3; want = "gyro.noise_density"; break;
         case 3: q.gyro.bias[1] = (double)NAN; want = "gyro.bias"; break;
         case 4: q.gyro.bias_walk = (double)INFINITY; want = "gyro.bias_walk"; break;
-        case 5: q.gyro.scale[2] = 0.0; want = "gyro.scale"; break;
+        case 5: q.gyro.scale_error[2] = -1.0; want = "gyro.scale_error"; break;
         case 6: q.gyro.period = 0; want = "gyro.period"; break;
         case 7: q.gyro.delay = TT_SENSOR_MAX_DELAY + 1; want = "gyro.delay"; break;
         case 8: q.gyro.delay = -1; want = "gyro.delay"; break;
@@ -522,7 +522,7 @@ static void test_bad_params(void)
         case 10: q.accel.noise_density = (double)NAN; want = "accel.noise_density"; break;
         case 11: q.accel.bias[0] = -(double)INFINITY; want = "accel.bias"; break;
         case 12: q.accel.bias_walk = -1.0; want = "accel.bias_walk"; break;
-        case 13: q.accel.scale[0] = -1.0; want = "accel.scale"; break;
+        case 13: q.accel.scale_error[0] = -2.0; want = "accel.scale_error"; break;
         case 14: q.accel.period = -3; want = "accel.period"; break;
         case 15: q.accel.delay = 100; want = "accel.delay"; break;
         case 16: q.accel.stream = q.gyro.stream; want = "accel.stream"; break;
@@ -572,7 +572,7 @@ static void test_nonfinite_input(void)
     noisy(&p);
     p.gyro.period = 3;
     p.accel.delay = 4;
-    p.accel.scale[0] = 2.0;
+    p.accel.scale_error[0] = 1.0;
     CHECK(tt_sensors_init(&p, &s) == TT_OK);
     for (k = 0; k < 10; ++k) {
         truth(&in, k);

@@ -66,7 +66,8 @@
     X(tt_ref) \
     X(tt_output) \
     X(tt_plant_params) \
-    X(tt_sensor3_params) \
+    X(tt_gyro_params) \
+    X(tt_accel_params) \
     X(tt_heading_params) \
     X(tt_sensors_params) \
     X(tt_vehicle_params) \

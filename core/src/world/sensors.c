@@ -10,7 +10,7 @@ typedef struct {
     int n, ch;                  /* axes; its first channel (TT_SENSORS_*)             */
     double N, K;                /* noise density, bias walk density                   */
     const double *bias;         /* b_0 (n)                                            */
-    const double *scale;        /* scale factor (n); NULL: 1                          */
+    const double *scale_error;  /* scale-factor error s - 1 (n); NULL: none           */
     int period, delay;          /* [controller samples]                               */
     uint64_t seed, stream;
 } sensor_view;
@@ -18,33 +18,34 @@ typedef struct {
 /* the names of the members, in the order they are checked */
 enum { F_NOISE, F_BIAS, F_WALK, F_SCALE, F_PERIOD, F_DELAY, F_STREAM, F_COUNT };
 static const char *const field_names[NS][F_COUNT] = {
-    {"gyro.noise_density", "gyro.bias", "gyro.bias_walk", "gyro.scale", "gyro.period", "gyro.delay", "gyro.stream"},
-    {"accel.noise_density", "accel.bias", "accel.bias_walk", "accel.scale", "accel.period", "accel.delay",
+    {"gyro.noise_density", "gyro.bias", "gyro.bias_walk", "gyro.scale_error", "gyro.period", "gyro.delay", "gyro.stream"},
+    {"accel.noise_density", "accel.bias", "accel.bias_walk", "accel.scale_error", "accel.period", "accel.delay",
      "accel.stream"},
-    {"heading.noise_density", "heading.bias", "heading.bias_walk", "heading.scale", "heading.period",
+    {"heading.noise_density", "heading.bias", "heading.bias_walk", "heading.scale_error", "heading.period",
      "heading.delay", "heading.stream"},
 };
 
-static void view3(const tt_sensor3_params *q, int ch, sensor_view *v)
-{
-    v->n = 3;
-    v->ch = ch;
-    v->N = q->noise_density;
-    v->K = q->bias_walk;
-    v->bias = q->bias;
-    v->scale = q->scale;
-    v->period = q->period;
-    v->delay = q->delay;
-    v->seed = q->seed;
-    v->stream = q->stream;
-}
+/* the view of the gyro or the accelerometer q (same members, their own units) */
+#define VIEW3(q, channel, v)                \
+    do {                                    \
+        (v)->n = 3;                         \
+        (v)->ch = (channel);                \
+        (v)->N = (q)->noise_density;        \
+        (v)->K = (q)->bias_walk;            \
+        (v)->bias = (q)->bias;              \
+        (v)->scale_error = (q)->scale_error; \
+        (v)->period = (q)->period;          \
+        (v)->delay = (q)->delay;            \
+        (v)->seed = (q)->seed;              \
+        (v)->stream = (q)->stream;          \
+    } while (0)
 
 static void view(const tt_sensors_params *p, int i, sensor_view *v)
 {
     if (i == 0) {
-        view3(&p->gyro, TT_SENSORS_GYRO, v);
+        VIEW3(&p->gyro, TT_SENSORS_GYRO, v);
     } else if (i == 1) {
-        view3(&p->accel, TT_SENSORS_ACCEL, v);
+        VIEW3(&p->accel, TT_SENSORS_ACCEL, v);
     } else {
         const tt_heading_params *q = &p->heading;
         v->n = 1;
@@ -52,7 +53,7 @@ static void view(const tt_sensors_params *p, int i, sensor_view *v)
         v->N = q->noise_density;
         v->K = q->bias_walk;
         v->bias = &q->bias;
-        v->scale = 0;
+        v->scale_error = 0;
         v->period = q->period;
         v->delay = q->delay;
         v->seed = q->seed;
@@ -72,7 +73,7 @@ void tt_sensors_ideal(tt_sensors_params *p, double dt)
     p->accel.noise_density = p->accel.bias_walk = 0.0;
     for (i = 0; i < 3; ++i) {
         p->gyro.bias[i] = p->accel.bias[i] = 0.0;
-        p->gyro.scale[i] = p->accel.scale[i] = 1.0;
+        p->gyro.scale_error[i] = p->accel.scale_error[i] = 0.0;
     }
     p->gyro.period = p->accel.period = 1;
     p->gyro.delay = p->accel.delay = 0;
@@ -100,8 +101,8 @@ tt_status tt_sensors_check(const tt_sensors_params *p, const char **field)
         for (a = 0; a < v[i].n; ++a)
             if (!isfinite(v[i].bias[a])) return tt_reject(field, f[F_BIAS]);
         if (!(v[i].K >= 0) || !isfinite(v[i].K)) return tt_reject(field, f[F_WALK]);
-        for (a = 0; v[i].scale && a < v[i].n; ++a)
-            if (!(v[i].scale[a] > 0) || !isfinite(v[i].scale[a])) return tt_reject(field, f[F_SCALE]);
+        for (a = 0; v[i].scale_error && a < v[i].n; ++a)
+            if (!(v[i].scale_error[a] > -1.0) || !isfinite(v[i].scale_error[a])) return tt_reject(field, f[F_SCALE]);
         if (v[i].period < 1) return tt_reject(field, f[F_PERIOD]);
         ts = sample_period(p, &v[i]);
         if (!isfinite(ts)) return tt_reject(field, f[F_PERIOD]);
@@ -184,7 +185,7 @@ static void measure(const sensor_view *v, const tt_sensor_draws *d, uint64_t j, 
         const int c = v->ch + a;
         double y = x[c];
         if (walk) bias[c] += d->walk * zw[a];
-        if (v->scale && v->scale[a] != 1.0) y *= v->scale[a];
+        if (v->scale_error && v->scale_error[a] != 0.0) y *= 1.0 + v->scale_error[a];
         if (bias[c] != 0.0) y += bias[c];
         if (noise) y += d->sigma * zn[a];
         held[c] = y;

@@ -6,6 +6,7 @@ import ctypes as C
 import functools
 import keyword
 from pathlib import Path
+from types import SimpleNamespace
 from typing import Any, Callable
 
 import numpy as np
@@ -157,21 +158,15 @@ class Core:
         dt = s.simulation.controller_period_s
         p = self.T.SensingParams()
         p.sensors.dt = dt
-        g, a, h = p.sensors.gyro, p.sensors.accel, p.sensors.heading
-        g.noise_density, g.bias_walk = np.deg2rad(sens.gyro.noise_density_deg_s_sqrthz), \
-            np.deg2rad(sens.gyro.bias_walk_deg_s2_sqrthz)
-        g.bias, g.scale = tuple(np.deg2rad(sens.gyro.bias_deg_s)), tuple(1.0 + np.array(sens.gyro.scale_error))
-        a.noise_density, a.bias_walk = sens.accel.noise_density_m_s2_sqrthz, sens.accel.bias_walk_m_s3_sqrthz
-        a.bias, a.scale = sens.accel.bias_m_s2, tuple(1.0 + np.array(sens.accel.scale_error))
-        h.noise_density, h.bias = np.deg2rad(sens.heading.noise_density_deg_sqrthz), np.deg2rad(sens.heading.bias_deg)
-        h.bias_walk = np.deg2rad(sens.heading.bias_walk_deg_s_sqrthz)
-        for k, (c, m) in enumerate(((g, sens.gyro), (a, sens.accel), (h, sens.heading))):
-            c.period, c.delay, c.seed, c.stream = m.period_samples, m.delay_samples, sens.seed, k
-        p.lpf.cutoff_hz, p.lpf.sample_hz = sens.gyro_cutoff_hz, 1.0 / dt
         e = est or s.section_default("estimator")
-        p.mahony.k_P, p.mahony.k_I, p.mahony.w_heading = e.k_p_1_s, e.k_i_1_s2, e.heading_weight
-        p.mahony.g, p.mahony.accel_band = GRAVITY, e.accel_band
-        p.mahony.b0[:] = tuple(np.deg2rad(e.initial_bias_deg_s))
+        keyed = SimpleNamespace(sensors=sens, estimator=e)  # the sections the tables key, absent ones at default
+        for k, c in enumerate((p.sensors.gyro, p.sensors.accel, p.sensors.heading)):
+            fill_keyed(c, keyed)
+            c.seed, c.stream = sens.seed, k
+        fill_keyed(p.lpf, keyed)
+        p.lpf.sample_hz = 1.0 / dt
+        fill_keyed(p.mahony, keyed)
+        p.mahony.g = GRAVITY
         p.estimator = int(est is not None)
         state = (C.c_double * ((self.lib.tt_abi_sizeof(b"tt_sensing_state") + 7) // 8))()
         x0 = s.initial_state

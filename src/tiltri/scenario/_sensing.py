@@ -6,56 +6,24 @@ from typing import Annotated
 
 from pydantic import Field, model_validator
 
-from .. import _core
-from ._types import NonNegative, Real, _Model, _real, _vec3, table_model
+from ._types import _Model, table_model
 
 
-_DELAY = Annotated[int, Field(ge=0, le=_core.LIMITS["TT_SENSOR_MAX_DELAY"].value)]
-_PERIOD = Annotated[int, Field(ge=1, le=1000)]
+#: [sensors.gyro], [sensors.accel], [sensors.heading]: y = (1 + scale_error) x + b + N sqrt(f_s) n, b walking
+#: by K sqrt(T_s) w (tt_sensors.h); every default is the perfect sensor
+GyroSensor = table_model("GyroSensor", "sensors.gyro", "The gyro (tt_gyro_params), in degrees.")
+AccelSensor = table_model("AccelSensor", "sensors.accel", "The accelerometer (tt_accel_params), specific force, body FRD.")
+HeadingSensor = table_model("HeadingSensor", "sensors.heading", "The heading sensor (tt_heading_params), in degrees.")
 
-
-class GyroSensor(_Model):
-    """The gyro: y = (1 + scale_error) Omega + b + N sqrt(f_s) n, b walking by K sqrt(T_s) w."""
-
-    noise_density_deg_s_sqrthz: NonNegative = 0.0   #: N, as datasheets give it
-    bias_deg_s: _vec3(Real) = (0.0, 0.0, 0.0)       #: constant bias b_0
-    bias_walk_deg_s2_sqrthz: NonNegative = 0.0      #: K of the bias random walk
-    scale_error: _vec3(_real(-1.0, lo_open=True)) = (0.0, 0.0, 0.0)
-    period_samples: _PERIOD = 1                     #: sample period, in controller samples
-    delay_samples: _DELAY = 0                       #: transport delay, in controller samples
-
-
-class AccelSensor(_Model):
-    """The accelerometer (specific force, body FRD), the same model in m/s^2."""
-
-    noise_density_m_s2_sqrthz: NonNegative = 0.0
-    bias_m_s2: _vec3(Real) = (0.0, 0.0, 0.0)
-    bias_walk_m_s3_sqrthz: NonNegative = 0.0
-    scale_error: _vec3(_real(-1.0, lo_open=True)) = (0.0, 0.0, 0.0)
-    period_samples: _PERIOD = 1
-    delay_samples: _DELAY = 0
-
-
-class HeadingSensor(_Model):
-    """The heading (yaw) sensor, the same model in degrees, without scale."""
-
-    noise_density_deg_sqrthz: NonNegative = 0.0
-    bias_deg: Real = 0.0
-    bias_walk_deg_s_sqrthz: NonNegative = 0.0
-    period_samples: _PERIOD = 1
-    delay_samples: _DELAY = 0
-
-
-class Sensors(_Model):
-    """What the laws measure (docs/sensing.md). Absent: perfect sensing."""
-
-    preset: str = ""              #: an IMU class of scenarios/sensors/ (its gyro and accel noise)
-    name: str = ""
-    seed: Annotated[int, Field(ge=0, lt=2**63)] = 0
-    gyro: GyroSensor = GyroSensor()
-    accel: AccelSensor = AccelSensor()
-    heading: HeadingSensor = HeadingSensor()
-    gyro_cutoff_hz: NonNegative = 0.0  #: second-order Butterworth low-pass of the gyro; 0: none
+#: [sensors]: what the laws measure (docs/sensing.md); absent: perfect sensing. Its gyro_cutoff_hz
+#: is the gyro low-pass's (tt_lpf_params); preset, name and seed are the scenario's own.
+Sensors = table_model(
+    "Sensors", "sensors", "What the laws measure (docs/sensing.md). Absent: perfect sensing.",
+    first={"preset": (str, ""),  # an IMU class of scenarios/sensors/ (its gyro and accel noise)
+           "name": (str, ""),
+           "seed": (Annotated[int, Field(ge=0, lt=2**63)], 0)},
+    gyro=(GyroSensor, GyroSensor()), accel=(AccelSensor, AccelSensor()), heading=(HeadingSensor, HeadingSensor()),
+    order=("preset", "name", "seed", "gyro", "accel", "heading"))
 
 
 class _EstimatorChecks(_Model):

@@ -41,8 +41,9 @@ extern "C" {
 #endif
 
 #define TT_TABLE_tt_lpf_params(PARAM, MEMBER)                                                          \
-    PARAM(S, tt_real, cutoff_hz, 1, 1, "Hz", (0), -TT_INF, TT_INF, TT_OPEN, "sensors.gyro_cutoff_hz",  \
-      "-3 dB frequency f_c, < sample_hz/2; <= 0: pass-through (output = input, bit for bit)")          \
+    PARAM(S, tt_real, cutoff_hz, 1, 1, "Hz", (0), 0, TT_INF, TT_HI_OPEN, "sensors.gyro_cutoff_hz",     \
+      "-3 dB frequency f_c of the gyro's Butterworth low-pass, < sample_hz/2; 0: none "                 \
+      "(output = input, bit for bit; so is any cutoff <= 0)")                                          \
     PARAM(S, tt_real, sample_hz, 1, 1, "Hz", (1000), 0, TT_INF, TT_OPEN, "",                           \
       "sample frequency f_s: 1 / simulation.controller_period_s")
 TT_STRUCT(tt_lpf_params);

@@ -6,10 +6,10 @@
  *   y_j = s x(t_j) + b_j + sigma n_j,   sigma = N sqrt(f_s)
  *   b_0 = bias,  b_j = b_{j-1} + K sqrt(T_s) w_j   (j >= 1)
  * where j counts the sensor's own samples, T_s = period * dt its sample period [s],
- * f_s = 1 / T_s its rate [Hz], x the true value, s the scale factor, N the white-noise density
- * (angle / velocity random walk: the Allan deviation at tau is N / sqrt(tau)), K the bias
- * random-walk density (rate random walk: the Allan deviation rises as K sqrt(tau / 3)), and
- * n_j, w_j independent standard normals. After T seconds the walk has variance K^2 T.
+ * f_s = 1 / T_s its rate [Hz], x the true value, s = 1 + scale_error the scale factor, N the
+ * white-noise density (angle / velocity random walk: the Allan deviation at tau is N / sqrt(tau)),
+ * K the bias random-walk density (rate random walk: the Allan deviation rises as K sqrt(tau / 3)),
+ * and  * n_j, w_j independent standard normals. After T seconds the walk has variance K^2 T.
  *
  * Sampling: the sensor measures at the controller samples k = 0, period, 2 period, ... and holds
  * its last value in between. Transport delay: the output at controller sample k is the held value
@@ -22,7 +22,7 @@
  * what it keeps of the draws (tt_sensor_draws) is a function of the params and the counter.
  * A term that is zero (N = 0, K = 0) draws nothing.
  *
- * Exactness: with N = 0, bias = 0, K = 0, scale 1, period 1 and delay 0 the output is the input,
+ * Exactness: with N = 0, bias = 0, K = 0, scale_error 0, period 1 and delay 0 the output is the input,
  * bit for bit (a zero is never added, a scale of 1 never multiplied).
  * The heading is not wrapped: it follows the branch of the yaw input.
  *
@@ -57,33 +57,62 @@ extern "C" {
 #define TT_SENSORS_HEADING 6
 #define TT_SENSORS_NCH 7
 
-/* A 3-axis sensor. Units: gyro | accelerometer.                                               */
-#define TT_TABLE_tt_sensor3_params(PARAM, MEMBER)                                                      \
-    MEMBER(S, double, noise_density, 1, 1, "m/s^2/sqrt(Hz)", "N >= 0             [rad/s/sqrt(Hz)] |")  \
-    MEMBER(V, double, bias, 3, 1, "m/s^2", "constant bias b_0, finite          [rad/s] |")             \
-    MEMBER(S, double, bias_walk, 1, 1, "m/s^3/sqrt(Hz)", "K >= 0             [rad/s^2/sqrt(Hz)] |")    \
-    MEMBER(V, double, scale, 3, 1, "-", "scale factor s > 0 (1 + scale error)")                        \
-    MEMBER(S, int, period, 1, 1, "controller samples", "sample period, >= 1")                          \
-    MEMBER(S, int, delay, 1, 1, "controller samples", "transport delay, 0..TT_SENSOR_MAX_DELAY")       \
-    MEMBER(S, uint64_t, seed, 1, 1, "-", "seed of its noise")                                          \
-    MEMBER(S, uint64_t, stream, 1, 1, "-", "stream id, < TT_SENSOR_STREAM_MAX")
-TT_STRUCT(tt_sensor3_params);
+/* The gyro; the accelerometer has the same members in its own units. Its scale factor in the
+ * model above is s = 1 + scale_error, per axis.                                               */
+#define TT_TABLE_tt_gyro_params(PARAM, MEMBER)                                                             \
+    PARAM(S, double, noise_density, 1, 1, "rad/s/sqrt(Hz)", (0), 0, TT_INF, TT_HI_OPEN,                    \
+          "sensors.gyro.noise_density_deg_s_sqrthz", "white-noise density N (angle random walk), as datasheets give it") \
+    PARAM(V, double, bias, 3, 1, "rad/s", (0), -TT_INF, TT_INF, TT_OPEN, "sensors.gyro.bias_deg_s",        \
+          "constant bias b_0, FRD")                                                                        \
+    PARAM(S, double, bias_walk, 1, 1, "rad/s^2/sqrt(Hz)", (0), 0, TT_INF, TT_HI_OPEN,                      \
+          "sensors.gyro.bias_walk_deg_s2_sqrthz", "bias random-walk density K (rate random walk)")         \
+    PARAM(V, double, scale_error, 3, 1, "-", (0), -1, TT_INF, TT_OPEN, "sensors.gyro.scale_error",         \
+          "scale-factor error: the gain is 1 + scale_error")                                               \
+    PARAM(S, int, period, 1, 1, "controller samples", (1), 1, 1000, TT_CLOSED, "sensors.gyro.period_samples", \
+          "sample period")                                                                                 \
+    PARAM(S, int, delay, 1, 1, "controller samples", (0), 0, TT_SENSOR_MAX_DELAY, TT_CLOSED,               \
+          "sensors.gyro.delay_samples", "transport delay")                                                 \
+    PARAM(S, uint64_t, seed, 1, 1, "-", (0), 0, TT_INF, TT_CLOSED, "", "seed of its noise (sensors.seed)") \
+    PARAM(S, uint64_t, stream, 1, 1, "-", (1), 0, TT_INF, TT_CLOSED, "", "stream id, < TT_SENSOR_STREAM_MAX")
+TT_STRUCT(tt_gyro_params);
 
-/* The heading sensor (a magnetometer or GNSS heading after its own processing).              */
-#define TT_TABLE_tt_heading_params(PARAM, MEMBER)                                                 \
-    MEMBER(S, double, noise_density, 1, 1, "rad/sqrt(Hz)", "N >= 0")                              \
-    MEMBER(S, double, bias, 1, 1, "rad", "constant bias b_0, finite")                             \
-    MEMBER(S, double, bias_walk, 1, 1, "rad/s/sqrt(Hz)", "K >= 0")                                \
-    MEMBER(S, int, period, 1, 1, "controller samples", "sample period, >= 1")                     \
-    MEMBER(S, int, delay, 1, 1, "controller samples", "transport delay, 0..TT_SENSOR_MAX_DELAY")  \
-    MEMBER(S, uint64_t, seed, 1, 1, "-", "seed of its noise")                                     \
-    MEMBER(S, uint64_t, stream, 1, 1, "-", "stream id, < TT_SENSOR_STREAM_MAX")
+#define TT_TABLE_tt_accel_params(PARAM, MEMBER)                                                            \
+    PARAM(S, double, noise_density, 1, 1, "m/s^2/sqrt(Hz)", (0), 0, TT_INF, TT_HI_OPEN,                    \
+          "sensors.accel.noise_density_m_s2_sqrthz", "white-noise density N (velocity random walk)")       \
+    PARAM(V, double, bias, 3, 1, "m/s^2", (0), -TT_INF, TT_INF, TT_OPEN, "sensors.accel.bias_m_s2",        \
+          "constant bias b_0, FRD")                                                                        \
+    PARAM(S, double, bias_walk, 1, 1, "m/s^3/sqrt(Hz)", (0), 0, TT_INF, TT_HI_OPEN,                        \
+          "sensors.accel.bias_walk_m_s3_sqrthz", "bias random-walk density K")                             \
+    PARAM(V, double, scale_error, 3, 1, "-", (0), -1, TT_INF, TT_OPEN, "sensors.accel.scale_error",        \
+          "scale-factor error: the gain is 1 + scale_error")                                               \
+    PARAM(S, int, period, 1, 1, "controller samples", (1), 1, 1000, TT_CLOSED, "sensors.accel.period_samples", \
+          "sample period")                                                                                 \
+    PARAM(S, int, delay, 1, 1, "controller samples", (0), 0, TT_SENSOR_MAX_DELAY, TT_CLOSED,               \
+          "sensors.accel.delay_samples", "transport delay")                                                \
+    PARAM(S, uint64_t, seed, 1, 1, "-", (0), 0, TT_INF, TT_CLOSED, "", "seed of its noise (sensors.seed)") \
+    PARAM(S, uint64_t, stream, 1, 1, "-", (2), 0, TT_INF, TT_CLOSED, "", "stream id, < TT_SENSOR_STREAM_MAX")
+TT_STRUCT(tt_accel_params);
+
+/* The heading sensor (a magnetometer or GNSS heading after its own processing), without scale. */
+#define TT_TABLE_tt_heading_params(PARAM, MEMBER)                                                          \
+    PARAM(S, double, noise_density, 1, 1, "rad/sqrt(Hz)", (0), 0, TT_INF, TT_HI_OPEN,                      \
+          "sensors.heading.noise_density_deg_sqrthz", "white-noise density N")                             \
+    PARAM(S, double, bias, 1, 1, "rad", (0), -TT_INF, TT_INF, TT_OPEN, "sensors.heading.bias_deg",         \
+          "constant bias b_0")                                                                             \
+    PARAM(S, double, bias_walk, 1, 1, "rad/s/sqrt(Hz)", (0), 0, TT_INF, TT_HI_OPEN,                        \
+          "sensors.heading.bias_walk_deg_s_sqrthz", "bias random-walk density K")                          \
+    PARAM(S, int, period, 1, 1, "controller samples", (1), 1, 1000, TT_CLOSED,                             \
+          "sensors.heading.period_samples", "sample period")                                               \
+    PARAM(S, int, delay, 1, 1, "controller samples", (0), 0, TT_SENSOR_MAX_DELAY, TT_CLOSED,               \
+          "sensors.heading.delay_samples", "transport delay")                                              \
+    PARAM(S, uint64_t, seed, 1, 1, "-", (0), 0, TT_INF, TT_CLOSED, "", "seed of its noise (sensors.seed)") \
+    PARAM(S, uint64_t, stream, 1, 1, "-", (3), 0, TT_INF, TT_CLOSED, "", "stream id, < TT_SENSOR_STREAM_MAX")
 TT_STRUCT(tt_heading_params);
 
 #define TT_TABLE_tt_sensors_params(PARAM, MEMBER)                         \
     MEMBER(S, double, dt, 1, 1, "s", "controller sample period, > 0")     \
-    MEMBER(S, tt_sensor3_params, gyro, 1, 1, "", "body angular rate")     \
-    MEMBER(S, tt_sensor3_params, accel, 1, 1, "", "body specific force")  \
+    MEMBER(S, tt_gyro_params, gyro, 1, 1, "", "body angular rate")        \
+    MEMBER(S, tt_accel_params, accel, 1, 1, "", "body specific force")    \
     MEMBER(S, tt_heading_params, heading, 1, 1, "", "yaw")
 TT_STRUCT(tt_sensors_params);
 
@@ -124,13 +153,13 @@ typedef struct {
     tt_sensor_draws draws[3];      /* of the gyro, the accelerometer and the heading sensor    */
 } tt_sensors_state;
 
-/* Fill *p with ideal sensors at controller period dt [s]: no noise, bias or walk, scale 1,
+/* Fill *p with ideal sensors at controller period dt [s]: no noise, bias or walk, scale error 0,
  * period 1, delay 0, seed 0, streams 1 (gyro), 2 (accel) and 3 (heading).                    */
 void tt_sensors_ideal(tt_sensors_params *p, double dt);
 
 /* Validate params: TT_OK, or TT_ERR_PARAM with *field (when not NULL) naming the first rejected
  * member: "dt", then for "gyro", "accel" and "heading" in turn ".noise_density", ".bias",
- * ".bias_walk", ".scale", ".period", ".delay", ".stream" (e.g. "gyro.delay"); ".noise_density"
+ * ".bias_walk", ".scale_error", ".period", ".delay", ".stream" (e.g. "gyro.delay"); ".noise_density"
  * and ".bias_walk" also when N sqrt(f_s) or K sqrt(T_s) is not finite; ".stream" also when a
  * sensor has the seed and stream of one before it (their noise would be the same).            */
 tt_status tt_sensors_check(const tt_sensors_params *p, const char **field);
