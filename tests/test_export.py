@@ -77,4 +77,4 @@ def test_a_vehicle_run_exports_its_rotor_signals(tmp_path):
 def test_an_unknown_suffix_is_a_usage_error():
     proc = subprocess.run([sys.executable, "-m", "tiltri.cli", "run", str(PAPER), "--save", "run.xlsx"],
                           capture_output=True, text=True)
-    assert proc.returncode == 2 and ".parquet, .csv or .mat" in proc.stderr and "Traceback" not in proc.stderr
+    assert proc.returncode == 2 and ".parquet, .csv, .mat or .mcap" in proc.stderr and "Traceback" not in proc.stderr

@@ -22,6 +22,7 @@ from rich.table import Table
 
 from ._io import json_text
 from .controllers import CORE_CONTROLLERS, SPEC_FORMS, ControllerError
+from .export import SUFFIX_TEXT, SUFFIXES
 from .metrics import METRIC_NAMES
 from .scenario import ScenarioError, ScenarioWarning, check_precision, load_scenario
 
@@ -79,8 +80,8 @@ def _positive_int(text: str) -> int:
 
 def _save_path(text: str) -> Path:
     path = Path(text)
-    if path.suffix.lower() not in (".parquet", ".csv", ".mat"):
-        raise argparse.ArgumentTypeError(f"{text!r}: the suffix chooses the format: .parquet, .csv or .mat")
+    if path.suffix.lower() not in SUFFIXES:
+        raise argparse.ArgumentTypeError(f"{text!r}: the suffix chooses the format: {SUFFIX_TEXT}")
     return path
 
 
@@ -500,7 +501,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help="arithmetic of the controller (the plant is always double)")
     pr.add_argument("--json", action="store_true", help="print one JSON object")
     pr.add_argument("--save", type=_save_path, default=None,
-                    help="write every logged signal, with units and metadata, to FILE (.parquet, .csv or .mat)")
+                    help=f"write every logged signal, with units and metadata, to FILE ({SUFFIX_TEXT})")
     pr.set_defaults(func=_cmd_run)
     return p
 

@@ -1,5 +1,6 @@
 """Time series out: a :class:`~tiltri.simulate.Result` as a pandas DataFrame, and written to
-Parquet, CSV or MATLAB (``.mat``) with every logged signal, its unit and the run's metadata.
+Parquet, CSV, MATLAB (``.mat``) or MCAP (``.mcap``, for Foxglove and PlotJuggler; layout in
+``tiltri.export_mcap``) with every logged signal, its unit and the run's metadata.
 
 Columns are named ``signal`` (scalars) or ``signal_label`` (one per component: ``Z_roll``,
 ``Omega_pitch``, ``wrench_T``, ``rotor_speed_2``); :data:`SIGNALS` gives each signal's unit and
@@ -15,7 +16,11 @@ import numpy as np
 
 from ._io import atomic_path
 
-__all__ = ["SIGNALS", "to_pandas", "save_result", "read_result"]
+__all__ = ["SIGNALS", "SUFFIXES", "SUFFIX_TEXT", "to_pandas", "save_result", "read_result"]
+
+#: the file types save_result writes and read_result reads, chosen by the file's suffix
+SUFFIXES = (".parquet", ".csv", ".mat", ".mcap")
+SUFFIX_TEXT = ", ".join(SUFFIXES[:-1]) + " or " + SUFFIXES[-1]
 
 _AXES = ("roll", "pitch", "yaw")
 _ROTORS = ("0", "1", "2")
@@ -70,16 +75,17 @@ def to_pandas(res):
 def save_result(res, path: str | Path, compact: bool = False) -> Path:
     """Write every logged signal with its unit and the run's metadata, by suffix: ``.parquet``
     (units and metadata in the schema's metadata), ``.csv`` (a ``# tiltri:`` JSON line of units and
-    metadata, then the table) or ``.mat`` (one matrix per signal, plus ``units`` and ``metadata``).
-    Written atomically.
+    metadata, then the table), ``.mat`` (one matrix per signal, plus ``units`` and ``metadata``)
+    or ``.mcap`` (one JSON-encoded channel per signal, the unit in its schema and metadata, the
+    run's metadata in a Metadata record: ``tiltri.export_mcap``). Written atomically.
 
     ``compact`` (Parquet only): the same numbers in 55 to 60 % of the bytes, zstd-compressed with
     the byte-stream-split encoding of floats (read by pyarrow, pandas, polars, DuckDB; not by
     every older Parquet reader). The studies write their series so."""
     path = Path(path)
     suffix = path.suffix.lower()
-    if suffix not in (".parquet", ".csv", ".mat"):
-        raise ValueError(f"{path}: the file type is chosen by its suffix: .parquet, .csv or .mat, not {suffix!r}")
+    if suffix not in SUFFIXES:
+        raise ValueError(f"{path}: the file type is chosen by its suffix: {SUFFIX_TEXT}, not {suffix!r}")
     cols, units = _columns(res)
     meta = _metadata(res)
     with atomic_path(path) as tmp:
@@ -92,6 +98,13 @@ def save_result(res, path: str | Path, compact: bool = False) -> Path:
             options = dict(compression="zstd", use_dictionary=False, column_encoding="BYTE_STREAM_SPLIT") \
                 if compact else {}
             pq.write_table(table, tmp, **options)
+        elif suffix == ".mcap":
+            from . import export_mcap
+            from ._version import __version__
+
+            with open(tmp, "wb") as fh:
+                export_mcap.write(fh, {name: getattr(res, name) for name in SIGNALS if getattr(res, name, None) is not None},
+                                  SIGNALS, meta, library=f"tiltri {__version__}")
         elif suffix == ".csv":
             names = list(cols)
             data = np.column_stack([cols[n] for n in names])
@@ -139,7 +152,7 @@ def _from_mat(path: Path):
 
 
 def read_result(path: str | Path):
-    """Read a ``.parquet``, ``.csv`` or ``.mat`` written by :func:`save_result` back as a DataFrame
+    """Read a ``.parquet``, ``.csv``, ``.mat`` or ``.mcap`` written by :func:`save_result` back as a DataFrame
     with ``attrs["units"]`` (column -> unit) and ``attrs["metadata"]``: the same columns and
     numbers whichever the format."""
     import pandas as pd
@@ -147,6 +160,13 @@ def read_result(path: str | Path):
     path = Path(path)
     if path.suffix.lower() == ".mat":
         return _from_mat(path)
+    if path.suffix.lower() == ".mcap":
+        from . import export_mcap
+
+        cols, units, meta = export_mcap.read(path, SIGNALS)
+        df = pd.DataFrame(cols)
+        df.attrs["units"], df.attrs["metadata"] = units, meta
+        return df
     if path.suffix.lower() == ".parquet":
         import pyarrow.parquet as pq
 

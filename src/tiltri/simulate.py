@@ -116,7 +116,7 @@ class Result:
         return to_pandas(self)
 
     def save(self, path, compact: bool = False) -> None:
-        """Write every logged signal to ``.parquet``, ``.csv`` or ``.mat`` (``tiltri.export``;
+        """Write every logged signal to ``.parquet``, ``.csv``, ``.mat`` or ``.mcap`` (``tiltri.export``;
         ``compact``: smaller Parquet, see :func:`tiltri.export.save_result`)."""
         from .export import save_result
 
