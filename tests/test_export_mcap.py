@@ -18,7 +18,7 @@ import tiltri
 from tiltri.export import SIGNALS, read_result
 from tiltri.export_mcap import field_name
 
-from helpers import PAPER
+from helpers import PAPER, ROOT
 
 
 
@@ -196,3 +196,11 @@ def test_an_mcap_save_that_cannot_be_written_is_refused_before_the_run_with_one_
                           capture_output=True, text=True)
     record = json.loads(proc.stdout)
     assert proc.returncode == 2 and record["status"] == "error" and record["error"]["field"] == "--save"
+
+
+def test_docs_export_md_lists_every_signal_with_its_unit():
+    rows = [line for line in (ROOT / "docs" / "export.md").read_text().splitlines() if line.startswith("| `")]
+    for name, (unit, _labels) in SIGNALS.items():
+        row = next((r for r in rows if f"`{name}`" in r.split("|")[1]), None)
+        assert row is not None, f"docs/export.md does not list {name}"
+        assert unit in row.split("|")[2], f"docs/export.md gives {name} another unit than {unit}"
