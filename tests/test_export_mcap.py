@@ -140,6 +140,15 @@ def test_non_finite_values_are_null_with_a_note_and_read_back(tmp_path, vehicle_
     np.testing.assert_array_equal(df["thrust_2"].to_numpy(), thrust[:, 2])
 
 
+def test_a_run_of_no_sample_reads_back_with_its_columns(tmp_path, vehicle_run):
+    empty = dataclasses.replace(vehicle_run, **{name: getattr(vehicle_run, name)[:0] for name in SIGNALS
+                                                if getattr(vehicle_run, name, None) is not None})
+    empty.save(tmp_path / "e.mcap")
+    empty.save(tmp_path / "e.parquet")
+    df, ref = read_result(tmp_path / "e.mcap"), read_result(tmp_path / "e.parquet")
+    assert len(df) == 0 and list(df.columns) == list(ref.columns) and df.attrs == ref.attrs
+
+
 def test_a_write_that_fails_leaves_no_file_and_the_old_one_whole(tmp_path, vehicle_run, monkeypatch):
     import mcap.writer
 

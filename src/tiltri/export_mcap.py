@@ -81,8 +81,8 @@ def write(fh, arrays: dict[str, np.ndarray], signals: dict, meta: dict, library:
     for name, (unit, labels) in signals.items():
         if name == "t" or name not in arrays:
             continue
-        a = np.asarray(arrays[name], dtype=float).reshape(len(t), -1)
         fields = [field_name(label) for label in (labels or (None,))]
+        a = np.asarray(arrays[name], dtype=float).reshape(len(t), len(fields))
         schema = _schema(name, unit, fields)
         sid = writer.register_schema(f"tiltri.{name}", "jsonschema", json.dumps(schema).encode())
         cid = writer.register_channel(PREFIX + name, "json", sid,
@@ -116,10 +116,11 @@ def read(path: str | Path, signals: dict) -> tuple[dict[str, np.ndarray], dict[s
 
     with open(path, "rb") as fh:
         reader = make_reader(fh)
-        messages: dict[str, list] = {}
-        for _schema_, channel, message in reader.iter_messages(log_time_order=False):
-            messages.setdefault(channel.topic, []).append((message.sequence, message.data))
-        units = {ch.topic: ch.metadata.get("unit", "") for ch in reader.get_summary().channels.values()}
+        channels = reader.get_summary().channels.values()
+        units = {ch.topic: ch.metadata.get("unit", "") for ch in channels}
+        messages: dict[str, list] = {ch.topic: [] for ch in channels}  # a run of no sample has channels still
+        for _, channel, message in reader.iter_messages(log_time_order=False):
+            messages[channel.topic].append((message.sequence, message.data))
         meta = {}
         for record in reader.iter_metadata():
             if record.name == "tiltri":
