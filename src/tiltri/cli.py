@@ -59,7 +59,8 @@ def _unwritable(path: Path, kind: str) -> str | None:
 
 def _check_outputs(args) -> None:
     """Every output of the command can be written: checked before any simulation starts."""
-    for option, attr, kind in (("--out", "out", "folder"), ("--save", "save", "file"), ("--output", "output", "file")):
+    for option, attr, kind in (("--out", "out", "folder"), ("--out", "out_file", "file"), ("--save", "save", "file"),
+                               ("--output", "output", "file")):
         path = getattr(args, attr, None)
         if path is not None:
             why = _unwritable(Path(path), kind)
@@ -349,6 +350,23 @@ def _cmd_report(args) -> int:
     return EXIT_OK
 
 
+def _cmd_params(args) -> int:
+    """A PX4 or ArduPilot parameter file as the [control.pid] block (docs/firmware_params.md)."""
+    from ._io import write_text
+    from .firmware_params import convert
+
+    conv = convert(args.file, args.scenario, args.torque_scale, args.out_file)
+    if conv.unmapped:
+        print(f"warning: {args.file}: no counterpart in the pid law, not used: {', '.join(conv.unmapped)}",
+              file=sys.stderr)
+    if args.out_file is None:
+        print(conv.text, end="")
+    else:
+        write_text(args.out_file, conv.text)
+        print(f"wrote {args.out_file}")
+    return EXIT_OK
+
+
 def _finite_or_none(metrics: dict) -> dict:
     """NaN as null (JSON has no NaN), in the per-onset lists too."""
     def clean(v):
@@ -490,6 +508,18 @@ def build_parser() -> argparse.ArgumentParser:
     pt.add_argument("dir", type=Path, help="an output folder (out/paper, ...) or a folder above several (out)")
     pt.add_argument("--output", type=Path, default=None, help="the HTML file (default: DIR/report.html)")
     pt.set_defaults(func=_cmd_report)
+
+    from .firmware_params import torque_scale_arg
+
+    pf = sub.add_parser("params", help="a PX4 or ArduPilot parameter file as the [control.pid] block of a scenario")
+    pf.add_argument("file", type=Path, help="QGroundControl .params or ArduPilot .param file")
+    pf.add_argument("--scenario", type=Path, default=None,
+                    help="scenario giving the inertia and the airframe (default: the bundled vehicle_base.toml)")
+    pf.add_argument("--torque-scale", type=torque_scale_arg, default=None, metavar="R,P,Y",
+                    help="N m per unit torque of the firmware, per axis (default: the airframe's largest torque)")
+    pf.add_argument("--out", dest="out_file", type=Path, default=None, metavar="FILE.toml",
+                    help="write the scenario file here (default: print it)")
+    pf.set_defaults(func=_cmd_params)
 
     pr = sub.add_parser("run", help="one controller on one scenario; prints the metrics")
     pr.add_argument("scenario", type=Path)

@@ -60,6 +60,7 @@ class Core:
                                        C.POINTER(C.c_double)]),
             "tt_env_step": (C.c_int, [C.c_long, C.c_void_p, C.c_void_p, C.c_void_p, C.c_long, C.c_void_p, C.c_long,
                                       C.c_void_p]),
+            "tt_alloc_init": (C.c_int, [C.POINTER(T.AllocParams), C.POINTER(T.AllocState)]),
             "tt_alloc_step": (C.c_int, [C.POINTER(T.AllocParams), C.POINTER(T.AllocState), C.POINTER(real),
                                         C.POINTER(T.AllocOutput)]),
         }
