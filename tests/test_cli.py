@@ -126,7 +126,7 @@ def test_run_on_the_vehicle_reports_its_vehicle_metrics():
     vm = record["vehicle_metrics"]
     assert set(vm) == {"saturated_fraction", "alloc_error_max_n_m", "altitude_lost_m", "crashed"}
     assert vm["crashed"] is False and 0.4 < vm["altitude_lost_m"] < 0.8 and vm["alloc_error_max_n_m"] < 1e-9
-    assert record["metrics"]["ise_deg2s"] == pytest.approx(18.66, abs=0.01)  # Table 3's row
+    assert record["metrics"]["ise_deg2s"] == pytest.approx(15.18, abs=0.01)  # Table 3's row
     assert "vehicle_metrics" not in json.loads(tiltri("run", PAPER, "--json").stdout)
 
 
@@ -161,13 +161,13 @@ def test_cases_write_the_response_companion_table(tmp_path):
 
 
 def test_run_json_carries_the_recovery_after_each_fault_onset():
-    proc = tiltri("run", PAPER.parent / "vehicle_rotor_fault.toml", "--json")
+    proc = tiltri("run", PAPER.parent / "vehicle_rotor_fault.toml", "--controller", "rastc_nocuc", "--json")
     assert proc.returncode == 0, proc.stderr
     m = json.loads(proc.stdout)["metrics"]
-    assert m["fault_onsets_s"] == [8.0] and len(m["recovery_times_s"]) == 1
-    assert m["recovery_s"] == m["recovery_times_s"][0] == pytest.approx(0.905, abs=2e-3)
-    text = tiltri("run", PAPER.parent / "vehicle_rotor_fault.toml").stdout
-    assert "recovery after each fault onset: 8 s: 0.905 s" in text and "2 % settling" in text
+    assert m["fault_onsets_s"] == [12.0] and len(m["recovery_times_s"]) == 1
+    assert m["recovery_s"] == m["recovery_times_s"][0] == pytest.approx(4.85, abs=2e-3)
+    text = tiltri("run", PAPER.parent / "vehicle_rotor_fault.toml", "--controller", "rastc_nocuc").stdout
+    assert "recovery after each fault onset: 12 s: 4.85 s" in text and "2 % settling" in text
 
 
 def test_version_prints_the_package_version():

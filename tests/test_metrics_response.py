@@ -179,15 +179,28 @@ def test_min_jerk_transitions_cut_the_overshoot():
 
 
 def test_recovery_after_a_rotor_fault_on_the_vehicle():
-    res = tiltri.simulate(ROOT / "scenarios" / "vehicle_rotor_fault.toml", "rastc")
+    res = tiltri.simulate(ROOT / "scenarios" / "vehicle_rotor_fault.toml", "rastc_nocuc")
     m = res.metrics
-    assert m.fault_onsets_s == (8.0,)
+    assert m.fault_onsets_s == (12.0,)
     rec = m.recovery_times_s[0]
-    assert rec == pytest.approx(0.905, abs=2e-3)
+    assert rec == pytest.approx(4.85, abs=2e-3)
     err = np.rad2deg(np.abs(res.e1).max(axis=1))
-    band = max(RECOVERY_BAND_DEG, err[(res.t >= 7.0) & (res.t < 8.0)].max())
-    window = (res.t >= 8.0 + rec - 1e-9) & (res.t < 10.0)
-    assert (err[window] <= band).all() and err[np.searchsorted(res.t, 8.0 + rec - 1e-9) - 1] > band
+    band = max(RECOVERY_BAND_DEG, err[(res.t >= 11.0) & (res.t < 12.0)].max())
+    window = res.t >= 12.0 + rec - 1e-9  # no set-point change after the fault: the window runs to the end
+    assert (err[window] <= band).all() and err[np.searchsorted(res.t, 12.0 + rec - 1e-9) - 1] > band
+
+
+def test_a_fault_onset_ends_the_window_of_the_set_point_change_before_it():
+    """The step at 10 s settles before the fault at 12 s: its settling is measured up to the
+    fault, not failed by it."""
+    res = tiltri.simulate(ROOT / "scenarios" / "vehicle_rotor_fault.toml", "rastc_nocuc")
+    y = res.y_d + res.e1
+    a, b = np.deg2rad([[3.0, 0.0, -2.0], [-3.0, 3.0, 4.0]])
+    for i, axis in enumerate(("roll", "pitch", "yaw")):
+        _, settle_cut = step_response(res.t, y[:, i], 10.0, a[i], b[i], 12.0)
+        _, settle_open = step_response(res.t, y[:, i], 10.0, a[i], b[i])
+        assert getattr(res.metrics, f"settling_{axis}_s") == settle_cut and 0.0 < settle_cut < 2.0, axis
+    assert math.isnan(settle_open) or settle_open > 2.0  # without the cut the fault spoils the settling
 
 
 @pytest.mark.parametrize("law", tiltri.PAPER_CONTROLLERS)
@@ -202,9 +215,9 @@ def test_fault_onset_scenario_lists_both_onsets(law):
 
 def test_run_metrics_gives_the_same_response_indices_as_simulate():
     path = ROOT / "scenarios" / "vehicle_rotor_fault.toml"
-    full = tiltri.simulate(path, "rastc").metrics
-    lean = tiltri.run_metrics(path, "rastc")[0]
-    assert lean.recovery_times_s == full.recovery_times_s and lean.fault_onsets_s == full.fault_onsets_s == (8.0,)
+    full = tiltri.simulate(path, "rastc_nocuc").metrics
+    lean = tiltri.run_metrics(path, "rastc_nocuc")[0]
+    assert lean.recovery_times_s == full.recovery_times_s and lean.fault_onsets_s == full.fault_onsets_s == (12.0,)
     for name in RESPONSE_METRIC_NAMES:
         assert getattr(lean, name) == pytest.approx(getattr(full, name), rel=1e-12, nan_ok=True), name
     assert not math.isnan(lean.settling_max_s)

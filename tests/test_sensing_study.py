@@ -32,9 +32,8 @@ SCENARIOS = ROOT / "scenarios"
 
 
 @pytest.fixture(scope="module")
-def table4(tmp_path_factory):
-    out = tmp_path_factory.mktemp("sensing")
-    results, rows = sensing_study.run_sensing(out)
+def table4(sensing_study_run):
+    out, results, rows = sensing_study_run
     with (out / "table4.csv").open() as fh:
         csv_rows = list(csv.DictReader(fh))
     by_key = {(r["plant"], r["controller"], r["sensing"]): r for r in rows}

@@ -28,12 +28,12 @@ FIGURES = ["fig14_vehicle_errors_tricopter_tail", "fig15_vehicle_errors_tilt_fro
            "fig17_vehicle_actuators_tricopter_tail", "fig18_vehicle_actuators_tilt_front",
            "fig19_vehicle_actuators_tilt_all", "fig20_vehicle_alloc_error"]
 SCENARIOS = ROOT / "scenarios"
+ONSET = 12.0  # every fault of Table 3 starts here, 2 s after the command step at 10 s
 
 
 @pytest.fixture(scope="module")
-def table3(tmp_path_factory):
-    out = tmp_path_factory.mktemp("vehicle")
-    results, rows = vehicle_study.run_vehicle(out)
+def table3(vehicle_study_run):
+    out, results, rows = vehicle_study_run
     with (out / "table3.csv").open() as fh:
         csv_rows = list(csv.DictReader(fh))
     return out, results, rows, csv_rows
@@ -43,10 +43,10 @@ def _faults(airframe: str, condition: str) -> list[dict]:
     """The conditions as the study states them, written out here independently of tiltri.studies.vehicle."""
     servo = 0 if airframe == "tilt_front" else 2  # tilt_front's tail is fixed: its front-left servo
     return {"healthy": [],
-            "tail_rotor_eta0.6": [{"time_s": 8.0, "rotor": 2, "effectiveness": 0.6}],
-            "front_left_rotor_eta0.6": [{"time_s": 8.0, "rotor": 0, "effectiveness": 0.6}],
-            "servo_stuck": [{"time_s": 8.0, "servo": servo, "stuck": True}],
-            "servo_rate_10deg_s": [{"time_s": 8.0, "servo": servo, "rate_deg_s": 10.0}]}[condition]
+            "tail_rotor_eta0.6": [{"time_s": ONSET, "rotor": 2, "effectiveness": 0.6}],
+            "front_left_rotor_eta0.6": [{"time_s": ONSET, "rotor": 0, "effectiveness": 0.6}],
+            "servo_stuck": [{"time_s": ONSET, "servo": servo, "stuck": True}],
+            "servo_rate_10deg_s": [{"time_s": ONSET, "servo": servo, "rate_deg_s": 10.0}]}[condition]
 
 
 def _direct(airframe: str, law: str, condition: str) -> tiltri.Result:
@@ -82,7 +82,7 @@ def test_rows_match_direct_runs_of_the_same_variants(table3, airframe, law, cond
         assert row["crashed"] == "True" and all(math.isnan(float(row[k])) for k in INDICES)
         return
     vm = res.vehicle_metrics
-    after = res.t > 8.0
+    after = res.t > ONSET
     want = {"ise_deg2s": res.metrics.ise_deg2s,
             "e1_max_after_onset_deg": float(np.rad2deg(np.linalg.norm(res.e1[after], axis=1)).max()),
             "saturated_fraction": vm.saturated_fraction, "alloc_error_max_n_m": vm.alloc_error_max_n_m,
@@ -99,11 +99,11 @@ def test_a_fault_leaves_the_run_bit_identical_to_the_healthy_one_up_to_its_onset
             healthy = results[a, k, "healthy"]
             for c in CONDITIONS[1:]:
                 res = results[a, k, c]
-                if healthy.t[-1] < 8.0:  # diverged before the onset: then the whole run is the healthy one
+                if healthy.t[-1] < ONSET:  # diverged before the onset: then the whole run is the healthy one
                     assert res.t_stop == healthy.t_stop and np.array_equal(res.e1, healthy.e1), (a, k, c)
                     continue
-                n = int(np.sum(healthy.t <= 8.0))
-                assert np.sum(res.t <= 8.0) == n
+                n = int(np.sum(healthy.t <= ONSET))
+                assert np.sum(res.t <= ONSET) == n
                 e_h = np.linalg.norm(healthy.e1[:n], axis=1).max()
                 assert np.linalg.norm(res.e1[:n], axis=1).max() == e_h, (a, k, c)
                 for name in ("e1", "Z", "rotor_speed", "tilt", "position"):
@@ -130,12 +130,12 @@ def test_diverged_rows_are_crashes_with_nan_indices_and_completed_rows_are_finit
             assert r["crashed"] is True and all(math.isnan(r[k]) for k in INDICES), r
         else:
             assert r["status"] == "completed" and all(math.isfinite(r[k]) for k in INDICES), r
-    # what docs/vehicle.md reports: the fully actuated airframe completes everything, RASTC diverges on
-    # the healthy Y tricopter, and SMC diverges on it before any fault starts
-    assert all(r["status"] == "completed" and not r["crashed"] for r in rows if r["airframe"] == "tilt_all")
+    # what docs/vehicle.md reports: both tilting airframes complete everything, RASTC diverges on the
+    # healthy Y tricopter, and RASTC and SMC diverge on it before any fault starts
+    assert all(r["status"] == "completed" and not r["crashed"] for r in rows if r["airframe"] != "tricopter_tail")
     assert results["tricopter_tail", "rastc", "healthy"].status == "diverged"
-    assert all(results["tricopter_tail", "smc", c].t_stop < 8.0 for c in CONDITIONS)
-    assert len(diverged) == 13
+    assert all(results["tricopter_tail", law, c].t_stop < ONSET for law in ("rastc", "smc") for c in CONDITIONS)
+    assert len(diverged) == 11
 
 
 def test_the_figures_exist_as_png_and_pdf(table3):

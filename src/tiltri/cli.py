@@ -170,11 +170,11 @@ def _print_study(results: dict, rows: list[dict], columns: tuple[str, ...], keys
 
 def _cmd_vehicle(args) -> int:
     """Table 3 on the rotor-level vehicle."""
-    from .studies.vehicle import VEHICLE_COLUMNS, run_vehicle
+    from .studies.vehicle import VEHICLE_COLUMNS, VEHICLE_ONSET_S, run_vehicle
 
     results, rows = run_vehicle(args.out, series=args.series)
     return _print_study(results, rows, VEHICLE_COLUMNS, ("airframe", "controller", "condition", "status"),
-                        "Table 3: the three controllers on the rotor-level vehicle, faults from 8 s",
+                        f"Table 3: the three controllers on the rotor-level vehicle, faults from {VEHICLE_ONSET_S:g} s",
                         f"wrote {args.out}/table3.csv, table3.md, figures fig14-fig20 (PNG, PDF)"
                         f"{_series_written(args)}")
 

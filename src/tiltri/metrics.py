@@ -175,11 +175,12 @@ def _response(t, e1, y_d, setpoints, fault_onsets) -> dict:
         times, values = (np.asarray(x, float) for x in setpoints)
         y = np.asarray(y_d, float) + e1  # the attitude, Z = y_d + e1
         changes = [float(x) for x in times]
+        cuts = sorted(changes + [float(x) for x in fault_onsets])
         over_all, settle_all = [], []
         for i, axis in enumerate(_AXES):
             over, settle = [], []
             for j, ts in enumerate(times):
-                t_end = times[j + 1] if j + 1 < len(times) else np.inf
+                t_end = min((x for x in cuts if x > ts), default=np.inf)  # the next change or fault onset
                 if abs(values[j + 1, i] - values[j, i]) < _MIN_STEP_RAD:
                     continue
                 o, st = step_response(t, y[:, i], ts, values[j, i], values[j + 1, i], t_end)

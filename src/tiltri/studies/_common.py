@@ -43,7 +43,7 @@ def metrics_table_csv(rows: list[dict], columns: tuple[str, ...] = TABLE_COLUMNS
 def metrics_table_md(rows: list[dict], columns: tuple[str, ...] = TABLE_COLUMNS, title: str = "") -> str:
     units = {"ise_rad2s": "ISE [rad²·s]", "ise_deg2s": "ISE [deg²·s]", "iae": "IAE [rad·s]",
              "itae": "ITAE [rad·s²]", "energy": "energy [N²·m²·s]", "chattering": "chattering [N·m/s]",
-             "e1_max_after_onset_deg": "max ‖e1‖, t > 8 s [deg]", "saturated_fraction": "saturated [-]",
+             "e1_max_after_onset_deg": "max ‖e1‖ after onset [deg]", "saturated_fraction": "saturated [-]",
              "alloc_error_max_n_m": "max alloc. error [N·m]", "altitude_lost_m": "altitude lost [m]",
              "ise_law_deg2s": "ISE seen by the law [deg²·s]",
              "estimate_error_max_deg": "max attitude-estimate error [deg]",

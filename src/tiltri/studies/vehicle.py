@@ -22,7 +22,9 @@ __all__ = ["run_vehicle", "vehicle_variant", "vehicle_row", "vehicle_condition_t
            "VEHICLE_COLUMNS", "VEHICLE_ONSET_S", "VEHICLE_SERVO", "VEHICLE_FIGURE_CONDITIONS", "ROTOR_NAMES"]
 
 VEHICLE_AIRFRAMES = ("tricopter_tail", "tilt_front", "tilt_all")
-VEHICLE_ONSET_S = 8.0  #: onset of every fault condition [s]
+#: onset of every fault condition [s]: 2 s after the command step at 10 s, so that the window after
+#: it (to the end, 20 s) holds the fault's effect alone (docs/metrics.md)
+VEHICLE_ONSET_S = 12.0
 VEHICLE_CONDITIONS = ("healthy", "tail_rotor_eta0.6", "front_left_rotor_eta0.6", "servo_stuck", "servo_rate_10deg_s")
 #: "the servo" of the servo conditions: the tail's on tricopter_tail and tilt_all, the front left's on
 #: tilt_front (whose tail is fixed); rotor 0 front left, 1 front right, 2 tail
@@ -86,8 +88,11 @@ def vehicle_row(airframe: str, condition: str, res: Result, onset: float = VEHIC
     """One row of Table 3 from a run.
 
     ``e1_max_after_onset_deg`` is the largest Euclidean norm of e1 over the samples after ``onset``
-    [deg]; ``recovery_s`` the recovery time after the fault's onset (``Metrics.recovery_s``,
-    docs/metrics.md; NaN when healthy or never recovered before the step at 10 s). A diverged run keeps its row: status "diverged", every index NaN, crashed true.
+    [deg]: no set-point changes there, so in a fault row it is the fault's effect, and the healthy
+    row of the same law gives the same window without the fault; ``recovery_s`` the recovery time
+    after the fault's onset (``Metrics.recovery_s``, docs/metrics.md), over the window from the
+    onset to the end of the run; NaN when healthy or not recovered by the end. A diverged run
+    keeps its row: status "diverged", every index NaN, crashed true.
     """
     row = {"airframe": airframe, "controller": res.controller, "condition": condition, "status": res.status}
     if res.status != "completed":
@@ -125,7 +130,7 @@ def run_vehicle(out_dir: str | Path = "out/vehicle", airframes: tuple[str, ...] 
     rows = [vehicle_row(af, cond, res) for (af, _, cond), res in results.items()]
     write_text(out / "table3.csv", metrics_table_csv(rows, VEHICLE_COLUMNS))
     write_text(out / "table3.md", metrics_table_md(
-        rows, VEHICLE_COLUMNS, title="Table 3: the three laws on the rotor-level vehicle, faults from 8 s"))
+        rows, VEHICLE_COLUMNS, title=f"Table 3: the three laws on the rotor-level vehicle, faults from {VEHICLE_ONSET_S:g} s"))
     shown = tuple(c for c in VEHICLE_FIGURE_CONDITIONS if c in conditions) or conditions[:1]
     figures = []
     for k, af in enumerate(airframes):
