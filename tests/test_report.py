@@ -175,12 +175,15 @@ def test_decimate_keeps_every_span_extremes_within_the_limit():
 # --- the page -------------------------------------------------------------------------------------------
 
 class _Tables(HTMLParser):
-    """Every table.data of a page as {data-source: rows of cell text}, and every element's URL
-    attributes (src, href) by tag."""
+    """Every table.data of a page as {data-source: rows of cell text}, the cells' attributes
+    (class, title) the same way in ``cells``, every element's URL attributes (src, href) by tag,
+    and the text of every h2 and every table's legend (by data-source)."""
 
     def __init__(self):
         super().__init__()
         self.tables, self.urls, self._rows, self._cell = {}, [], None, None
+        self.cells, self._attrs, self.h2, self._h2, self.legends, self._legend = {}, None, [], None, {}, None
+        self._source = None
 
     def handle_starttag(self, tag, attrs):
         a = dict(attrs)
@@ -188,15 +191,24 @@ class _Tables(HTMLParser):
             if key in a:
                 self.urls.append((tag, a[key]))
         if tag == "table" and "data" in (a.get("class") or "").split():
-            self._rows = self.tables.setdefault(a["data-source"], [])
+            self._source = a["data-source"]
+            self._rows = self.tables.setdefault(self._source, [])
+            self._attrs = self.cells.setdefault(self._source, [])
         elif self._rows is not None and tag == "tr":
             self._rows.append([])
+            self._attrs.append([])
         elif self._rows is not None and tag in ("td", "th"):
             self._cell = []
+            self._attrs[-1].append(a)
+        elif tag == "h2":
+            self._h2 = []
+        elif tag == "div" and a.get("class") == "legend" and self._source is not None:
+            self._legend = []
 
     def handle_data(self, data):
-        if self._cell is not None:
-            self._cell.append(data)
+        for part in (self._cell, self._h2, self._legend):
+            if part is not None:
+                part.append(data)
 
     def handle_endtag(self, tag):
         if tag in ("td", "th") and self._cell is not None:
@@ -204,6 +216,13 @@ class _Tables(HTMLParser):
             self._cell = None
         elif tag == "table":
             self._rows = None
+        elif tag == "h2" and self._h2 is not None:
+            self.h2.append("".join(self._h2))
+            self._h2 = None
+        elif tag == "figure" and self._source is not None:
+            if self._legend is not None:
+                self.legends[self._source] = "".join(self._legend)
+            self._source = self._legend = None
 
 
 def _parsed(html: str) -> _Tables:
@@ -212,13 +231,40 @@ def _parsed(html: str) -> _Tables:
     return p
 
 
-def test_tables_in_the_page_equal_the_csvs(outputs):
-    root, tables = outputs["root"], _parsed(outputs["html"]).tables
+def _md_rows(path: Path) -> list[list[str]]:
+    """The body rows of a ``.md`` table, cell by cell."""
+    lines = [ln for ln in path.read_text().splitlines() if ln.startswith("|")][2:]
+    return [[c.strip() for c in ln.strip().strip("|").split("|")] for ln in lines]
+
+
+def test_tables_in_the_page_are_the_csvs_to_4_significant_digits(outputs):
+    root, parsed = outputs["root"], _parsed(outputs["html"])
+    tables = parsed.tables
     csvs = sorted(p.relative_to(root).as_posix() for p in root.rglob("*.csv"))
     assert sorted(tables) == csvs and "contest/leaderboard.csv" in csvs and "campaign/tiny/summary.csv" in csvs
     for source, rows in tables.items():
         with open(root / source, newline="") as fh:
-            assert rows == list(csv.reader(fh)), source
+            raw = list(csv.reader(fh))
+        assert rows[0] == raw[0] and len(rows) == len(raw), source
+        for shown, attrs, written in zip(rows[1:], parsed.cells[source][1:], raw[1:], strict=True):
+            for text, a, value in zip(shown, attrs, written, strict=True):
+                if re.fullmatch(r"-?\d+", value) or not re.fullmatch(r"[-+.\deE]+|nan", value):
+                    assert text == value, (source, value)  # integers (counts, ranks) and text as written
+                elif value == "nan":
+                    assert text == "NaN" and a["class"] == "nan" and a["title"].startswith("NaN: "), (source, a)
+                else:  # rounded to 4 significant digits, the value as written on hover
+                    mantissa = re.sub(r"e.*", "", text).replace("-", "").replace(".", "").lstrip("0")
+                    assert len(mantissa) <= 4 and float(text) == float(f"{float(value):.4g}"), (source, value, text)
+                    assert a.get("title", value) == value
+    for md in root.rglob("table*.md"):  # the studies' tables read as their .md, NaN marked
+        source = md.with_suffix(".csv").relative_to(root).as_posix()
+        assert tables[source][1:] == [["NaN" if c == "nan" else c for c in r] for r in _md_rows(md)], source
+    table1 = dict(zip(tables["paper/table1.csv"][0], tables["paper/table1.csv"][1]))
+    raw1 = next(csv.DictReader(open(root / "paper" / "table1.csv")))
+    assert table1["controller"] == "rastc" and table1["ise_deg2s"] == f"{float(raw1['ise_deg2s']):.4g}" != \
+        raw1["ise_deg2s"]
+    board = tables["contest/leaderboard.csv"]
+    assert [r[board[0].index("runs")] for r in board[1:]] == ["3"] * (len(board) - 1)  # a count stays whole
     assert "Leaderboard: the tuned laws" in outputs["html"] and "Table 1: performance of the three controllers" \
         in outputs["html"]
 
@@ -257,8 +303,8 @@ def _array(a) -> np.ndarray:
 
 def test_figures_draw_the_series(outputs):
     specs = _figure_specs(outputs["html"])
-    # cases 2, paper 4, sensing 2, vehicle 2 (one airframe), campaign 2, contest 2
-    assert len(specs) == outputs["report"].figures == 14
+    # paper 4, cases 2, vehicle 2 (one airframe), sensing 2, campaign 2, contest 3
+    assert len(specs) == outputs["report"].figures == 15
     front = next(s for s in specs if s["layout"]["title"]["text"].startswith("Median ISE against median energy"))
     board = {(r["law"], r["gains"]): r for r in csv.DictReader(open(outputs["root"] / "contest" / "leaderboard.csv"))}
     for tr in front["data"]:
@@ -273,7 +319,7 @@ def test_figures_draw_the_series(outputs):
     np.testing.assert_array_equal(_array(trace["x"]), t.astype(np.float32))
     np.testing.assert_array_equal(_array(trace["y"]), y.astype(np.float32))
     for s in specs:
-        assert all(len(_array(tr["x"])) <= MAX_POINTS for tr in s["data"])
+        assert all(len(_array(tr["x"])) <= MAX_POINTS for tr in s["data"] if tr.get("type") != "box")
 
 
 def test_a_changed_output_is_flagged(outputs, tmp_path):
@@ -288,9 +334,134 @@ def test_a_changed_output_is_flagged(outputs, tmp_path):
 
 def test_find_outputs_one_section_per_folder(outputs):
     kinds = [(k, p.relative_to(outputs["root"]).as_posix()) for k, p in find_outputs(outputs["root"])]
-    assert kinds == [("campaign", "campaign/tiny"), ("study", "cases"), ("contest", "contest"), ("tables", "other"),
-                     ("study", "paper"), ("study", "sensing"), ("study", "vehicle")]
+    assert kinds == [("study", "paper"), ("study", "cases"), ("study", "vehicle"), ("study", "sensing"),
+                     ("campaign", "campaign/tiny"), ("contest", "contest"), ("tables", "other")]
     assert find_outputs(outputs["root"] / "paper") == [("study", outputs["root"] / "paper")]
+
+
+def test_find_outputs_orders_by_study_not_by_name(tmp_path):
+    names = {"a_sensing": {"study": "sensing"}, "b_vehicle": {"study": "vehicle"}, "c_cases": {"study": "cases"},
+             "d_paper": {"study": "paper"}, "0_campaign": {"campaign": "x"}}
+    for name, manifest in names.items():
+        (tmp_path / name).mkdir()
+        (tmp_path / name / "manifest.json").write_text(json.dumps(manifest))
+    (tmp_path / "0_campaign" / "results").mkdir()
+    for name in ("00_contest", "000_tables"):
+        (tmp_path / name).mkdir()
+        (tmp_path / name / "leaderboard.csv").write_text("law\n")
+    (tmp_path / "00_contest" / "contest.json").write_text("{}")
+    assert [p.name for _, p in find_outputs(tmp_path)] == ["d_paper", "c_cases", "b_vehicle", "a_sensing",
+                                                          "0_campaign", "00_contest", "000_tables"]
+
+
+def test_sections_follow_the_studies_order(outputs):
+    assert _parsed(outputs["html"]).h2 == [
+        "The paper's study (Table 1): paper", "The robustness cases (Table 2): cases",
+        "The rotor-level vehicle (Table 3): vehicle", "Sensing in the loop (Table 4): sensing",
+        "Campaign tiny: campaign/tiny", "Contest tiny: contest", "Tables: other", "Files read"]
+    assert outputs["report"].sections == _parsed(outputs["html"]).h2[:-1]
+
+
+def _counts(html: str) -> str:
+    return re.search(r'<span class="counts">(.*?)</span>', html, re.S).group(1).replace("\n", " ")
+
+
+def test_the_counts_are_the_pages_and_their_plurals_right(outputs, tmp_path):
+    html, parsed = outputs["html"], _parsed(outputs["html"])
+    n_tables, n_figures = len(parsed.tables), html.count('<div class="figure"')
+    assert (n_tables, n_figures) == (outputs["report"].tables, outputs["report"].figures) == (9, 15)
+    assert _counts(html) == "7 sections, 9 tables, 15 figures"
+    nav = re.findall(r'<li><a href="#s\d+">(.*?)</a> <span class="count">\((.*?)\)</span></li>', html)
+    assert nav[0] == ("The paper&#x27;s study (Table 1): paper", "2 tables, 4 figures")
+    assert nav[5] == ("Contest tiny: contest", "1 table, 3 figures") and nav[6][1] == "1 table, 0 figures"
+    sections = re.findall(r'<section id="s\d+" data-kind="\w+">(.*?)</section>', html, re.S)
+    for (title, count), body in zip(nav, sections, strict=True):
+        t, f = body.count('<table class="data"'), body.count('<div class="figure"')
+        assert count == f"{t} table{'s' * (t != 1)}, {f} figure{'s' * (f != 1)}", title
+    assert "study <b>sensing</b>, written by tiltri " in html and "; 6 runs.</p>" in html
+    assert "3 held-out test scenarios" in html
+    one = tmp_path / "other"
+    shutil.copytree(outputs["root"] / "other", one)
+    (one / "leaderboard.md").unlink()
+    (one / "tuned.json").unlink()
+    single = build_report(one).path.read_text()
+    assert _counts(single) == "1 section, 1 table, 0 figures" and ">1 file, with their size" in single
+    assert f">{len(re.findall('<tr><td>', html.split('<h2>Files read</h2>')[1]))} files, with their size" in html
+
+
+def test_no_heading_is_left_empty(outputs, tmp_path):
+    for folder in ("paper", "contest", "other", "campaign/tiny"):
+        html = build_report(outputs["root"] / folder, tmp_path / "r.html").path.read_text()
+        h2 = _parsed(html).h2
+        assert len(h2) == 2 and h2[1] == "Files read", h2
+        assert h2[0] == {"paper": "The paper's study (Table 1)", "contest": "Contest tiny", "other": "Tables",
+                         "campaign/tiny": "Campaign tiny"}[folder]
+    for html in (outputs["html"], html):
+        assert not re.search(r"[:;,]\s*\.?\s*</(h2|a|summary|figcaption|p)>", html)
+        assert not re.search(r"<p class=\"meta\">\s*[;,]", html) and "None" not in "".join(_parsed(html).h2)
+
+
+def test_the_contest_section_has_the_box_plot_of_the_test_scores(outputs):
+    from tiltri.contest import read_contest_results, with_variants
+
+    specs = _figure_specs(outputs["html"])
+    box = next(s for s in specs if s["layout"]["title"]["text"].startswith("Test-set ISE of every law and gains"))
+    contest = outputs["html"][outputs["html"].index("<h2>Contest tiny"):]
+    assert box["layout"]["title"]["text"].split("<br>")[0] in contest  # in the contest's section
+    df = with_variants(read_contest_results(outputs["root"] / "contest"))
+    variants = list(dict.fromkeys(df["variant"]))
+    assert len(variants) >= 3 and [tr["type"] for tr in box["data"]] == ["box"] * len(variants)
+    assert [tr["name"].split(" (")[0] for tr in box["data"]] == variants
+    for tr, name in zip(box["data"], variants):
+        g = df[(df["variant"] == name) & (df["status"] == "completed")]
+        np.testing.assert_array_equal(_array(tr["y"]), g["ise_deg2s"].to_numpy().astype(np.float32))
+    assert box["layout"]["yaxis"]["type"] == "log"
+
+
+def test_each_column_has_its_meaning_and_unit_beside_the_metrics(outputs):
+    from tiltri.campaign.outputs import SUMMARY_COLUMNS
+    from tiltri.contest import LEADERBOARD_COLUMNS
+    from tiltri.metrics import METRIC_NAMES, RESPONSE_METRIC_NAMES, VEHICLE_METRIC_NAMES
+    from tiltri.report.columns import COLUMNS, NAN_REASONS
+    from tiltri.studies.cases import CASES_COLUMNS
+    from tiltri.studies.sensing import SENSING_COLUMNS
+    from tiltri.studies.vehicle import VEHICLE_COLUMNS
+
+    names = {*METRIC_NAMES, *RESPONSE_METRIC_NAMES, *VEHICLE_METRIC_NAMES, *SUMMARY_COLUMNS, *LEADERBOARD_COLUMNS,
+             *CASES_COLUMNS, *SENSING_COLUMNS, *VEHICLE_COLUMNS} - {"fault_onsets_s", "recovery_times_s"}
+    assert sorted(names - set(COLUMNS)) == []
+    assert all(COLUMNS[n][1] for n in names)
+    root = outputs["root"]
+    for md in root.rglob("table*.md"):  # the unit each study's .md gives a column is the one here
+        header = next(csv.reader(open(md.with_suffix(".csv"))))
+        labels = [c.strip() for c in next(ln for ln in md.read_text().splitlines() if ln.startswith("|"))
+                  .strip().strip("|").split("|")]
+        for name, label in zip(header, labels, strict=True):
+            unit = re.search(r"\[([^\]]*)\]$", label)
+            assert COLUMNS[name][0] == (unit.group(1) if unit else ""), (md.name, name, label)
+    legends = _parsed(outputs["html"]).legends
+    assert sorted(legends) == sorted(_parsed(outputs["html"]).tables)  # a legend under every table
+    t1 = legends["paper/table1.csv"]
+    assert "ise_deg2s [deg²·s]: ISE, ∫ ‖e1‖² dt, in degrees" in t1
+    assert "energy [N²·m²·s]: control energy" in t1
+    assert "Why a cell is" not in t1  # no NaN in Table 1
+    resp = legends["paper/table1_response.csv"]
+    assert "settling_max_s [s]: the longest 2 % settling time over every axis" in resp
+    assert "recovery_s: " + NAN_REASONS["recovery_s"] in resp  # the paper's scenario has no fault onset
+    assert "|y − b| > 0.02 |b − a|" in NAN_REASONS["settling_max_s"]
+    assert "never settled" in NAN_REASONS["settling_yaw_s"]
+    cells = _parsed(outputs["html"]).cells["paper/table1_response.csv"]
+    col = tables_index(outputs, "paper/table1_response.csv", "recovery_s")
+    assert all(row[col]["class"] == "nan" and NAN_REASONS["recovery_s"] in row[col]["title"] for row in cells[1:])
+    board = legends["contest/leaderboard.csv"]  # its .md has other columns: the units come from the mapping
+    assert "wilcoxon_p_vs_rastc [-]: p-value" in board and "failure_rate [-]: fraction" in board
+    assert "ise_median_deg2s [deg²·s]: median ISE" in board and "CI]" not in board
+    assert "score [-]: score [-]" not in legends["other/leaderboard.csv"]
+    assert "score [-]" in legends["other/leaderboard.csv"]
+
+
+def tables_index(outputs, source: str, column: str) -> int:
+    return _parsed(outputs["html"]).tables[source][0].index(column)
 
 
 def test_cli_writes_the_default_file_and_bad_folders_exit_2(outputs, tmp_path, capsys):
@@ -349,7 +520,7 @@ def test_the_page_in_chromium(outputs, browser):
     url = outputs["report"].path.resolve().as_uri()
     browser.get(url)
     figures = browser.find_elements(By.CSS_SELECTOR, "div.figure")
-    assert len(figures) == outputs["report"].figures == 14
+    assert len(figures) == outputs["report"].figures == 15
     WebDriverWait(browser, 60).until(
         lambda d: all(f.find_elements(By.CSS_SELECTOR, ".main-svg") for f in figures))
 
@@ -366,7 +537,7 @@ def test_the_page_in_chromium(outputs, browser):
 
     specs = _figure_specs(outputs["html"])
     for fig, spec in zip(figures, specs, strict=True):
-        drawn = fig.find_elements(By.CSS_SELECTOR, ".scatterlayer .trace")
+        drawn = fig.find_elements(By.CSS_SELECTOR, ".scatterlayer .trace, .boxlayer .trace")
         assert len(drawn) == len(spec["data"]), fig.get_attribute("data-title")
         browser.execute_script("arguments[0].scrollIntoView(true);", fig)
         img = Image.open(io.BytesIO(fig.screenshot_as_png)).convert("RGB")
@@ -376,3 +547,28 @@ def test_the_page_in_chromium(outputs, browser):
         assert len(colours) > 1 and counts.max() < 0.99 * len(pixels), fig.get_attribute("data-title")
         coloured = np.ptp(pixels.astype(int), axis=1) > 60  # saturated pixels: curves, not text or grid
         assert coloured.sum() >= 50, fig.get_attribute("data-title")
+
+
+def test_figure_titles_clear_the_mode_bar(outputs, browser):
+    from selenium.webdriver.common.action_chains import ActionChains
+    from selenium.webdriver.common.by import By
+    from selenium.webdriver.support.ui import WebDriverWait
+
+    browser.get(outputs["report"].path.resolve().as_uri())
+    figures = browser.find_elements(By.CSS_SELECTOR, "div.figure")
+    WebDriverWait(browser, 60).until(lambda d: all(f.find_elements(By.CSS_SELECTOR, ".main-svg") for f in figures))
+    box = """var r = arguments[0].querySelector(arguments[1]); if (!r) return null;
+             r = r.getBoundingClientRect(); return [r.left, r.top, r.right, r.bottom];"""
+    apart = lambda a, b: a[2] <= b[0] or b[2] <= a[0] or a[3] <= b[1] or b[3] <= a[1]  # noqa: E731
+    assert len(figures) == 15
+    for fig in figures:
+        name = fig.get_attribute("data-title")
+        browser.execute_script("arguments[0].scrollIntoView(true);", fig)
+        ActionChains(browser).move_to_element(fig).perform()  # the mode bar shows while the pointer is on the plot
+        title, modebar, legend = (browser.execute_script(box, fig, s) for s in (".gtitle", ".modebar", ".legend"))
+        whole = browser.execute_script("var r = arguments[0].getBoundingClientRect(); "
+                                       "return [r.left, r.top, r.right, r.bottom];", fig)
+        assert title and modebar and modebar[2] - modebar[0] > 50 and modebar[3] - modebar[1] > 10, name
+        assert apart(title, modebar) and title[1] >= modebar[3], (name, title, modebar)  # below the mode bar's band
+        assert legend is None or apart(title, legend), (name, title, legend)
+        assert whole[0] <= title[0] and title[2] <= whole[2] and whole[1] <= title[1], (name, title, whole)

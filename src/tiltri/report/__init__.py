@@ -12,8 +12,10 @@ most :data:`MAX_POINTS` points per curve, keeping the smallest and largest value
 that peaks and chattering keep their extent; the page says so under every figure it applies to.
 See docs/report.md.
 
-The package: ``reading`` (which folders hold what, every file read noted), ``figures`` (the
-interactive figures, from the series) and ``page`` (the sections and the HTML file).
+The package: ``reading`` (which folders hold what, in the studies' order, every file read
+noted), ``figures`` (the interactive figures, from the series and results), ``columns`` (what
+each table column means, its unit, and why a cell of it can be NaN) and ``page`` (the sections,
+the tables with their legends, and the HTML file).
 """
 
 from .figures import AXES as AXES

@@ -71,6 +71,23 @@ class _Figure:
     mode: str = "lines"
     samples: int = 0  # the most samples of one curve before decimation
     kept: int = 0     # the most points of one drawn curve
+    y_log: bool = False  # a logarithmic y axis
+
+
+MODEBAR_PX = 36     #: the band at the top of a figure kept for plotly's mode bar [px]
+TITLE_CHARS = 90    #: a figure title is broken into lines of at most this many characters
+_TITLE_LINE_PX = 22
+
+
+def _wrap(text: str, width: int = TITLE_CHARS) -> list[str]:
+    """``text`` in lines of at most ``width`` characters, broken at spaces (a longer word stays whole)."""
+    lines: list[str] = []
+    for word in text.split():
+        if lines and len(lines[-1]) + 1 + len(word) <= width:
+            lines[-1] += " " + word
+        else:
+            lines.append(word)
+    return lines or [""]
 
 
 def _plotly_json(fig: _Figure) -> str:
@@ -102,6 +119,11 @@ def _plotly_json(fig: _Figure) -> str:
                 pad = 0.05 * (hi - lo) or 1.0
                 pf.update_yaxes(range=[lo - pad, hi + pad], row=r, col=1)
         for c in curves:
+            if fig.mode == "box":  # c.y: the values of one box; c.t unused
+                y = np.asarray(c.y, float)
+                pf.add_trace(go.Box(y=np.where(np.isfinite(y), y, np.nan).astype(np.float32), name=c.name,
+                                    marker_color=c.colour, boxpoints="outliers", showlegend=False), row=r, col=1)
+                continue
             t, y = decimate(c.t, c.y) if fig.mode == "lines" else (np.asarray(c.t, float), np.asarray(c.y, float))
             fig.samples, fig.kept = max(fig.samples, len(c.t)), max(fig.kept, len(t))
             y32 = np.where(np.abs(y) < 1e38, y, np.nan).astype(np.float32)  # beyond float32 or not finite: a gap
@@ -117,10 +139,17 @@ def _plotly_json(fig: _Figure) -> str:
             pf.add_trace(go.Scatter(**trace), row=r, col=1)
             shown.add(c.name)
     pf.update_xaxes(title_text=fig.x_title, row=rows, col=1)
-    pf.update_layout(title=dict(text=fig.title, y=0.995, yanchor="top"), height=150 + 190 * rows,
-                     margin=dict(l=70, r=20, t=95, b=50),
-                     hovermode="closest", template="plotly_white", legend=dict(orientation="h", y=1.0,
-                                                                               yanchor="bottom", x=0))
+    if fig.y_log:
+        pf.update_yaxes(type="log")
+    # the title below the band of the mode bar (top right), in lines that fit the page, the legend
+    # beside the plot: neither of them under the mode bar nor under each other
+    lines = _wrap(fig.title)
+    pad = MODEBAR_PX + _TITLE_LINE_PX // 2 * (len(lines) - 1)  # plotly lifts each further line by half a line
+    top = pad + _TITLE_LINE_PX * len(lines) + (30 if rows > 1 else 14)
+    pf.update_layout(title=dict(text="<br>".join(lines), x=0, xref="container", xanchor="left", y=1,
+                                yref="container", yanchor="top", pad=dict(t=pad, l=12), font=dict(size=16)),
+                     height=top + 55 + 190 * rows, margin=dict(l=70, r=20, t=top, b=50),
+                     hovermode="closest", template="plotly_white")
     return pio.to_json(pf, validate=False)
 
 
@@ -338,7 +367,7 @@ def _campaign_figures(table) -> list[_Figure]:
 
 
 def _contest_figures(df) -> list[_Figure]:
-    """The ISE-energy fronts and the CDFs of the test-set ISE, from the contest's test runs."""
+    """The ISE-energy fronts, the box plots and the CDFs of the test-set ISE, from the contest's test runs."""
     laws = list(dict.fromkeys(df["law"]))
     colour = {law: LAW_COLOURS.get(law, SERIES_COLOURS[k % len(SERIES_COLOURS)]) for k, law in enumerate(laws)}
     ok = df["status"] == "completed"
@@ -367,8 +396,21 @@ def _contest_figures(df) -> list[_Figure]:
             x = np.sort(g.loc[g["status"] == "completed", "ise_deg2s"].to_numpy(float))
             curves.append(_Curve(law, x, np.arange(1, len(x) + 1) / len(g), colour[law], shape="hv"))
         panels.append((f"fraction of runs, {title}", curves))
+    from ..contest import with_variants
+
+    boxes = []
+    named = with_variants(df)
+    for name in dict.fromkeys(named["variant"]):  # in the contest's order: law, then its gains
+        g = named[named["variant"] == name]
+        done = g["status"] == "completed"
+        failed = int((~done).sum())
+        boxes.append(_Curve(name + (f" ({failed} of {len(g)} failed)" if failed else ""), np.zeros(int(done.sum())),
+                            g.loc[done, "ise_deg2s"].to_numpy(float), colour[g["law"].iloc[0]]))
     return [_Figure("Median ISE against median energy over the test set: tuned at each w (solid), paper or "
                     "default gains (dotted); lower left is better", [("median ISE [deg²·s]", front)],
                     x_title="median energy [N²·m²·s]", mode="lines+markers"),
+            _Figure("Test-set ISE of every law and gains: a box per law and gains over its completed runs on the "
+                    "held-out scenarios (failed runs counted in its name)", [("ISE [deg²·s]", boxes)],
+                    x_title="law and gains", mode="box", y_log=True),
             _Figure("Empirical CDF of the test-set ISE per law (each curve ends at the law's completion rate)",
                     panels, x_title="ISE [deg²·s]", mode="lines+markers")]

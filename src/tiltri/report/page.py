@@ -7,10 +7,12 @@ import base64
 import hashlib
 import html
 import json
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from .._io import write_text
+from .columns import COLUMNS, DIVERGED, NAN_REASONS
 from .figures import MAX_POINTS, STUDY_FIGURES, _campaign_figures, _contest_figures, _Figure, _plotly_json, _Runs
 from .reading import ReportError, _csv_table, _md_title_units, _Reader, find_outputs
 
@@ -20,6 +22,30 @@ IMAGE_LIMIT = 2 << 20  #: the largest PNG of a folder without series that is emb
 JSON_LIMIT = 64 << 10  #: the largest JSON file of such a folder that is shown [bytes]
 STUDY_TITLES = {"paper": "The paper's study (Table 1)", "cases": "The robustness cases (Table 2)",
                 "vehicle": "The rotor-level vehicle (Table 3)", "sensing": "Sensing in the loop (Table 4)"}
+DIGITS = 4  #: significant digits of a number with a fraction or an exponent in a table
+_NUMBER = re.compile(r"[+-]?((\d+\.?\d*|\.\d+)([eE][+-]?\d+)?|nan|inf|infinity)", re.I)
+_INTEGER = re.compile(r"[+-]?\d+")
+_UNIT = re.compile(r"\[([^\]]*)\]\s*$")
+
+
+def _n(count: int, word: str, plural: str | None = None) -> str:
+    """``1 figure``, ``2 figures``."""
+    return f"{count} {word if count == 1 else plural or word + 's'}"
+
+
+def _heading(title: str, rel: str) -> str:
+    """A section's heading: its title, then its folder when that is not the report's own."""
+    return f"{title}: {rel}" if rel and rel != "." else title
+
+
+def _cell(text: str) -> tuple[str, bool]:
+    """A CSV cell as the page shows it, and whether it is NaN: an integer as written, any other
+    number to :data:`DIGITS` significant digits (as the ``.md`` tables), NaN as ``NaN``; text as is."""
+    s = text.strip()
+    if not _NUMBER.fullmatch(s) or _INTEGER.fullmatch(s):
+        return text, False
+    v = float(s)
+    return ("NaN", True) if v != v else (f"{v:.{DIGITS}g}", False)
 
 
 def _results(page: _Page, folder: Path, read):
@@ -40,9 +66,11 @@ def _contest_section(page: _Page, folder: Path) -> _Section:
     from ..contest import read_contest_results
 
     m = page.reader.json(folder / "contest.json")
-    sec = _Section("contest", folder, f"Contest {m.get('contest')}: {_rel(folder, page.root) or '.'}")
-    sec.body.append(f'<p class="meta">written by tiltri {_esc(m.get("tiltri", "?"))}; {len(m.get("test", []))} '
-                    f'held-out test scenarios; digest of the contest file and its scenarios '
+    name = m.get("contest")
+    sec = _Section("contest", folder, _heading(f"Contest {name}" if name else "Contest", _rel(folder, page.root)))
+    sec.body.append(f'<p class="meta">written by tiltri {_esc(m.get("tiltri", "?"))}; '
+                    f'{_n(len(m.get("test", [])), "held-out test scenario")}; digest of the contest file and its '
+                    f'scenarios '
                     f'<span class="hash">{_esc(m.get("digest", "?"))}</span>.</p>')
     sec.body.append(page.table(folder / "leaderboard.csv"))
     if (folder / "tuned.json").is_file():
@@ -60,7 +88,6 @@ def _contest_section(page: _Page, folder: Path) -> _Section:
     if df is not None:
         for fig in _contest_figures(df):
             sec.body.append(page.figure(fig))
-            sec.figures += 1
     inputs = m.get("inputs", [])
     if inputs:
         rows, changed = [], []
@@ -73,7 +100,8 @@ def _contest_section(page: _Page, folder: Path) -> _Section:
             rows.append(f"<tr><td>{_esc(path)}</td><td class=\"hash\">{_esc(e.get('sha256'))}</td><td>{state}</td></tr>")
         if changed:
             sec.body.append(f'<p class="warn">Input files differ from those the contest read: {_esc("; ".join(changed))}.</p>')
-        sec.body.append(f"<details><summary>Input files ({len(inputs)}), with their SHA-256 when the contest ran"
+        sec.body.append(f"<details><summary>{_n(len(inputs), 'input file').capitalize()}, with their SHA-256 when "
+                        "the contest ran"
                         f'</summary><table class="kv"><thead><tr><th>file</th><th>SHA-256</th><th>now</th></tr>'
                         f"</thead><tbody>{''.join(rows)}</tbody></table></details>")
     return sec
@@ -88,6 +116,7 @@ class _Section:
     title: str
     body: list[str] = field(default_factory=list)
     figures: int = 0
+    tables: int = 0
 
 
 @dataclass
@@ -115,19 +144,38 @@ def _rel(path: Path, root: Path) -> str:
 class _Page:
     def __init__(self, root: Path, reader: _Reader):
         self.root, self.reader = root, reader
-        self.n_fig = self.n_table = 0
+        self.n_fig = self.n_table = self.n_image = 0
 
     def table(self, path: Path, title: str = "") -> str:
         header, rows = _csv_table(self.reader, path)
         md_title, units = _md_title_units(self.reader, path.with_suffix(".md"))
+        units = units if len(units) == len(header) else []  # a .md of another layout (the leaderboard's)
         title = title or md_title or path.name
         self.n_table += 1
         head = "".join(f'<th title="{_esc(units[i]) if i < len(units) else ""}">{_esc(h)}</th>'
                        for i, h in enumerate(header))
-        body = "".join("<tr>" + "".join(f"<td>{_esc(c)}</td>" for c in row) + "</tr>" for row in rows)
+        status = header.index("status") if "status" in header else None
+        nan_in: dict[str, int] = {}  # column -> NaN cells of completed runs
+        diverged_nan = 0
+        body = []
+        for row in rows:
+            ran = status is None or status >= len(row) or row[status] == "completed"
+            cells = []
+            for i, c in enumerate(row):
+                shown, nan = _cell(c)
+                col = header[i] if i < len(header) else ""
+                if nan:
+                    why = NAN_REASONS.get(col, "the CSV holds NaN") if ran else DIVERGED
+                    nan_in[col] = nan_in.get(col, 0) + ran
+                    diverged_nan += not ran
+                    cells.append(f'<td class="nan" title="NaN: {_esc(why)}">NaN</td>')
+                else:
+                    cells.append(f'<td title="{_esc(c)}">{_esc(shown)}</td>' if shown != c else f"<td>{_esc(c)}</td>")
+            body.append("<tr>" + "".join(cells) + "</tr>")
+        legend = _legend(header, units, {k: v for k, v in nan_in.items() if v}, diverged_nan)
         return (f'<figure class="table"><figcaption>{_esc(title)} <span class="src">({_esc(_rel(path, self.root))})'
                 f'</span></figcaption><div class="scroll"><table class="data" data-source="{_esc(_rel(path, self.root))}">'
-                f"<thead><tr>{head}</tr></thead><tbody>{body}</tbody></table></div></figure>")
+                f"<thead><tr>{head}</tr></thead><tbody>{''.join(body)}</tbody></table></div>{legend}</figure>")
 
     def figure(self, fig: _Figure) -> str:
         spec = _plotly_json(fig)
@@ -141,6 +189,32 @@ class _Page:
         return (f'<figure class="plot"><div class="figure" id="{fid}" data-title="{_esc(fig.title)}"></div>'
                 f'<script>(function () {{ var f = {spec}; Plotly.newPlot("{fid}", f.data, f.layout, CONFIG); }})();'
                 f"</script>{f'<figcaption>{_esc(note)}</figcaption>' if note else ''}</figure>")
+
+
+def _legend(header: list[str], labels: list[str], nan_in: dict[str, int], diverged_nan: int) -> str:
+    """Under a table: what each column means and its unit (the unit the ``.md`` gives, else
+    :data:`~tiltri.report.columns.COLUMNS`'), and why its NaN cells are NaN."""
+    items = []
+    for i, name in enumerate(header):
+        label = labels[i] if i < len(labels) else ""
+        unit_md = _UNIT.search(label)
+        unit, meaning = COLUMNS.get(name, ("", ""))
+        unit = unit_md.group(1) if unit_md else unit
+        if not meaning:  # a column of another tool's table: its .md's heading, when it says more than the name
+            meaning = _UNIT.sub("", label).strip()
+            meaning = meaning if meaning != name else ""
+        if meaning or unit:
+            items.append(f"<li><code>{_esc(name)}</code>{f' [{_esc(unit)}]' if unit else ''}"
+                         f"{': ' + _esc(meaning) if meaning else ''}</li>")
+    nans = [f"<li><code>{_esc(col)}</code>: {_esc(NAN_REASONS.get(col, 'the CSV holds NaN'))}</li>"
+            for col in header if col in nan_in]
+    if diverged_nan:
+        nans.append(f"<li>in a row whose <code>status</code> is diverged: {_esc(DIVERGED)}</li>")
+    out = f'<ul class="columns">{"".join(items)}</ul>' if items else ""
+    if nans:
+        out += ('<p class="nan-why">Why a cell is <span class="nan">NaN</span> (no value), column by column</p>'
+                f'<ul class="nans">{"".join(nans)}</ul>')
+    return f'<div class="legend">{out}</div>' if out else ""
 
 
 def _flatten(value, prefix: str = "") -> dict[str, str]:
@@ -165,7 +239,7 @@ def _scenario_html(scenarios: dict) -> str:
     names = list(scenarios)
     first = _flatten(scenarios[names[0]])
     rows = "".join(f"<tr><td>{_esc(k)}</td><td>{_esc(v)}</td></tr>" for k, v in first.items())
-    parts = [f"<details><summary>Scenario values: {_esc(names[0])} ({len(first)} values)</summary>"
+    parts = [f"<details><summary>Scenario values: {_esc(names[0])} ({_n(len(first), 'value')})</summary>"
              f'<table class="kv"><tbody>{rows}</tbody></table></details>']
     for name in names[1:]:
         flat = _flatten(scenarios[name])
@@ -174,7 +248,8 @@ def _scenario_html(scenarios: dict) -> str:
                 and not any(f.startswith(k + "[") or k.startswith(f + "[") for f in flat)]
         rows = "".join(f"<tr><td>{_esc(k)}</td><td>{_esc(v)}</td></tr>" for k, v in diff.items())
         rows += "".join(f"<tr><td>{_esc(k)}</td><td>(unset)</td></tr>" for k in gone)
-        parts.append(f"<details><summary>Scenario values: {_esc(name)}: {len(diff) + len(gone)} differ from "
+        k = len(diff) + len(gone)
+        parts.append(f"<details><summary>Scenario values: {_esc(name)}: {k} {'differs' if k == 1 else 'differ'} from "
                      f"{_esc(names[0])}</summary><table class=\"kv\"><tbody>{rows}</tbody></table></details>")
     return "".join(parts)
 
@@ -193,9 +268,11 @@ def _study_section(page: _Page, folder: Path) -> _Section:
     manifest_path = folder / "manifest.json"
     m = page.reader.json(manifest_path)
     study = str(m.get("study"))
-    sec = _Section("study", folder, f"{STUDY_TITLES.get(study, study)}: {_rel(folder, page.root) or '.'}")
+    sec = _Section("study", folder, _heading(STUDY_TITLES.get(study, study), _rel(folder, page.root)))
+    runs = m.get("runs", [])
+    diverged = sum(r.get("status", "completed") != "completed" for r in runs)
     sec.body.append(f'<p class="meta">study <b>{_esc(study)}</b>, written by tiltri {_esc(m.get("tiltri", "?"))}; '
-                    f"{len(m.get('runs', []))} runs.</p>")
+                    f"{_n(len(runs), 'run')}{f', {diverged} diverged' if diverged else ''}.</p>")
     problems = []
     for entry in [*(t[k] for t in m.get("tables", []) for k in ("csv", "md")), *m.get("figures", []),
                   *(r["series"] for r in m.get("runs", []) if "series" in r)]:
@@ -212,7 +289,6 @@ def _study_section(page: _Page, folder: Path) -> _Section:
         for fig in STUDY_FIGURES[study](runs):
             if any(curves for _, curves in fig.panels):
                 sec.body.append(page.figure(fig))
-                sec.figures += 1
     elif not runs.has_series():
         sec.body.append('<p class="note">No series in this folder (the study was run without them): no figures.</p>')
     sec.body.append(_scenario_html(m.get("scenarios", {})))
@@ -233,10 +309,11 @@ def _campaign_section(page: _Page, folder: Path) -> _Section:
     from ..campaign import read_results
 
     m = page.reader.json(folder / "manifest.json")
-    sec = _Section("campaign", folder, f"Campaign {m.get('campaign')}: {_rel(folder, page.root) or '.'}")
-    meta = ", ".join(f"{k} {_esc(m[k])}" for k in ("samples", "seed", "chunk_size") if k in m)
-    sec.body.append(f'<p class="meta">{meta}; digest of its settings and base scenario '
-                    f'<span class="hash">{_esc(m.get("digest", "?"))}</span>.</p>')
+    name = m.get("campaign")
+    sec = _Section("campaign", folder, _heading(f"Campaign {name}" if name else "Campaign", _rel(folder, page.root)))
+    meta = [f"{k.replace('_', ' ')} {_esc(m[k])}" for k in ("samples", "seed", "chunk_size") if k in m]
+    meta.append(f'digest of its settings and base scenario <span class="hash">{_esc(m.get("digest", "?"))}</span>')
+    sec.body.append(f'<p class="meta">{"; ".join(meta)}.</p>')
     if (folder / "summary.csv").is_file():
         sec.body.append(page.table(folder / "summary.csv", "Summary per controller, over the completed runs"))
     table = _results(page, folder, read_results)
@@ -248,14 +325,13 @@ def _campaign_section(page: _Page, folder: Path) -> _Section:
                             "stopped; running it again resumes it).</p>")
         for fig in _campaign_figures(table):
             sec.body.append(page.figure(fig))
-            sec.figures += 1
     for name in sorted(p.name for p in folder.glob("*.csv") if p.name != "summary.csv"):
         sec.body.append(page.table(folder / name))
     return sec
 
 
 def _tables_section(page: _Page, folder: Path) -> _Section:
-    sec = _Section("tables", folder, f"Tables: {_rel(folder, page.root) or '.'}")
+    sec = _Section("tables", folder, _heading("Tables", _rel(folder, page.root)))
     for path in sorted(folder.glob("*.csv")):
         sec.body.append(page.table(path))
     for path in sorted(folder.glob("*.json")):
@@ -265,6 +341,7 @@ def _tables_section(page: _Page, folder: Path) -> _Section:
     for path in sorted(folder.glob("*.png")):
         if path.stat().st_size <= IMAGE_LIMIT:
             data = base64.b64encode(page.reader.bytes(path)).decode("ascii")
+            page.n_image += 1
             sec.body.append(f'<figure class="image"><img alt="{_esc(path.stem)}" src="data:image/png;base64,{data}">'
                             f"<figcaption>{_esc(path.name)}</figcaption></figure>")
     return sec
@@ -278,6 +355,10 @@ h1 { margin-bottom: 0.2em; } h2 { border-top: 2px solid #ccc; padding-top: 0.8em
 th, td { border: 1px solid #ddd; padding: 2px 6px; text-align: left; } th { background: #f3f3f3; }
 table.data td { font-variant-numeric: tabular-nums; } .hash { font-family: monospace; font-size: 12px; }
 figure { margin: 1.2em 0; } .figure { width: 100%; } img { max-width: 100%; } .src { font-size: 12px; }
+td.nan { color: #a00; background: #fdf0f0; font-style: italic; } span.nan { color: #a00; font-style: italic; }
+.legend { font-size: 13px; color: #444; } .legend ul { margin: 0.2em 0 0.4em; padding-left: 1.4em; }
+.legend p { margin: 0.3em 0 0; } .legend ul.columns { columns: 2; column-gap: 2em; }
+.count { color: #666; font-size: 13px; }
 details { margin: 0.5em 0; } summary { cursor: pointer; } pre { background: #f7f7f7; padding: 8px; overflow-x: auto; }
 """
 
@@ -303,9 +384,15 @@ def build_report(root: str | Path, output: str | Path | None = None) -> Report:
     page = _Page(root, reader)
     build = {"study": _study_section, "campaign": _campaign_section, "contest": _contest_section,
              "tables": _tables_section}
-    sections = [build[kind](page, folder) for kind, folder in outputs]
+    sections = []
+    for kind, folder in outputs:  # in study order (find_outputs)
+        tables, figures = page.n_table, page.n_fig
+        sec = build[kind](page, folder)
+        sec.tables, sec.figures = page.n_table - tables, page.n_fig - figures
+        sections.append(sec)
 
-    nav = "".join(f'<li><a href="#s{i}">{_esc(s.title)}</a></li>' for i, s in enumerate(sections))
+    nav = "".join(f'<li><a href="#s{i}">{_esc(s.title)}</a> <span class="count">({_n(s.tables, "table")}, '
+                  f'{_n(s.figures, "figure")})</span></li>' for i, s in enumerate(sections))
     files = "".join(f"<tr><td>{_esc(_rel(p, root))}</td><td>{size}</td><td class=\"hash\">{digest}</td></tr>"
                     for p, (size, digest) in sorted(reader.read.items()))
     body = "".join(f'<section id="s{i}" data-kind="{s.kind}"><h2>{_esc(s.title)}</h2>{"".join(s.body)}</section>'
@@ -322,14 +409,16 @@ def build_report(root: str | Path, output: str | Path | None = None) -> Report:
 </head><body>
 <h1>tiltri report</h1>
 <p class="meta">tiltri {_esc(__version__)}, plotly {_esc(plotly.__version__)}; outputs of
-<code>{_esc(root.resolve())}</code>: {len(sections)} sections, {page.n_table} tables, {page.n_fig} figures.
+<code>{_esc(root.resolve())}</code>: <span class="counts">{_n(len(sections), "section")}, {_n(page.n_table, "table")},
+{_n(page.n_fig, "figure")}{f", {_n(page.n_image, 'image')}" if page.n_image else ""}</span>.
 The figures zoom (drag, double-click to reset) and show values on hover; curves longer than {MAX_POINTS} points
-are decimated for drawing (each span keeps its smallest and largest value), the tables are the CSV files
-as written. Nothing here was simulated again.</p>
+are decimated for drawing (each span keeps its smallest and largest value); the tables are the CSV files, their
+numbers rounded to {DIGITS} significant digits (the value as written on hover; under each table what its
+columns mean and why a cell is NaN). Nothing here was simulated again.</p>
 <ul>{nav}</ul>
 {body}
 <h2>Files read</h2>
-<details><summary>{len(reader.read)} files, with their size [bytes] and SHA-256</summary>
+<details><summary>{_n(len(reader.read), "file")}, with their size [bytes] and SHA-256</summary>
 <table class="kv"><thead><tr><th>file</th><th>bytes</th><th>SHA-256</th></tr></thead><tbody>{files}</tbody></table>
 </details>
 </body></html>

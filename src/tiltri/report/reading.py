@@ -10,7 +10,11 @@ import json
 import os
 from pathlib import Path
 
-__all__ = ["ReportError", "find_outputs"]
+__all__ = ["ReportError", "find_outputs", "SECTION_ORDER"]
+
+#: the order of the sections: the studies as the paper runs them, then campaigns, contests and
+#: any other folder of tables (an unknown study after the known ones); by path within each
+SECTION_ORDER = ("paper", "cases", "vehicle", "sensing", "study", "campaign", "contest", "tables")
 
 
 class ReportError(ValueError):
@@ -74,8 +78,9 @@ class _Reader:
             raise ReportError(f"{path}: cannot be read as Parquet ({exc})") from None
 
 
-def _kind(folder: Path) -> str | None:
-    """What a folder holds: "study", "campaign", "contest", "tables" (``*.csv``) or None."""
+def _kind(folder: Path) -> tuple[str | None, str]:
+    """What a folder holds: "study", "campaign", "contest", "tables" (``*.csv``) or None, and for a
+    study its name (``paper``, ...), else ""."""
     manifest = folder / "manifest.json"
     if manifest.is_file():
         try:
@@ -85,21 +90,23 @@ def _kind(folder: Path) -> str | None:
         except (UnicodeDecodeError, json.JSONDecodeError) as exc:
             raise ReportError(f"{manifest}: is not valid JSON ({exc})") from None
         if isinstance(data, dict) and "study" in data:
-            return "study"
+            return "study", str(data["study"])
         if isinstance(data, dict) and "campaign" in data and (folder / "results").is_dir():
-            return "campaign"
+            return "campaign", ""
     if (folder / "contest.json").is_file() and (folder / "leaderboard.csv").is_file():
-        return "contest"
+        return "contest", ""
     if (folder / "series").is_dir() or any((folder / f"table{k}.csv").is_file() for k in range(1, 5)):
-        return "incomplete"  # a study's files without the manifest it writes last
+        return "incomplete", ""  # a study's files without the manifest it writes last
     if any(p.is_file() for p in folder.glob("*.csv")):
-        return "tables"
-    return None
+        return "tables", ""
+    return None, ""
 
 
 def find_outputs(root: str | Path) -> list[tuple[str, Path]]:
-    """The output folders under ``root`` (``root`` itself when it is one), as (kind, folder)
-    sorted by path; a folder that is one is not searched further.
+    """The output folders under ``root`` (``root`` itself when it is one), as (kind, folder) in
+    :data:`SECTION_ORDER` (the studies paper, cases, vehicle, sensing, then campaigns, contests and
+    other tables), by path within each, whatever the folders are named; a folder that is one is
+    not searched further.
 
     Raises :class:`ReportError` when ``root`` is not a folder or holds none.
     """
@@ -111,18 +118,19 @@ def find_outputs(root: str | Path) -> list[tuple[str, Path]]:
     found = []
     for here, dirs, _ in os.walk(root):
         dirs[:] = sorted(d for d in dirs if not d.startswith("."))
-        kind = _kind(Path(here))
+        kind, study = _kind(Path(here))
         if kind == "incomplete":
             raise ReportError(f"{here}: an incomplete study: it has a study's tables or series but no manifest.json, "
                               "which a study writes last (it was interrupted, or is still running); run it again")
         if kind is not None:
-            found.append((kind, Path(here)))
+            rank = SECTION_ORDER.index(study if study in SECTION_ORDER[:4] else kind)
+            found.append((rank, Path(here).as_posix(), kind, Path(here)))
             dirs[:] = []
     if not found:
         raise ReportError(f"{root}: holds no tiltri outputs: no study's manifest.json, campaign's results/ or "
                           "*.csv table in it or in any folder under it (run tiltri paper, cases, vehicle, "
                           "sensing, campaign or contest first)")
-    return sorted(found, key=lambda kf: kf[1].as_posix())
+    return [(kind, folder) for _, _, kind, folder in sorted(found, key=lambda f: f[:2])]
 
 
 def _csv_table(reader: _Reader, path: Path) -> tuple[list[str], list[list[str]]]:
