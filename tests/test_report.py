@@ -468,7 +468,9 @@ def test_cli_writes_the_default_file_and_bad_folders_exit_2(outputs, tmp_path, c
     folder = tmp_path / "paper"
     shutil.copytree(outputs["root"] / "paper", folder)
     assert main(["report", str(folder)]) == 0
-    assert (folder / "report.html").is_file() and f"wrote {folder / 'report.html'}" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert (folder / "report.html").is_file() and f"wrote {folder / 'report.html'} (1 section, 2 tables, 4 figures, " \
+        in out
     assert main(["report", str(folder), "--output", str(tmp_path / "x" / "r.html")]) == 0
     assert (tmp_path / "x" / "r.html").is_file()
 

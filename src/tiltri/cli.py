@@ -344,8 +344,7 @@ def _cmd_report(args) -> int:
     except ReportError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    print(f"wrote {rep.path} ({len(rep.sections)} sections, {rep.tables} tables, {rep.figures} figures, "
-          f"{rep.bytes / 1e6:.1f} MB)")
+    print(f"wrote {rep.path} ({rep.counts}, {rep.bytes / 1e6:.1f} MB)")
     return EXIT_OK
 
 

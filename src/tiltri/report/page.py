@@ -129,6 +129,11 @@ class Report:
     tables: int
     bytes: int
 
+    @property
+    def counts(self) -> str:
+        """``1 section, 2 tables, 4 figures``."""
+        return f"{_n(len(self.sections), 'section')}, {_n(self.tables, 'table')}, {_n(self.figures, 'figure')}"
+
 
 def _esc(x) -> str:
     return html.escape(str(x), quote=True)
