@@ -35,7 +35,7 @@ SIGNALS: dict[str, tuple[str, tuple[str, ...] | None]] = {
     "position": ("m", ("north", "east", "down")), "velocity": ("m/s", ("north", "east", "down")),
     "rotor_speed": ("rad/s", _ROTORS), "tilt": ("rad", _ROTORS), "thrust": ("N", _ROTORS),
     "wrench_cmd": ("N, N m", _WRENCH), "wrench": ("N, N m", _WRENCH), "alloc_error": ("N, N m", _WRENCH),
-    "saturated": ("-", None),
+    "saturated": ("-", None), "wind": ("m/s", ("north", "east", "down")), "airspeed": ("m/s", None),
 }
 
 

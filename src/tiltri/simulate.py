@@ -73,6 +73,8 @@ class Result:
     wrench: np.ndarray | None = None        #: (n, 4) produced [T; tau] [N, N m]
     alloc_error: np.ndarray | None = None   #: (n, 4) the allocator's achieved - demanded [N, N m]
     saturated: np.ndarray | None = None     #: (n,) 1 where an actuator limit was active
+    wind: np.ndarray | None = None          #: (n, 3) the wind at the vehicle, NED [m/s] (a [world] section)
+    airspeed: np.ndarray | None = None      #: (n,) |v - wind| [m/s] (a [world] section)
     gyro: np.ndarray | None = None               #: (n, 3) the gyro as measured [rad/s] (Omega when perfect)
     attitude_estimate: np.ndarray | None = None  #: (n, 3) the attitude the law received [rad] (Z when perfect)
     #: the command's set-point changes, (times (m,) [s], values (m + 1, 3) [rad]); None for a

@@ -69,6 +69,7 @@
     X(tt_gyro_params) \
     X(tt_accel_params) \
     X(tt_heading_params) \
+    X(tt_wind_params) \
     X(tt_sensors_params) \
     X(tt_vehicle_params) \
 
@@ -99,7 +100,7 @@ const tt_member_info *tt_struct_members(int i, int *n)
 static const struct {
     const char *name;
     unsigned long size;
-} opaque[] = {{"tt_real", sizeof(tt_real)}, OPAQUE(tt_attitude_work) OPAQUE(tt_sensing_state)
+} opaque[] = {{"tt_real", sizeof(tt_real)}, OPAQUE(tt_attitude_work) OPAQUE(tt_sensing_state) OPAQUE(tt_wind_state)
               TT_LAWS(LAW_NONE, STANDARD_STATE)};
 
 unsigned long tt_abi_sizeof(const char *type)

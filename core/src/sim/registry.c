@@ -103,6 +103,7 @@ static const tt_limit_info limits[] = {
     {"TT_VEHICLE_MAX_FAULTS", TT_VEHICLE_MAX_FAULTS, "distinct onset times of rotor and servo faults"},
     {"TT_ALLOC_MAX_ROTORS", TT_ALLOC_MAX_ROTORS, "rotors the allocator handles"},
     {"TT_SENSOR_MAX_DELAY", TT_SENSOR_MAX_DELAY, "transport delay of a sensor, in controller samples"},
+    {"TT_WIND_MAX_GUSTS", TT_WIND_MAX_GUSTS, "1-cosine gusts of the wind"},
 };
 
 int tt_limit_count(void) { return COUNT(limits); }

@@ -99,6 +99,8 @@ static void log_row(const tt_log *log, long k, double t, const double *x, const 
     put3d(log->tilt, r3, pr->tilt);
     put3d(log->thrust, r3, pr->thrust);
     put4d(log->wrench, r4, pr->wrench);
+    put3d(log->wind, r3, pr->wind);
+    put1(log->airspeed, r1, pr->airspeed);
     put4d(log->wrench_cmd, r4, ar->wrench_cmd);
     put4d(log->alloc_error, r4, ar->alloc_error);
     put1(log->saturated, r1, (double)ar->saturated);
@@ -145,8 +147,10 @@ tt_status tt_sim_sample(const tt_sim_params *sp, const tt_sim_plant *plant, cons
             pm->record(plant->params, plant->work, x, input, &prec);
         } else {
             for (q = 0; q < 3; ++q)
-                prec.position[q] = prec.velocity[q] = prec.rotor_speed[q] = prec.tilt[q] = prec.thrust[q] = 0.0;
+                prec.position[q] = prec.velocity[q] = prec.rotor_speed[q] = prec.tilt[q] = prec.thrust[q] =
+                    prec.wind[q] = 0.0;
             for (q = 0; q < 4; ++q) prec.wrench[q] = 0.0;
+            prec.airspeed = 0.0;
         }
         log_row(row->log, k, t, x, row->ref, out, &prec, arec, row->srec);
     }

@@ -193,6 +193,13 @@ tt_status tt_vehicle_check(const tt_vehicle_params *p, const char **field)
     if (!(p->tau_up > 0) || !(p->tau_down > 0) || !isfinite(p->tau_up + p->tau_down)) return tt_reject(field, "tau_up");
     if (!(p->tau_servo > 0) || !isfinite(p->tau_servo)) return tt_reject(field, "tau_servo");
     if (p->ideal != 0 && p->ideal != 1) return tt_reject(field, "ideal");
+    if (p->drag != 0 && p->drag != 1) return tt_reject(field, "drag");
+    if (p->rotor_inertia != 0 && p->rotor_inertia != 1) return tt_reject(field, "rotor_inertia");
+    if (p->drag && (!(p->rho > 0) || !isfinite(p->rho))) return tt_reject(field, "rho");
+    if (!(p->k_h >= 0) || !isfinite(p->k_h)) return tt_reject(field, "k_h");
+    if (!finite_n(p->cda, 3) || !(p->cda[0] >= 0 && p->cda[1] >= 0 && p->cda[2] >= 0)) return tt_reject(field, "cda");
+    if (!(p->J_r >= 0) || !isfinite(p->J_r)) return tt_reject(field, "J_r");
+    if (p->drag && tt_wind_check(&p->wind, 0) != TT_OK) return tt_reject(field, "wind");
     if (p->n_faults < 0 || p->n_faults > TT_VEHICLE_MAX_FAULTS) return tt_reject(field, "n_faults");
     for (k = 0; k < p->n_faults; ++k) {
         if (!isfinite(p->fault_t[k]) || (k > 0 && !(p->fault_t[k] > p->fault_t[k - 1]))) return tt_reject(field, "fault_t");
@@ -337,13 +344,109 @@ static void aim(const tt_vehicle_params *p, const tt_vehicle_work *w, const doub
     }
 }
 
+/* R_nb' v: a NED vector in body axes, from the trig of the attitude */
+static void ned_to_body(const veh_trig *tr, const double v[3], double b[3])
+{
+    const double sps = tr->spsi, cps = tr->cpsi;
+    const double sph = tr->att.sphi, cph = tr->att.cphi, sth = tr->att.sth, cth = tr->att.cth;
+    b[0] = cth * cps * v[0] + cth * sps * v[1] - sth * v[2];
+    b[1] = (sph * sth * cps - cph * sps) * v[0] + (sph * sth * sps + cph * cps) * v[1] + sph * cth * v[2];
+    b[2] = (cph * sth * cps + sph * sps) * v[0] + (cph * sth * sps - sph * cps) * v[1] + cph * cth * v[2];
+}
+
+/* the rotor axis a_i from the geometry and the trig of its tilt */
+static void axis_of(const tt_vehicle_work *g, int i, const veh_trig *tr, double a[3])
+{
+    int q;
+    for (q = 0; q < 3; ++q) a[q] = tr->ca[i] * g->a0[i][q] + tr->sa[i] * g->b[i][q];
+}
+
+/* drag (tt_vehicle.h): its force Fd and moment Md about the CG, body axes, at state x in the
+ * wind w->wind_now */
+static void drag_wrench(const tt_vehicle_params *p, const tt_vehicle_work *w, const double *x, const veh_trig *tr,
+                        double Fd[3], double Md[3])
+{
+    const double *Om = x + 3;
+    double va[3], u[3], speed;
+    int i, q;
+    for (q = 0; q < 3; ++q) {
+        va[q] = x[IV + q] - w->wind_now[q];
+        Fd[q] = Md[q] = 0.0;
+    }
+    ned_to_body(tr, va, u);
+    for (i = 0; i < p->n_rotors; ++i) {
+        double a[3], ui[3], wr[3], D[3], rD[3], ua;
+        const double k = -p->k_h * fabs(x[IW + i]);
+        axis_of(w, i, tr, a);
+        cross3(Om, p->pos[i], wr);
+        for (q = 0; q < 3; ++q) ui[q] = u[q] + wr[q];
+        ua = dot3(ui, a);
+        for (q = 0; q < 3; ++q) D[q] = k * (ui[q] - ua * a[q]);
+        cross3(p->pos[i], D, rD);
+        for (q = 0; q < 3; ++q) {
+            Fd[q] += D[q];
+            Md[q] += rD[q];
+        }
+    }
+    speed = sqrt(dot3(u, u));
+    for (q = 0; q < 3; ++q) Fd[q] -= 0.5 * p->rho * p->cda[q] * u[q] * speed;
+}
+
+/* the rotors' angular momentum's reaction on the body (tt_vehicle.h), from the actuator rates
+ * of dx */
+static void rotor_inertia_moment(const tt_vehicle_params *p, const tt_vehicle_work *w, const double *x,
+                                 const veh_trig *tr, const double *dx, double Mr[3])
+{
+    double h[3] = {0.0, 0.0, 0.0}, hd[3] = {0.0, 0.0, 0.0}, oh[3];
+    int i, q;
+    for (i = 0; i < p->n_rotors; ++i) {
+        double a[3], ad[3];
+        const double sj = p->spin[i] * p->J_r, wi = x[IW + i], wd = dx[IW + i], ald = dx[IA + i];
+        axis_of(w, i, tr, a);
+        for (q = 0; q < 3; ++q) {
+            ad[q] = ald * (tr->ca[i] * w->b[i][q] - tr->sa[i] * w->a0[i][q]);
+            h[q] += sj * wi * a[q];
+            hd[q] += sj * (wd * a[q] + wi * ad[q]);
+        }
+    }
+    cross3(x + 3, h, oh);
+    for (q = 0; q < 3; ++q) Mr[q] = -(hd[q] + oh[q]);
+}
+
 /* the derivative, given the trig of its angles, the rotors' force F and moment M (wrench_fast)
  * and the actuators' aim */
 static void vehicle_f(const tt_vehicle_params *p, const tt_vehicle_work *w, const tt_plant_exo *e, const double *x,
                       const veh_trig *tr, const double F[3], const double M[3], const veh_aim *a, double *dx)
 {
-    double R2[3];
+    double R2[3], Fw[3], Mw[3];
     int i;
+
+    for (i = 0; i < NR; ++i) {
+        const double wc = a->wc[i];
+        dx[IW + i] = a->motor[i] ? (wc - x[IW + i]) * (wc > x[IW + i] ? w->inv_tau_up : w->inv_tau_down) : 0.0;
+        dx[IA + i] = a->servo[i] ? clip((a->target[i] - x[IA + i]) * w->inv_tau_servo, -a->rate[i], a->rate[i]) : 0.0;
+    }
+    if (p->drag || p->rotor_inertia) { /* the air and the rotors' inertia, added where switched on */
+        double Fd[3], Md[3];
+        int q;
+        for (q = 0; q < 3; ++q) {
+            Fw[q] = F[q];
+            Mw[q] = M[q];
+        }
+        if (p->drag) {
+            drag_wrench(p, w, x, tr, Fd, Md);
+            for (q = 0; q < 3; ++q) {
+                Fw[q] += Fd[q];
+                Mw[q] += Md[q];
+            }
+        }
+        if (p->rotor_inertia) {
+            rotor_inertia_moment(p, w, x, tr, dx, Md);
+            for (q = 0; q < 3; ++q) Mw[q] += Md[q];
+        }
+        F = Fw;
+        M = Mw;
+    }
 
     tt_att_deriv(&p->att, w->Jinv, e, x, &tr->att, M, dx); /* (1)-(5) with tau = M */
 
@@ -359,12 +462,6 @@ static void vehicle_f(const tt_vehicle_params *p, const tt_vehicle_work *w, cons
     for (i = 0; i < 3; ++i) {
         dx[IP + i] = x[IV + i];
         dx[IV + i] = R2[i] + (i == 2 ? p->g : 0.0);
-    }
-
-    for (i = 0; i < NR; ++i) {
-        const double wc = a->wc[i];
-        dx[IW + i] = a->motor[i] ? (wc - x[IW + i]) * (wc > x[IW + i] ? w->inv_tau_up : w->inv_tau_down) : 0.0;
-        dx[IA + i] = a->servo[i] ? clip((a->target[i] - x[IA + i]) * w->inv_tau_servo, -a->rate[i], a->rate[i]) : 0.0;
     }
 }
 
@@ -410,6 +507,11 @@ static void vehicle_start(const void *params, double h, void *work)
     w->inv_tau_up = 1.0 / p->tau_up;
     w->inv_tau_down = 1.0 / p->tau_down;
     w->inv_tau_servo = 1.0 / p->tau_servo;
+    for (i = 0; i < 3; ++i) w->wind_now[i] = 0.0;
+    if (p->drag) {
+        tt_wind_reset(&p->wind, h, &w->wind);
+        tt_wind_now(&p->wind, &w->wind, w->wind_now);
+    }
 }
 
 static void vehicle_sample(const void *params, void *work, double t, const double *input, double *x)
@@ -472,6 +574,14 @@ static void vehicle_record(const void *params, const void *work, const double *x
         rec->wrench[1 + i] = M[i];
     }
     rec->wrench[0] = -F[2];
+    {
+        double va[3];
+        for (i = 0; i < 3; ++i) {
+            rec->wind[i] = w->wind_now[i];
+            va[i] = x[IV + i] - w->wind_now[i];
+        }
+        rec->airspeed = sqrt(dot3(va, va));
+    }
 }
 
 static tt_status vehicle_step(const void *params, void *work, long i, double h, const double *input, double *x)
@@ -518,6 +628,10 @@ static tt_status vehicle_step(const void *params, void *work, long i, double h, 
     w->att.exo = end;
     w->end_valid = 0;
     if (!finite_n(x, TT_VEHICLE_NX)) return TT_ERR_PLANT_NONFINITE;
+    if (p->drag) { /* the wind of the next step, in force at the state it starts from */
+        tt_wind_advance(&p->wind, &w->wind);
+        tt_wind_now(&p->wind, &w->wind, w->wind_now);
+    }
     /* the trig and wrench of the end state, which the record, the truth and the next step read */
     trig_libm(w, x, &ts);
     wrench_fast(p, w, x + IW, ts.sa, ts.ca, eta, F, M);
@@ -545,6 +659,13 @@ static void vehicle_truth(const void *params, const void *work, const double *x,
     double F[3], M[3];
     int i;
     rotor_wrench(p, w, x, fault_eta(p, w->fault_k), F, M);
+    if (p->drag) {
+        double Fd[3], Md[3];
+        veh_trig t;
+        trig_libm(w, x, &t);
+        drag_wrench(p, w, x, &t, Fd, Md);
+        for (i = 0; i < 3; ++i) F[i] += Fd[i];
+    }
     for (i = 0; i < 3; ++i) {
         tr->Z[i] = x[i];
         tr->Omega[i] = x[3 + i];

@@ -275,6 +275,9 @@ def vehicle_params(s: Scenario) -> VehicleParams:
     vp = fill_keyed(VehicleParams(), s, count=len(v.airframe.rotors))
     vp.att = plant_params(s)  # J, d_tau, Lambda, zeta; K_u = 1, tau_f = 0, no events (checked at load)
     vp.g, vp.n_rotors = GRAVITY, len(v.airframe.rotors)
+    if s.world is not None:  # the air (its wind) and the rotors' inertia
+        fill_keyed(vp.wind, s)
+        vp.wind.n_gusts = len(s.world.wind.gusts)
     schedule = v.fault_schedule
     vp.n_faults = len(schedule)
     for k, (t, eta, mode, value) in enumerate(schedule):
@@ -315,7 +318,9 @@ LOG_VECTORS = ("Z", "Omega", "y_d", "u", "e1", "e2", "v")
 LOG_SCALARS = ("t", "zeta", "th1_hat", "th2_hat", "r", "theta_norm")
 #: what the rotor-level vehicle adds to the log, with the columns of each signal
 VEHICLE_LOG = {"position": 3, "velocity": 3, "rotor_speed": 3, "tilt": 3, "thrust": 3, "wrench": 4,
-               "wrench_cmd": 4, "alloc_error": 4, "saturated": 1}
+               "wind": 3, "airspeed": 1, "wrench_cmd": 4, "alloc_error": 4, "saturated": 1}
+#: what a vehicle with a [world] section adds (the air)
+WORLD_LOG = ("wind", "airspeed")
 #: bytes per value in the log (double)
 LOG_ITEM_BYTES = 8
 
@@ -343,7 +348,8 @@ def run(s: Scenario, make_controller: Callable[[Core], tuple[Any, int]], precisi
     if record_weights and n_weights:
         widths["weights"] = n_weights
     if s.plant == "vehicle":
-        widths.update({n: w for n, w in VEHICLE_LOG.items() if fields is None or n in fields})
+        widths.update({n: w for n, w in VEHICLE_LOG.items() if (fields is None or n in fields)
+                       and (s.world is not None or n not in WORLD_LOG)})
     sens = core.setup_sensing(s)
     if sens is not None:
         widths.update({n: 3 for n in ("gyro", "attitude_estimate") if fields is None or n in fields})
@@ -352,7 +358,7 @@ def run(s: Scenario, make_controller: Callable[[Core], tuple[Any, int]], precisi
     block = np.empty((rows, sum(widths.values())))
     base, out, log, col = block.ctypes.data, {}, Log(stride=block.shape[1]), 0
     for n, w in widths.items():
-        out[n] = block[:, col] if n in LOG_SCALARS or n == "saturated" else block[:, col:col + w]
+        out[n] = block[:, col] if n in LOG_SCALARS or n in ("saturated", "airspeed") else block[:, col:col + w]
         setattr(log, n, C.cast(base + LOG_ITEM_BYTES * col, _dp))
         col += w
     rep = Report()

@@ -172,7 +172,13 @@ def _vehicle_checks(s: Scenario, source: str) -> None:
         if s.vehicle.faults:
             raise ScenarioError(source, "vehicle.faults", None, "rotor and servo faults need a rotor-level vehicle "
                                 "(vehicle.airframe); the paper's plant takes actuator_fault")
+        if s.world is not None:
+            raise ScenarioError(source, "world", None, "the air and the rotors' inertia act on the rotor-level "
+                                "vehicle (vehicle.airframe); the paper's plant has neither")
         return
+    w = s.world
+    if w is not None and not w.drag and (any(w.wind.mean_ned_m_s) or w.wind.turbulence_w20_m_s > 0 or w.wind.gusts):
+        _warn(source, "world.wind", None, "the wind acts through the drag, and world.drag is off: it has no effect")
     rotors = s.vehicle.airframe.rotors
     for k, f in enumerate(s.vehicle.faults):
         index = f.rotor if f.rotor is not None else f.servo

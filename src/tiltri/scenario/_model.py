@@ -12,7 +12,7 @@ from .. import _core
 from ._control import Control
 from ._sensing import Estimator, Sensors
 from ._types import Attitude, NonNegative, Positive, _as_tuple, _capacity, _Model, _table_field
-from ._world import ActuatorFault, Disturbance, UnmodeledDynamics, Uncertainty, Vehicle
+from ._world import ActuatorFault, Disturbance, UnmodeledDynamics, Uncertainty, Vehicle, World
 
 
 _MAX_PITCH, _MAX_PITCH_DEFAULT = _table_field(_core.member_of_key("simulation.max_pitch_deg"))
@@ -64,6 +64,7 @@ class Scenario(_Model):
     control: Control
     sensors: Sensors | None = None      #: None: perfect sensing
     estimator: Estimator | None = None  #: None: the laws read the true attitude (with sensors: the gyro)
+    world: World | None = None          #: the air and the rotors' inertia (vehicle only); None: all off
     _source: str = PrivateAttr("<string>")
     _trajectory: Any = PrivateAttr(None)
 

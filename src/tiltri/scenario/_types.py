@@ -75,12 +75,14 @@ def _table_field(m: _core.Member) -> tuple[Any, Any]:
     and the default are the core's (tt_params.h), in the key's unit; no default: required."""
     k = m.key_scale
     item = Annotated[float, AfterValidator(m.key_interval)]
-    if m.type == "int":  # a count or a switch: an integer in the range
+    integer = m.type in ("int", "long", "uint64_t")
+    if integer:  # a count, a switch or a seed: an integer in the range (a seed below 2^63)
         item = Annotated[int, Field(ge=int(m.lo) if math.isfinite(m.lo) else None,
-                                    le=int(m.hi) if math.isfinite(m.hi) else None)]
+                                    le=int(m.hi) if math.isfinite(m.hi) else None,
+                                    lt=2**63 if m.type == "uint64_t" else None)]
     required, dims = m.required, m.key_dims
     if not dims:
-        return item, (... if required else int(m.default[0]) if m.type == "int" else float(m.default[0]) / k)
+        return item, (... if required else int(m.default[0]) if integer else float(m.default[0]) / k)
     if dims != (3,):
         raise ImportError(f"a scenario key is a number or 3 of them, not {dims} ({m.key})")
     d = m.default * 3 if len(m.default) == 1 else m.default

@@ -9,7 +9,7 @@ from typing import Annotated, Literal
 from pydantic import AfterValidator, BeforeValidator, Field, model_validator
 
 from .. import _core
-from ._types import (Attitude, NonNegative, Positive, Real, _as_tuple, _direction_or_zero, _Model, _real,
+from ._types import (Attitude, NonNegative, Positive, Real, _as_tuple, _capacity, _direction_or_zero, _Model, _real,
                      _table_field, _unit, _vec3, Effectiveness, table_model)
 
 
@@ -176,3 +176,18 @@ Uncertainty = table_model("Uncertainty", "uncertainty", "The model uncertainty (
 UnmodeledDynamics = table_model("UnmodeledDynamics", "unmodeled_dynamics",
                                 "The unmodelled dynamics zeta (tt_plant_params); initial: zeta(0).",
                                 initial=(Real, 0.0))
+
+
+#: [[world.wind.gusts]]: a 1-cosine gust (tt_wind.h)
+Gust = table_model("Gust", "world.wind.gusts[]", "A 1-cosine gust of the wind (tt_wind_params, per gust).")
+
+#: [world.wind]: the mean wind, Dryden turbulence and gusts at the vehicle (tt_wind.h)
+Wind = table_model("Wind", "world.wind", "The wind at the vehicle (tt_wind_params); it acts through the drag.",
+                   gusts=(Annotated[tuple[Gust, ...], BeforeValidator(_as_tuple),
+                                    _capacity("TT_WIND_MAX_GUSTS", "gusts")], ()))
+
+#: [world]: the air and the rotors' inertia around the rotor-level vehicle (docs/vehicle.md); each
+#: term off unless switched on
+World = table_model("World", "world", "The air and the rotors' inertia of the rotor-level vehicle (tt_vehicle_params).",
+                    override={"drag": (bool, False), "rotor_inertia": (bool, False)}, wind=(Wind, Wind()),
+                    order=("drag", "rotor_inertia"))

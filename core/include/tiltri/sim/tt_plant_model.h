@@ -28,7 +28,9 @@ extern "C" {
     MEMBER(V, double, rotor_speed, 3, 1, "rad/s", "rotor speeds")                    \
     MEMBER(V, double, tilt, 3, 1, "rad", "tilt angles (0 without a servo)")          \
     MEMBER(V, double, thrust, 3, 1, "N", "rotor thrusts")                            \
-    MEMBER(V, double, wrench, 4, 1, "N, N m", "[T; tau] the actuators produce now")
+    MEMBER(V, double, wrench, 4, 1, "N, N m", "[T; tau] the actuators produce now")      \
+    MEMBER(V, double, wind, 3, 1, "m/s", "the wind at the vehicle, NED")                \
+    MEMBER(S, double, airspeed, 1, 1, "m/s", "|v - wind|, the speed through the air")
 TT_STRUCT(tt_plant_record);
 
 /* What the vehicle's sensors would measure if they were perfect (tt_sensors.h). */

@@ -85,6 +85,8 @@ TT_STRUCT(tt_sim_params);
     MEMBER(S, double *, tilt, 1, 1, "rad", "(rows, 3)")                                                \
     MEMBER(S, double *, thrust, 1, 1, "N", "(rows, 3)")                                                \
     MEMBER(S, double *, wrench, 1, 1, "N, N m", "(rows, 4)  [T; tau] produced")                        \
+    MEMBER(S, double *, wind, 1, 1, "m/s", "(rows, 3)  the wind at the vehicle, NED")                  \
+    MEMBER(S, double *, airspeed, 1, 1, "m/s", "(rows)     |v - wind|")                                 \
     MEMBER(S, double *, wrench_cmd, 1, 1, "N, N m", "(rows, 4)  [T; tau] demanded")                    \
     MEMBER(S, double *, alloc_error, 1, 1, "N, N m", "(rows, 4)  allocated - demanded")                \
     MEMBER(S, double *, saturated, 1, 1, "", "(rows)     1 when an actuator limit was active, else 0") \

@@ -15,6 +15,15 @@
  *   w_i_dot = (clip(w_cmd_i) - w_i) / (tau_up if the command is above w_i, else tau_down)
  *   alpha_i_dot = clip((clip(alpha_cmd_i [+ bias]) - alpha_i) / tau_servo, -rate_i, rate_i)
  *
+ * The air and the rotors' inertia, each switched on by its own flag (off: the terms are absent,
+ * bit for bit). With the air velocity u = R_nb' (v - w) in body axes, w the wind (tt_wind.h,
+ * held over a plant step), and the hub's u_i = u + Omega x r_i:
+ *   drag:  D_i = -k_h |w_i| (u_i - (u_i . a_i) a_i)  at the hub, D_b = -rho/2 C_dA (.) u |u|  at the CG,
+ *          F += sum D_i + D_b,  M += sum r_i x D_i
+ *   rotor inertia: h = J_r sum s_i w_i a_i,  M -= J_r sum s_i (w_i_dot a_i + w_i a_i_dot) + Omega x h,
+ *          a_i_dot = alpha_i_dot (cos(alpha_i) (h_i x a0_i) - sin(alpha_i) a0_i)
+ * The accelerometer reads (F, drag included) / m.
+ *
  * With ideal = 1 the actuators follow their commands exactly at each sample (w may be negative,
  * no limits): the verification mode in which every commanded wrench is produced.
  * Faults are piecewise constant from their onset (a change applies from the first plant step
@@ -26,6 +35,7 @@
 
 #include "tiltri/tt_params.h"
 #include "tiltri/world/tt_plant.h"
+#include "tiltri/world/tt_wind.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -81,6 +91,20 @@ typedef enum {
           "vehicle.airframe.servo_rate_limit_deg_s", "servo rate limit (one value, every servo)")                   \
     PARAM(S, int, ideal, 1, 1, "-", (0), 0, 1, TT_CLOSED, "vehicle.actuators.ideal",                                \
           "1: motors and servos follow their commands exactly, without limits")                                     \
+    /* the air and the rotors' inertia (docs/vehicle.md): each term off by default */                               \
+    PARAM(S, int, drag, 1, 1, "-", (0), 0, 1, TT_CLOSED, "world.drag",                                              \
+          "1: rotor drag and body drag against the air-relative velocity (the wind acts through them)")             \
+    PARAM(S, int, rotor_inertia, 1, 1, "-", (0), 0, 1, TT_CLOSED, "world.rotor_inertia",                            \
+          "1: the rotors' angular momentum: gyroscopic, spin-up and tilt-rate torques")                             \
+    PARAM(S, double, rho, 1, 1, "kg/m^3", (1.225), 0, TT_INF, TT_OPEN, "world.air_density_kg_m3",                   \
+          "air density (ISA sea level)")                                                                            \
+    PARAM(S, double, k_h, 1, 1, "N s^2/m", (0), 0, TT_INF, TT_HI_OPEN, "vehicle.airframe.rotor_drag_n_s2_m",        \
+          "rotor (H-force) drag: D_i = -k_h |w_i| v_perp, v_perp the hub's air velocity across the rotor axis")      \
+    PARAM(V, double, cda, 3, 1, "m^2", (0), 0, TT_INF, TT_HI_OPEN, "vehicle.airframe.body_drag_area_m2",            \
+          "C_d A of the body per body axis FRD: D_b = -rho/2 C_dA v |v|")                                           \
+    PARAM(S, double, J_r, 1, 1, "kg m^2", (0), 0, TT_INF, TT_HI_OPEN, "vehicle.airframe.rotor_inertia_kg_m2",       \
+          "each rotor's inertia about its axis (propeller and motor bell)")                                         \
+    MEMBER(S, tt_wind_params, wind, 1, 1, "", "the wind at the vehicle (tt_wind.h), acting through the drag")       \
     /* rotor and servo faults: vehicle.faults, as a schedule */                                                     \
     MEMBER(S, int, n_faults, 1, 1, "-", "0..TT_VEHICLE_MAX_FAULTS")                                                 \
     MEMBER(V, double, fault_t, TT_VEHICLE_MAX_FAULTS, 1, "s", "onsets, strictly increasing")                        \
@@ -117,6 +141,8 @@ typedef struct {
     double end_sin[6], end_cos[6];         /* of phi, theta, psi, alpha_1..3       [-]  */
     double end_F[3];                       /* rotor force there, body              [N]  */
     double end_M[3];                       /* rotor moment there, body             [N m] */
+    tt_wind_state wind;                    /* the wind block (drag on)                    */
+    double wind_now[3];                    /* the wind at the state's time, NED    [m/s]  */
 } tt_vehicle_work;
 
 /* Check params: TT_OK, or TT_ERR_PARAM with *field (when not NULL) naming the member. */
