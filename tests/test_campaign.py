@@ -102,8 +102,15 @@ def test_one_or_two_workers_and_any_chunking_give_identical_rows(tmp_path):
     assert [(r["sample"], r["controller"]) for r in ra] == [(i, k) for i in range(24) for k in ("rastc", "smc")]
     assert all(r["status"] == "completed" and r["ise_rad2s"] > 0 for r in ra)
     summary = (a / "out" / "summary.csv").read_text().splitlines()
-    assert summary[0] == "controller,runs,success_rate,ise_median_rad2s,ise_p95_rad2s,ise_worst_rad2s,chattering_median"
+    assert summary[0] == "controller,runs,success_rate,ise_median_deg2s,ise_p95_deg2s,ise_worst_deg2s,chattering_median"
     assert summary[1].startswith("rastc,24,1,") and summary[2].startswith("smc,24,1,")
+    deg2 = (180.0 / np.pi) ** 2  # summary.csv gives ISE in deg^2 s, as the study tables do
+    for line in summary[1:]:
+        law, _, _, median, p95, worst, _ = line.split(",")
+        ise = np.array([r["ise_rad2s"] for r in ra if r["controller"] == law]) * deg2
+        assert float(median) == pytest.approx(np.median(ise), rel=1e-9)
+        assert float(p95) == pytest.approx(np.percentile(ise, 95), rel=1e-9)
+        assert float(worst) == pytest.approx(ise.max(), rel=1e-9)
     for stem in ("ise_cdf", "ise_vs_min_effectiveness"):
         assert (a / "out" / f"{stem}.png").exists() and (a / "out" / f"{stem}.pdf").exists()
 

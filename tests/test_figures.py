@@ -177,7 +177,7 @@ def campaign_table():
             ("smc", "completed", 3e-3, 0.9), ("smc", "diverged", np.nan, 0.6), ("smc", "diverged", np.nan, 0.35)]
     ctrl, status, ise, kmin = zip(*rows)
     return pa.table({"controller": list(ctrl), "status": list(status), "ise_rad2s": list(ise),
-                     "min_effectiveness": list(kmin)})
+                     "ise_deg2s": [x * (180.0 / np.pi) ** 2 for x in ise], "min_effectiveness": list(kmin)})
 
 
 def test_campaign_scatter_has_one_panel_per_law_and_a_diverged_band():
@@ -189,7 +189,7 @@ def test_campaign_scatter_has_one_panel_per_law_and_a_diverged_band():
         rows = table.to_pylist()
         for law in ("rastc", "smc"):
             ise_ax, band = by_label[f"ise:{law}"], by_label[f"diverged:{law}"]
-            done = sorted((r["min_effectiveness"], r["ise_rad2s"]) for r in rows
+            done = sorted((r["min_effectiveness"], r["ise_deg2s"]) for r in rows
                           if r["controller"] == law and r["status"] == "completed")
             lost = sorted(r["min_effectiveness"] for r in rows if r["controller"] == law and r["status"] == "diverged")
             on_ise = np.concatenate([c.get_offsets() for c in ise_ax.collections])

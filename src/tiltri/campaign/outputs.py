@@ -34,18 +34,20 @@ def read_results(out: str | Path):
     return table.take(pa.array(idx))
 
 
-SUMMARY_COLUMNS = ("controller", "runs", "success_rate", "ise_median_rad2s", "ise_p95_rad2s", "ise_worst_rad2s",
+#: summary.csv's columns; the ISE statistics in deg^2 s, as the study tables give ISE (Tables 2-4), from
+#: the rows' ``ise_deg2s`` (the rows also keep ``ise_rad2s``, Table 1's unit)
+SUMMARY_COLUMNS = ("controller", "runs", "success_rate", "ise_median_deg2s", "ise_p95_deg2s", "ise_worst_deg2s",
                    "chattering_median")
 
 
 def summarize(table) -> str:
-    """summary.csv: per controller, success rate and ISE statistics over the completed runs."""
+    """summary.csv: per controller, success rate and ISE statistics [deg^2 s] over the completed runs."""
     from ..studies import metrics_table_csv
 
     rows = []
     controllers = table.column("controller").to_numpy(zero_copy_only=False)
     status = table.column("status").to_numpy(zero_copy_only=False)
-    ise_all = table.column("ise_rad2s").to_numpy()
+    ise_all = table.column("ise_deg2s").to_numpy()
     chat_all = table.column("chattering").to_numpy()
     for name in controller_order(controllers):
         mine = controllers == name
@@ -53,8 +55,9 @@ def summarize(table) -> str:
         ise, chat = ise_all[ok], chat_all[ok]
         stat = (lambda f, x: float(f(x)) if len(x) else float("nan"))
         rows.append({"controller": name, "runs": int(mine.sum()), "success_rate": float(ok.sum() / mine.sum()),
-                     "ise_median_rad2s": stat(np.median, ise), "ise_p95_rad2s": stat(lambda x: np.percentile(x, 95), ise),
-                     "ise_worst_rad2s": stat(np.max, ise), "chattering_median": stat(np.median, chat)})
+                     "ise_median_deg2s": stat(np.median, ise),
+                     "ise_p95_deg2s": stat(lambda x: np.percentile(x, 95), ise),
+                     "ise_worst_deg2s": stat(np.max, ise), "chattering_median": stat(np.median, chat)})
     return metrics_table_csv(rows, SUMMARY_COLUMNS)
 
 
