@@ -62,7 +62,7 @@ def test_torque_figure_draws_every_law_on_every_axis(torque_fig, paper_runs):
             np.testing.assert_array_equal(lines[label].get_xdata(), paper_runs[law].t)
             np.testing.assert_array_equal(lines[label].get_ydata(), paper_runs[law].u[:, i])
     legend = [t.get_text() for t in torque_fig.legends[0].get_texts()]
-    assert len(legend) == 3
+    assert len(legend) == 4 and legend[-1] == "command step, t = 10 s"  # the paper's step, marked on every panel
     for law, label in LAWS.items():
         entry = next(text for text in legend if text.startswith(label + " ("))
         assert f"{paper_runs[law].metrics.chattering:.4g}" in entry
@@ -119,7 +119,7 @@ def test_case_figures_name_the_parameters_and_zoom_the_error(case_runs, case_sce
             assert rf"$\tau_f$ = {f.bias_torque_n_m[0]:g} N m" in entry
             assert f"{sc.disturbance.amplitude_n_m[0]:g} N m" in entry
             assert rf"$c_\Lambda$ = {sc.uncertainty.coefficient:g}" in entry
-        assert "$K_u$ = 0.7" in texts[-1]  # case 3
+        assert "$K_u$ = 0.7" in texts[-2] and texts[-1] == "command step, t = 10 s"  # case 3, then the step
         ax_err = fig.axes[1]
         (inset,) = ax_err.child_axes
         assert np.diff(inset.get_ylim())[0] < 0.3 * np.diff(ax_err.get_ylim())[0]
@@ -164,7 +164,7 @@ def test_weights_legend_names_exactly_the_active_nodes(paper_runs, paper):
         assert any(t.startswith(f"{quiet} other nodes") for t in texts)
         assert f"{len(active)} of {len(peak)} nodes active" in fig.axes[0].get_title()
         for i, ax in enumerate(fig.axes):
-            lines = ax.get_lines()
+            lines = [line for line in ax.get_lines() if line.get_gid() != "command step"]
             assert len(lines) == len(peak)
             drawn = {tuple(np.asarray(line.get_ydata())[::997]) for line in lines}
             assert drawn == {tuple(res.Theta_hat[::997, j, i]) for j in range(len(peak))}

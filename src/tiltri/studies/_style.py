@@ -1,5 +1,6 @@
 """What the figures share: the laws' names and line styles, the body axes' symbols, the
-steady-state window and its zoomed inset, and :func:`save`. The studies draw with these, and so
+steady-state window and its zoomed inset, the command steps and fault onsets of a time plot
+(:func:`mark_events`), and :func:`save`. The studies draw with these, and so
 do the figures of campaigns (:mod:`tiltri.campaign.figures`) and of the contest
 (:mod:`tiltri.contest_figures`).
 
@@ -16,12 +17,13 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+from matplotlib import patheffects  # noqa: E402
 import numpy as np  # noqa: E402
 
 from .._io import atomic_path  # noqa: E402
 from ..simulate import Result  # noqa: E402
 
-__all__ = ["AXES", "steady_window", "save", "plt"]
+__all__ = ["AXES", "steady_window", "event_times", "mark_events", "event_legend", "save", "plt"]
 
 AXES = (("roll", r"$\phi$"), ("pitch", r"$\theta$"), ("yaw", r"$\psi$"))
 _LABELS = {"rastc": "RASTC", "rastc_nocuc": "RASTC without CUC", "smc": "SMC",
@@ -30,8 +32,16 @@ _STYLE = {"rastc": dict(color="C0", lw=1.6), "rastc_nocuc": dict(color="C2", lw=
           "smc": dict(color="C3", lw=1.0, ls="-."), "case1": dict(color="C0", lw=1.6),
           "case2": dict(color="C1", lw=1.2, ls="--"), "case3": dict(color="C3", lw=1.0, ls="-.")}
 _SHORT = {"rastc_nocuc": "w/o CUC"}  # where a title has room for a few characters only
-# drawing order of the torque figure: the chattering law first, so the smooth laws stay visible on top
-_TORQUE_ORDER = ("smc", "rastc_nocuc", "rastc")
+# drawing order of the torque figures: the chattering law first, then RASTC as a wide line, then RASTC
+# without CUC as a narrow dashed line on top, so it stays visible where it follows RASTC (or SMC's band)
+_TORQUE_ORDER = ("smc", "rastc", "rastc_nocuc")
+_TORQUE_STYLE = {"rastc": dict(color="C0", lw=3.4, ls="-", zorder=2.2),
+                 "rastc_nocuc": dict(color="#11661f", lw=1.0, ls=(0, (3.0, 1.6)), zorder=2.4,
+                                     path_effects=[patheffects.withStroke(linewidth=1.8, foreground="white")])}
+# the vertical lines of mark_events: a command (set-point) step, dash-dot-dotted; a fault onset, dashed
+_EVENT_STYLE = {"command": dict(color="0.3", lw=0.9, ls=(0, (6.0, 1.5, 1.0, 1.5, 1.0, 1.5))),
+                "fault": dict(color="0.45", lw=0.9, ls=(0, (4.0, 2.0)))}
+_EVENT_GID = {"command": "command step", "fault": "fault onset"}
 _DIVERGED = dict(marker="X", ms=7, mec="k", mew=0.6, ls="none")  # where a diverged run stops
 
 
@@ -63,6 +73,66 @@ def steady_window(res: Result) -> tuple[float, float]:
     t_step = float(t[steps[-1]]) if len(steps) else float(t[0])  # the last sample of the old command
     t_end = float(t[-1])
     return 0.5 * (t_step + t_end), t_end
+
+
+def _runs(results) -> list[Result]:
+    if isinstance(results, Result):
+        return [results]
+    return list(results.values()) if hasattr(results, "values") else list(results)
+
+
+def event_times(results, t_end: float | None = None) -> dict[str, list[float]]:
+    """The command steps and fault onsets of runs, as their scenarios give them [s].
+
+    Parameters
+    ----------
+    results : Result, mapping of key -> Result, or sequence of Result
+        The runs of one plot; the times are those of every run (``Result.setpoints``, the
+        scenario's ``command.step_times_s``, none with a trajectory file; ``Result.fault_onsets``,
+        the in-flight faults of ``actuator_fault.events`` and ``vehicle.faults``).
+    t_end : float, optional
+        The end of the plot's time axis [s]; default the end of the longest run.
+
+    Returns
+    -------
+    dict
+        ``{"command": [...], "fault": [...]}``: distinct times, sorted, after the first sample and
+        up to ``t_end`` (a fault present from t = 0 has no onset to mark).
+    """
+    runs = [r for r in _runs(results) if len(r.t)]
+    if not runs:
+        return {"command": [], "fault": []}
+    t0 = min(float(r.t[0]) for r in runs)
+    t1 = max(float(r.t[-1]) for r in runs) if t_end is None else float(t_end)
+    steps = {float(x) for r in runs if r.setpoints is not None for x in np.asarray(r.setpoints[0]).ravel()}
+    faults = {float(x) for r in runs for x in r.fault_onsets}
+    keep = (lambda times: sorted(x for x in times if t0 < x <= t1))
+    return {"command": keep(steps), "fault": keep(faults)}
+
+
+def mark_events(ax, results, t_end: float | None = None) -> dict[str, list[float]]:
+    """Thin vertical lines on a time plot at the command steps and fault onsets of runs
+    (:func:`event_times`): dash-dot-dotted for a step, dashed for an onset, under the curves. Each line's
+    gid is ``"command step"`` or ``"fault onset"``; they have no legend entry of their own
+    (:func:`event_legend` gives one per kind). Returns the times marked."""
+    times = event_times(results, t_end)
+    for kind, xs in times.items():
+        for x in xs:
+            ax.axvline(x, zorder=1, gid=_EVENT_GID[kind], label="_nolegend_", **_EVENT_STYLE[kind])
+    return times
+
+
+def event_legend(results, t_end: float | None = None) -> list[tuple]:
+    """Legend entries (handle, text) for the lines of :func:`mark_events`, one per kind present,
+    e.g. ``command step, t = 10 s`` and ``fault onset, t = 8 s``."""
+    from matplotlib.lines import Line2D
+
+    out = []
+    for kind, xs in event_times(results, t_end).items():
+        if xs:
+            name = _EVENT_GID[kind] + ("s" if len(xs) > 1 else "")
+            out.append((Line2D([], [], **_EVENT_STYLE[kind]), f"{name}, t = {', '.join(f'{x:g}' for x in xs)} s"))
+    return out
 
 
 def _zoom_inset(ax, series, window: tuple[float, float], width: float = 0.42, height: float = 0.38,

@@ -14,7 +14,7 @@ from ..scenario import Scenario, load_scenario, recording_reads
 from ..simulate import Result, simulate
 from ._common import (RESPONSE_COLUMNS, TABLE_COLUMNS, begin_study, bundled_scenario, metrics_table_csv,
                       metrics_table_md, write_manifest)
-from ._style import AXES, _SHORT, _STYLE, _label, _sym, plt, save
+from ._style import AXES, _SHORT, _STYLE, _label, _sym, event_legend, mark_events, plt, save
 from .paper import attitude_figure
 
 __all__ = ["run_cases", "cases_figure", "cases_laws_figure", "case_parameters", "CASES", "CASES_COLUMNS",
@@ -122,7 +122,8 @@ def cases_laws_figure(results: Mapping[tuple[str, str], Result], scenarios: Mapp
     Figure
         One column per case, one row per body axis: error ``e1`` [deg] of each law; rows share
         their y-range so the cases compare at a glance. Each column title gives the case, its
-        parameters and each law's ISE [deg^2 s] (Table 2).
+        parameters and each law's ISE [deg^2 s] (Table 2). Every panel marks its case's command
+        steps and fault onsets.
     """
     cases = list(dict.fromkeys(case for case, _ in results))
     laws = list(dict.fromkeys(law for _, law in results))
@@ -147,11 +148,15 @@ def cases_laws_figure(results: Mapping[tuple[str, str], Result], scenarios: Mapp
         axes[0, c].set_title("\n".join(filter(None, [_label(case), params, "ISE [deg$^2$ s]: " + ", ".join(ise)])),
                              fontsize=8)
         axes[-1, c].set_xlabel("time [s]")
+        for i in range(3):
+            mark_events(axes[i, c], [res for (k, _), res in results.items() if k == case])
     for i in range(3):
         axes[i, 0].set_ylabel(f"{AXES[i][0]} error $e_{{1{_sym(i)}}}$ [deg]")
         for a in axes[i]:
             a.grid(alpha=0.3)
     handles, names = axes[0, 0].get_legend_handles_labels()
-    fig.legend(handles, names, loc="outside lower center", ncol=len(laws), fontsize=9)
+    events = event_legend(list(results.values()))
+    fig.legend(handles + [h for h, _ in events], names + [t for _, t in events], loc="outside lower center",
+               ncol=len(laws) + len(events), fontsize=9)
     fig.suptitle("Tracking errors of the three laws under the cases (Table 2)")
     return fig

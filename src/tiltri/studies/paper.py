@@ -18,7 +18,8 @@ from ..scenario import Scenario, load_scenario, recording_reads
 from ..simulate import Result, simulate
 from ._common import (RESPONSE_COLUMNS, begin_study, bundled_scenario, metrics_table_csv, metrics_table_md, sha256_file,
                       write_manifest)
-from ._style import AXES, _STYLE, _TORQUE_ORDER, _label, _sym, _zoom_inset, plt, save, steady_window
+from ._style import (AXES, _STYLE, _TORQUE_ORDER, _TORQUE_STYLE, _label, _sym, _zoom_inset, event_legend, mark_events,
+                     plt, save, steady_window)
 
 __all__ = ["run_paper", "attitude_figure", "torque_figure", "weights_figure", "r_zeta_figure", "gains_figure",
            "active_nodes", "ACTIVE_NODE_THRESHOLD"]
@@ -93,7 +94,8 @@ def attitude_figure(results: Mapping[str, Result], axis: int, title: str | None 
     -------
     Figure
         Upper panel: angle [deg]; lower panel: tracking error ``e1`` [deg] with a zoomed inset on
-        the steady-state window, whose y-limits come from the data in it.
+        the steady-state window, whose y-limits come from the data in it. Both panels mark the
+        command steps and fault onsets of the runs (:func:`~tiltri.studies._style.mark_events`).
     """
     name, sym = AXES[axis]
     labels = labels or {}
@@ -113,10 +115,15 @@ def attitude_figure(results: Mapping[str, Result], axis: int, title: str | None 
     ax_err.set_ylabel(f"error $e_{{1{_sym(axis)}}}$ [deg]")
     ax_err.set_xlabel("time [s]")
     ax.set_title(title or f"{name.capitalize()} angle {sym}")
+    for a in (ax, ax_err):
+        mark_events(a, results)
+    handles, names = ax.get_legend_handles_labels()
+    events = event_legend(results)
+    handles, names = handles + [h for h, _ in events], names + [t for _, t in events]
     if legend_below:
-        fig.legend(*ax.get_legend_handles_labels(), loc="outside lower center", ncol=1, fontsize=8)
+        fig.legend(handles, names, loc="outside lower center", ncol=1, fontsize=8)
     else:
-        ax.legend(loc="best", fontsize=8)
+        ax.legend(handles, names, loc="best", fontsize=8)
     for a in (ax, ax_err):
         a.grid(alpha=0.3)
     window = zoom or steady_window(first)
@@ -125,10 +132,12 @@ def attitude_figure(results: Mapping[str, Result], axis: int, title: str | None 
 
 
 def _per_axis(res: Result, title: str, ylabel: str, draw):
-    """Three stacked panels, one per body axis; draw(ax, i) plots axis i."""
+    """Three stacked panels, one per body axis; draw(ax, i) plots axis i; each marks the run's
+    command steps and fault onsets."""
     fig, axes = plt.subplots(3, 1, figsize=(7.0, 6.0), sharex=True, layout="constrained")
     for i, ax in enumerate(axes):
         draw(ax, i)
+        mark_events(ax, res)
         ax.set_ylabel(ylabel.format(axis=_sym(i)))
         ax.grid(alpha=0.3)
     axes[0].set_title(f"{_label(res.controller)}: {title}")
@@ -142,7 +151,9 @@ def torque_figure(results: Mapping[str, Result] | Result, zoom: tuple[float, flo
     Parameters
     ----------
     results : mapping of controller -> Result, or one Result
-        The runs; SMC is drawn first so the smooth laws stay visible over its chattering.
+        The runs; SMC is drawn first so the smooth laws stay visible over its chattering, then
+        RASTC as a wide line and RASTC without CUC as a narrow dashed line on top of it, so that
+        it stays visible where the two coincide.
     zoom : (t0, t1), optional
         Window [s] of each panel's inset; default the first 40 ms of :func:`steady_window`,
         short enough to show each switching of SMC at the controller rate.
@@ -150,8 +161,9 @@ def torque_figure(results: Mapping[str, Result] | Result, zoom: tuple[float, flo
     Returns
     -------
     Figure
-        Three panels of u [N m] against time [s]; each holds an inset on the zoom window where the
-        torques are drawn as the zero-order hold the plant receives.
+        Three panels of u [N m] against time [s], the command steps and fault onsets marked;
+        each holds an inset on the zoom window where the torques are drawn as the zero-order hold
+        the plant receives.
     """
     if isinstance(results, Result):
         results = {results.controller: results}
@@ -165,18 +177,21 @@ def torque_figure(results: Mapping[str, Result] | Result, zoom: tuple[float, flo
         series = []
         for key in order:
             res = results[key]
-            style = dict(_STYLE.get(key, {}))
+            style = {**_STYLE.get(key, {}), **_TORQUE_STYLE.get(key, {})}
             if key == "smc":  # a band at the scale of the run; the inset resolves it
                 style.update(lw=0.5, ls="-")
             ax.plot(res.t, res.u[:, i], label=_label(key), alpha=0.55 if key == "smc" else 1.0, **style)
             series.append((res.t, res.u[:, i], style, _label(key)))
         ax.set_ylabel(f"$u_{{{_sym(i)}}}$ [N m]")
         ax.grid(alpha=0.3)
+        mark_events(ax, results)
         _zoom_inset(ax, series, zoom, steps=True)
     axes[-1].set_xlabel("time [s]")
     lines = dict(zip(order, axes[0].get_lines()))
     names = [f"{_label(k)} (chattering {results[k].metrics.chattering:.4g} N m/s)" for k in results]
-    fig.legend([lines[k] for k in results], names, loc="outside lower center", ncol=len(names), fontsize=8)
+    events = event_legend(results)
+    fig.legend([lines[k] for k in results] + [h for h, _ in events], names + [t for _, t in events],
+               loc="outside lower center", ncol=min(len(names) + len(events), 3), fontsize=8)
     fig.suptitle(f"Control torques; insets: t in [{zoom[0]:g}, {zoom[1]:g}] s "
                  f"({1e3 * (zoom[1] - zoom[0]):.0f} ms, zero-order hold)", fontsize=11)
     return fig
@@ -243,7 +258,9 @@ def weights_figure(res: Result, centers: Sequence[float] | None = None, threshol
     title = (f"NN weights, {len(active)} of {nodes} nodes active\n"
              f"({len(quiet)} nodes stay below {100 * threshold:g} % of the largest |weight|)")
     fig = _per_axis(res, title, r"$\hat\Theta_{{\cdot,{axis}}}$ [N m]", draw)
-    fig.legend(handles=handles, loc="outside lower center", ncol=min(len(handles), 3), fontsize=8)
+    events = event_legend(res)
+    fig.legend(handles + [h for h, _ in events], [h.get_label() for h in handles] + [t for _, t in events],
+               loc="outside lower center", ncol=min(len(handles) + len(events), 3), fontsize=8)
     return fig
 
 
@@ -258,6 +275,10 @@ def r_zeta_figure(res: Result):
     a.set_title(f"{_label(res.controller)}: dynamic signal and unmodeled dynamics")
     for ax in (a, b):
         ax.grid(alpha=0.3)
+        mark_events(ax, res)
+    events = event_legend(res)
+    if events:
+        a.legend(*zip(*events), fontsize=8)
     fig.tight_layout()
     return fig
 
@@ -268,7 +289,6 @@ def gains_figure(res: Result):
     a.plot(res.t, res.th1_hat, label=r"$\hat\vartheta_1$")
     a.plot(res.t, res.th2_hat, label=r"$\hat\vartheta_2$")
     a.set_ylabel("adaptive gains [-]")
-    a.legend(fontsize=8)
     for i in range(3):
         b.plot(res.t, res.v[:, i], lw=0.9, label=f"$v_{{{_sym(i)}}}$")
     b.set_ylabel(r"super-twisting term $v$ [rad/s$^2$]")
@@ -277,5 +297,9 @@ def gains_figure(res: Result):
     a.set_title(f"{_label(res.controller)}: super-twisting design parameters")
     for ax in (a, b):
         ax.grid(alpha=0.3)
+        mark_events(ax, res)
+    handles, names = a.get_legend_handles_labels()
+    events = event_legend(res)
+    a.legend(handles + [h for h, _ in events], names + [t for _, t in events], fontsize=8)
     fig.tight_layout()
     return fig
