@@ -15,7 +15,7 @@ from ..controllers import PAPER_CONTROLLERS
 from ..scenario import Scenario, parse_scenario, read_toml, recording_reads
 from ..simulate import Result, simulate
 from ._common import begin_study, bundled_scenario, metrics_table_csv, metrics_table_md, write_manifest
-from ._style import AXES, _DIVERGED, _SHORT, _STYLE, _label, _sym, plt, save
+from ._style import AXES, _DIVERGED, _SHORT, _STYLE, _label, _sym, event_legend, mark_events, plt, save
 
 __all__ = ["run_vehicle", "vehicle_variant", "vehicle_row", "vehicle_condition_title", "vehicle_errors_figure",
            "vehicle_actuators_figure", "vehicle_alloc_error_figure", "VEHICLE_AIRFRAMES", "VEHICLE_CONDITIONS",
@@ -130,13 +130,12 @@ def run_vehicle(out_dir: str | Path = "out/vehicle", airframes: tuple[str, ...] 
     figures = []
     for k, af in enumerate(airframes):
         titles = {cond: vehicle_condition_title(af, cond) for cond in shown}
-        figures += save(vehicle_errors_figure(results, af, shown, titles=titles, onset=VEHICLE_ONSET_S),
-                        out, f"fig{14 + k}_vehicle_errors_{af}")
-        figures += save(vehicle_actuators_figure(results, af, shown, titles=titles, onset=VEHICLE_ONSET_S),
+        figures += save(vehicle_errors_figure(results, af, shown, titles=titles), out,
+                        f"fig{14 + k}_vehicle_errors_{af}")
+        figures += save(vehicle_actuators_figure(results, af, shown, titles=titles, scenario=variants[af, shown[0]]),
                         out, f"fig{17 + k}_vehicle_actuators_{af}")
-    titles = {(af, cond): f"{af}: {vehicle_condition_title(af, cond)}" for af in airframes for cond in shown}
-    figures += save(vehicle_alloc_error_figure(results, shown, titles=titles, onset=VEHICLE_ONSET_S),
-                    out, "fig20_vehicle_alloc_error")
+    titles = {(af, cond): vehicle_condition_title(af, cond) for af in airframes for cond in shown}
+    figures += save(vehicle_alloc_error_figure(results, shown, titles=titles), out, "fig20_vehicle_alloc_error")
     write_manifest(out, "vehicle", ("airframe", "controller", "condition"), results, list(variants.values()),
                    inputs, ["table3"], figures, series)
     return results, rows
@@ -164,11 +163,6 @@ def _mark_divergence(ax, res: Result, y: float, color) -> None:
                 transform=ax.get_xaxis_transform(), **_DIVERGED)
 
 
-def _onset_line(ax, onset: float | None) -> None:
-    if onset is not None:
-        ax.axvline(onset, color="0.45", lw=0.9, ls=(0, (4, 2)), zorder=1)
-
-
 def _time_ticks(ax) -> None:
     """At most five time ticks, so that neighbouring columns' labels do not collide."""
     from matplotlib.ticker import MaxNLocator
@@ -186,20 +180,48 @@ def _bounded(y: np.ndarray, cap: float) -> np.ndarray:
     return y[: big[0]] if len(big) else y
 
 
-def _preset(airframe: str) -> dict | None:
-    """The parsed airframe preset of that name, or None."""
-    from ..scenario import airframe_presets, read_toml
+def _airframe(airframe: str, scenario: Scenario | None = None):
+    """The :class:`~tiltri.scenario.Airframe` a figure draws the limits of: the scenario's, else
+    the preset of that name, else None."""
+    from ..scenario import Airframe, airframe_presets
 
+    if scenario is not None and scenario.vehicle.airframe is not None:
+        return scenario.vehicle.airframe
     presets = airframe_presets()
-    return read_toml(presets[airframe]) if airframe in presets else None
+    return Airframe.model_validate(read_toml(presets[airframe])) if airframe in presets else None
 
 
-def _servo_rotors(airframe: str, tilt: np.ndarray | None) -> list[int]:
-    """Rotors with a tilt servo: from the airframe preset, else those whose tilt ever moves."""
-    preset = _preset(airframe)
-    if preset is not None:
-        return [k for k, r in enumerate(preset["rotors"]) if any(r.get("hinge", (0, 0, 0)))]
+def _servo_rotors(frame, tilt: np.ndarray | None) -> list[int]:
+    """Rotors with a tilt servo: from the airframe (an Airframe or None), else those whose tilt ever moves."""
+    if frame is not None:
+        return [k for k, r in enumerate(frame.rotors) if any(r.hinge)]
     return [] if tilt is None else [k for k in range(tilt.shape[1]) if np.any(tilt[:, k] != 0.0)]
+
+
+def _limit_lines(axes, limits: Sequence[float], style: dict, name: str, unit: str) -> str:
+    """Horizontal lines at ``limits`` on a row of panels that share their y-axis. A limit within
+    1.5 times the data's span beyond the data is drawn (the y-range widened to it); one farther
+    off is only named, so the curves keep most of the panel. Returns the legend text, e.g.
+    ``"tilt limits -10 deg (90 deg: above the panels)"``, or "" where there is no limit."""
+    lo, hi = axes[0].get_ylim()
+    reach = 1.5 * (hi - lo)
+    drawn, notes = [], []
+    for x in sorted(set(float(v) for v in limits)):
+        if lo - reach <= x <= hi + reach:
+            drawn.append(x)
+        else:
+            notes.append(f"{x:g} {unit}: {'above' if x > hi else 'below'} the panels")
+    for ax in axes:
+        for x in drawn:
+            ax.axhline(x, gid="limit", **style)
+    if drawn:
+        new_lo, new_hi = min([lo] + drawn), max([hi] + drawn)
+        pad = 0.05 * (new_hi - new_lo)
+        axes[0].set_ylim(new_lo - (pad if new_lo < lo else 0.0), new_hi + (pad if new_hi > hi else 0.0))
+    if not drawn and not notes:
+        return ""
+    text = f"{name} {', '.join(f'{x:g}' for x in drawn)} {unit}" if drawn else name
+    return text + (f" ({'; '.join(notes)})" if notes else "")
 
 
 def _t_end(results) -> float:
@@ -209,7 +231,7 @@ def _t_end(results) -> float:
 
 def vehicle_errors_figure(results: Mapping[tuple[str, str, str], Result], airframe: str,
                           conditions: Sequence[str] = VEHICLE_FIGURE_CONDITIONS,
-                          titles: Mapping[str, str] | None = None, onset: float = 8.0, t_end: float | None = None):
+                          titles: Mapping[str, str] | None = None, t_end: float | None = None):
     """Attitude errors of every law on one airframe, healthy and under faults (Figs 14-16).
 
     Parameters
@@ -219,11 +241,9 @@ def vehicle_errors_figure(results: Mapping[tuple[str, str, str], Result], airfra
     airframe : str
         The airframe drawn.
     conditions : sequence of str
-        The columns, in order ("healthy" draws no onset line).
+        The columns, in order.
     titles : mapping of condition -> str, optional
         Column titles (default: the condition names).
-    onset : float
-        Fault onset [s], marked by a grey dashed line in the fault columns.
     t_end : float, optional
         End of the time axis [s], shared by every column; default the end of the longest run.
 
@@ -234,6 +254,7 @@ def vehicle_errors_figure(results: Mapping[tuple[str, str, str], Result], airfra
         ``e1`` [deg] of each law against time [s]. Rows share their y-range, that of the runs that
         completed (of all runs up to an error of 30 deg where none did), so a diverging run leaves
         the panel; its curve stops where the run did, at an X, and its legend entry gives the time.
+        Every panel marks its runs' command steps and fault onsets (from their scenarios).
     """
     titles = titles or {}
     t_end = _t_end(results) if t_end is None else t_end
@@ -269,7 +290,7 @@ def vehicle_errors_figure(results: Mapping[tuple[str, str, str], Result], airfra
             _time_ticks(ax)
             ax.set_ylabel(f"{AXES[i][0]} error $e_{{1{_sym(i)}}}$ [deg]")
             ax.grid(alpha=0.3)
-            _onset_line(ax, onset if cond != "healthy" else None)
+            mark_events(ax, runs, t_end)
             for law, res in runs.items():
                 _mark_divergence(ax, res, float(np.rad2deg(res.e1[-1, i])) if len(res.t) else np.nan,
                                  _STYLE.get(law, {}).get("color"))
@@ -277,9 +298,9 @@ def vehicle_errors_figure(results: Mapping[tuple[str, str, str], Result], airfra
         if any(res.status != "completed" for res in runs.values()):
             handles.append(Line2D([], [], color="0.5", **_DIVERGED))
             labels.append("X: the run diverged, its curve stops")
-        if cond != "healthy":
-            handles.append(Line2D([], [], color="0.45", lw=0.9, ls=(0, (4, 2))))
-            labels.append(f"fault onset, t = {onset:g} s")
+        for handle, text in event_legend(runs, t_end):
+            handles.append(handle)
+            labels.append(text)
         subs[c].legend(handles, labels, loc="outside lower center", ncol=1, fontsize=8)
     fig.suptitle(f"{airframe}: attitude errors of the three laws on the rotor-level vehicle (Table 3)")
     return fig
@@ -287,29 +308,49 @@ def vehicle_errors_figure(results: Mapping[tuple[str, str, str], Result], airfra
 
 def vehicle_actuators_figure(results: Mapping[tuple[str, str, str], Result], airframe: str,
                              conditions: Sequence[str] = VEHICLE_FIGURE_CONDITIONS, controller: str = "rastc",
-                             titles: Mapping[str, str] | None = None, onset: float = 8.0):
+                             titles: Mapping[str, str] | None = None, scenario: Scenario | None = None):
     """Rotor speeds and tilt angles of one law on one airframe, per condition (Figs 17-19).
+
+    Parameters
+    ----------
+    results : mapping of (airframe, controller, condition) -> Result
+        As returned by :func:`run_vehicle`.
+    airframe, controller : str
+        The airframe and the law drawn.
+    conditions : sequence of str
+        The columns, in order.
+    titles : mapping of condition -> str, optional
+        Column titles (default: the condition names).
+    scenario : Scenario, optional
+        A scenario of the airframe (every condition's variant has the same one): its
+        ``vehicle.airframe`` gives the rotor-speed limits and each servo's ``tilt_min_deg`` and
+        ``tilt_max_deg``; default the airframe preset of that name.
 
     Returns
     -------
     Figure
         One column per condition; upper panel: the three rotor speeds [rad/s], lower panel: the
         tilt angles [deg] of the rotors that have a servo (the others are fixed and not drawn);
-        dotted lines mark the speed limits. A diverged run's curves stop at its last finite state,
-        each at an X, and the column title gives the time.
+        dotted lines mark the speed limits and the tilt limits (a limit far beyond the data is
+        named at the panel's edge instead), and every panel the command steps and fault onsets.
+        A diverged run's curves stop at its last finite state, each at an X, and the column title
+        gives the time.
     """
     titles = titles or {}
+    t_end = _t_end(results)
     fig, axes = plt.subplots(2, len(conditions), figsize=(3.9 * len(conditions), 6.2), sharex=True, sharey="row",
                              squeeze=False, layout="constrained")
-    axes[0, 0].set_xlim(0.0, _t_end(results))
+    axes[0, 0].set_xlim(0.0, t_end)
     _time_ticks(axes[0, 0])
-    servos: list[int] = []
+    frame = _airframe(airframe, scenario)
+    servos: list[int] = _servo_rotors(frame, None) if frame is not None else []
+    runs = [r for r in (results.get((airframe, controller, c)) for c in conditions) if r is not None]
     for c, cond in enumerate(conditions):
         res = results.get((airframe, controller, cond))
         ax_w, ax_a = axes[:, c]
         if res is None:
             continue
-        servos = _servo_rotors(airframe, res.tilt)
+        servos = _servo_rotors(frame, res.tilt)
         for k in range(res.rotor_speed.shape[1]):
             ax_w.plot(res.t, res.rotor_speed[:, k], label=f"rotor {k} ({ROTOR_NAMES[k]})", **_ROTOR_STYLE[k])
         for k in servos:
@@ -318,7 +359,7 @@ def vehicle_actuators_figure(results: Mapping[tuple[str, str, str], Result], air
         ax_w.set_title(f"{titles.get(cond, cond)}\n{_label(controller)}: {state}", fontsize=9)
         for ax in (ax_w, ax_a):
             ax.grid(alpha=0.3)
-            _onset_line(ax, onset if cond != "healthy" else None)
+            mark_events(ax, res, t_end)
         if res.status != "completed" and len(res.t):
             for k in range(res.rotor_speed.shape[1]):
                 ax_w.plot([res.t[-1]], [res.rotor_speed[-1, k]], color=_ROTOR_STYLE[k]["color"], zorder=6, **_DIVERGED)
@@ -329,16 +370,19 @@ def vehicle_actuators_figure(results: Mapping[tuple[str, str, str], Result], air
     axes[0, 0].set_ylabel(r"rotor speed $\omega_i$ [rad/s]")
     axes[1, 0].set_ylabel(r"tilt angle $\alpha_i$ [deg]")
     handles, labels = axes[0, 0].get_legend_handles_labels()
-    extra = [(Line2D([], [], color="0.45", lw=0.9, ls=(0, (4, 2))), f"fault onset, t = {onset:g} s")]
-    if any(r.status != "completed" for r in (results.get((airframe, controller, c)) for c in conditions) if r):
+    extra = event_legend(runs, t_end)
+    if any(r.status != "completed" for r in runs):
         extra.append((Line2D([], [], color="0.5", **_DIVERGED), "X: the run diverged, its curves stop"))
-    preset = _preset(airframe)
-    if preset is not None:
-        for ax in axes[0]:
-            for key in ("rotor_speed_min_rad_s", "rotor_speed_max_rad_s"):
-                ax.axhline(preset[key], color="0.3", lw=1.0, ls=(0, (1, 1.5)))
-        extra.append((Line2D([], [], color="0.3", lw=1.0, ls=(0, (1, 1.5))),
-                      f"speed limits {preset['rotor_speed_min_rad_s']:g}, {preset['rotor_speed_max_rad_s']:g} rad/s"))
+    if frame is not None:
+        limit = dict(color="0.3", lw=1.0, ls=(0, (1, 1.5)))
+        text = _limit_lines(axes[0], (frame.rotor_speed_min_rad_s, frame.rotor_speed_max_rad_s), limit,
+                            "speed limits", "rad/s")
+        extra.append((Line2D([], [], **limit), text))
+        tilts = [v for k in servos for v in (frame.rotors[k].tilt_min_deg, frame.rotors[k].tilt_max_deg)]
+        tilt_limit = dict(color="0.15", lw=1.0, ls=(0, (2, 1.2)))
+        text = _limit_lines(axes[1], tilts, tilt_limit, "tilt limits", "deg")
+        if text:
+            extra.append((Line2D([], [], **tilt_limit), text))
     fixed = [ROTOR_NAMES[k] for k in range(len(ROTOR_NAMES)) if k not in servos]
     fig.legend(handles + [h for h, _ in extra], labels + [t for _, t in extra], loc="outside lower center",
                ncol=3, fontsize=8)
@@ -350,48 +394,52 @@ def vehicle_actuators_figure(results: Mapping[tuple[str, str, str], Result], air
 
 def vehicle_alloc_error_figure(results: Mapping[tuple[str, str, str], Result],
                                conditions: Sequence[str] = VEHICLE_FIGURE_CONDITIONS,
-                               titles: Mapping[tuple[str, str], str] | None = None, top_n_m: float = 100.0,
-                               onset: float = 8.0):
+                               titles: Mapping[tuple[str, str], str] | None = None, top_n_m: float = 100.0):
     """Norm of the allocator's torque error over time, every airframe and law (Fig 20).
 
     Parameters
     ----------
     results : mapping of (airframe, controller, condition) -> Result
     conditions : sequence of str
-        The columns.
+        The rows.
     titles : mapping of (airframe, condition) -> str, optional
-        Panel titles (default: the condition names).
+        Panel titles, the condition in words on that airframe (default: the condition names).
     top_n_m : float
         Upper end of the log axis [N m]; a diverging run's error leaves the panel there.
-    onset : float
-        Fault onset [s], marked by a grey dashed line in the fault columns.
 
     Returns
     -------
     Figure
-        One row per airframe, one column per condition: ``|M_achieved - M_demanded|`` [N m] on a
-        log axis; errors below 1e-9 N m (an exact allocation: its error is at rounding, near
-        1e-15 N m) are drawn at 1e-9, so an exact allocation is a flat line at the bottom.
-        A diverged run's curve stops at an X.
+        One column per airframe (a subfigure titled with the airframe's name), one row per
+        condition: ``|M_achieved - M_demanded|`` [N m] on a log axis; errors below 1e-9 N m (an
+        exact allocation: its error is at rounding, near 1e-15 N m) are drawn at 1e-9, so an exact
+        allocation is a flat line at the bottom. Every panel marks its runs' command steps and
+        fault onsets; a diverged run's curve stops at an X.
     """
     titles = titles or {}
     t_end = _t_end(results)
     airframes = list(dict.fromkeys(af for af, _, _ in results))
     laws = list(dict.fromkeys(law for _, law, _ in results))
-    fig, axes = plt.subplots(len(airframes), len(conditions), sharex=True, sharey=True, squeeze=False,
-                             figsize=(3.9 * len(conditions), 2.6 * len(airframes) + 1.2), layout="constrained")
-    for r, af in enumerate(airframes):
-        for c, cond in enumerate(conditions):
-            ax = axes[r, c]
+    fig = plt.figure(figsize=(3.9 * len(airframes), 2.6 * len(conditions) + 1.4), layout="constrained")
+    subs = np.atleast_1d(fig.subfigures(1, len(airframes), wspace=0.01))
+    axes = np.empty((len(conditions), len(airframes)), dtype=object)
+    first = None
+    for c, af in enumerate(airframes):
+        subs[c].suptitle(af, fontsize=11, fontweight="bold")
+        for r, cond in enumerate(conditions):
+            ax = subs[c].add_subplot(len(conditions), 1, r + 1, sharex=first, sharey=first)
+            first = first or ax
+            axes[r, c] = ax
             ax.set_yscale("log")
             ax.set_ylim(_ALLOC_FLOOR_N_M / 3.0, top_n_m)
             ax.set_xlim(0.0, t_end)
             _time_ticks(ax)
-            gone = []
+            gone, runs = [], []
             for law in laws:
                 res = results.get((af, law, cond))
                 if res is None:
                     continue
+                runs.append(res)
                 style = dict(_STYLE.get(law, {}))
                 err = res.alloc_error[:, 1:]
                 norm = np.maximum(np.sqrt(np.einsum("ij,ij->i", err, err)), _ALLOC_FLOOR_N_M)
@@ -400,18 +448,25 @@ def vehicle_alloc_error_figure(results: Mapping[tuple[str, str, str], Result],
                     _mark_divergence(ax, res, float(norm[-1]), style.get("color"))
                     gone.append(f"{_SHORT.get(law, _label(law))} {res.t_stop:.2f} s")
             ax.grid(alpha=0.3, which="major")
-            _onset_line(ax, onset if cond != "healthy" else None)
-            head = titles.get((af, cond), f"{af}, {cond}")
+            mark_events(ax, runs, t_end)
+            head = titles.get((af, cond), cond)
             ax.set_title(head + ("\ndiverged: " + ", ".join(gone) if gone else "\nall laws completed"), fontsize=8)
-        axes[r, 0].set_ylabel("torque alloc. error [N m]")
-    for ax in axes[-1]:
-        ax.set_xlabel("time [s]")
+            if c == 0:
+                ax.set_ylabel("torque alloc. error [N m]")
+            else:
+                ax.tick_params(labelleft=False)
+            if r < len(conditions) - 1:
+                ax.tick_params(labelbottom=False)
+            else:
+                ax.set_xlabel("time [s]")
     handles, labels = axes[0, 0].get_legend_handles_labels()
-    if any(res.status != "completed" for (_, _, cond), res in results.items() if cond in conditions):
+    shown = [res for (_, _, cond), res in results.items() if cond in conditions]
+    if any(res.status != "completed" for res in shown):
         handles.append(Line2D([], [], color="0.5", **_DIVERGED))
         labels.append("X: the run diverged, its curve stops")
-    handles.append(Line2D([], [], color="0.45", lw=0.9, ls=(0, (4, 2))))
-    labels.append(f"fault onset, t = {onset:g} s")
+    for handle, text in event_legend(shown, t_end):
+        handles.append(handle)
+        labels.append(text)
     fig.legend(handles, labels, loc="outside lower center", ncol=len(labels), fontsize=8)
     fig.suptitle("Allocation error: norm of the torque achieved minus the torque demanded\n"
                  f"(exact to rounding below 1e{round(np.log10(_ALLOC_FLOOR_N_M))} N m, drawn at the bottom line)",
