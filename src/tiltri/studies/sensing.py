@@ -16,7 +16,8 @@ from ..metrics import compute_metrics
 from ..scenario import Scenario, parse_scenario, read_toml, recording_reads
 from ..simulate import Result, simulate
 from ._common import begin_study, bundled_scenario, metrics_table_csv, metrics_table_md, write_manifest
-from ._style import _DIVERGED, _STYLE, _TORQUE_ORDER, _label, _sym, _zoom_inset, plt, save, steady_window
+from ._style import (_DIVERGED, _STYLE, _TORQUE_ORDER, _TORQUE_STYLE, _label, _sym, _zoom_inset, event_legend,
+                     mark_events, plt, save, steady_window)
 
 __all__ = ["run_sensing", "sensing_variant", "sensing_row", "sensing_title", "sensing_torque_figure",
            "sensing_indices_figure", "SENSING_PLANTS", "SENSING_CONDITIONS", "SENSING_COLUMNS", "SENSING_SEED",
@@ -30,6 +31,7 @@ SENSING_CONDITIONS = ("perfect", "icm42688p", "mpu6000", "mpu6000_delay2", "mpu6
 SENSING_COLUMNS = ("plant", "controller", "sensing", "status", "ise_deg2s", "ise_law_deg2s", "energy", "chattering",
                    "estimate_error_max_deg", "overshoot_max_pct", "settling_max_s")
 _SMOOTH_LAWS = ("rastc", "rastc_nocuc")  # the laws whose torque shows the sensor noise at its own scale
+_CUT_RATIO = 10.0  # Fig 22: bars above a jump of this ratio between a panel's values are cut at its top
 
 
 def sensing_title(sensing: str) -> str:
@@ -178,7 +180,8 @@ def sensing_torque_figure(results: Mapping[str, Result], reference: Mapping[str,
     Parameters
     ----------
     results : mapping of controller -> Result
-        The runs with sensors; SMC is drawn first, as a band, so the smooth laws stay visible.
+        The runs with sensors; SMC is drawn first, as a band, so the smooth laws stay visible, then
+        RASTC as a wide line and RASTC without CUC as a narrow dashed line on top of it.
     reference : mapping of controller -> Result, optional
         The same laws with perfect sensing: their torques are drawn in the insets as thin black
         lines, and their chattering is given in the legend.
@@ -194,7 +197,8 @@ def sensing_torque_figure(results: Mapping[str, Result], reference: Mapping[str,
         of RASTC and RASTC without CUC as the zero-order hold the plant receives, with the
         y-limits of their data, so the sensor noise in the torque shows; SMC's switching (a band
         of +-eta J through the window) is left out of the insets, and each panel's y-range is
-        widened upwards so that the inset, at its top right, covers no law's curve.
+        widened upwards so that the inset, at its top right, covers no law's curve. Every panel
+        marks the command steps and fault onsets.
     """
     order = [k for k in _TORQUE_ORDER if k in results] + [k for k in results if k not in _TORQUE_ORDER]
     first = next(iter(results.values()))
@@ -207,12 +211,13 @@ def sensing_torque_figure(results: Mapping[str, Result], reference: Mapping[str,
     for i, ax in enumerate(axes):
         for key in order:
             res = results[key]
-            style = dict(_STYLE.get(key, {}))
+            style = {**_STYLE.get(key, {}), **_TORQUE_STYLE.get(key, {})}
             if key == "smc":  # a band at the scale of the run
                 style.update(lw=0.5, ls="-")
             ax.plot(res.t, res.u[:, i], label=_label(key), alpha=0.55 if key == "smc" else 1.0, **style)
         ax.set_ylabel(f"$u_{{{_sym(i)}}}$ [N m]")
         ax.grid(alpha=0.3)
+        mark_events(ax, results)
         _room_above(ax, [(results[k].t, results[k].u[:, i]) for k in order])
         series = [(results[k].t, results[k].u[:, i], {**_STYLE.get(k, {}), "lw": 0.9, "ls": "-"}, _label(k))
                   for k in smooth]
@@ -234,11 +239,38 @@ def sensing_torque_figure(results: Mapping[str, Result], reference: Mapping[str,
     if any(k in reference for k in smooth):
         handles.append(Line2D([], [], color="k", lw=0.8, ls=(0, (2, 1.5))))
         names.append("insets, dotted: the same law with perfect sensing")
+    for handle, text in event_legend(results):
+        handles.append(handle)
+        names.append(text)
     fig.legend(handles, names, loc="outside lower center", ncol=1, fontsize=8)
     shown = " and ".join(_label(k) for k in smooth)
     fig.suptitle(f"{title}\ninsets: t in [{zoom[0]:g}, {zoom[1]:g}] s ({1e3 * (zoom[1] - zoom[0]):.0f} ms, "
                  f"zero-order hold), {shown} only", fontsize=10)
     return fig
+
+
+def _bar_rows(laws) -> list[tuple[str, list[str]]]:
+    """Fig 22's rows: (index, laws), chattering split into the smooth laws and SMC (three orders of
+    magnitude apart, each row on its own linear axis), then the ISE of every law."""
+    smooth = [law for law in laws if law != "smc"]
+    rows = [("chattering", smooth)] if smooth else []
+    rows += [("chattering", ["smc"])] if "smc" in laws else []
+    return rows + [("ise", list(laws))]
+
+
+def _bar_top(values: list[float]) -> tuple[float, bool]:
+    """The top of a bar panel's linear axis, with room for the values written above the bars.
+    Where the sorted values jump by more than :data:`_CUT_RATIO` times, and no more of them lie
+    above the jump than below it, the top comes from those below and those above are cut (True)."""
+    v = np.sort(np.asarray([x for x in values if np.isfinite(x)], dtype=float))
+    if not len(v):
+        return 1.0, False
+    if len(v) > 1 and v[0] > 0.0:
+        ratio = v[1:] / v[:-1]
+        k = int(np.argmax(ratio))
+        if ratio[k] > _CUT_RATIO and len(v) - (k + 1) <= k + 1:
+            return 1.3 * float(v[k]), True
+    return 1.3 * float(v[-1]), False
 
 
 def sensing_indices_figure(results: Mapping[tuple[str, str, str], Result], titles: Mapping[str, str] | None = None,
@@ -257,27 +289,36 @@ def sensing_indices_figure(results: Mapping[tuple[str, str, str], Result], title
     Returns
     -------
     Figure
-        One column per plant; upper row: chattering [N m/s], lower row: ISE of the true tracking
-        error Z - y_d [deg^2 s], both on log axes, one group of bars per sensing condition, one
-        bar per law, its value above it. A short black bar on an ISE bar marks the ISE of the
-        error the law received (from the attitude estimate) where it differs by more than 1 %. A
-        diverged run has no bar, an X at the bottom.
+        One column per plant; rows: the chattering [N m/s] of RASTC and RASTC without CUC, that
+        of SMC (a thousand times larger), and the ISE of the true tracking error Z - y_d
+        [deg^2 s]; one group of bars per sensing condition, one bar per law, its value written
+        above it. Every axis is linear from 0, so bar lengths compare as the values do; where a
+        panel's values jump more than tenfold (the vehicle's ISE with the biased estimator), the
+        few bars above the jump are cut at the panel's top, their values written in them.
+        The chattering rows share their y-range across the plants. A short black bar on an ISE
+        bar marks the ISE of the error the law received (from the attitude estimate) where it
+        differs by more than 1 %. A diverged run has no bar, an X at the bottom.
     """
     titles = titles or {}
     plant_titles = plant_titles or {}
     plants = list(dict.fromkeys(p for p, _, _ in results))
     laws = list(dict.fromkeys(law for _, law, _ in results))
     conds = list(dict.fromkeys(c for _, _, c in results))
-    fig, axes = plt.subplots(2, len(plants), figsize=(6.4 * len(plants), 8.0), sharex=True, sharey="row",
+    rows = _bar_rows(laws)
+    fig, axes = plt.subplots(len(rows), len(plants), figsize=(6.4 * len(plants), 3.0 * len(rows) + 1.6), sharex=True,
                              squeeze=False, layout="constrained")
     width = 0.8 / max(len(laws), 1)
     x = np.arange(len(conds))
-    seen_marker = diverged = False
+    seen_marker = diverged = any_cut = False
+    written: dict = {}  # (row, column) -> [(x, value)] of the values to write above the bars
+    marks: dict = {}  # (row, column) -> the ISE values the laws received, drawn on the bars
     for c, plant in enumerate(plants):
-        for j, law in enumerate(laws):
+        for law in laws:
             color = _STYLE.get(law, {}).get("color")
-            pos = x - 0.4 + (j + 0.5) * width
-            for r, key in enumerate(("chattering", "ise")):
+            for r, (key, members) in enumerate(rows):
+                if law not in members:
+                    continue
+                pos = x + (members.index(law) + 0.5 - 0.5 * len(members)) * width  # the row's bars centred
                 ax = axes[r, c]
                 for k, cond in enumerate(conds):
                     res = results.get((plant, law, cond))
@@ -296,29 +337,55 @@ def sensing_indices_figure(results: Mapping[tuple[str, str, str], Result], title
                         if abs(law_value - value) > 0.01 * value:
                             ax.plot([pos[k] - 0.42 * width, pos[k] + 0.42 * width], [law_value] * 2, color="k", lw=2.0,
                                     zorder=4, solid_capstyle="butt")
+                            marks.setdefault((r, c), []).append(law_value)
                             seen_marker = True
                     ax.bar(pos[k], value, width * 0.92, color=color, label=_label(law) if k == 0 else None)
-                    ax.text(pos[k], value * 1.08, f"{value:.3g}" if value < 1e3 else f"{value:.0f}", ha="center",
-                            va="bottom", rotation=90, fontsize=6.5)
-        for r in range(2):
-            ax = axes[r, c]
-            ax.set_yscale("log")
-            ax.set_axisbelow(True)
-            ax.grid(alpha=0.3, axis="y", which="both")
-        axes[1, c].set_xticks(x, [titles.get(cond, cond) for cond in conds], fontsize=7.5, rotation=20, ha="right")
+                    written.setdefault((r, c), []).append((pos[k], value))
+    tops = {(r, c): _bar_top([v for _, v in written.get((r, c), [])]) for r in range(len(rows))
+            for c in range(len(plants))}
+    for (r, c), values in marks.items():  # a received-ISE mark inside the panel stays clear of its top
+        top, cut = tops[r, c]
+        tops[r, c] = (max([top] + [1.15 * v for v in values if v <= top]), cut)
+    for r, (key, _) in enumerate(rows):
+        if key == "chattering":  # one y-range per chattering row, so the plants compare at a glance
+            shared = max(tops[r, c][0] for c in range(len(plants)))
+            for c in range(len(plants)):
+                tops[r, c] = (shared, tops[r, c][1])
+    for (r, c), (top, _) in tops.items():
+        ax = axes[r, c]
+        ax.set_ylim(0.0, top)
+        ax.set_axisbelow(True)
+        ax.grid(alpha=0.3, axis="y")
+        for xk, value in written.get((r, c), []):
+            label = f"{value:.3g}" if value < 1e3 else f"{value:.0f}"
+            if value > top:  # cut at the top: the value written inside the bar, with an arrow up
+                any_cut = True
+                ax.text(xk, 0.5 * top, f"{label} \u2191", ha="center", va="center", rotation=90, fontsize=7,
+                        color="white", fontweight="bold", gid="cut")
+            else:
+                ax.text(xk, value + 0.015 * top, label, ha="center", va="bottom", rotation=90, fontsize=6.5)
+    for c, plant in enumerate(plants):
+        axes[-1, c].set_xticks(x, [titles.get(cond, cond) for cond in conds], fontsize=7.5, rotation=20, ha="right")
         axes[0, c].set_title(plant_titles.get(plant, plant), fontsize=10)
-    for r in range(2):
-        lo, hi = axes[r, 0].get_ylim()
-        axes[r, 0].set_ylim(lo, hi * 6.0)  # room for the values above the bars
-    axes[0, 0].set_ylabel("chattering [N m/s]")
-    axes[1, 0].set_ylabel(r"ISE of $Z - y_d$ [deg$^2$ s]")
-    handles, labels = axes[0, 0].get_legend_handles_labels()
+    for r, (key, members) in enumerate(rows):
+        who = " and ".join(_label(m) for m in members) if key == "chattering" else ""
+        axes[r, 0].set_ylabel(f"chattering [N m/s]\n{who}" if key == "chattering" else r"ISE of $Z - y_d$ [deg$^2$ s]",
+                              fontsize=9)
+    handles, labels = [], []
+    for r in range(len(rows)):
+        for h, t in zip(*axes[r, 0].get_legend_handles_labels()):
+            if t not in labels:
+                handles.append(h)
+                labels.append(t)
     if seen_marker:
         handles.append(Line2D([], [], color="k", lw=2.0))
         labels.append("ISE of the error the law received (from the attitude estimate)")
+    if any_cut:
+        handles.append(Line2D([], [], color="0.5", lw=6.0))
+        labels.append(f"\u2191: bar over {_CUT_RATIO:g}x the others of its panel, cut at the top (value written)")
     if diverged:
         handles.append(Line2D([], [], color="0.5", **_DIVERGED))
         labels.append("X: the run diverged")
-    fig.legend(handles, labels, loc="outside lower center", ncol=len(labels), fontsize=8)
-    fig.suptitle("Chattering and tracking of the three laws with simulated sensors (Table 4)")
+    fig.legend(handles, labels, loc="outside lower center", ncol=min(len(labels), 3), fontsize=8)
+    fig.suptitle("Chattering and tracking of the three laws with simulated sensors (Table 4), linear axes from 0")
     return fig
