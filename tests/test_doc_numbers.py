@@ -3,15 +3,21 @@ now (tests/doc_numbers.py says how a page marks them)."""
 
 from __future__ import annotations
 
+import copy
 import functools
 import math
 from pathlib import Path
 
 import numpy as np
 import pytest
+from scipy.optimize import brentq
 
 import tiltri
+from tiltri import _core
+from tiltri.scenario import Estimator, parse_scenario, read_toml
+from tiltri.studies._style import steady_window
 from tiltri.studies.cases import CASES
+from tiltri.studies.sensing import sensing_row
 from tiltri.studies.vehicle import VEHICLE_CONDITIONS
 
 from doc_numbers import agrees, check, table_quotes, tolerance, unmarked
@@ -26,8 +32,31 @@ def run(path: str, law: str) -> tiltri.Result:
     return tiltri.simulate(ROOT / path, law)
 
 
+_VARIANTS: dict = {}
+
+
+def variant(path: str, law: str, **sections) -> tiltri.Result:
+    """A run of a repository scenario file with some of its sections' keys changed (each keyword a
+    section, its dict the keys set there): ``variant("scenarios/paper.toml", "rastc",
+    command={"transition": "min_jerk", "transition_s": 1.0})``; ``estimator={}`` adds the section."""
+    key = (path, law, repr(sorted(sections.items())))
+    if key not in _VARIANTS:
+        data = read_toml(ROOT / path)
+        for section, keys in sections.items():
+            data.setdefault(section, {}).update(copy.deepcopy(keys))
+        _VARIANTS[key] = tiltri.simulate(parse_scenario(data, f"{path} {sections}"), law)
+    return _VARIANTS[key]
+
+
+def log_bytes(path: str) -> int:
+    """The bytes of a scenario's full log (every signal and NN weight) as the run limits count them."""
+    s = tiltri.load_scenario(ROOT / path)
+    return (s.simulation.n_samples + 1) * _core.log_columns(3 * len(s.control.rbf.centers)) * _core.LOG_ITEM_BYTES
+
+
 def _common() -> dict:
-    return {"np": np, "math": math, "run": run, "nan": math.nan}
+    return {"np": np, "math": math, "run": run, "variant": variant, "log_bytes": log_bytes, "ROOT": ROOT,
+            "nan": math.nan, "LAWS": tiltri.PAPER_CONTROLLERS}
 
 
 @pytest.fixture(scope="module")
@@ -50,9 +79,75 @@ def namespaces(request, paper_runs) -> dict:
     def sensing():
         _, results, rows = request.getfixturevalue("sensing_study_run")
         by_key = {(r["plant"], r["controller"], r["sensing"]): r for r in rows}
-        return {**_common(), "R": results, "rows": rows, "row": lambda *k: by_key[k]}
 
-    return {"paper": paper, "cases": cases, "vehicle": vehicle, "sensing": sensing, "run": _common}
+        def steady(res):  # the samples of the steady window (15 to 20 s on the paper's command)
+            return res.t >= steady_window(res)[0]
+
+        def jitter(plant, law, sensing):
+            """Per axis, the standard deviation of the law's torque less its torque with perfect
+            sensing over the steady window [N m]."""
+            res, ref = results[plant, law, sensing], results[plant, law, "perfect"]
+            return np.std((res.u - ref.u)[steady(res)], axis=0)
+
+        def flips(plant, law, sensing):
+            """Per axis, the sign changes of e2 (SMC's switchings) per second over the steady window."""
+            res = results[plant, law, sensing]
+            t0, t1 = steady_window(res)
+            return np.sum(np.diff(np.sign(res.e2[steady(res)]), axis=0) != 0, axis=0) / (t1 - t0)
+
+        def estimate_error_deg(res):
+            """Per sample, the largest |attitude_estimate - Z| over the axes (wrapped, as Table 4's) [deg]."""
+            return np.rad2deg(np.abs(np.angle(np.exp(1j * (res.attitude_estimate - res.Z)))).max(axis=1))
+
+        def thrust_angle_deg(res):
+            """Per sample, the angle between the specific force the accelerometer reads (the NED
+            acceleration, from the logged velocity, less gravity) and the vertical [deg]."""
+            f = np.gradient(res.velocity, res.t, axis=0) - [0.0, 0.0, _core.GRAVITY]  # NED: down is +z
+            return np.rad2deg(np.arccos(np.clip(-f[:, 2] / np.linalg.norm(f, axis=1), -1.0, 1.0)))[1:-1]
+
+        est = Estimator()  # the estimator's defaults, as the core's table gives them
+        poles = sorted(np.roots([1.0, est.k_p_1_s, est.k_i_1_s2]).real)  # eps'' + k_P eps' + k_I eps = 0
+
+        def bias_learnt_s(fraction):
+            """When the linearised estimator's bias error, from the whole bias at rest, falls to
+            ``fraction`` of it: (s1 e^(s2 t) - s2 e^(s1 t)) / (s1 - s2) = fraction [s]."""
+            s1, s2 = poles
+            return brentq(lambda t: (s1 * math.exp(s2 * t) - s2 * math.exp(s1 * t)) / (s1 - s2) - fraction,
+                          0.0, 1e3)
+
+        return {**_common(), "R": results, "rows": rows, "row": lambda *k: by_key[k],
+                "ch": lambda *k: by_key[k]["chattering"], "ise": lambda *k: by_key[k]["ise_deg2s"],
+                "energy": lambda *k: by_key[k]["energy"], "sensing_row": sensing_row, "jitter": jitter,
+                "flips": flips, "estimate_error_deg": estimate_error_deg, "thrust_angle_deg": thrust_angle_deg,
+                "EST": est, "poles": poles, "bias_learnt_s": bias_learnt_s, "BIAS": "mpu6000_delay2_bias_mahony"}
+
+    def gym():
+        from tiltri.gym import AttitudeEnv
+
+        @functools.cache
+        def return_and_indices(path, law):
+            """The return of an AttitudeEnv episode flown with the torques ``law`` commanded in its
+            tiltri.simulate run of ``path`` (a power-of-two torque scale: the replay is exact), and
+            -(w_track ISE + w_effort energy) of that run with the environment's weights."""
+            res, scale = run(path, law), 64.0
+            env = AttitudeEnv(ROOT / path, torque_scale_n_m=scale)
+            env.reset()
+            total = sum(env.step(u / scale)[1] for u in res.u[:-1])
+            return total, -(env.cfg.w_track * res.metrics.ise_rad2s + env.cfg.w_effort * res.metrics.energy)
+
+        return {**_common(), "AttitudeEnv": AttitudeEnv, "return_and_indices": return_and_indices}
+
+    def campaign():
+        from tiltri.campaign.config import Parameter
+
+        def window_mass(**bounds):
+            """The probability a truncated normal's window holds under the untruncated normal."""
+            return Parameter(path="x", distribution="normal", **bounds).window_mass()
+
+        return {**_common(), "window_mass": window_mass}
+
+    return {"paper": paper, "cases": cases, "vehicle": vehicle, "sensing": sensing, "gym": gym,
+            "campaign": campaign, "run": _common}
 
 
 def test_every_quoted_number_is_the_program_s(namespaces):
