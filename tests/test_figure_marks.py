@@ -87,7 +87,7 @@ def test_fig13_marks_the_step_and_no_onset_where_the_faults_act_from_the_start()
 
 def test_vehicle_time_plots_mark_the_step_everywhere_and_the_onset_in_the_fault_columns(vehicle_runs):
     onset = vehicle_variant("tilt_all", "servo_stuck").fault_onsets
-    assert onset == (8.0,)
+    assert onset == (12.0,)  # Table 3: 2 s after the command step
     for af in ("tricopter_tail", "tilt_front", "tilt_all"):
         for fig in (vehicle_errors_figure(vehicle_runs, af, CONDITIONS),
                     vehicle_actuators_figure(vehicle_runs, af, CONDITIONS)):
@@ -99,16 +99,16 @@ def test_vehicle_time_plots_mark_the_step_everywhere_and_the_onset_in_the_fault_
                 assert len(cells) in (6, 9)
                 for ax, cond in cells:
                     assert marks(ax, "command step") == [10.0]
-                    assert marks(ax, "fault onset") == ([] if cond == "healthy" else [8.0])
+                    assert marks(ax, "fault onset") == ([] if cond == "healthy" else [12.0])
             finally:
                 plt.close(fig)
     fig = vehicle_alloc_error_figure(vehicle_runs, CONDITIONS)
     try:
         for sub in fig.subfigs:
             for ax, cond in zip(sub.axes, CONDITIONS):
-                assert marks(ax, "fault onset") == ([] if cond == "healthy" else [8.0])
+                assert marks(ax, "fault onset") == ([] if cond == "healthy" else [12.0])
                 assert marks(ax, "command step") == [10.0]
-        assert "fault onset, t = 8 s" in legend_texts(fig)
+        assert "fault onset, t = 12 s" in legend_texts(fig)
     finally:
         plt.close(fig)
 
