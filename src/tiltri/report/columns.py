@@ -55,9 +55,8 @@ COLUMNS: dict[str, tuple[str, str]] = {
     # a campaign's summary.csv
     "runs": ("-", "number of runs"),
     "success_rate": ("-", "fraction of the runs that completed"),
-    "ise_median_rad2s": ("rad²·s", "median ISE over the completed runs"),
-    "ise_p95_rad2s": ("rad²·s", "95th percentile of the ISE over the completed runs"),
-    "ise_worst_rad2s": ("rad²·s", "the largest ISE of a completed run"),
+    "ise_p95_deg2s": ("deg²·s", "95th percentile of the ISE over the completed runs"),
+    "ise_worst_deg2s": ("deg²·s", "the largest ISE of a completed run"),
     "chattering_median": ("N·m/s", "median chattering over the completed runs"),
     # a contest's leaderboard.csv (tiltri.contest.LEADERBOARD_COLUMNS)
     "gains": ("", "paper (the paper's gains), default (the hand-set gains of a law outside the paper) or tuned "
@@ -65,7 +64,7 @@ COLUMNS: dict[str, tuple[str, str]] = {
     "effort_weight": ("-", "w, the weight of the energy in the objective ISE + w · energy (0 for paper and default "
                            "gains)"),
     "failure_rate": ("-", "fraction of the test runs that did not complete"),
-    "ise_median_deg2s": ("deg²·s", "median ISE over the completed test runs"),
+    "ise_median_deg2s": ("deg²·s", "median ISE over the completed runs (of a contest: its test runs)"),
     "ise_iqr_deg2s": ("deg²·s", "interquartile range of that ISE"),
     "ise_ci_low_deg2s": ("deg²·s", "lower end of the bootstrap 95 % confidence interval of the median ISE"),
     "ise_ci_high_deg2s": ("deg²·s", "upper end of that interval"),
@@ -99,9 +98,10 @@ NAN_REASONS: dict[str, str] = {
                    f"max_i |e1_i| is still outside its band (the larger of {RECOVERY_BAND_DEG:g}° and its largest "
                    f"value over the {RECOVERY_ENVELOPE_S:g} s before the onset) at the last sample before the next "
                    "onset or set-point change or the end of the run: it never recovered"),
-    **{k: _NO_COMPLETED for k in ("ise_median_rad2s", "ise_p95_rad2s", "ise_worst_rad2s", "chattering_median")},
+    **{k: _NO_COMPLETED for k in ("ise_p95_deg2s", "ise_worst_deg2s", "chattering_median")},
+    "ise_median_deg2s": "no run of it completed (of a contest: no test run)",
     **{k: "no test run of it completed" for k in (
-        "ise_median_deg2s", "ise_iqr_deg2s", "ise_ci_low_deg2s", "ise_ci_high_deg2s", "energy_median", "energy_iqr",
+        "ise_iqr_deg2s", "ise_ci_low_deg2s", "ise_ci_high_deg2s", "energy_median", "energy_iqr",
         "energy_ci_low", "energy_ci_high", "chattering_iqr")},
     **{k: "the row is rastc itself (the reference), or rastc has no test run with the same kind of gains"
        for k in ("win_rate_vs_rastc", "wilcoxon_p_vs_rastc")},
