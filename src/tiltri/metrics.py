@@ -260,8 +260,8 @@ class VehicleMetrics:
     altitude_lost_m : float
         Largest drop below the initial altitude, 0 if it never went lower [m].
     crashed : bool
-        The run diverged, lost more than ``CRASH_ALTITUDE_LOST_M`` of altitude, or rolled or
-        pitched beyond ``CRASH_TILT_DEG``.
+        The run diverged or crashed into the ground, lost more than ``CRASH_ALTITUDE_LOST_M`` of
+        altitude, or rolled or pitched beyond ``CRASH_TILT_DEG``; never for a run that landed.
     """
 
     saturated_fraction: float
@@ -274,9 +274,10 @@ class VehicleMetrics:
 
 
 def vehicle_metrics(Z: np.ndarray, position: np.ndarray, alloc_error: np.ndarray, saturated: np.ndarray,
-                    completed: bool = True) -> VehicleMetrics:
+                    completed: bool = True, landed: bool = False) -> VehicleMetrics:
     """Vehicle indices from sampled signals: Z (n, 3) [rad], position (n, 3) NED [m],
-    alloc_error (n, 4) [N, N m], saturated (n,) 0/1."""
+    alloc_error (n, 4) [N, N m], saturated (n,) 0/1; a run that ``landed`` on the ground of its
+    [world] did not crash."""
     Z, position = np.asarray(Z, float), np.asarray(position, float)
     err = np.asarray(alloc_error, float)[:, 1:]
     lost = float(max(0.0, np.max(position[:, 2] - position[0, 2]))) if len(position) else 0.0
@@ -285,5 +286,5 @@ def vehicle_metrics(Z: np.ndarray, position: np.ndarray, alloc_error: np.ndarray
         saturated_fraction=float(np.mean(saturated)) if len(saturated) else float("nan"),
         alloc_error_max_n_m=float(np.max(np.sqrt(np.einsum("ij,ij->i", err, err)))) if len(err) else float("nan"),
         altitude_lost_m=lost,
-        crashed=bool(not completed or lost > CRASH_ALTITUDE_LOST_M or tilt > CRASH_TILT_DEG),
+        crashed=bool(not landed and (not completed or lost > CRASH_ALTITUDE_LOST_M or tilt > CRASH_TILT_DEG)),
     )

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import os
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -35,7 +36,8 @@ class Result:
     th1_hat, th2_hat : (n,) super-twisting gains; r : (n,) dynamic signal;
     theta_norm : (n,) Frobenius norm of the NN weights [N m] (0 without a network);
     Theta_hat : (n, nodes, 3) NN weights when recorded (``record_weights=True``), else None.
-    status : "completed" or "diverged"; reason : what stopped a diverged run;
+    status : "completed", "diverged", or, a vehicle on the ground of its [world], "landed" or
+        "crashed"; reason : what stopped a run that did not complete;
     t_stop : [s] time of the last finite state; x_stop : (7,) that plant state, in the order of
     :data:`STATE_NAMES`; nonfinite : names (from :data:`STATE_NAMES`) of the plant states that
     became NaN/Inf in the next step (if any).
@@ -93,7 +95,7 @@ class Result:
         if self.plant != "vehicle":
             return None
         return vehicle_metrics(self.Z, self.position, self.alloc_error, self.saturated,
-                               completed=self.status == "completed")
+                               completed=self.status == "completed", landed=self.status == "landed")
 
     @property
     def state_names(self) -> tuple[str, ...]:
@@ -131,6 +133,8 @@ class Result:
         if self.nonfinite:
             return (f"{self.reason} ({', '.join(self.nonfinite)} became non-finite) after t = {self.t_stop:.6g} s "
                     f"(last finite state: {state})")
+        if self.status in ("landed", "crashed"):
+            return f"{self.reason}, at t = {self.t_stop:.6g} s (state at contact: {state})"
         if self.reason.startswith("attitude left its envelope"):
             return f"{self.reason} in the step from t = {self.t_stop:.6g} s (the last state inside it: {state})"
         return f"{self.reason} at t = {self.t_stop:.6g} s (state: {state})"
@@ -177,6 +181,15 @@ def _run(scenario, controller, precision, record_weights=False, fields=None):
     if rep.status == _core.Status.ERR_PARAM and not (user_law and rep.rows > 0):  # rows: the law's own refusal
         raise ScenarioError(scenario.source, "<scenario>", None, "rejected by the core's plant or loop check"
                             + (f" (or {name} returned TT_ERR_PARAM at its first sample)" if user_law else ""))
+    if rep.status in _core.GROUNDED:  # the ground ended the run: its speed and tilt at contact
+        names = _core.PLANTS[scenario.plant][0]
+        x = dict(zip(names, rep.x_stop))
+        speed = math.sqrt(sum(x[k] ** 2 for k in ("v_north", "v_east", "v_down")))
+        tilt = math.degrees(math.acos(max(-1.0, min(1.0, math.cos(x["phi"]) * math.cos(x["theta"])))))
+        w = scenario.world
+        reason = (f"{_core.STATUS[rep.status]} at {speed:.3g} m/s and {tilt:.3g} deg of tilt (a landing: at most "
+                  f"{w.landing_speed_m_s:g} m/s and {w.landing_tilt_deg:g} deg)")
+        return scenario, name, arrays, rep, _core.GROUNDED[rep.status], reason
     if rep.status not in _core.DIVERGED and rep.status != _core.Status.OK:
         raise RuntimeError(f"simulation stopped at t = {rep.t_stop:g} s: {name} returned "
                            f"{_core.STATUS.get(rep.status, f'status {rep.status}')}")

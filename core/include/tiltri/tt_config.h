@@ -55,7 +55,9 @@ typedef enum {
     TT_ERR_PLANT_NONFINITE = 7,  /* the simulated plant state became NaN/Inf */
     TT_ERR_CALLBACK = 8,         /* a controller supplied from outside the core failed */
     TT_ERR_ENVELOPE = 9,         /* the plant left its stated envelope (|pitch| at its bound) */
-    TT_STATUS_COUNT = 10         /* number of codes above (not a status)              */
+    TT_STOP_LANDED = 10,         /* the vehicle touched the ground slowly and level: the run ends */
+    TT_STOP_CRASHED = 11,        /* it touched the ground otherwise */
+    TT_STATUS_COUNT = 12         /* number of codes above (not a status)              */
 } tt_status;
 
 /* Human-readable meaning of a status code (static string, never NULL). */

@@ -19,6 +19,8 @@ static const struct {
     {"TT_ERR_PLANT_NONFINITE", "non-finite plant state"},
     {"TT_ERR_CALLBACK", "external controller failed"},
     {"TT_ERR_ENVELOPE", "attitude left its envelope"},
+    {"TT_STOP_LANDED", "landed"},
+    {"TT_STOP_CRASHED", "crashed into the ground"},
 };
 
 const char *tt_status_str(int status)

@@ -159,7 +159,12 @@ tt_status tt_sim_sample(const tt_sim_params *sp, const tt_sim_plant *plant, cons
     for (i = i0; i < i0 + sp->substeps; ++i) {
         double x_prev[TT_SIM_NX_MAX];
         for (q = 0; q < nx; ++q) x_prev[q] = x[q];
-        if (pm->step(plant->params, plant->work, i, sp->plant_dt, input, x) != TT_OK) {
+        const tt_status ps = pm->step(plant->params, plant->work, i, sp->plant_dt, input, x);
+        if (ps == TT_STOP_LANDED || ps == TT_STOP_CRASHED) { /* the ground ends the run at the contact state */
+            stop(rep, ps, k + 1, (double)(i + 1) * sp->plant_dt, x, nx);
+            return ps;
+        }
+        if (ps != TT_OK) {
             stop(rep, TT_ERR_PLANT_NONFINITE, k + 1, (double)i * sp->plant_dt, x_prev, nx);
             for (q = 0; q < nx; ++q)
                 if (!isfinite(x[q])) rep->nonfinite |= 1 << q;

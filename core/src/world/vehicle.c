@@ -200,6 +200,10 @@ tt_status tt_vehicle_check(const tt_vehicle_params *p, const char **field)
     if (!finite_n(p->cda, 3) || !(p->cda[0] >= 0 && p->cda[1] >= 0 && p->cda[2] >= 0)) return tt_reject(field, "cda");
     if (!(p->J_r >= 0) || !isfinite(p->J_r)) return tt_reject(field, "J_r");
     if (p->drag && tt_wind_check(&p->wind, 0) != TT_OK) return tt_reject(field, "wind");
+    if (p->ground != 0 && p->ground != 1) return tt_reject(field, "ground");
+    if (p->ground && (!(p->ground_height > 0) || !isfinite(p->ground_height))) return tt_reject(field, "ground_height");
+    if (p->ground && (!(p->land_speed > 0) || !isfinite(p->land_speed))) return tt_reject(field, "land_speed");
+    if (p->ground && !(p->land_tilt > 0 && p->land_tilt <= 1.5707963267948966)) return tt_reject(field, "land_tilt");
     if (p->n_faults < 0 || p->n_faults > TT_VEHICLE_MAX_FAULTS) return tt_reject(field, "n_faults");
     for (k = 0; k < p->n_faults; ++k) {
         if (!isfinite(p->fault_t[k]) || (k > 0 && !(p->fault_t[k] > p->fault_t[k - 1]))) return tt_reject(field, "fault_t");
@@ -596,6 +600,7 @@ static tt_status vehicle_step(const void *params, void *work, long i, double h, 
     veh_aim a;
     int q;
 
+    if (i == 0) w->ground_down = x[IP + 2] + p->ground_height;
     apply_faults(p, w, (double)i * h, x); /* faults in force at the start of the step hold over it */
     eta = fault_eta(p, w->fault_k);
     aim(p, w, input, &a);
@@ -636,6 +641,10 @@ static tt_status vehicle_step(const void *params, void *work, long i, double h, 
     trig_libm(w, x, &ts);
     wrench_fast(p, w, x + IW, ts.sa, ts.ca, eta, F, M);
     end_store(w, x, &ts, F, M);
+    if (p->ground && x[IP + 2] >= w->ground_down) { /* touchdown: slow and level, or not */
+        const double speed = sqrt(dot3(x + IV, x + IV)), tilt = acos(clip(cos(x[0]) * cos(x[1]), -1.0, 1.0));
+        return speed <= p->land_speed && tilt <= p->land_tilt ? TT_STOP_LANDED : TT_STOP_CRASHED;
+    }
     return TT_OK;
 }
 

@@ -32,6 +32,7 @@ from ._registry import Actuation as Actuation
 from ._registry import CMD_MAX_STEPS as CMD_MAX_STEPS
 from ._registry import Command as Command
 from ._registry import DIVERGED as DIVERGED
+from ._registry import GROUNDED as GROUNDED
 from ._registry import ENV_INPUT as ENV_INPUT
 from ._registry import ENV_TORQUE as ENV_TORQUE
 from ._registry import EnvParams as EnvParams

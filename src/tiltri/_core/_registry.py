@@ -89,6 +89,8 @@ STATUS: dict[int, str]
 # A run that leaves its attitude envelope (TT_ERR_ENVELOPE) has diverged at a physical bound.
 DIVERGED = frozenset({Status.ERR_SINGULAR, Status.ERR_INPUT_NONFINITE, Status.ERR_OUTPUT_NONFINITE,
                       Status.ERR_PLANT_NONFINITE, Status.ERR_ENVELOPE})
+#: A vehicle that touches the ground ([world] ground) ends its run: landed or crashed.
+GROUNDED = {Status.STOP_LANDED: "landed", Status.STOP_CRASHED: "crashed"}
 
 #: standard gravity [m/s^2]: the vehicle's g and the thrust command's
 GRAVITY = 9.80665

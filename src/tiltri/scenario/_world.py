@@ -189,5 +189,5 @@ Wind = table_model("Wind", "world.wind", "The wind at the vehicle (tt_wind_param
 #: [world]: the air and the rotors' inertia around the rotor-level vehicle (docs/vehicle.md); each
 #: term off unless switched on
 World = table_model("World", "world", "The air and the rotors' inertia of the rotor-level vehicle (tt_vehicle_params).",
-                    override={"drag": (bool, False), "rotor_inertia": (bool, False)}, wind=(Wind, Wind()),
-                    order=("drag", "rotor_inertia"))
+                    override={"drag": (bool, False), "rotor_inertia": (bool, False), "ground": (bool, False)},
+                    wind=(Wind, Wind()), order=("drag", "rotor_inertia", "ground"))

@@ -62,7 +62,8 @@ typedef void (*tt_plant_model_truth_fn)(const void *params, const void *work, co
     MEMBER(S, tt_plant_model_sample_fn, sample, 1, 1, "", "")                                             \
     /* What the loop logs of the plant at the state x with the input held. */                             \
     MEMBER(S, tt_plant_model_record_fn, record, 1, 1, "", "")                                             \
-    /* One step of h [s], plant step index i (t = i h), input held: TT_OK or TT_ERR_PLANT_NONFINITE (x    \
+    /* One step of h [s], plant step index i (t = i h), input held: TT_OK, TT_STOP_LANDED or             \
+     * TT_STOP_CRASHED (the run ends at the new x), or TT_ERR_PLANT_NONFINITE (x                        \
      * is still overwritten; the loop keeps the previous state). */                                       \
     MEMBER(S, tt_plant_model_step_fn, step, 1, 1, "", "")                                                 \
     /* The true signals the sensors see at state x. */                                                    \

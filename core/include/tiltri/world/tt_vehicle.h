@@ -23,6 +23,9 @@
  *   rotor inertia: h = J_r sum s_i w_i a_i,  M -= J_r sum s_i (w_i_dot a_i + w_i a_i_dot) + Omega x h,
  *          a_i_dot = alpha_i_dot (cos(alpha_i) (h_i x a0_i) - sin(alpha_i) a0_i)
  * The accelerometer reads (F, drag included) / m.
+ * Ground (flag ground): a plane ground_height below the start; the step whose end state is at or
+ * below it returns TT_STOP_LANDED when |v| <= land_speed and acos(cos(phi) cos(theta)) <= land_tilt
+ * there, else TT_STOP_CRASHED: the run ends at that state.
  *
  * With ideal = 1 the actuators follow their commands exactly at each sample (w may be negative,
  * no limits): the verification mode in which every commanded wrench is produced.
@@ -105,6 +108,14 @@ typedef enum {
     PARAM(S, double, J_r, 1, 1, "kg m^2", (0), 0, TT_INF, TT_HI_OPEN, "vehicle.airframe.rotor_inertia_kg_m2",       \
           "each rotor's inertia about its axis (propeller and motor bell)")                                         \
     MEMBER(S, tt_wind_params, wind, 1, 1, "", "the wind at the vehicle (tt_wind.h), acting through the drag")       \
+    PARAM(S, int, ground, 1, 1, "-", (0), 0, 1, TT_CLOSED, "world.ground",                                          \
+          "1: a ground plane; touching it ends the run, landed (slow and level) or crashed")                        \
+    PARAM(S, double, ground_height, 1, 1, "m", (10), 0, TT_INF, TT_OPEN, "world.ground_height_m",                   \
+          "height of the vehicle's start above the ground plane")                                                   \
+    PARAM(S, double, land_speed, 1, 1, "m/s", (1), 0, TT_INF, TT_OPEN, "world.landing_speed_m_s",                   \
+          "a touchdown at a speed |v| up to this (and level) is a landing")                                         \
+    PARAM(S, double, land_tilt, 1, 1, "rad", (0.17453292519943295), 0, 1.5707963267948966, TT_LO_OPEN,              \
+          "world.landing_tilt_deg", "... with a tilt acos(cos(phi) cos(theta)) up to this")                          \
     /* rotor and servo faults: vehicle.faults, as a schedule */                                                     \
     MEMBER(S, int, n_faults, 1, 1, "-", "0..TT_VEHICLE_MAX_FAULTS")                                                 \
     MEMBER(V, double, fault_t, TT_VEHICLE_MAX_FAULTS, 1, "s", "onsets, strictly increasing")                        \
@@ -142,6 +153,7 @@ typedef struct {
     double end_F[3];                       /* rotor force there, body              [N]  */
     double end_M[3];                       /* rotor moment there, body             [N m] */
     tt_wind_state wind;                    /* the wind block (drag on)                    */
+    double ground_down;                    /* the ground plane's NED down, set at step 0   [m]  */
     double wind_now[3];                    /* the wind at the state's time, NED    [m/s]  */
 } tt_vehicle_work;
 
