@@ -36,6 +36,8 @@ SIGNALS: dict[str, tuple[str, tuple[str, ...] | None]] = {
     "rotor_speed": ("rad/s", _ROTORS), "tilt": ("rad", _ROTORS), "thrust": ("N", _ROTORS),
     "wrench_cmd": ("N, N m", _WRENCH), "wrench": ("N, N m", _WRENCH), "alloc_error": ("N, N m", _WRENCH),
     "saturated": ("-", None), "wind": ("m/s", ("north", "east", "down")), "airspeed": ("m/s", None),
+    "battery_voltage": ("V", None), "battery_current": ("A", None), "battery_soc": ("-", None),
+    "motor_current": ("A", _ROTORS),
 }
 
 

@@ -241,7 +241,8 @@ def compute_metrics(t: np.ndarray, e1: np.ndarray, u: np.ndarray, *, y_d: np.nda
     )
 
 
-VEHICLE_METRIC_NAMES = ("saturated_fraction", "alloc_error_max_n_m", "altitude_lost_m", "crashed")
+VEHICLE_METRIC_NAMES = ("saturated_fraction", "alloc_error_max_n_m", "altitude_lost_m", "crashed", "energy_wh",
+                        "voltage_min_v")
 CRASH_ALTITUDE_LOST_M = 2.0  #: more altitude lost than this [m] is a crash
 CRASH_TILT_DEG = 60.0        #: |roll| or |pitch| beyond this [deg] is a crash
 
@@ -262,19 +263,27 @@ class VehicleMetrics:
     crashed : bool
         The run diverged or crashed into the ground, lost more than ``CRASH_ALTITUDE_LOST_M`` of
         altitude, or rolled or pitched beyond ``CRASH_TILT_DEG``; never for a run that landed.
+    energy_wh : float
+        Energy drawn from the battery, the integral of V I dt (trapezoid) [W h]; NaN without one.
+    voltage_min_v : float
+        The least pack voltage [V]; NaN without a battery.
     """
 
     saturated_fraction: float
     alloc_error_max_n_m: float
     altitude_lost_m: float
     crashed: bool
+    energy_wh: float = float("nan")
+    voltage_min_v: float = float("nan")
 
     def as_dict(self) -> dict[str, float | bool]:
         return asdict(self)
 
 
 def vehicle_metrics(Z: np.ndarray, position: np.ndarray, alloc_error: np.ndarray, saturated: np.ndarray,
-                    completed: bool = True, landed: bool = False) -> VehicleMetrics:
+                    completed: bool = True, landed: bool = False, t: np.ndarray | None = None,
+                    battery_voltage: np.ndarray | None = None,
+                    battery_current: np.ndarray | None = None) -> VehicleMetrics:
     """Vehicle indices from sampled signals: Z (n, 3) [rad], position (n, 3) NED [m],
     alloc_error (n, 4) [N, N m], saturated (n,) 0/1; a run that ``landed`` on the ground of its
     [world] did not crash."""
@@ -287,4 +296,7 @@ def vehicle_metrics(Z: np.ndarray, position: np.ndarray, alloc_error: np.ndarray
         alloc_error_max_n_m=float(np.max(np.sqrt(np.einsum("ij,ij->i", err, err)))) if len(err) else float("nan"),
         altitude_lost_m=lost,
         crashed=bool(not landed and (not completed or lost > CRASH_ALTITUDE_LOST_M or tilt > CRASH_TILT_DEG)),
+        **({} if battery_voltage is None or t is None or not len(t) else {
+            "energy_wh": float(np.trapezoid(np.asarray(battery_voltage) * np.asarray(battery_current), t)) / 3600.0,
+            "voltage_min_v": float(np.min(battery_voltage))}),
     )

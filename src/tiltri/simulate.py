@@ -77,6 +77,11 @@ class Result:
     saturated: np.ndarray | None = None     #: (n,) 1 where an actuator limit was active
     wind: np.ndarray | None = None          #: (n, 3) the wind at the vehicle, NED [m/s] (a [world] section)
     airspeed: np.ndarray | None = None      #: (n,) |v - wind| [m/s] (a [world] section)
+    battery_voltage: np.ndarray | None = None  #: (n,) the pack's voltage [V] (a [world] section)
+    battery_current: np.ndarray | None = None  #: (n,) the pack's current [A] (a [world] section)
+    battery_soc: np.ndarray | None = None      #: (n,) its state of charge [-] (a [world] section)
+    motor_current: np.ndarray | None = None    #: (n, 3) each motor's current [A] (a [world] section)
+    battery_on: bool = False                   #: the scenario's world.battery
     gyro: np.ndarray | None = None               #: (n, 3) the gyro as measured [rad/s] (Omega when perfect)
     attitude_estimate: np.ndarray | None = None  #: (n, 3) the attitude the law received [rad] (Z when perfect)
     #: the command's set-point changes, (times (m,) [s], values (m + 1, 3) [rad]); None for a
@@ -95,7 +100,9 @@ class Result:
         if self.plant != "vehicle":
             return None
         return vehicle_metrics(self.Z, self.position, self.alloc_error, self.saturated,
-                               completed=self.status == "completed", landed=self.status == "landed")
+                               completed=self.status == "completed", landed=self.status == "landed", t=self.t,
+                               battery_voltage=self.battery_voltage if self.battery_on else None,
+                               battery_current=self.battery_current)
 
     @property
     def state_names(self) -> tuple[str, ...]:
@@ -246,7 +253,8 @@ def simulate(scenario: Scenario | str | os.PathLike, controller: str | Controlle
     bad = tuple(n for q, n in enumerate(names) if rep.nonfinite >> q & 1)
     return Result(scenario=scenario.name, controller=name, Theta_hat=theta, status=status, reason=reason,
                   t_stop=rep.t_stop, x_stop=np.array(rep.x_stop[:len(names)]), nonfinite=bad, plant=scenario.plant,
-                  setpoints=scenario.setpoints, fault_onsets=scenario.fault_onsets, **arrays)
+                  setpoints=scenario.setpoints, fault_onsets=scenario.fault_onsets,
+                  battery_on=bool(scenario.world is not None and scenario.world.battery), **arrays)
 
 
 def run_metrics(scenario: Scenario | str | os.PathLike, controller: str | Controller = "rastc", *,

@@ -116,10 +116,10 @@ static const char *const attitude_units[TT_PLANT_NX] = {"rad", "rad", "rad", "ra
 
 static const char *const vehicle_names[TT_VEHICLE_NX] = {
     "phi", "theta", "psi", "roll_rate", "pitch_rate", "yaw_rate", "zeta", "north", "east", "down", "v_north",
-    "v_east", "v_down", "rotor_speed_0", "rotor_speed_1", "rotor_speed_2", "tilt_0", "tilt_1", "tilt_2"};
+    "v_east", "v_down", "rotor_speed_0", "rotor_speed_1", "rotor_speed_2", "tilt_0", "tilt_1", "tilt_2", "soc"};
 static const char *const vehicle_units[TT_VEHICLE_NX] = {
     "rad", "rad", "rad", "rad/s", "rad/s", "rad/s", "-", "m", "m", "m", "m/s", "m/s", "m/s", "rad/s", "rad/s",
-    "rad/s", "rad", "rad", "rad"};
+    "rad/s", "rad", "rad", "rad", "-"};
 
 static const tt_plant_info plants[] = {
     {"attitude", TT_PLANT_NX, attitude_names, attitude_units, &tt_attitude_model, "tt_plant_params"},

@@ -101,6 +101,10 @@ static void log_row(const tt_log *log, long k, double t, const double *x, const 
     put4d(log->wrench, r4, pr->wrench);
     put3d(log->wind, r3, pr->wind);
     put1(log->airspeed, r1, pr->airspeed);
+    put1(log->battery_voltage, r1, pr->battery_voltage);
+    put1(log->battery_current, r1, pr->battery_current);
+    put1(log->battery_soc, r1, pr->battery_soc);
+    put3d(log->motor_current, r3, pr->motor_current);
     put4d(log->wrench_cmd, r4, ar->wrench_cmd);
     put4d(log->alloc_error, r4, ar->alloc_error);
     put1(log->saturated, r1, (double)ar->saturated);
@@ -148,9 +152,9 @@ tt_status tt_sim_sample(const tt_sim_params *sp, const tt_sim_plant *plant, cons
         } else {
             for (q = 0; q < 3; ++q)
                 prec.position[q] = prec.velocity[q] = prec.rotor_speed[q] = prec.tilt[q] = prec.thrust[q] =
-                    prec.wind[q] = 0.0;
+                    prec.wind[q] = prec.motor_current[q] = 0.0;
             for (q = 0; q < 4; ++q) prec.wrench[q] = 0.0;
-            prec.airspeed = 0.0;
+            prec.airspeed = prec.battery_voltage = prec.battery_current = prec.battery_soc = 0.0;
         }
         log_row(row->log, k, t, x, row->ref, out, &prec, arec, row->srec);
     }
@@ -160,11 +164,13 @@ tt_status tt_sim_sample(const tt_sim_params *sp, const tt_sim_plant *plant, cons
         double x_prev[TT_SIM_NX_MAX];
         for (q = 0; q < nx; ++q) x_prev[q] = x[q];
         const tt_status ps = pm->step(plant->params, plant->work, i, sp->plant_dt, input, x);
-        if (ps == TT_STOP_LANDED || ps == TT_STOP_CRASHED) { /* the ground ends the run at the contact state */
+        if ((ps == TT_STOP_LANDED || ps == TT_STOP_CRASHED) && !(sp->theta_max > 0 && !(fabs(x[1]) < sp->theta_max))) {
+            /* the ground ends the run at the contact state (one that also left the attitude
+             * envelope in this step stops at the envelope, below) */
             stop(rep, ps, k + 1, (double)(i + 1) * sp->plant_dt, x, nx);
             return ps;
         }
-        if (ps != TT_OK) {
+        if (ps != TT_OK && ps != TT_STOP_LANDED && ps != TT_STOP_CRASHED) {
             stop(rep, TT_ERR_PLANT_NONFINITE, k + 1, (double)i * sp->plant_dt, x_prev, nx);
             for (q = 0; q < nx; ++q)
                 if (!isfinite(x[q])) rep->nonfinite |= 1 << q;

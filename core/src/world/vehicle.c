@@ -10,6 +10,7 @@
 #define IV 10 /* velocity block  */
 #define IW 13 /* rotor speeds    */
 #define IA 16 /* tilt angles     */
+#define IS 19 /* state of charge */
 
 static int finite_n(const double *x, int n)
 {
@@ -164,6 +165,52 @@ static void trig_stage(const tt_vehicle_work *w, const double *x, const veh_trig
 
 static double clip(double x, double lo, double hi) { return x < lo ? lo : (x > hi ? hi : x); }
 
+/* open-circuit voltage of a LiPo cell [V] at state of charge 0, 0.05, ..., 1: the resting
+ * discharge curve commonly charted for LiPo packs (4.20 V full, 3.27 V empty) */
+static const double ocv_cell[21] = {3.27, 3.61, 3.69, 3.71, 3.73, 3.75, 3.77, 3.79, 3.80, 3.82, 3.84,
+                                    3.85, 3.87, 3.91, 3.95, 3.98, 4.02, 4.08, 4.11, 4.15, 4.20};
+
+/* the cell's open-circuit voltage at soc, linear between the chart's points [V] */
+static double cell_ocv(double soc)
+{
+    const double s = clip(soc, 0.0, 1.0) * 20.0;
+    const int k = (int)s;
+    return k >= 20 ? ocv_cell[20] : ocv_cell[k] + (s - (double)k) * (ocv_cell[k + 1] - ocv_cell[k]);
+}
+
+/* the pack and the motors at a state (tt_vehicle.h: Battery) */
+typedef struct {
+    double V, I;         /* pack voltage [V], current [A]  */
+    double Im[NR];       /* each motor's current     [A]  */
+} veh_power;
+
+static void battery_power(const tt_vehicle_params *p, const double *x, const double *eta, veh_power *b)
+{
+    const double E = (double)p->cells * cell_ocv(x[IS]), Ep = E - p->resistance * p->i_aux;
+    double Pm[NR], P = 0.0, disc;
+    int i;
+    for (i = 0; i < NR; ++i) {
+        const double wi = fabs(x[IW + i]);
+        Pm[i] = i < p->n_rotors ? eta[i] * p->k_m * wi * wi * wi / p->eta_m : 0.0;
+        P += Pm[i];
+    }
+    disc = Ep * Ep - 4.0 * p->resistance * P;
+    b->V = disc > 0.0 ? 0.5 * (Ep + sqrt(disc)) : 0.5 * Ep;
+    b->I = (b->V > 0.0 ? P / b->V : 0.0) + p->i_aux;
+    for (i = 0; i < NR; ++i) b->Im[i] = b->V > 0.0 ? Pm[i] / b->V : 0.0;
+}
+
+/* the rotors' top speed at state x: w_max, or KV V below it with a battery [rad/s] */
+static double top_speed(const tt_vehicle_params *p, const double *x, const double *eta)
+{
+    veh_power b;
+    double w;
+    if (!p->battery) return p->w_max;
+    battery_power(p, x, eta, &b);
+    w = p->kv * (3.14159265358979323846 / 30.0) * b.V;
+    return w < p->w_max ? w : p->w_max;
+}
+
 tt_status tt_vehicle_check(const tt_vehicle_params *p, const char **field)
 {
     int i, k;
@@ -200,6 +247,16 @@ tt_status tt_vehicle_check(const tt_vehicle_params *p, const char **field)
     if (!finite_n(p->cda, 3) || !(p->cda[0] >= 0 && p->cda[1] >= 0 && p->cda[2] >= 0)) return tt_reject(field, "cda");
     if (!(p->J_r >= 0) || !isfinite(p->J_r)) return tt_reject(field, "J_r");
     if (p->drag && tt_wind_check(&p->wind, 0) != TT_OK) return tt_reject(field, "wind");
+    if (p->battery != 0 && p->battery != 1) return tt_reject(field, "battery");
+    if (p->battery) {
+        if (p->cells < 1 || p->cells > 14) return tt_reject(field, "cells");
+        if (!(p->capacity > 0) || !isfinite(p->capacity)) return tt_reject(field, "capacity");
+        if (!(p->resistance >= 0) || !isfinite(p->resistance)) return tt_reject(field, "resistance");
+        if (!(p->soc0 > 0 && p->soc0 <= 1)) return tt_reject(field, "soc0");
+        if (!(p->i_aux >= 0) || !isfinite(p->i_aux)) return tt_reject(field, "i_aux");
+        if (!(p->kv > 0) || !isfinite(p->kv)) return tt_reject(field, "kv");
+        if (!(p->eta_m > 0 && p->eta_m <= 1)) return tt_reject(field, "eta_m");
+    }
     if (p->ground != 0 && p->ground != 1) return tt_reject(field, "ground");
     if (p->ground && (!(p->ground_height > 0) || !isfinite(p->ground_height))) return tt_reject(field, "ground_height");
     if (p->ground && (!(p->land_speed > 0) || !isfinite(p->land_speed))) return tt_reject(field, "land_speed");
@@ -321,6 +378,7 @@ static int servo_mode(const tt_vehicle_params *p, int fault_k, int i, double *va
 
 /* what the actuators aim at over a step, from the input held over it and the faults in force */
 typedef struct {
+    const double *eta; /* rotor effectiveness in force                                */
     int motor[NR];     /* 1: rotor i's speed follows wc (not ideal, i < n_rotors)   */
     int servo[NR];     /* 1: its tilt follows target (a servo neither stuck nor ideal) */
     double wc[NR];     /* clipped speed command                               [rad/s] */
@@ -328,15 +386,17 @@ typedef struct {
     double rate[NR];   /* tilt rate limit in force                             [rad/s] */
 } veh_aim;
 
-static void aim(const tt_vehicle_params *p, const tt_vehicle_work *w, const double *u, veh_aim *a)
+static void aim(const tt_vehicle_params *p, const tt_vehicle_work *w, const double *u, const double *eta,
+                double w_top, veh_aim *a)
 {
     int i;
+    a->eta = eta;
     for (i = 0; i < NR; ++i) {
         a->motor[i] = a->servo[i] = 0;
         a->wc[i] = a->target[i] = a->rate[i] = 0.0;
         if (p->ideal || i >= p->n_rotors) continue;
         a->motor[i] = 1;
-        a->wc[i] = clip(u[i], p->w_min, p->w_max);
+        a->wc[i] = clip(u[i], p->w_min, w_top);
         if (w->servo[i]) {
             double value;
             const int mode = servo_mode(p, w->fault_k, i, &value);
@@ -429,6 +489,12 @@ static void vehicle_f(const tt_vehicle_params *p, const tt_vehicle_work *w, cons
         const double wc = a->wc[i];
         dx[IW + i] = a->motor[i] ? (wc - x[IW + i]) * (wc > x[IW + i] ? w->inv_tau_up : w->inv_tau_down) : 0.0;
         dx[IA + i] = a->servo[i] ? clip((a->target[i] - x[IA + i]) * w->inv_tau_servo, -a->rate[i], a->rate[i]) : 0.0;
+    }
+    dx[IS] = 0.0;
+    if (p->battery) {
+        veh_power b;
+        battery_power(p, x, a->eta, &b);
+        dx[IS] = -b.I / (3600.0 * p->capacity);
     }
     if (p->drag || p->rotor_inertia) { /* the air and the rotors' inertia, added where switched on */
         double Fd[3], Md[3];
@@ -586,6 +652,16 @@ static void vehicle_record(const void *params, const void *work, const double *x
         }
         rec->airspeed = sqrt(dot3(va, va));
     }
+    rec->battery_voltage = rec->battery_current = 0.0;
+    rec->battery_soc = x[IS];
+    for (i = 0; i < 3; ++i) rec->motor_current[i] = 0.0;
+    if (p->battery) {
+        veh_power b;
+        battery_power(p, x, eta, &b);
+        rec->battery_voltage = b.V;
+        rec->battery_current = b.I;
+        for (i = 0; i < 3; ++i) rec->motor_current[i] = b.Im[i];
+    }
 }
 
 static tt_status vehicle_step(const void *params, void *work, long i, double h, const double *input, double *x)
@@ -603,7 +679,7 @@ static tt_status vehicle_step(const void *params, void *work, long i, double h, 
     if (i == 0) w->ground_down = x[IP + 2] + p->ground_height;
     apply_faults(p, w, (double)i * h, x); /* faults in force at the start of the step hold over it */
     eta = fault_eta(p, w->fault_k);
-    aim(p, w, input, &a);
+    aim(p, w, input, eta, top_speed(p, x, eta), &a);
     tt_plant_exo_seq_next(&p->att, &w->att.seq, &mid);
     tt_plant_exo_seq_next(&p->att, &w->att.seq, &end);
     if (end_holds(w, x)) { /* the last step ended here: its trig and wrench of x */
@@ -656,7 +732,7 @@ void tt_vehicle_deriv(const tt_vehicle_params *p, const tt_vehicle_work *w, cons
     veh_aim a;
     trig_libm(w, x, &tr);
     wrench_fast(p, w, x + IW, tr.sa, tr.ca, fault_eta(p, w->fault_k), F, M);
-    aim(p, w, u, &a);
+    aim(p, w, u, fault_eta(p, w->fault_k), top_speed(p, x, fault_eta(p, w->fault_k)), &a);
     vehicle_f(p, w, e, x, &tr, F, M, &a, dx);
 }
 

@@ -318,9 +318,10 @@ LOG_VECTORS = ("Z", "Omega", "y_d", "u", "e1", "e2", "v")
 LOG_SCALARS = ("t", "zeta", "th1_hat", "th2_hat", "r", "theta_norm")
 #: what the rotor-level vehicle adds to the log, with the columns of each signal
 VEHICLE_LOG = {"position": 3, "velocity": 3, "rotor_speed": 3, "tilt": 3, "thrust": 3, "wrench": 4,
-               "wind": 3, "airspeed": 1, "wrench_cmd": 4, "alloc_error": 4, "saturated": 1}
-#: what a vehicle with a [world] section adds (the air)
-WORLD_LOG = ("wind", "airspeed")
+               "wind": 3, "airspeed": 1, "battery_voltage": 1, "battery_current": 1, "battery_soc": 1,
+               "motor_current": 3, "wrench_cmd": 4, "alloc_error": 4, "saturated": 1}
+#: what a vehicle with a [world] section adds (the air and the battery)
+WORLD_LOG = ("wind", "airspeed", "battery_voltage", "battery_current", "battery_soc", "motor_current")
 #: bytes per value in the log (double)
 LOG_ITEM_BYTES = 8
 
@@ -358,7 +359,7 @@ def run(s: Scenario, make_controller: Callable[[Core], tuple[Any, int]], precisi
     block = np.empty((rows, sum(widths.values())))
     base, out, log, col = block.ctypes.data, {}, Log(stride=block.shape[1]), 0
     for n, w in widths.items():
-        out[n] = block[:, col] if n in LOG_SCALARS or n in ("saturated", "airspeed") else block[:, col:col + w]
+        out[n] = block[:, col] if n in LOG_SCALARS or (w == 1 and n != "weights") else block[:, col:col + w]
         setattr(log, n, C.cast(base + LOG_ITEM_BYTES * col, _dp))
         col += w
     rep = Report()

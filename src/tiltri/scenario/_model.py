@@ -91,8 +91,8 @@ class Scenario(_Model):
     @property
     def initial_state(self) -> np.ndarray:
         """Plant state at t = 0: [Z (rad), Omega (rad/s), zeta], shape (7,); with an airframe
-        (19,): then NED position (m), velocity (0), rotor speeds at the hover trim share
-        sqrt(m g / (n k_f)) and tilts 0."""
+        (20,): then NED position (m), velocity (0), rotor speeds at the hover trim share
+        sqrt(m g / (n k_f)), tilts 0 and the battery's state of charge."""
         v = self.vehicle
         att = np.concatenate([np.deg2rad(v.initial_attitude_deg), np.deg2rad(v.initial_rate_deg_s),
                               [self.unmodeled_dynamics.initial]])
@@ -101,7 +101,7 @@ class Scenario(_Model):
         n = len(v.airframe.rotors)
         w0 = math.sqrt(v.mass_kg * _core.GRAVITY / (n * v.airframe.k_f_n_s2))
         w = [w0 if i < n else 0.0 for i in range(3)]
-        return np.concatenate([att, v.initial_position_m, np.zeros(3), w, np.zeros(3)])
+        return np.concatenate([att, v.initial_position_m, np.zeros(3), w, np.zeros(3), [v.battery.initial_soc]])
 
     @property
     def model_mass(self) -> float:

@@ -95,6 +95,9 @@ Actuators = table_model("Actuators", "vehicle.actuators", "The actuators' model 
 AltitudeHold = table_model("AltitudeHold", "vehicle.altitude", "The thrust command's gains (tt_thrust_params).")
 
 
+#: [vehicle.battery]: the pack the rotors draw on when world.battery is on (tt_vehicle.h)
+Battery = table_model("Battery", "vehicle.battery", "The vehicle's LiPo pack (tt_vehicle_params).")
+
 _INERTIA, _ = _table_field(_core.member_of_key("vehicle.inertia_kg_m2"))
 _MASS, _MASS_DEFAULT = _table_field(_core.member_of_key("vehicle.mass_kg"))
 
@@ -108,6 +111,7 @@ class Vehicle(_Model):
     initial_position_m: _vec3(Real) = (0.0, 0.0, 0.0)  #: NED, with an airframe
     actuators: Actuators = Actuators()
     altitude: AltitudeHold = AltitudeHold()
+    battery: Battery = Battery()
     faults: Annotated[tuple[VehicleFault, ...], BeforeValidator(_as_tuple)] = ()
 
     @property
@@ -189,5 +193,6 @@ Wind = table_model("Wind", "world.wind", "The wind at the vehicle (tt_wind_param
 #: [world]: the air and the rotors' inertia around the rotor-level vehicle (docs/vehicle.md); each
 #: term off unless switched on
 World = table_model("World", "world", "The air and the rotors' inertia of the rotor-level vehicle (tt_vehicle_params).",
-                    override={"drag": (bool, False), "rotor_inertia": (bool, False), "ground": (bool, False)},
-                    wind=(Wind, Wind()), order=("drag", "rotor_inertia", "ground"))
+                    override={"drag": (bool, False), "rotor_inertia": (bool, False), "battery": (bool, False),
+                              "ground": (bool, False)},
+                    wind=(Wind, Wind()), order=("drag", "rotor_inertia", "battery", "ground"))

@@ -30,7 +30,11 @@ extern "C" {
     MEMBER(V, double, thrust, 3, 1, "N", "rotor thrusts")                            \
     MEMBER(V, double, wrench, 4, 1, "N, N m", "[T; tau] the actuators produce now")      \
     MEMBER(V, double, wind, 3, 1, "m/s", "the wind at the vehicle, NED")                \
-    MEMBER(S, double, airspeed, 1, 1, "m/s", "|v - wind|, the speed through the air")
+    MEMBER(S, double, airspeed, 1, 1, "m/s", "|v - wind|, the speed through the air")   \
+    MEMBER(S, double, battery_voltage, 1, 1, "V", "the pack's voltage")                 \
+    MEMBER(S, double, battery_current, 1, 1, "A", "the pack's current")                 \
+    MEMBER(S, double, battery_soc, 1, 1, "-", "its state of charge")                    \
+    MEMBER(V, double, motor_current, 3, 1, "A", "each motor's current")
 TT_STRUCT(tt_plant_record);
 
 /* What the vehicle's sensors would measure if they were perfect (tt_sensors.h). */

@@ -87,6 +87,10 @@ TT_STRUCT(tt_sim_params);
     MEMBER(S, double *, wrench, 1, 1, "N, N m", "(rows, 4)  [T; tau] produced")                        \
     MEMBER(S, double *, wind, 1, 1, "m/s", "(rows, 3)  the wind at the vehicle, NED")                  \
     MEMBER(S, double *, airspeed, 1, 1, "m/s", "(rows)     |v - wind|")                                 \
+    MEMBER(S, double *, battery_voltage, 1, 1, "V", "(rows)     the pack's voltage")                    \
+    MEMBER(S, double *, battery_current, 1, 1, "A", "(rows)     the pack's current")                    \
+    MEMBER(S, double *, battery_soc, 1, 1, "-", "(rows)     its state of charge")                       \
+    MEMBER(S, double *, motor_current, 1, 1, "A", "(rows, 3)  each motor's current")                    \
     MEMBER(S, double *, wrench_cmd, 1, 1, "N, N m", "(rows, 4)  [T; tau] demanded")                    \
     MEMBER(S, double *, alloc_error, 1, 1, "N, N m", "(rows, 4)  allocated - demanded")                \
     MEMBER(S, double *, saturated, 1, 1, "", "(rows)     1 when an actuator limit was active, else 0") \

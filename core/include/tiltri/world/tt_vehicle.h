@@ -3,8 +3,9 @@
  * up to three rotors with first-order motors and optional tilt servos, with the paper's
  * disturbance d_tau, uncertainty Lambda and unmodeled dynamics zeta acting as external torques.
  *
- * State (TT_VEHICLE_NX = 19): [Z (3) rad, Omega (3) rad/s, zeta (1) | p (3) NED position m,
- * v (3) NED velocity m/s | w (3) rotor speeds rad/s | alpha (3) tilt angles rad]. The first
+ * State (TT_VEHICLE_NX = 20): [Z (3) rad, Omega (3) rad/s, zeta (1) | p (3) NED position m,
+ * v (3) NED velocity m/s | w (3) rotor speeds rad/s | alpha (3) tilt angles rad | soc (1) the
+ * battery's state of charge, constant without a battery]. The first
  * block is the attitude plant's state, so the law's measurement is the same on both plants.
  * Input (TT_VEHICLE_NU = 6): [w_cmd (3) rad/s, alpha_cmd (3) rad], held over a controller sample.
  *
@@ -23,6 +24,12 @@
  *   rotor inertia: h = J_r sum s_i w_i a_i,  M -= J_r sum s_i (w_i_dot a_i + w_i a_i_dot) + Omega x h,
  *          a_i_dot = alpha_i_dot (cos(alpha_i) (h_i x a0_i) - sin(alpha_i) a0_i)
  * The accelerometer reads (F, drag included) / m.
+ * Battery (flag battery): a Thevenin pack of `cells` LiPo cells, E = cells E_cell(soc) (the
+ * open-circuit curve of vehicle.c), internal resistance R. The motors draw P = sum eta_i k_m |w_i|^3
+ * / eta_m (shaft power over efficiency), the avionics i_aux: V = (E' + sqrt(E'^2 - 4 R P)) / 2 with
+ * E' = E - R i_aux (V = E'/2 where the pack cannot deliver P), I = P / V + i_aux,
+ * soc_dot = -I / (3600 capacity). Each rotor's top speed is min(w_max, KV V), KV in rad/s/V, the
+ * voltage taken at the start of each plant step and held over it.
  * Ground (flag ground): a plane ground_height below the start; the step whose end state is at or
  * below it returns TT_STOP_LANDED when |v| <= land_speed and acos(cos(phi) cos(theta)) <= land_tilt
  * there, else TT_STOP_CRASHED: the run ends at that state.
@@ -45,7 +52,7 @@ extern "C" {
 #endif
 
 #define TT_VEHICLE_MAX_ROTORS 3
-#define TT_VEHICLE_NX 19
+#define TT_VEHICLE_NX 20
 #define TT_VEHICLE_NU 6
 #define TT_VEHICLE_MAX_FAULTS 16 /* distinct onset times of rotor and servo faults */
 
@@ -108,6 +115,21 @@ typedef enum {
     PARAM(S, double, J_r, 1, 1, "kg m^2", (0), 0, TT_INF, TT_HI_OPEN, "vehicle.airframe.rotor_inertia_kg_m2",       \
           "each rotor's inertia about its axis (propeller and motor bell)")                                         \
     MEMBER(S, tt_wind_params, wind, 1, 1, "", "the wind at the vehicle (tt_wind.h), acting through the drag")       \
+    PARAM(S, int, battery, 1, 1, "-", (0), 0, 1, TT_CLOSED, "world.battery",                                        \
+          "1: the rotors draw on a battery whose voltage sags with the current and sets their top speed")           \
+    PARAM(S, int, cells, 1, 1, "-", (4), 1, 14, TT_CLOSED, "vehicle.battery.cells", "LiPo cells in series (S)")      \
+    PARAM(S, double, capacity, 1, 1, "A h", (5), 0, TT_INF, TT_OPEN, "vehicle.battery.capacity_ah",                 \
+          "capacity from full to empty")                                                                            \
+    PARAM(S, double, resistance, 1, 1, "ohm", (0.02), 0, TT_INF, TT_HI_OPEN, "vehicle.battery.resistance_ohm",      \
+          "internal resistance of the pack (and its leads)")                                                        \
+    PARAM(S, double, soc0, 1, 1, "-", (1), 0, 1, TT_LO_OPEN, "vehicle.battery.initial_soc",                         \
+          "state of charge at t = 0 (1: full)")                                                                     \
+    PARAM(S, double, i_aux, 1, 1, "A", (0.5), 0, TT_INF, TT_HI_OPEN, "vehicle.battery.avionics_current_a",          \
+          "current of everything but the motors")                                                                   \
+    PARAM(S, double, kv, 1, 1, "rpm/V", (600), 0, TT_INF, TT_OPEN, "vehicle.airframe.motor_kv_rpm_v",               \
+          "the motors' speed per volt under the propeller's load: top speed KV V")                                  \
+    PARAM(S, double, eta_m, 1, 1, "-", (0.8), 0, 1, TT_LO_OPEN, "vehicle.airframe.motor_efficiency",                \
+          "shaft power over electrical power of a motor and its ESC")                                               \
     PARAM(S, int, ground, 1, 1, "-", (0), 0, 1, TT_CLOSED, "world.ground",                                          \
           "1: a ground plane; touching it ends the run, landed (slow and level) or crashed")                        \
     PARAM(S, double, ground_height, 1, 1, "m", (10), 0, TT_INF, TT_OPEN, "world.ground_height_m",                   \
