@@ -39,8 +39,39 @@ w (3) rotor speeds, alpha (3) tilt angles].
       and the attitude (phi, theta, psi = 0) turned so that R_nb F = -m g e3.  Where F has no
       horizontal part this is (E15) for [m g, 0, 0, 0] itself; in general it is (E15) for
       [m g cos(phi) cos(theta), 0, 0, 0].
+
+The world terms (tt_vehicle.h, tt_wind.h), each absent unless its switch is on ('drag',
+'rotor_inertia'):
+(E17) air-relative velocity in body axes u = R_nb(Z)' (v - w_air), w_air the wind of (E22) at
+      the start of the plant step, held over it; at hub i: u_i = u + Omega x r_i
+(E18) rotor (H-force) drag, at the hub, in the rotor plane: D_i = -k_h |w_i| (u_i - (u_i . a_i) a_i);
+      F += sum D_i,  M += sum r_i x D_i
+(E19) body drag at the CG, per body axis: D_b = -rho/2 C_dA (.) u |u|;  F += D_b
+(E20) rotor angular momentum h = J_r sum s_i w_i a_i, with a_i_dot = alpha_i_dot (cos(alpha_i)
+      (h_i x a0_i) - sin(alpha_i) a0_i):  M -= J_r sum s_i (w_i_dot a_i + w_i a_i_dot) + Omega x h
+      (w_i_dot, alpha_i_dot those of (E9), (E10), (E13) at the same stage)
+(E21) accelerometer: the specific force f = (F + D) / m in body axes: rotors and drag (E18),
+      (E19), not gravity
+(E22) wind w_air(t_k) = mean + T_nh [u_k, v_k, w_k] + sum_j g_j(t_k), t_k = k h the start of plant
+      step k; T_nh's columns: u along the mean wind's horizontal direction (north without one),
+      v horizontal to its right, w down
+(E23) Dryden low-altitude scales (h_ft the altitude in feet): L_w = h, L_u = L_v = h_ft /
+      (0.177 + 0.000823 h_ft)^1.2 ft; sigma_w = 0.1 W20, sigma_u = sigma_v = sigma_w /
+      (0.177 + 0.000823 h_ft)^0.4; tau = L / V
+(E24) shaping filters as state-space realisations driven by unit white noise n, x' = A x + B n,
+      y = c C x: u: A = [-a], B = [1], C = [1]; v and w: A = [-a 1; 0 -a], B = [0; 1],
+      C = [(1 - sqrt(3)) a^2, sqrt(3) a] (so that C (s - A)^-1 B = (1 + sqrt(3) tau s) / (1 + tau s)^2
+      up to a gain), a = 1 / tau; c = sigma / sqrt(C P C'), P the stationary covariance,
+      A P + P A' + B B' = 0
+(E25) exact discretisation at h (Van Loan): expm([[-A, B B'], [0, A']] h) = [[., G], [0, Phi']],
+      Phi = e^{A h}, Q_h = Phi G;  x_{k+1} = Phi x_k + chol(Q_h) n_{k+1},  x_0 = chol(P) n_0
+(E26) the normals n_k: the counter-based ones of the wind's seed, stream 0 for u, 1 and 2 for v,
+      3 and 4 for w, counter k (supplied by the caller: cfg['wind']['normal'](seed, stream, k))
+(E27) gust j: g_j(t) = peak_j (1 - cos(2 pi (t - start_j) / duration_j)) / 2 on
+      [start_j, start_j + duration_j], else 0
 """
 import numpy as np
+import scipy.linalg
 
 from . import numpy_loop
 
@@ -131,13 +162,16 @@ def vehicle_cfg(name, **overrides):
         'x0': np.zeros(NX),
         'ideal_actuators': False,
         'faults': [],
+        'drag': False, 'rotor_inertia': False,                                   # (E17)-(E20) off
+        'rho': 1.225, 'k_h': 0.0, 'cda': np.zeros(3), 'J_r': 0.0,
+        'wind': None,                                                            # (E22): still air
     })
     c.update(overrides)
     return c
 
 
 _VEC = ('J', 'rotor_pos', 'rotor_axis0', 'hinge', 'spin', 'tilt_min', 'tilt_max', 'tilt_rate',
-        'dist_amp', 'dist_freq', 'dist_phase', 'dist_offset', 'x0')
+        'dist_amp', 'dist_freq', 'dist_phase', 'dist_offset', 'x0', 'cda')
 
 
 def _prepare(cfg):
@@ -186,6 +220,129 @@ def zeta_rate(c, t, Z, Om, zeta):
         + c['zeta_forcing_amp'] * np.sin(c['zeta_forcing_freq'] * t)             # (E5)
 
 
+# ----------------------------------------------------------------------- the air and the rotors' inertia
+def air_velocity(c, x, wind):
+    """u = R_nb' (v - w_air), body axes.                                         # (E17)"""
+    return rot_nb(x[ZE]).T @ (x[V] - wind)                                       # (E17)
+
+
+def drag_wrench(c, x, wind):
+    """Rotor and body drag: force (body) and moment about the CG.                # (E17)-(E19)"""
+    u = air_velocity(c, x, wind)                                                 # (E17)
+    a = thrust_axes(c, x[ALPHA])                                                 # (E6)
+    F, M = np.zeros(3), np.zeros(3)
+    for i in range(3):
+        ui = u + cross(x[OM], c['rotor_pos'][i])                                 # (E17) hub i
+        D = -c['k_h'] * abs(x[W][i]) * (ui - (ui @ a[i]) * a[i])                 # (E18)
+        F = F + D                                                                # (E18)
+        M = M + cross(c['rotor_pos'][i], D)                                      # (E18)
+    F = F - 0.5 * c['rho'] * c['cda'] * u * np.sqrt(u @ u)                       # (E19)
+    return F, M
+
+
+def rotor_momentum(c, w, alpha):
+    """h = J_r sum s_i w_i a_i, body axes.                                       # (E20)"""
+    return c['J_r'] * (c['spin'] * w) @ thrust_axes(c, alpha)                    # (E20)
+
+
+def rotor_inertia_moment(c, x, w_dot, alpha_dot):
+    """-(J_r sum s_i (w_i_dot a_i + w_i a_i_dot) + Omega x h).                   # (E20)"""
+    w, alpha = x[W], x[ALPHA]
+    a = thrust_axes(c, alpha)                                                    # (E6)
+    a_dot = alpha_dot[:, None] * (np.cos(alpha)[:, None] * c['tilt_dir']
+                                  - np.sin(alpha)[:, None] * c['rotor_axis0'])   # (E20) d a_i / dt
+    h_dot = c['J_r'] * ((c['spin'] * w_dot) @ a + (c['spin'] * w) @ a_dot)       # (E20) in body axes
+    return -(h_dot + cross(x[OM], rotor_momentum(c, w, alpha)))                  # (E20)
+
+
+def specific_force(cfg, x, wind=np.zeros(3), eta=np.ones(3)):
+    """What the accelerometer reads, body axes [m/s^2].                          # (E21)"""
+    c = _prepare(cfg)
+    F, _ = rotor_wrench(c, x[W], x[ALPHA], eta)                                  # (E8)
+    if c['drag']:
+        F = F + drag_wrench(c, x, np.asarray(wind, dtype=float))[0]              # (E18), (E19)
+    return F / c['mass']                                                         # (E21)
+
+
+# ----------------------------------------------------------------------- wind
+FT = 0.3048                                                                      # [m]
+
+
+def dryden_scales(altitude, w20):
+    """Scale lengths L_u, L_v, L_w [m] and intensities sigma_u, sigma_v, sigma_w [m/s].  # (E23)"""
+    h_ft = altitude / FT
+    d = 0.177 + 0.000823 * h_ft                                                  # (E23)
+    L_uv = h_ft / d**1.2 * FT                                                    # (E23)
+    s_w = 0.1 * w20                                                              # (E23)
+    s_uv = s_w / d**0.4                                                          # (E23)
+    return np.array([L_uv, L_uv, altitude]), np.array([s_uv, s_uv, s_w])
+
+
+def dryden_realisation(order, tau, sigma):
+    """(A, B, C) of (E24), C scaled for the stationary standard deviation sigma, and P."""
+    a = 1.0 / tau
+    if order == 1:
+        A, B, Cm = np.array([[-a]]), np.array([[1.0]]), np.array([1.0])         # (E24) u
+    else:
+        A = np.array([[-a, 1.0], [0.0, -a]])                                     # (E24) v, w
+        B = np.array([[0.0], [1.0]])
+        Cm = np.array([(1.0 - np.sqrt(3.0)) * a * a, np.sqrt(3.0) * a])          # (E24)
+    P = scipy.linalg.solve_continuous_lyapunov(A, -B @ B.T)                      # (E24) A P + P A' + B B' = 0
+    return A, B, Cm * (sigma / np.sqrt(Cm @ P @ Cm)), P                          # (E24)
+
+
+def van_loan(A, B, h):
+    """Phi = e^{A h} and Q_h = int_0^h e^{A s} B B' e^{A' s} ds.                 # (E25)"""
+    n = A.shape[0]
+    Mx = np.zeros((2 * n, 2 * n))
+    Mx[:n, :n], Mx[:n, n:], Mx[n:, n:] = -A, B @ B.T, A.T                        # (E25)
+    E = scipy.linalg.expm(Mx * h)                                                # (E25)
+    Phi = E[n:, n:].T                                                            # (E25)
+    return Phi, Phi @ E[:n, n:]                                                  # (E25)
+
+
+def wind_directions(mean):
+    """Columns of T_nh: u, v, w in NED.                                          # (E22)"""
+    n = np.hypot(mean[0], mean[1])
+    cu, su = (mean[0] / n, mean[1] / n) if n > 0 else (1.0, 0.0)                 # (E22) north without one
+    return np.array([[cu, -su, 0.0], [su, cu, 0.0], [0.0, 0.0, 1.0]])           # (E22)
+
+
+def gust(g, t):
+    """The 1-cosine gust g (dict start, duration, peak) at t.                    # (E27)"""
+    r = (t - g['start']) / g['duration']
+    if 0.0 <= r <= 1.0:
+        return np.asarray(g['peak'], dtype=float) * 0.5 * (1.0 - np.cos(2.0 * np.pi * r))   # (E27)
+    return np.zeros(3)
+
+
+def wind_series(wind, h, n):
+    """w_air(t_k) for k = 0..n-1 at plant step h (NED, (n, 3)).                  # (E22)-(E27)
+
+    wind: 'mean' (3,), 'w20', 'altitude', 'speed', 'seed', 'gusts' [dicts start, duration,
+    peak], 'normal' (callable(seed, stream, k) -> the normal of (E26)).
+    """
+    mean = np.asarray(wind['mean'], dtype=float)
+    out = np.tile(mean, (n, 1))
+    if wind['w20'] > 0:
+        L, sigma = dryden_scales(wind['altitude'], wind['w20'])                  # (E23)
+        Tnh = wind_directions(mean)
+        normal, seed = wind['normal'], wind['seed']
+        for q, (order, streams) in enumerate([(1, [0]), (2, [1, 2]), (2, [3, 4])]):   # (E26) u; v; w
+            A, B, Cm, P = dryden_realisation(order, L[q] / wind['speed'], sigma[q])
+            Phi, Q = van_loan(A, B, h)                                           # (E25)
+            LQ, LP = np.linalg.cholesky(Q), np.linalg.cholesky(P)                # lower factors
+            x = LP @ np.array([normal(seed, st, 0) for st in streams])           # (E25) stationary start
+            y = np.zeros(n)
+            for k in range(n):
+                y[k] = Cm @ x                                                    # (E24)
+                x = Phi @ x + LQ @ np.array([normal(seed, st, k + 1) for st in streams])   # (E25), (E26)
+            out += y[:, None] * Tnh[:, q]                                        # (E22)
+    for g in wind.get('gusts', ()):
+        out += np.array([gust(g, k * h) for k in range(n)])                      # (E27) at t_k = k h
+    return out
+
+
 # ----------------------------------------------------------------------- faults
 def fault_state(c, t):
     """Fault values in force over a plant step starting at t.                    # (E11), (E12)"""
@@ -216,13 +373,14 @@ def _stuck_jumps(c, t, x, done):
     return x
 
 
-def held_inputs(c, wc, ac, fs):
-    """What the plant sees over one RK4 step.                                    # (E9)-(E11)"""
+def held_inputs(c, wc, ac, fs, wind=np.zeros(3)):
+    """What the plant sees over one RK4 step (the wind of (E22) held).           # (E9)-(E11)"""
     wc_cl = np.clip(wc, c['w_min'], c['w_max'])                                  # (E9)
     ac_cl = np.clip(ac, c['tilt_min'], c['tilt_max'])                            # (E10)
     target = np.clip(ac_cl + fs['bias'], c['tilt_min'], c['tilt_max'])          # (E11) bias
     moving = c['has_servo'] & ~fs['stuck']                                       # (E10), (E11) stuck
-    return {'wc': wc_cl, 'target': target, 'rate': fs['rate'], 'eta': fs['eta'], 'moving': moving}
+    return {'wc': wc_cl, 'target': target, 'rate': fs['rate'], 'eta': fs['eta'], 'moving': moving,
+            'wind': np.asarray(wind, dtype=float)}
 
 
 # ----------------------------------------------------------------------- plant
@@ -231,12 +389,6 @@ def vehicle_rhs(c, t, x, u):
     v, Z, Om, zeta, w, alpha = x[V], x[ZE], x[OM], x[ZETA], x[W], x[ALPHA]
     J = c['J']
     F, M = rotor_wrench(c, w, alpha, u['eta'])                                   # (E6)-(E8)
-    p_dot = v                                                                    # (E1)
-    v_dot = c['g'] * E3 + rot_nb(Z) @ F / c['mass']                              # (E2)
-    Z_dot = rot_R_inv(Z) @ Om                                                    # (E3), (5)
-    Om_dot = (M + uncertainty(c, t, Z, Om, zeta) - cross(Om, J * Om)
-              - disturbance(c, t)) / J                                           # (E4), (3)
-    zeta_dot = zeta_rate(c, t, Z, Om, zeta)                                      # (E5)
     if c['ideal_actuators']:
         w_dot = np.zeros(3)                                                      # (E13)
         alpha_dot = np.zeros(3)                                                  # (E13)
@@ -246,6 +398,17 @@ def vehicle_rhs(c, t, x, u):
         alpha_dot = np.where(u['moving'],
                              np.clip((u['target'] - alpha) / c['tau_s'], -u['rate'], u['rate']),
                              0.0)                                                # (E10), (E11)
+    if c['drag']:
+        Fd, Md = drag_wrench(c, x, u['wind'])                                    # (E17)-(E19)
+        F, M = F + Fd, M + Md
+    if c['rotor_inertia']:
+        M = M + rotor_inertia_moment(c, x, w_dot, alpha_dot)                     # (E20)
+    p_dot = v                                                                    # (E1)
+    v_dot = c['g'] * E3 + rot_nb(Z) @ F / c['mass']                              # (E2)
+    Z_dot = rot_R_inv(Z) @ Om                                                    # (E3), (5)
+    Om_dot = (M + uncertainty(c, t, Z, Om, zeta) - cross(Om, J * Om)
+              - disturbance(c, t)) / J                                           # (E4), (3)
+    zeta_dot = zeta_rate(c, t, Z, Om, zeta)                                      # (E5)
     return np.concatenate([p_dot, v_dot, Z_dot, Om_dot, [zeta_dot], w_dot, alpha_dot])
 
 
@@ -262,7 +425,7 @@ def simulate_vehicle(cfg, commands):
 
     Returns the samples k = 0..N at t_k = k substeps plant_dt: 't', 'x' (the state the
     commands were computed from), 'wc', 'ac' (the commands as returned), 'eta' (in force
-    over the step starting at t_k).
+    over the step starting at t_k), 'wind' (w_air(t_k) of (E22); 0 without drag).
     """
     c = _prepare(cfg)
     h = c['plant_dt']
@@ -273,6 +436,9 @@ def simulate_vehicle(cfg, commands):
     out = {'t': np.zeros(N + 1), 'x': np.zeros((N + 1, NX)),
            'wc': np.zeros((N + 1, 3)), 'ac': np.zeros((N + 1, 3)), 'eta': np.zeros((N + 1, 3))}
     jumped = set()
+    airy = c['drag'] and c['wind'] is not None                                   # the wind acts through the drag
+    wind = wind_series(c['wind'], h, N * m + 1) if airy else np.zeros((N * m + 1, 3))   # (E22) per plant step
+    out['wind'] = wind[::m]                                                      # at the samples
     for k in range(N + 1):
         i0 = k * m
         t_k = i0 * h
@@ -290,7 +456,7 @@ def simulate_vehicle(cfg, commands):
                 x[W] = wc                                                        # (E13)
                 moving = c['has_servo'] & ~fs['stuck']
                 x[ALPHA] = np.where(moving, ac + fs['bias'], x[ALPHA])           # (E13)
-            x = rk4_step(c, t_i, x, held_inputs(c, wc, ac, fs), h)               # (E14)
+            x = rk4_step(c, t_i, x, held_inputs(c, wc, ac, fs, wind[i]), h)      # (E14), (E22)
     return out
 
 
@@ -371,10 +537,10 @@ def hover_state(cfg):
     return x
 
 
-def state_rate(cfg, t, x, wc, ac):
-    """x_dot at (t, x) for held commands (wc, ac), faults of cfg in force at t."""
+def state_rate(cfg, t, x, wc, ac, wind=np.zeros(3)):
+    """x_dot at (t, x) for held commands (wc, ac), faults of cfg in force at t, wind held."""
     c = _prepare(cfg)
-    return vehicle_rhs(c, t, x, held_inputs(c, wc, ac, fault_state(c, t)))
+    return vehicle_rhs(c, t, x, held_inputs(c, wc, ac, fault_state(c, t), wind))
 
 
 # ----------------------------------------------------------------------- self-test
