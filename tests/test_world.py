@@ -40,6 +40,7 @@ QUIET = {"disturbance": {"amplitude_n_m": [0.0, 0.0, 0.0]},
          "unmodeled_dynamics": {"state_gain": 0.0, "forcing_amplitude": 0.0}}
 # the state of the core's vehicle (tt_vehicle.h): [Z, Omega, zeta | p, v | w | alpha]
 CZ, COM, CP, CV, CW, CA = slice(0, 3), slice(3, 6), slice(7, 10), slice(10, 13), slice(13, 16), slice(16, 19)
+NX = CORE.plants["vehicle"].nx  # the core's vehicle state (the battery's state of charge last)
 
 
 def rng_normal(seed: int, stream: int, k: int) -> float:
@@ -51,7 +52,9 @@ def world_dict(airframe: str, world: dict | None, frame: dict | None = None, ide
                **sections) -> dict:
     """A vehicle scenario with airframe overrides (the drag and inertia coefficients) and a [world]."""
     d = vehicle_dict(airframe, ideal, **sections)
-    d["vehicle"]["airframe"] = {"preset": airframe, **copy.deepcopy(frame or {})}
+    # the presets carry drag and inertia coefficients: every test states its own (0 unless given)
+    zero = {"rotor_drag_n_s2_m": 0.0, "body_drag_area_m2": [0.0, 0.0, 0.0], "rotor_inertia_kg_m2": 0.0}
+    d["vehicle"]["airframe"] = {"preset": airframe, **zero, **copy.deepcopy(frame or {})}
     if world is not None:
         d["world"] = copy.deepcopy(world)
     return d
@@ -77,7 +80,7 @@ class Plant:
         _START(self.model.start)(C.addressof(self.p), self.h, C.addressof(self.work))
 
     def deriv(self, x, u) -> np.ndarray:
-        x, u, dx = np.ascontiguousarray(x, float), np.ascontiguousarray(u, float), np.zeros(19)
+        x, u, dx = np.ascontiguousarray(x, float), np.ascontiguousarray(u, float), np.zeros(NX)
         LIB.tt_vehicle_deriv(C.addressof(self.p), C.addressof(self.work), C.addressof(self.exo),
                              x.ctypes.data, u.ctypes.data, dx.ctypes.data)
         return dx
@@ -85,7 +88,7 @@ class Plant:
     def run(self, x0, u, n) -> np.ndarray:
         """States after 0..n plant steps with input u held."""
         x, u = np.array(x0, dtype=float), np.ascontiguousarray(u, float)
-        out, step = np.zeros((n + 1, 19)), _STEP(self.model.step)
+        out, step = np.zeros((n + 1, NX)), _STEP(self.model.step)
         out[0] = x
         for i in range(n):
             assert step(C.addressof(self.p), C.addressof(self.work), i, self.h, u.ctypes.data, x.ctypes.data) == 0
@@ -239,7 +242,7 @@ def rotor_torque(plant: Plant, x, u) -> np.ndarray:
 
 
 def state(Omega=(0.0, 0.0, 0.0), w=(600.0, 600.0, 600.0), alpha=(0.0, 0.0, 0.0)) -> np.ndarray:
-    x = np.zeros(19)
+    x = np.zeros(NX)
     x[COM], x[CW], x[CA] = Omega, w, alpha
     return x
 

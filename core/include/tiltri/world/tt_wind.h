@@ -18,8 +18,8 @@
  * without one), v horizontal to its right, w down.
  *
  * Discretisation, exact at the plant step h: u_{k+1} = e^{-h/tau} u_k + sigma_u sqrt(1 -
- * e^{-2h/tau}) n_k; v and w from the two-state realisation x' = A x + B n, A = [-a 1; 0 -a],
- * B = [0; 1], a = 1/tau, y = C x: x_{k+1} = e^{Ah} x_k + chol(Q_h) n_k, Q_h = int_0^h e^{As} B B'
+ * e^{-2h/tau}) n_{k+1}; v and w from the two-state realisation x' = A x + B n, A = [-a 1; 0 -a],
+ * B = [0; 1], a = 1/tau, y = C x: x_{k+1} = e^{Ah} x_k + chol(Q_h) n_{k+1}, Q_h = int_0^h e^{As} B B'
  * e^{A's} ds (series for a h < 1, closed form above). The state starts from the stationary
  * distribution (counter 0), so the turbulence is stationary from t = 0. The normals are the
  * counter-based ones (tt_rng.h) of the wind's seed, stream 0 for u, 1 and 2 for v, 3 and 4 for w,
