@@ -124,7 +124,9 @@ def test_run_on_the_vehicle_reports_its_vehicle_metrics():
     assert proc.returncode == 0, proc.stderr
     record = json.loads(proc.stdout)
     vm = record["vehicle_metrics"]
-    assert set(vm) == {"saturated_fraction", "alloc_error_max_n_m", "altitude_lost_m", "crashed"}
+    assert set(vm) == {"saturated_fraction", "alloc_error_max_n_m", "altitude_lost_m", "crashed", "energy_wh",
+                       "voltage_min_v"}
+    assert vm["energy_wh"] is None and vm["voltage_min_v"] is None  # no battery: NaN, written as null
     assert vm["crashed"] is False and 0.4 < vm["altitude_lost_m"] < 0.8 and vm["alloc_error_max_n_m"] < 1e-9
     assert record["metrics"]["ise_deg2s"] == pytest.approx(15.18, abs=0.01)  # Table 3's row
     assert "vehicle_metrics" not in json.loads(tiltri("run", PAPER, "--json").stdout)

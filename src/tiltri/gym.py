@@ -41,11 +41,11 @@ OBS_ATTITUDE: tuple[tuple[str, str], ...] = tuple(
 #: the observation's bound (+-) for each block of three of OBS_ATTITUDE; observations are clipped to it
 OBS_BOUNDS: tuple[tuple[str, float], ...] = (("e", math.pi), ("Omega", 100.0), ("y_d", math.pi),
                                              ("y_d_dot", 100.0), ("y_d_ddot", 1e4))
-#: the vehicle's further observed states (tt_vehicle.h x[7..18]) and their bounds (+-)
+#: the vehicle's further observed states (tt_vehicle.h x[7..19]) and their bounds (+-)
 VEHICLE_BOUNDS: tuple[tuple[str, float], ...] = tuple(
     (name, bound) for names, bound in ((("north", "east", "down"), 1e4), (("v_north", "v_east", "v_down"), 1e3),
                                        (("rotor_speed_0", "rotor_speed_1", "rotor_speed_2"), 1e4),
-                                       (("tilt_0", "tilt_1", "tilt_2"), math.pi)) for name in names)
+                                       (("tilt_0", "tilt_1", "tilt_2"), math.pi), (("soc",), 1.0)) for name in names)
 ACTIONS = ("torque", "actuators")
 _OK = int(_core.Status.OK)
 _dp = C.POINTER(C.c_double)

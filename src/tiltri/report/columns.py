@@ -48,7 +48,10 @@ COLUMNS: dict[str, tuple[str, str]] = {
     "saturated_fraction": ("-", "fraction of the samples at which a rotor speed or tilt was commanded at its limit"),
     "alloc_error_max_n_m": ("N·m", "the largest ‖achieved − demanded torque‖ of the allocator"),
     "altitude_lost_m": ("m", "the largest drop below the initial altitude"),
-    "crashed": ("", "True when the run diverged, lost more than 2 m of altitude or rolled or pitched beyond 60°"),
+    "crashed": ("", "True when the run diverged or crashed into the ground, lost more than 2 m of altitude or rolled "
+                    "or pitched beyond 60° (never when it landed)"),
+    "energy_wh": ("W·h", "energy drawn from the battery (world.battery)"),
+    "voltage_min_v": ("V", "the least pack voltage (world.battery)"),
     # sensing in the loop (Table 4)
     "ise_law_deg2s": ("deg²·s", "ISE of the error the law received (from the attitude estimate)"),
     "estimate_error_max_deg": ("deg", "the largest |attitude estimate − Z| over the samples and axes"),
@@ -99,6 +102,7 @@ NAN_REASONS: dict[str, str] = {
                    f"value over the {RECOVERY_ENVELOPE_S:g} s before the onset) at the last sample before the next "
                    "onset or set-point change or the end of the run: it never recovered"),
     **{k: _NO_COMPLETED for k in ("ise_p95_deg2s", "ise_worst_deg2s", "chattering_median")},
+    **{k: "the vehicle flew without a battery (world.battery off)" for k in ("energy_wh", "voltage_min_v")},
     "ise_median_deg2s": "no run of it completed (of a contest: no test run)",
     **{k: "no test run of it completed" for k in (
         "ise_iqr_deg2s", "ise_ci_low_deg2s", "ise_ci_high_deg2s", "energy_median", "energy_iqr",

@@ -117,10 +117,10 @@ typedef enum {
     MEMBER(S, tt_wind_params, wind, 1, 1, "", "the wind at the vehicle (tt_wind.h), acting through the drag")       \
     PARAM(S, int, battery, 1, 1, "-", (0), 0, 1, TT_CLOSED, "world.battery",                                        \
           "1: the rotors draw on a battery whose voltage sags with the current and sets their top speed")           \
-    PARAM(S, int, cells, 1, 1, "-", (4), 1, 14, TT_CLOSED, "vehicle.battery.cells", "LiPo cells in series (S)")      \
-    PARAM(S, double, capacity, 1, 1, "A h", (5), 0, TT_INF, TT_OPEN, "vehicle.battery.capacity_ah",                 \
+    PARAM(S, int, cells, 1, 1, "-", (6), 1, 14, TT_CLOSED, "vehicle.battery.cells", "LiPo cells in series (S)")      \
+    PARAM(S, double, capacity, 1, 1, "A h", (10), 0, TT_INF, TT_OPEN, "vehicle.battery.capacity_ah",                 \
           "capacity from full to empty")                                                                            \
-    PARAM(S, double, resistance, 1, 1, "ohm", (0.02), 0, TT_INF, TT_HI_OPEN, "vehicle.battery.resistance_ohm",      \
+    PARAM(S, double, resistance, 1, 1, "ohm", (0.025), 0, TT_INF, TT_HI_OPEN, "vehicle.battery.resistance_ohm",      \
           "internal resistance of the pack (and its leads)")                                                        \
     PARAM(S, double, soc0, 1, 1, "-", (1), 0, 1, TT_LO_OPEN, "vehicle.battery.initial_soc",                         \
           "state of charge at t = 0 (1: full)")                                                                     \
