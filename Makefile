@@ -35,11 +35,19 @@ docs: $(STAMP)
 	$(PY) -m tiltri.docs_tables docs/scenarios.md
 
 # the two shipped contests (docs/contest.md): every law tuned with the same budget, then compared
-# on held-out scenarios; each resumes where it stopped
+# on held-out scenarios; each resumes where it stopped. Then what docs/contest.md quotes (the
+# leaderboard, the tuning and the per-run test results, not the figures) replaces CONTEST_DATA,
+# against which tests/test_doc_numbers.py checks the page
+CONTEST_OUT ?= out/contest
+CONTEST_DATA ?= docs/data/contest
+CONTEST_KEPT := leaderboard.csv tuned.json
 contest: $(STAMP)
-	$(VENV)/bin/tiltri contest scenarios/contest_paper.toml --out out/contest/contest_paper
-	$(VENV)/bin/tiltri contest scenarios/contest_vehicle.toml --out out/contest/contest_vehicle
-	$(VENV)/bin/tiltri report out/contest
+	$(VENV)/bin/tiltri contest scenarios/contest_paper.toml --out $(CONTEST_OUT)/contest_paper
+	$(VENV)/bin/tiltri contest scenarios/contest_vehicle.toml --out $(CONTEST_OUT)/contest_vehicle
+	$(VENV)/bin/tiltri report $(CONTEST_OUT)
+	for c in contest_paper contest_vehicle; do rm -rf $(CONTEST_DATA)/$$c && mkdir -p $(CONTEST_DATA)/$$c/results \
+	  && cp $(addprefix $(CONTEST_OUT)/$$c/,$(CONTEST_KEPT)) $(CONTEST_DATA)/$$c/ \
+	  && cp $(CONTEST_OUT)/$$c/results/chunk-*.parquet $(CONTEST_DATA)/$$c/results/ || exit 1; done
 
 test-core:
 	cmake -S core -B $(CORE_BUILD) -DCMAKE_BUILD_TYPE=Release
