@@ -1,10 +1,15 @@
 """Every number README.md and docs/*.md quote from a study or a run is what the program computes
-now (tests/doc_numbers.py says how a page marks them)."""
+now (tests/doc_numbers.py says how a page marks them); a contest, too long to run here, is quoted
+from what `make contest` keeps in docs/data/contest, which is checked to be what the contest
+writes: of the shipped files, in its layout, its leaderboards recomputed, its first draw rerun."""
 
 from __future__ import annotations
 
+import csv
 import functools
+import json
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -18,12 +23,54 @@ from doc_numbers import agrees, check, table_quotes, tolerance, unmarked
 from helpers import ROOT
 
 PAGES = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
+CONTEST_DATA = ROOT / "docs" / "data" / "contest"  #: what `make contest` keeps of out/contest (Makefile)
+CONTESTS = ("contest_paper", "contest_vehicle")
 
 
 @functools.cache
 def run(path: str, law: str) -> tiltri.Result:
     """A run of a scenario file of the repository (``"scenarios/vehicle_rotor_fault.toml"``)."""
     return tiltri.simulate(ROOT / path, law)
+
+
+@functools.cache
+def board(name: str, folder: Path = CONTEST_DATA) -> list[dict]:
+    """A stored contest's leaderboard.csv, a dict per row, numbers as numbers (``nan`` too)."""
+    with open(folder / name / "leaderboard.csv", newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    text = {"law", "gains"}
+    out = [{k: (v if k in text else int(v) if k in ("runs", "pairs_vs_rastc") else float(v)) for k, v in r.items()}
+           for r in rows]
+    for r in out:  # the failed runs as a count
+        r["failures"] = round(r["failure_rate"] * r["runs"])
+    return out
+
+
+def pick(name: str, gains, law: str, folder: Path = CONTEST_DATA) -> dict:
+    """The leaderboard row of a law with its paper or default gains (``gains`` "paper", "default" or
+    None) or its gains tuned at w (a number, or text such as "w = 0.1" as a table's key cell has it)."""
+    if isinstance(gains, str) and (m := re.fullmatch(r"(?:tuned,?\s*)?w\s*=\s*(\S+)", gains.strip())):
+        gains = float(m[1])
+    rows = [r for r in board(name, folder) if r["law"] == law and (
+        r["gains"] in ("paper", "default") if gains in (None, "paper", "default", "paper/default")
+        else r["gains"] == "tuned" and r["effort_weight"] == float(gains))]
+    if len(rows) != 1:
+        raise KeyError(f"{name}: {law} with gains {gains!r}: {len(rows)} rows")
+    return rows[0]
+
+
+@functools.cache
+def tuned(name: str, folder: Path = CONTEST_DATA) -> dict:
+    """A stored contest's tuned.json."""
+    return json.loads((folder / name / "tuned.json").read_text())
+
+
+@functools.cache
+def contest_runs(name: str, folder: Path = CONTEST_DATA):
+    """A stored contest's per-run test results (pandas), as tiltri.contest reads them."""
+    from tiltri.contest import read_contest_results
+
+    return read_contest_results(folder / name)
 
 
 def _common() -> dict:
@@ -52,7 +99,18 @@ def namespaces(request, paper_runs) -> dict:
         by_key = {(r["plant"], r["controller"], r["sensing"]): r for r in rows}
         return {**_common(), "R": results, "rows": rows, "row": lambda *k: by_key[k]}
 
-    return {"paper": paper, "cases": cases, "vehicle": vehicle, "sensing": sensing, "run": _common}
+    def contest():
+        """P(gains, law) and V(gains, law): a row of the torque-level and of the vehicle contest's
+        leaderboard (pick); runs(NAME): its per-run test results, failed(NAME) those that did not
+        complete; tuned(NAME): its tuned.json; laws(NAME): its laws in order; draw(NAME, i): test
+        scenario i of the shipped contest file, as data."""
+        return {**_common(), "board": board, "tuned": tuned, "runs": contest_runs,
+                "failed": lambda name: (r := contest_runs(name))[r["status"] != "completed"],
+                "laws": lambda name: list(dict.fromkeys(r["law"] for r in board(name))),
+                "draw": lambda name, i: _shipped(name).test[i].data,
+                "P": functools.partial(pick, "contest_paper"), "V": functools.partial(pick, "contest_vehicle")}
+
+    return {"paper": paper, "cases": cases, "vehicle": vehicle, "sensing": sensing, "contest": contest, "run": _common}
 
 
 def test_every_quoted_number_is_the_program_s(namespaces):
@@ -72,6 +130,79 @@ def test_the_pages_mark_their_numbers():
     counts = {p.name: p.read_text().count("<!--=") for p in PAGES}
     for name in ("README.md", "vehicle.md"):
         assert counts[name] > 0, name
+
+
+# --- the stored contest outputs (docs/data/contest) are what the contest writes ------------------
+
+
+@functools.cache
+def _shipped(name: str):
+    from tiltri.tune import load_contest
+
+    return load_contest(ROOT / "scenarios" / f"{name}.toml")
+
+
+@pytest.mark.parametrize("name", CONTESTS)
+def test_the_stored_contest_is_of_the_shipped_file_and_laid_out_as_the_contest_writes(name, tmp_path):
+    """The stored tuning belongs to the contest file and its scenarios as they are now (a changed
+    file, law list or draw changes the digest: rerun `make contest`), and every stored file has the
+    layout src/tiltri/contest.py and tune.py write now."""
+    import pyarrow.parquet as pq
+
+    from tiltri.contest import CHUNK, LEADERBOARD_COLUMNS, _write_rows, variants
+    from tiltri.tune import _tuned_json
+
+    contest, t = _shipped(name), tuned(name)
+    head = _tuned_json(contest, [])  # what tune writes, but the tunings
+    assert {k: v for k, v in t.items() if k != "tunings"} == {k: v for k, v in head.items() if k != "tunings"}
+    assert [(r["law"], r["effort_weight"]) for r in t["tunings"]] == [
+        (law, w) for law in contest.spec.laws for w in contest.spec.effort_weights]
+    assert all(r["gains"] is not None and 0 < r["evaluations"] <= contest.spec.budget for r in t["tunings"])
+    with open(CONTEST_DATA / name / "leaderboard.csv", newline="") as fh:
+        assert tuple(next(csv.reader(fh))) == LEADERBOARD_COLUMNS
+    n = len(contest.test)
+    chunks = sorted((CONTEST_DATA / name / "results").glob("*.parquet"))
+    assert [p.name for p in chunks] == [f"chunk-{k:06d}.parquet" for k in range(-(-n // CHUNK))]
+    _write_rows(tmp_path / "empty.parquet", [])
+    want = pq.read_schema(tmp_path / "empty.parquet")
+    assert all(pq.read_schema(p).equals(want, check_metadata=False) for p in chunks)
+    df = contest_runs(name)
+    names = [v.name for v in variants(contest, t)]
+    assert len(df) == n * len(names)
+    assert [df[df.scenario == i]["label"].iloc[0] for i in range(n)] == [d.label for d in contest.test]
+    assert [b["law"] for b in board(name)] == [v.law for v in variants(contest, t)]
+
+
+@pytest.mark.parametrize("name", CONTESTS)
+def test_the_stored_leaderboard_is_the_one_its_stored_runs_give(name):
+    """leaderboard.csv, recomputed from the stored per-run results by the contest's own function
+    (medians, bootstrap intervals with the file's seed, paired win rates, Wilcoxon p): the same text."""
+    from tiltri.contest import LEADERBOARD_COLUMNS, leaderboard, variants
+    from tiltri.studies import metrics_table_csv
+
+    contest = _shipped(name)
+    rows = leaderboard(contest_runs(name), [v.name for v in variants(contest, tuned(name))], contest.spec.seed)
+    assert metrics_table_csv(rows, LEADERBOARD_COLUMNS) == (CONTEST_DATA / name / "leaderboard.csv").read_text()
+
+
+@pytest.mark.parametrize("name", CONTESTS)
+def test_the_stored_runs_are_what_the_core_runs_now(name):
+    """The first test scenario, run again with every law and gains of the stored tuning by the
+    contest's own test code: the stored rows (a change of the core's numerics shows here)."""
+    from tiltri.contest import _test_chunk, _TestJob, variants
+
+    contest = _shipped(name)
+    job = _TestJob(tuple(d.data for d in contest.test), tuple(d.label for d in contest.test),
+                   tuple(variants(contest, tuned(name))), contest.gains, contest.spec.failure_value, contest.law_dir)
+    again = _test_chunk(job, range(1))
+    stored = contest_runs(name)
+    stored = stored[stored.scenario == 0].to_dict("records")
+    assert len(again) == len(stored)
+    for a, b in zip(again, stored):
+        assert {k: a[k] for k in ("law", "gains", "effort_weight", "status", "label")} == \
+            {k: b[k] for k in ("law", "gains", "effort_weight", "status", "label")}
+        for k in ("ise_deg2s", "energy", "chattering", "objective", "t_stop"):
+            assert a[k] == pytest.approx(b[k], rel=1e-9, nan_ok=True), (a["law"], a["gains"], a["effort_weight"], k)
 
 
 # --- the checker itself ------------------------------------------------------------------------
