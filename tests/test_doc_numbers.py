@@ -128,7 +128,7 @@ def test_no_number_in_a_checked_region_goes_unmarked(path):
 def test_the_pages_mark_their_numbers():
     """The pages whose results come from the studies hold marks at all (a page cannot drop them)."""
     counts = {p.name: p.read_text().count("<!--=") for p in PAGES}
-    for name in ("README.md", "vehicle.md"):
+    for name in ("README.md", "vehicle.md", "contest.md"):
         assert counts[name] > 0, name
 
 
