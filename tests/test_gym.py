@@ -110,7 +110,7 @@ def test_observation_layout():
         obs, *_ = env.step(np.zeros(3, np.float32))
     assert obs[15] == pytest.approx(10 / 20000)
     assert obs.dtype == np.float32 and obs.shape == (16,)
-    assert AttitudeEnv(VEHICLE).observation_space.shape == (27,)
+    assert AttitudeEnv(VEHICLE).observation_space.shape == (28,)  # with the state of charge
 
 
 def test_same_seed_same_episode_and_the_envelope_is_drawn():

@@ -418,42 +418,41 @@ static void ned_to_body(const veh_trig *tr, const double v[3], double b[3])
     b[2] = (cph * sth * cps + sph * sps) * v[0] + (cph * sth * sps - sph * cps) * v[1] + cph * cth * v[2];
 }
 
-/* the rotor axis a_i from the geometry and the trig of its tilt */
-static void axis_of(const tt_vehicle_work *g, int i, const veh_trig *tr, double a[3])
-{
-    int q;
-    for (q = 0; q < 3; ++q) a[q] = tr->ca[i] * g->a0[i][q] + tr->sa[i] * g->b[i][q];
-}
-
 /* drag (tt_vehicle.h): its force Fd and moment Md about the CG, body axes, at state x in the
  * wind w->wind_now */
 static void drag_wrench(const tt_vehicle_params *p, const tt_vehicle_work *w, const double *x, const veh_trig *tr,
                         double Fd[3], double Md[3])
 {
     const double *Om = x + 3;
-    double va[3], u[3], speed;
-    int i, q;
-    for (q = 0; q < 3; ++q) {
-        va[q] = x[IV + q] - w->wind_now[q];
-        Fd[q] = Md[q] = 0.0;
-    }
+    double va[3], u[3], speed, c;
+    int i;
+    va[0] = x[IV] - w->wind_now[0];
+    va[1] = x[IV + 1] - w->wind_now[1];
+    va[2] = x[IV + 2] - w->wind_now[2];
     ned_to_body(tr, va, u);
+    speed = sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
+    c = -0.5 * p->rho * speed;
+    Fd[0] = c * p->cda[0] * u[0];
+    Fd[1] = c * p->cda[1] * u[1];
+    Fd[2] = c * p->cda[2] * u[2];
+    Md[0] = Md[1] = Md[2] = 0.0;
     for (i = 0; i < p->n_rotors; ++i) {
-        double a[3], ui[3], wr[3], D[3], rD[3], ua;
-        const double k = -p->k_h * fabs(x[IW + i]);
-        axis_of(w, i, tr, a);
-        cross3(Om, p->pos[i], wr);
-        for (q = 0; q < 3; ++q) ui[q] = u[q] + wr[q];
-        ua = dot3(ui, a);
-        for (q = 0; q < 3; ++q) D[q] = k * (ui[q] - ua * a[q]);
-        cross3(p->pos[i], D, rD);
-        for (q = 0; q < 3; ++q) {
-            Fd[q] += D[q];
-            Md[q] += rD[q];
-        }
+        const double *r = p->pos[i];
+        const double ca = tr->ca[i], sa = tr->sa[i], k = -p->k_h * fabs(x[IW + i]);
+        const double a0 = ca * w->a0[i][0] + sa * w->b[i][0], a1 = ca * w->a0[i][1] + sa * w->b[i][1],
+                     a2 = ca * w->a0[i][2] + sa * w->b[i][2];
+        /* the hub's air velocity u + Omega x r_i, and its part across the axis */
+        const double h0 = u[0] + Om[1] * r[2] - Om[2] * r[1], h1 = u[1] + Om[2] * r[0] - Om[0] * r[2],
+                     h2 = u[2] + Om[0] * r[1] - Om[1] * r[0];
+        const double ua = h0 * a0 + h1 * a1 + h2 * a2;
+        const double D0 = k * (h0 - ua * a0), D1 = k * (h1 - ua * a1), D2 = k * (h2 - ua * a2);
+        Fd[0] += D0;
+        Fd[1] += D1;
+        Fd[2] += D2;
+        Md[0] += r[1] * D2 - r[2] * D1;
+        Md[1] += r[2] * D0 - r[0] * D2;
+        Md[2] += r[0] * D1 - r[1] * D0;
     }
-    speed = sqrt(dot3(u, u));
-    for (q = 0; q < 3; ++q) Fd[q] -= 0.5 * p->rho * p->cda[q] * u[q] * speed;
 }
 
 /* the rotors' angular momentum's reaction on the body (tt_vehicle.h), from the actuator rates
@@ -461,20 +460,25 @@ static void drag_wrench(const tt_vehicle_params *p, const tt_vehicle_work *w, co
 static void rotor_inertia_moment(const tt_vehicle_params *p, const tt_vehicle_work *w, const double *x,
                                  const veh_trig *tr, const double *dx, double Mr[3])
 {
-    double h[3] = {0.0, 0.0, 0.0}, hd[3] = {0.0, 0.0, 0.0}, oh[3];
-    int i, q;
+    const double *Om = x + 3;
+    double h0 = 0.0, h1 = 0.0, h2 = 0.0, d0 = 0.0, d1 = 0.0, d2 = 0.0;
+    int i;
     for (i = 0; i < p->n_rotors; ++i) {
-        double a[3], ad[3];
-        const double sj = p->spin[i] * p->J_r, wi = x[IW + i], wd = dx[IW + i], ald = dx[IA + i];
-        axis_of(w, i, tr, a);
-        for (q = 0; q < 3; ++q) {
-            ad[q] = ald * (tr->ca[i] * w->b[i][q] - tr->sa[i] * w->a0[i][q]);
-            h[q] += sj * wi * a[q];
-            hd[q] += sj * (wd * a[q] + wi * ad[q]);
-        }
+        const double ca = tr->ca[i], sa = tr->sa[i], sj = p->spin[i] * p->J_r;
+        const double *a0 = w->a0[i], *b = w->b[i];
+        const double hw = sj * x[IW + i], hd = sj * dx[IW + i], ht = hw * dx[IA + i];
+        const double a_0 = ca * a0[0] + sa * b[0], a_1 = ca * a0[1] + sa * b[1], a_2 = ca * a0[2] + sa * b[2];
+        /* h += J_r s_i w_i a_i; hdot += J_r s_i (w_i_dot a_i + w_i alpha_i_dot (c b_i - s a0_i)) */
+        h0 += hw * a_0;
+        h1 += hw * a_1;
+        h2 += hw * a_2;
+        d0 += hd * a_0 + ht * (ca * b[0] - sa * a0[0]);
+        d1 += hd * a_1 + ht * (ca * b[1] - sa * a0[1]);
+        d2 += hd * a_2 + ht * (ca * b[2] - sa * a0[2]);
     }
-    cross3(x + 3, h, oh);
-    for (q = 0; q < 3; ++q) Mr[q] = -(hd[q] + oh[q]);
+    Mr[0] = -(d0 + Om[1] * h2 - Om[2] * h1);
+    Mr[1] = -(d1 + Om[2] * h0 - Om[0] * h2);
+    Mr[2] = -(d2 + Om[0] * h1 - Om[1] * h0);
 }
 
 /* the derivative, given the trig of its angles, the rotors' force F and moment M (wrench_fast)
