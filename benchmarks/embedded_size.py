@@ -4,7 +4,8 @@ A controller needs its own object and outer.o (the shared attitude loop); the co
 (alloc.o) stands alone and is its own row. The gyro low-pass (lpf.o) and the attitude estimator
 (mahony.o) take their parameter checks from outer.o and are counted with it. Sizes of one build:
 deterministic, so one measurement is enough. Targets: rastc at most 8 KiB of .text, alloc at most
-6 KiB, and none of rastc, alloc, lpf, mahony with .data or .bss. Exits 1 and prints MISSED when a
+6 KiB, and none of rastc, alloc, lpf, mahony with .data or .bss; and docs/embedded.md's size table
+is this build's (a stale cell is named and misses). Exits 1 and prints MISSED when a
 target is missed (2 when the objects or arm-none-eabi-size are missing).
 """
 
@@ -39,6 +40,30 @@ PARTS = {"outer": None, "alloc": "alloc (allocator)", "thrust": "thrust (command
 OBJECTS = tuple(sorted(p.stem for p in (Path(__file__).resolve().parents[1] / "core" / "src" / "flight").glob("*.c")))
 
 
+DOCS = Path(__file__).resolve().parents[1] / "docs" / "embedded.md"
+#: a row of docs/embedded.md's size table -> the row of the table above, by the first name it holds
+_DOC_ROW = {"allocator": "alloc", "thrust": "thrust", "gyro": "lpf", "estimator": "mahony"}
+
+
+def stale_docs(rows: dict[str, dict[str, int]]) -> list[str]:
+    """Each cell of docs/embedded.md's size table that differs from this build's sizes."""
+    out = []
+    for line in DOCS.read_text().splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) != 5 or not cells[1].endswith(" B"):
+            continue
+        first = cells[0].split()[0]
+        name = _DOC_ROW.get(first, first)
+        if name not in rows:
+            out.append(f"{cells[0]}: no such controller in the build")
+            continue
+        for sec, cell in zip((".text", ".rodata", ".data", ".bss"), cells[1:], strict=True):
+            quoted = int(cell.removesuffix(" B"))
+            if quoted != rows[name][sec]:
+                out.append(f"{cells[0]} {sec}: quoted {quoted} B, measured {rows[name][sec]} B")
+    return out
+
+
 def main(folder: str) -> int:
     d = Path(folder)
     missing = [f"{name}.o" for name in OBJECTS if not (d / f"{name}.o").exists()]
@@ -60,7 +85,10 @@ def main(folder: str) -> int:
         rows[name.split()[0]] = t
     rastc, alloc, lpf, mahony = rows["rastc"], rows["alloc"], rows["lpf"], rows["mahony"]
     print(f"  [target: rastc .text <= {TEXT_MAX}, alloc .text <= {ALLOC_TEXT_MAX}, .data = .bss = 0]")
-    return verdict([(rastc[".text"] <= TEXT_MAX, f"rastc .text {rastc['.text']} bytes > {TEXT_MAX}"),
+    stale = stale_docs(rows)
+    for line in stale:
+        print(f"  docs/embedded.md is stale: {line}")
+    return verdict([(not stale, f"docs/embedded.md quotes sizes this build does not have ({len(stale)} cells)"),(rastc[".text"] <= TEXT_MAX, f"rastc .text {rastc['.text']} bytes > {TEXT_MAX}"),
                     (not (rastc[".data"] or rastc[".bss"]),
                      f"rastc .data {rastc['.data']} + .bss {rastc['.bss']} bytes, want none"),
                     (alloc[".text"] <= ALLOC_TEXT_MAX, f"alloc .text {alloc['.text']} bytes > {ALLOC_TEXT_MAX}"),
