@@ -4,9 +4,10 @@ The rotational part is the paper's (2), (3), (5), (67), (68), as in numpy_loop.p
 body torque produced by three rotors (thrust, reaction torque, tilt servos, motor lag, faults).
 The labels (E1)..(E16) below are cited on the lines that implement them.  SI units throughout.
 
-State x (19) = [p (3) NED position, v (3) NED velocity, Z = [phi, theta, psi] (3) ZYX Euler
+State x (20) = [p (3) NED position, v (3) NED velocity, Z = [phi, theta, psi] (3) ZYX Euler
 angles, Omega = [p, q, r] (3) body rates, zeta (1) unmodeled-dynamics state,
-w (3) rotor speeds, alpha (3) tilt angles].
+w (3) rotor speeds, alpha (3) tilt angles, soc (1) the battery's state of charge (constant
+without a battery)].  A 19-entry initial state (no soc) starts at soc0.
 
 (E1)  p_dot = v
 (E2)  v_dot = g e3 + (1/m) R_nb(Z) F,  e3 = (0, 0, 1),  R_nb = Rz(psi) Ry(theta) Rx(phi) (body FRD -> NED)
@@ -69,6 +70,20 @@ The world terms (tt_vehicle.h, tt_wind.h), each absent unless its switch is on (
       3 and 4 for w, counter k (supplied by the caller: cfg['wind']['normal'](seed, stream, k))
 (E27) gust j: g_j(t) = peak_j (1 - cos(2 pi (t - start_j) / duration_j)) / 2 on
       [start_j, start_j + duration_j], else 0
+
+The battery and the ground (tt_vehicle.h, 'battery' and 'ground' switches; absent when off):
+(E28) open-circuit voltage E = cells E_cell(soc), E_cell linear between the 21 points of OCV_CELL
+      at soc = 0, 0.05, ..., 1, soc clipped to [0, 1]
+(E29) motor power P = sum_i eta_i k_m |w_i|^3 / eta_m (shaft power over efficiency);
+      E' = E - R i_aux;  V = (E' + sqrt(E'^2 - 4 R P)) / 2, or E' / 2 where E'^2 <= 4 R P;
+      I = P / V + i_aux;  each motor's current P_i / V
+(E30) soc_dot = -I / (3600 capacity), I of (E29) at the stage's state (every RK4 stage)
+(E31) top speed: the speed command is clipped to [w_min, min(w_max, KV pi/30 V)], KV in rpm/V,
+      V of (E29) at the state the plant step starts from (eta of that step), held over the step
+(E32) ground: the plane lies ground_height below the start (NED down p_z(0) + ground_height);
+      the first plant step whose end state has p_z at or below it ends the run at that state,
+      at t = (i + 1) h: 'landed' where |v| <= land_speed and acos(cos(phi) cos(theta)) <= land_tilt,
+      else 'crashed'
 """
 import numpy as np
 import scipy.linalg
@@ -79,9 +94,14 @@ G0 = 9.80665
 E3 = np.array([0.0, 0.0, 1.0])
 
 # state layout
-P, V, ZE, OM, ZETA, W, ALPHA = (slice(0, 3), slice(3, 6), slice(6, 9), slice(9, 12), 12,
-                                slice(13, 16), slice(16, 19))
-NX = 19
+P, V, ZE, OM, ZETA, W, ALPHA, SOC = (slice(0, 3), slice(3, 6), slice(6, 9), slice(9, 12), 12,
+                                     slice(13, 16), slice(16, 19), 19)
+NX = 20
+
+# (E28) a LiPo cell's open-circuit voltage [V] at soc = 0, 0.05, ..., 1 (docs/vehicle.md)
+OCV_CELL = np.array([3.27, 3.61, 3.69, 3.71, 3.73, 3.75, 3.77, 3.79, 3.80, 3.82, 3.84, 3.85, 3.87, 3.91,
+                     3.95, 3.98, 4.02, 4.08, 4.11, 4.15, 4.20])
+OCV_SOC = np.linspace(0.0, 1.0, 21)
 
 
 # ----------------------------------------------------------------------- kinematics
@@ -159,12 +179,16 @@ def vehicle_cfg(name, **overrides):
         'lambda_coef': 0.0, 'lambda_freq': 0.0, 'lambda_zeta': 0.0,
         'zeta_decay': 0.0, 'zeta_gain': 0.0, 'zeta_forcing_amp': 0.0, 'zeta_forcing_freq': 0.0,
         'plant_dt': 1e-3, 'substeps': 1, 'duration': 1.0,
-        'x0': np.zeros(NX),
+        'x0': np.zeros(NX - 1),                                                  # soc: soc0
         'ideal_actuators': False,
         'faults': [],
         'drag': False, 'rotor_inertia': False,                                   # (E17)-(E20) off
         'rho': 1.225, 'k_h': 0.0, 'cda': np.zeros(3), 'J_r': 0.0,
         'wind': None,                                                            # (E22): still air
+        'battery': False, 'cells': 6, 'capacity': 10.0, 'resistance': 0.025,   # (E28)-(E31) off
+        'soc0': 1.0, 'i_aux': 0.5, 'kv': 600.0, 'eta_m': 0.8,
+        'ground': False, 'ground_height': 10.0, 'land_speed': 1.0,              # (E32) off
+        'land_tilt': np.deg2rad(10.0),
     })
     c.update(overrides)
     return c
@@ -262,6 +286,42 @@ def specific_force(cfg, x, wind=np.zeros(3), eta=np.ones(3)):
     if c['drag']:
         F = F + drag_wrench(c, x, np.asarray(wind, dtype=float))[0]              # (E18), (E19)
     return F / c['mass']                                                         # (E21)
+
+
+# ----------------------------------------------------------------------- battery
+def open_circuit_voltage(c, soc):
+    """E = cells E_cell(soc) [V].                                                # (E28)"""
+    return c['cells'] * np.interp(min(max(soc, 0.0), 1.0), OCV_SOC, OCV_CELL)   # (E28)
+
+
+def pack(c, x, eta):
+    """Pack voltage V [V], current I [A] and each motor's current (3,) [A] at state x.  # (E29)"""
+    Pm = eta * c['k_m'] * np.abs(x[W]) ** 3 / c['eta_m']                         # (E29) per motor
+    P_tot = np.sum(Pm)
+    E1 = open_circuit_voltage(c, x[SOC]) - c['resistance'] * c['i_aux']          # (E29) E'
+    disc = E1 * E1 - 4.0 * c['resistance'] * P_tot
+    V_pack = 0.5 * (E1 + np.sqrt(disc)) if disc > 0.0 else 0.5 * E1              # (E29)
+    return V_pack, P_tot / V_pack + c['i_aux'], Pm / V_pack                      # (E29)
+
+
+def soc_rate(c, x, eta):
+    return -pack(c, x, eta)[1] / (3600.0 * c['capacity'])                        # (E30)
+
+
+def top_speed(c, x, eta):
+    """The highest speed a motor reaches from state x: w_max, or KV V below it.  # (E31)"""
+    if not c['battery']:
+        return c['w_max']
+    return min(c['w_max'], c['kv'] * np.pi / 30.0 * pack(c, x, eta)[0])          # (E31) rpm/V -> rad/s/V
+
+
+def ground_status(c, x):
+    """'landed' or 'crashed' for an end state at or below the plane, else None.  # (E32)"""
+    if not c['ground'] or x[P][2] < c['ground_down']:
+        return None
+    tilt = np.arccos(np.clip(np.cos(x[ZE][0]) * np.cos(x[ZE][1]), -1.0, 1.0))   # (E32)
+    slow = np.sqrt(x[V] @ x[V]) <= c['land_speed']                               # (E32)
+    return 'landed' if slow and tilt <= c['land_tilt'] else 'crashed'            # (E32)
 
 
 # ----------------------------------------------------------------------- wind
@@ -373,9 +433,10 @@ def _stuck_jumps(c, t, x, done):
     return x
 
 
-def held_inputs(c, wc, ac, fs, wind=np.zeros(3)):
-    """What the plant sees over one RK4 step (the wind of (E22) held).           # (E9)-(E11)"""
-    wc_cl = np.clip(wc, c['w_min'], c['w_max'])                                  # (E9)
+def held_inputs(c, wc, ac, fs, wind=np.zeros(3), top=None):
+    """What the plant sees over one RK4 step (the wind of (E22) and the top speed of (E31) held).  # (E9)-(E11)"""
+    top = c['w_max'] if top is None else top
+    wc_cl = np.clip(wc, c['w_min'], min(c['w_max'], top))                       # (E9), (E31)
     ac_cl = np.clip(ac, c['tilt_min'], c['tilt_max'])                            # (E10)
     target = np.clip(ac_cl + fs['bias'], c['tilt_min'], c['tilt_max'])          # (E11) bias
     moving = c['has_servo'] & ~fs['stuck']                                       # (E10), (E11) stuck
@@ -409,7 +470,8 @@ def vehicle_rhs(c, t, x, u):
     Om_dot = (M + uncertainty(c, t, Z, Om, zeta) - cross(Om, J * Om)
               - disturbance(c, t)) / J                                           # (E4), (3)
     zeta_dot = zeta_rate(c, t, Z, Om, zeta)                                      # (E5)
-    return np.concatenate([p_dot, v_dot, Z_dot, Om_dot, [zeta_dot], w_dot, alpha_dot])
+    soc_dot = soc_rate(c, x, u['eta']) if c['battery'] else 0.0                  # (E30)
+    return np.concatenate([p_dot, v_dot, Z_dot, Om_dot, [zeta_dot], w_dot, alpha_dot, [soc_dot]])
 
 
 def rk4_step(c, t, x, u, h):
@@ -425,16 +487,22 @@ def simulate_vehicle(cfg, commands):
 
     Returns the samples k = 0..N at t_k = k substeps plant_dt: 't', 'x' (the state the
     commands were computed from), 'wc', 'ac' (the commands as returned), 'eta' (in force
-    over the step starting at t_k), 'wind' (w_air(t_k) of (E22); 0 without drag).
+    over the step starting at t_k), 'wind' (w_air(t_k) of (E22); 0 without drag), with a
+    battery 'voltage', 'current', 'motor_current' (E29) and 'top' (E31) at x_k, and
+    'status' ('completed', or of (E32) where the ground ended the run: the samples then stop
+    at the last one before the contact step), 't_stop', 'x_stop' (the contact state).
     """
     c = _prepare(cfg)
     h = c['plant_dt']
     m = int(c['substeps'])
     N = int(round(c['duration'] / h)) // m
-    x = c['x0'].copy()
+    x = _full_state(c, c['x0'])
     x[ALPHA] = np.where(c['has_servo'], x[ALPHA], 0.0)                           # (E10) no hinge: alpha = 0
+    c['ground_down'] = x[P][2] + c['ground_height']                              # (E32) set at the start
     out = {'t': np.zeros(N + 1), 'x': np.zeros((N + 1, NX)),
-           'wc': np.zeros((N + 1, 3)), 'ac': np.zeros((N + 1, 3)), 'eta': np.zeros((N + 1, 3))}
+           'wc': np.zeros((N + 1, 3)), 'ac': np.zeros((N + 1, 3)), 'eta': np.zeros((N + 1, 3)),
+           'voltage': np.zeros(N + 1), 'current': np.zeros(N + 1), 'motor_current': np.zeros((N + 1, 3)),
+           'top': np.full(N + 1, c['w_max'])}
     jumped = set()
     airy = c['drag'] and c['wind'] is not None                                   # the wind acts through the drag
     wind = wind_series(c['wind'], h, N * m + 1) if airy else np.zeros((N * m + 1, 3))   # (E22) per plant step
@@ -446,6 +514,9 @@ def simulate_vehicle(cfg, commands):
         wc, ac = np.array(wc, dtype=float), np.array(ac, dtype=float)
         out['t'][k], out['x'][k], out['wc'][k], out['ac'][k] = t_k, x, wc, ac
         out['eta'][k] = fault_state(c, t_k)['eta']
+        if c['battery']:
+            out['voltage'][k], out['current'][k], out['motor_current'][k] = pack(c, x, out['eta'][k])   # (E29)
+            out['top'][k] = top_speed(c, x, out['eta'][k])                       # (E31)
         if k == N:
             break
         for i in range(i0, i0 + m):                                              # (E14) hold over substeps
@@ -456,8 +527,23 @@ def simulate_vehicle(cfg, commands):
                 x[W] = wc                                                        # (E13)
                 moving = c['has_servo'] & ~fs['stuck']
                 x[ALPHA] = np.where(moving, ac + fs['bias'], x[ALPHA])           # (E13)
-            x = rk4_step(c, t_i, x, held_inputs(c, wc, ac, fs, wind[i]), h)      # (E14), (E22)
+            top = top_speed(c, x, fs['eta'])                                     # (E31) at the step's start
+            x = rk4_step(c, t_i, x, held_inputs(c, wc, ac, fs, wind[i], top), h)  # (E14), (E22), (E31)
+            status = ground_status(c, x)                                         # (E32) at the step's end
+            if status is not None:
+                for key in ('t', 'x', 'wc', 'ac', 'eta', 'voltage', 'current', 'motor_current', 'top'):
+                    out[key] = out[key][:k + 1]
+                out['wind'] = out['wind'][:k + 1]
+                out.update(status=status, t_stop=(i + 1) * h, x_stop=x)
+                return out
+    out.update(status='completed', t_stop=N * m * h, x_stop=x)
     return out
+
+
+def _full_state(c, x):
+    """A 19-entry state (no soc) completed with soc0.                            # (E30)"""
+    x = np.array(x, dtype=float)
+    return np.append(x, c['soc0']) if len(x) == NX - 1 else x.copy()
 
 
 # ----------------------------------------------------------------------- allocation
@@ -531,6 +617,7 @@ def hover_state(cfg):
     """State at the hover trim, lag states at their commands."""
     tr = hover_trim(cfg)
     x = np.zeros(NX)
+    x[SOC] = cfg.get('soc0', 1.0)
     x[ZE] = tr['Z']
     x[W] = tr['wc']
     x[ALPHA] = tr['ac']
@@ -540,7 +627,9 @@ def hover_state(cfg):
 def state_rate(cfg, t, x, wc, ac, wind=np.zeros(3)):
     """x_dot at (t, x) for held commands (wc, ac), faults of cfg in force at t, wind held."""
     c = _prepare(cfg)
-    return vehicle_rhs(c, t, x, held_inputs(c, wc, ac, fault_state(c, t), wind))
+    fs = fault_state(c, t)
+    x = _full_state(c, x)
+    return vehicle_rhs(c, t, x, held_inputs(c, wc, ac, fs, wind, top_speed(c, x, fs['eta'])))
 
 
 # ----------------------------------------------------------------------- self-test
