@@ -61,8 +61,8 @@ def world_dict(airframe: str, world: dict | None, frame: dict | None = None, ide
 
 
 def to_numpy_state(x0: np.ndarray) -> np.ndarray:
-    """The core's state order to the transcription's [p, v, Z, Omega, zeta, w, alpha]."""
-    return np.concatenate([x0[CP], x0[CV], x0[CZ], x0[COM], [x0[6]], x0[CW], x0[CA]])
+    """The core's state order to the transcription's [p, v, Z, Omega, zeta, w, alpha (, soc)]."""
+    return np.concatenate([x0[CP], x0[CV], x0[CZ], x0[COM], [x0[6]], x0[CW], x0[CA], x0[19:20]])
 
 
 class Plant:
@@ -174,6 +174,109 @@ def test_core_world_matches_the_numpy_transcription(airframe):
     assert np.max(np.abs(off.Omega - res.Omega)) > 1e-2 and np.max(np.abs(off.velocity - res.velocity)) > 0.1
     turbulence = res.wind - np.array(WORLD["wind"]["mean_ned_m_s"])
     assert np.std(turbulence[res.t < 0.4], axis=0).min() > 0.05  # turbulence before the gust, on every axis
+
+
+# ----------------------------------------------------------------------- the battery and the ground against numpy
+#: a small pack part-charged, and motors whose top speed KV V lies just above the hover speed:
+#: the loop's commands reach it (the clip of (E31) is active)
+BATTERY_PACK = {"cells": 6, "capacity_ah": 0.5, "resistance_ohm": 0.04, "initial_soc": 0.6, "avionics_current_a": 0.7}
+BATTERY_MOTOR = {"motor_kv_rpm_v": 300.0, "motor_efficiency": 0.75}
+
+
+def numpy_battery(pack: dict, motor: dict) -> dict:
+    """The transcription's pack and motor settings, from the same literal values as the scenario."""
+    return {"battery": True, "cells": pack["cells"], "capacity": pack["capacity_ah"],
+            "resistance": pack["resistance_ohm"], "soc0": pack["initial_soc"], "i_aux": pack["avionics_current_a"],
+            "kv": motor["motor_kv_rpm_v"], "eta_m": motor["motor_efficiency"]}
+
+
+def relative_errors(res, pairs: dict) -> dict:
+    return {name: np.max(np.abs(getattr(res, name) - want)) / max(np.max(np.abs(want)), 1e-12)
+            for name, want in pairs.items()}
+
+
+@pytest.mark.parametrize("airframe", AIRFRAMES)
+def test_core_battery_matches_the_numpy_transcription(airframe):
+    """The battery on with every other world term (drag, rotor inertia, a turbulent gusty wind),
+    paper uncertainty, a closed loop: the core's run, its state of charge and its logged pack
+    voltage, pack current and motor currents are the transcription's (E28)-(E31) to 1e-9, with
+    the top speed KV V clipping the commands during the run."""
+    world = {**copy.deepcopy(WORLD), "battery": True}
+    frame = {**WORLD_FRAME, **BATTERY_MOTOR}
+    d = world_dict(airframe, world, frame, simulation={"duration_s": 1.0},
+                   command={"step_times_s": [0.5], "values_deg": [[2.0, -1.0, 1.5], [-1.0, 2.0, -2.0]]})
+    d["vehicle"]["battery"] = dict(BATTERY_PACK)
+    s = tiltri.parse_scenario(d)
+    assert s.initial_state[19] == BATTERY_PACK["initial_soc"]
+    res = tiltri.simulate(s, _PD())
+    assert res.status == "completed"
+    u = {k: np.array(v) for k, v in nv.PAPER_UNCERTAINTY.items()}
+    cfg = nv.vehicle_cfg(airframe, duration=1.0, **u, **numpy_world(WORLD_FRAME, WORLD),
+                         **numpy_battery(BATTERY_PACK, BATTERY_MOTOR))
+    cfg["x0"] = to_numpy_state(s.initial_state)
+    ref = nv.simulate_vehicle(cfg, _numpy_commands(cfg, s))
+    assert ref["status"] == "completed"
+    x = ref["x"]
+    errors = relative_errors(res, {
+        "Z": x[:, nv.ZE], "Omega": x[:, nv.OM], "position": x[:, nv.P], "velocity": x[:, nv.V],
+        "rotor_speed": x[:, nv.W], "tilt": x[:, nv.ALPHA], "battery_soc": x[:, nv.SOC],
+        "battery_voltage": ref["voltage"], "battery_current": ref["current"], "motor_current": ref["motor_current"]})
+    print(airframe, {k: f"{v:.2e}" for k, v in errors.items()})
+    assert max(errors.values()) < 1e-9, (airframe, errors)
+    # the pack does work: the voltage sags by R I (2.5 V at 63 A) below the open-circuit curve, and
+    # 3.4 % of the charge goes in 1 s
+    sag = np.array([nv.open_circuit_voltage(cfg, q) for q in res.battery_soc]) - res.battery_voltage
+    np.testing.assert_allclose(sag, BATTERY_PACK["resistance_ohm"] * res.battery_current, rtol=1e-12)
+    assert sag.min() > 2.0
+    assert 0.03 < 0.6 - res.battery_soc[-1] < 0.04 and np.all(np.diff(res.battery_soc) < 0)
+    # the clip is active: the commands rise above KV V (by more than 5 rad/s) over many samples,
+    # and the rotors, which follow the clipped command, reach the top speed
+    over = ref["wc"].max(axis=1) - ref["top"]
+    assert ref["top"].max() < cfg["w_max"] and over.max() > 5.0 and np.sum(over > 0) >= 20, over.max()
+    top = 300.0 * np.pi / 30.0 * res.battery_voltage
+    np.testing.assert_allclose(ref["top"], top, rtol=1e-12)
+    assert np.max(res.rotor_speed - top[:, None]) > -0.5
+    # and the same run without the clip is another run: the limit matters
+    cfg_free = {**cfg, "kv": 1.0e6}
+    free = nv.simulate_vehicle(cfg_free, _numpy_commands(cfg_free, s))["x"]
+    assert np.max(np.abs(free[:, nv.W] - x[:, nv.W])) > 5.0
+
+
+@pytest.mark.parametrize("airframe,ground,faults,status", [
+    # every rotor without effect from t = 0: a free fall through the wind's drag onto a plane 5 m down
+    ("tilt_all", 5.0, [0, 1, 2], "crashed"),
+    # a thrust that assumes 4 % less mass: the vehicle settles onto a plane 5 cm down, slow and level
+    ("tilt_front", 0.05, [], "landed"),
+])
+def test_core_ground_matches_the_numpy_transcription(airframe, ground, faults, status):
+    """(E32): the run ends at the plant step whose end state is at or below the plane, with the
+    core's stop time, status and contact state those of the transcription."""
+    world = {**copy.deepcopy(WORLD), "ground": True, "ground_height_m": ground}
+    d = world_dict(airframe, world, WORLD_FRAME, simulation={"duration_s": 3.0},
+                   command={"step_times_s": [], "values_deg": [[0.0, 0.0, 0.0]]}, **QUIET)
+    d["vehicle"]["initial_attitude_deg"] = [0.0, 0.0, 0.0]
+    d["vehicle"]["faults"] = [{"time_s": 0.0, "rotor": k, "effectiveness": 0.0} for k in faults]
+    if faults:  # the thrust command stays at the hover's (no altitude feedback): no command saturates
+        d["vehicle"]["altitude"] = {"kp_1_s2": 0.0, "kd_1_s": 0.0}
+    else:
+        d["control"]["model_mass_kg"] = 2.4
+    s = tiltri.parse_scenario(d)
+    res = tiltri.simulate(s, _PD())
+    assert res.saturated.max() == 0.0  # the allocations of core and transcription are the same
+    cfg = nv.vehicle_cfg(airframe, duration=3.0, **numpy_world(WORLD_FRAME, WORLD), ground=True,
+                         ground_height=ground, faults=[{"type": "rotor", "rotor": k, "eta": 0.0, "onset": 0.0}
+                                                       for k in faults])
+    cfg["x0"] = to_numpy_state(s.initial_state)
+    ref = nv.simulate_vehicle(cfg, _numpy_commands(cfg, s))
+    print(airframe, res.status, res.t_stop, ref["status"], ref["t_stop"])
+    assert res.status == ref["status"] == status
+    assert res.t_stop == pytest.approx(ref["t_stop"], abs=1e-12) and 0.5 < ref["t_stop"] < 3.0
+    x_stop = to_numpy_state(np.asarray(res.x_stop)[:20])
+    np.testing.assert_allclose(x_stop, ref["x_stop"], rtol=0, atol=1e-9 * np.max(np.abs(ref["x_stop"])))
+    assert ref["x_stop"][nv.P][2] >= ground > ref["x"][-1, nv.P][2]  # on the plane; the log before it
+    assert len(res.t) == len(ref["t"])
+    errors = relative_errors(res, {"position": ref["x"][:, nv.P], "Z": ref["x"][:, nv.ZE]})
+    assert max(errors.values()) < 1e-9, errors
 
 
 # ----------------------------------------------------------------------- terminal speed
