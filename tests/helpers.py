@@ -94,3 +94,11 @@ def dask_cluster(workers: int = 2):
                 p.wait(timeout=20)
             except subprocess.TimeoutExpired:
                 p.kill()
+
+
+def sigint_default() -> None:
+    """preexec_fn of a child a test interrupts with SIGINT: the signal's default disposition, which
+    a test run started in the background (``make test &``: SIGINT ignored) would otherwise pass on."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_DFL)

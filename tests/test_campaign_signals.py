@@ -17,7 +17,7 @@ import pytest
 
 from tiltri.campaign import read_results
 
-from helpers import PAPER
+from helpers import PAPER, sigint_default
 
 pytestmark = pytest.mark.skipif(not Path("/proc/self/task").is_dir(), reason="reads the process tree from /proc")
 
@@ -90,7 +90,7 @@ def _start(tmp_path: Path, leftovers: set[int]):
     cmd = [sys.executable, "-m", "tiltri.cli", "campaign", str(_campaign(tmp_path)), "--out", str(out),
            "--workers", "2"]
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True)
+                            start_new_session=True, preexec_fn=sigint_default)
     deadline = time.monotonic() + 60
     workers: set[int] = set()
     while time.monotonic() < deadline and proc.poll() is None:

@@ -13,7 +13,7 @@ import pytest
 from tiltri._version import __version__
 from tiltri.metrics import RESPONSE_METRIC_NAMES
 
-from helpers import PAPER
+from helpers import PAPER, sigint_default
 
 
 def tiltri(*args, cwd=None):
@@ -244,7 +244,7 @@ def test_ctrl_c_during_a_study_exits_130_and_leaves_it_incomplete(tmp_path):
     (out / "manifest.json").write_text('{"study": "paper"}\n')  # an earlier, complete run
     (out / "table1.csv").write_text("controller,ise_rad2s\nrastc,1\n")
     proc = subprocess.Popen([sys.executable, "-m", "tiltri.cli", "paper", "--out", str(out)], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, start_new_session=True)
+                            stderr=subprocess.PIPE, text=True, start_new_session=True, preexec_fn=sigint_default)
     deadline = time.monotonic() + 60
     while (out / "manifest.json").exists() and time.monotonic() < deadline:
         time.sleep(0.02)
