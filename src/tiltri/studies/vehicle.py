@@ -428,9 +428,11 @@ def vehicle_alloc_error_figure(results: Mapping[tuple[str, str, str], Result],
     fig = plt.figure(figsize=(3.9 * len(airframes), 2.6 * len(conditions) + 1.4), layout="constrained")
     subs = np.atleast_1d(fig.subfigures(1, len(airframes), wspace=0.01))
     axes = np.empty((len(conditions), len(airframes)), dtype=object)
-    first = None
     for c, af in enumerate(airframes):
         subs[c].suptitle(af, fontsize=11, fontweight="bold")
+        # axes shared within a column only: matplotlib redraws the whole figure whenever a limit
+        # changes on an axis shared with another subfigure's; every panel sets the same limits
+        first = None
         for r, cond in enumerate(conditions):
             ax = subs[c].add_subplot(len(conditions), 1, r + 1, sharex=first, sharey=first)
             first = first or ax
