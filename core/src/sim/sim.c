@@ -164,20 +164,22 @@ tt_status tt_sim_sample(const tt_sim_params *sp, const tt_sim_plant *plant, cons
         double x_prev[TT_SIM_NX_MAX];
         for (q = 0; q < nx; ++q) x_prev[q] = x[q];
         const tt_status ps = pm->step(plant->params, plant->work, i, sp->plant_dt, input, x);
-        if ((ps == TT_STOP_LANDED || ps == TT_STOP_CRASHED) && !(sp->theta_max > 0 && !(fabs(x[1]) < sp->theta_max))) {
+        const int grounded = ps == TT_STOP_LANDED || ps == TT_STOP_CRASHED;
+        const int outside = sp->theta_max > 0 && !(fabs(x[1]) < sp->theta_max); /* the attitude envelope */
+        if (grounded && !outside) {
             /* the ground ends the run at the contact state (one that also left the attitude
              * envelope in this step stops at the envelope, below) */
             stop(rep, ps, k + 1, (double)(i + 1) * sp->plant_dt, x, nx);
             return ps;
         }
-        if (ps != TT_OK && ps != TT_STOP_LANDED && ps != TT_STOP_CRASHED) {
+        if (ps != TT_OK && !grounded) {
             stop(rep, TT_ERR_PLANT_NONFINITE, k + 1, (double)i * sp->plant_dt, x_prev, nx);
             for (q = 0; q < nx; ++q)
                 if (!isfinite(x[q])) rep->nonfinite |= 1 << q;
             for (q = 0; q < nx; ++q) x[q] = x_prev[q]; /* the last finite state stays */
             return TT_ERR_PLANT_NONFINITE;
         }
-        if (sp->theta_max > 0 && !(fabs(x[1]) < sp->theta_max)) {
+        if (outside) {
             /* a physical bound, before the Euler kinematics' singularity overflows the state: the
              * run ends with the last state inside the envelope, at the start of the step that left it */
             stop(rep, TT_ERR_ENVELOPE, k + 1, (double)i * sp->plant_dt, x_prev, nx);

@@ -408,14 +408,29 @@ static void aim(const tt_vehicle_params *p, const tt_vehicle_work *w, const doub
     }
 }
 
-/* R_nb' v: a NED vector in body axes, from the trig of the attitude */
-static void ned_to_body(const veh_trig *tr, const double v[3], double b[3])
+/* R_nb = Rz(psi) Ry(theta) Rx(phi), body FRD to NED, from the trig of the attitude */
+static void rot_nb(const veh_trig *tr, double R[3][3])
 {
     const double sps = tr->spsi, cps = tr->cpsi;
     const double sph = tr->att.sphi, cph = tr->att.cphi, sth = tr->att.sth, cth = tr->att.cth;
-    b[0] = cth * cps * v[0] + cth * sps * v[1] - sth * v[2];
-    b[1] = (sph * sth * cps - cph * sps) * v[0] + (sph * sth * sps + cph * cps) * v[1] + sph * cth * v[2];
-    b[2] = (cph * sth * cps + sph * sps) * v[0] + (cph * sth * sps - sph * cps) * v[1] + cph * cth * v[2];
+    R[0][0] = cth * cps;
+    R[0][1] = sph * sth * cps - cph * sps;
+    R[0][2] = cph * sth * cps + sph * sps;
+    R[1][0] = cth * sps;
+    R[1][1] = sph * sth * sps + cph * cps;
+    R[1][2] = cph * sth * sps - sph * cps;
+    R[2][0] = -sth;
+    R[2][1] = sph * cth;
+    R[2][2] = cph * cth;
+}
+
+/* R_nb' v: a NED vector in body axes */
+static void ned_to_body(const veh_trig *tr, const double v[3], double b[3])
+{
+    double R[3][3];
+    int q;
+    rot_nb(tr, R);
+    for (q = 0; q < 3; ++q) b[q] = R[0][q] * v[0] + R[1][q] * v[1] + R[2][q] * v[2];
 }
 
 /* drag (tt_vehicle.h): its force Fd and moment Md about the CG, body axes, at state x in the
@@ -526,12 +541,10 @@ static void vehicle_f(const tt_vehicle_params *p, const tt_vehicle_work *w, cons
 
     /* p_dot = v; v_dot = g e3 + R_nb F / m, R_nb = Rz(psi) Ry(theta) Rx(phi) */
     {
-        const double sps = tr->spsi, cps = tr->cpsi;
-        const double sph = tr->att.sphi, cph = tr->att.cphi, sth = tr->att.sth, cth = tr->att.cth;
         const double Fm[3] = {F[0] * w->inv_mass, F[1] * w->inv_mass, F[2] * w->inv_mass};
-        R2[0] = cth * cps * Fm[0] + (sph * sth * cps - cph * sps) * Fm[1] + (cph * sth * cps + sph * sps) * Fm[2];
-        R2[1] = cth * sps * Fm[0] + (sph * sth * sps + cph * cps) * Fm[1] + (cph * sth * sps - sph * cps) * Fm[2];
-        R2[2] = -sth * Fm[0] + sph * cth * Fm[1] + cph * cth * Fm[2];
+        double R[3][3];
+        rot_nb(tr, R);
+        for (i = 0; i < 3; ++i) R2[i] = R[i][0] * Fm[0] + R[i][1] * Fm[1] + R[i][2] * Fm[2];
     }
     for (i = 0; i < 3; ++i) {
         dx[IP + i] = x[IV + i];
@@ -751,7 +764,10 @@ static void vehicle_truth(const void *params, const void *work, const double *x,
     if (p->drag) {
         double Fd[3], Md[3];
         veh_trig t;
-        trig_libm(w, x, &t);
+        if (end_holds(w, x)) /* the last step ended here: its trig of x */
+            end_load(w, &t);
+        else
+            trig_libm(w, x, &t);
         drag_wrench(p, w, x, &t, Fd, Md);
         for (i = 0; i < 3; ++i) F[i] += Fd[i];
     }

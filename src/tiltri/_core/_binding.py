@@ -160,13 +160,10 @@ class Core:
         p = self.T.SensingParams()
         p.sensors.dt = dt
         e = est or s.section_default("estimator")
-        keyed = SimpleNamespace(sensors=sens, estimator=e)  # the sections the tables key, absent ones at default
+        fill_keyed(p, SimpleNamespace(sensors=sens, estimator=e))  # the sections its tables key, absent ones at default
         for k, c in enumerate((p.sensors.gyro, p.sensors.accel, p.sensors.heading)):
-            fill_keyed(c, keyed)
             c.seed, c.stream = sens.seed, k
-        fill_keyed(p.lpf, keyed)
         p.lpf.sample_hz = 1.0 / dt
-        fill_keyed(p.mahony, keyed)
         p.mahony.g = GRAVITY
         p.estimator = int(est is not None)
         state = (C.c_double * ((self.lib.tt_abi_sizeof(b"tt_sensing_state") + 7) // 8))()
@@ -228,9 +225,15 @@ def fill_keyed(obj: C.Structure, s: Any, count: int | None = None) -> C.Structur
     """Set every member of obj that its table keys to its scenario value, converted from the key's
     unit (degrees to radians): a key per item of a list (``rotors[].axis``) sets element i from
     item i, and a plain key of an array member sets its first ``count`` elements (all without
-    count). Members without a value keep theirs."""
+    count). A member that is a struct with a table of its own is filled the same way. Members
+    without a value keep theirs."""
     for m in obj._table_.members:
-        if not (m.param and m.key):
+        if not m.param:
+            sub = getattr(obj, m.name) if not m.dims else None
+            if hasattr(sub, "_table_"):  # a nested block (the sensors' gyro, the vehicle's wind)
+                fill_keyed(sub, s, count)
+            continue
+        if not m.key:
             continue
         if "[]" in m.key:
             items, last = scenario_value(s, m.key.split("[]")[0]), m.key.rsplit(".", 1)[-1]
@@ -273,10 +276,10 @@ def vehicle_params(s: Scenario) -> VehicleParams:
     key, the rotor count and gravity, then the schedule of its rotor and servo faults."""
     v = s.vehicle
     vp = fill_keyed(VehicleParams(), s, count=len(v.airframe.rotors))
-    vp.att = plant_params(s)  # J, d_tau, Lambda, zeta; K_u = 1, tau_f = 0, no events (checked at load)
+    # vp.att, a nested block, holds J, d_tau, Lambda and zeta from their keys; K_u = 1, tau_f = 0 and no
+    # events (checked at load)
     vp.g, vp.n_rotors = GRAVITY, len(v.airframe.rotors)
-    if s.world is not None:  # the air (its wind) and the rotors' inertia
-        fill_keyed(vp.wind, s)
+    if s.world is not None:  # the wind's gusts (the keyed members, the wind's among them, are filled above)
         vp.wind.n_gusts = len(s.world.wind.gusts)
     schedule = v.fault_schedule
     vp.n_faults = len(schedule)
