@@ -151,6 +151,12 @@ def namespaces(request, paper_runs) -> dict:
             f = np.gradient(res.velocity, res.t, axis=0) - [0.0, 0.0, _core.GRAVITY]  # NED: down is +z
             return np.rad2deg(np.arccos(np.clip(-f[:, 2] / np.linalg.norm(f, axis=1), -1.0, 1.0)))[1:-1]
 
+        def nav_err(plant, law, after):
+            """The largest |nav_attitude - Z| over the axes after ``after`` [s] (wrapped) [deg]."""
+            res = results[plant, law, "mpu6000_delay2_bias_eskf"]
+            err = np.abs(np.angle(np.exp(1j * (res.nav_attitude - res.Z))))
+            return float(np.rad2deg(err[res.t > after].max()))
+
         est = Estimator()  # the estimator's defaults, as the core's table gives them
         poles = sorted(np.roots([1.0, est.k_p_1_s, est.k_i_1_s2]).real)  # eps'' + k_P eps' + k_I eps = 0
 
@@ -164,19 +170,23 @@ def namespaces(request, paper_runs) -> dict:
         return {**_common(), "R": results, "rows": rows, "row": lambda *k: by_key[k],
                 "ch": lambda *k: by_key[k]["chattering"], "ise": lambda *k: by_key[k]["ise_deg2s"],
                 "energy": lambda *k: by_key[k]["energy"], "sensing_row": sensing_row, "jitter": jitter,
-                "flips": flips, "estimate_error_deg": estimate_error_deg, "thrust_angle_deg": thrust_angle_deg,
+                "flips": flips, "estimate_error_deg": estimate_error_deg, "nav_err": nav_err, "thrust_angle_deg": thrust_angle_deg,
                 "EST": est, "poles": poles, "bias_learnt_s": bias_learnt_s, "BIAS": "mpu6000_delay2_bias_mahony"}
 
     def flight():
-        """Table 5 (tiltri flight): rows, row(airframe, law, condition, allocation), count(...) of the
-        rows whose keys match, rows(...) those rows, and R the runs of the figures' law."""
+        """Table 5 (tiltri flight): rows, row(airframe, law, condition, allocation[, navigation]),
+        count(...) of the rows whose keys match, select(...) those rows (on the true state unless
+        navigation= says otherwise: "eskf", or ("truth", "eskf") for both), and R the runs of the
+        figures' law."""
         _, results, rows = request.getfixturevalue("flight_study_run")
-        by_key = {(r["airframe"], r["law"], r["condition"], r["allocation"]): r for r in rows}
+        by_key = {(r["airframe"], r["law"], r["condition"], r["allocation"], r["navigation"]): r for r in rows}
 
         def select(**keys):
+            keys.setdefault("navigation", "truth")
             return [r for r in rows if all(r[k] in (v if isinstance(v, tuple) else (v,)) for k, v in keys.items())]
 
-        return {**_common(), "R": results, "rows": rows, "row": lambda *k: by_key[k], "select": select,
+        return {**_common(), "R": results, "rows": rows, "row": lambda *k: by_key[k if len(k) == 5 else (*k, "truth")],
+                "select": select,
                 "count": lambda **keys: len(select(**keys))}
 
     def gym():

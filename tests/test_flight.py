@@ -5,6 +5,7 @@ fault, the landing of the stuck tail servo, bad mission input, and Table 5 (``ti
 from __future__ import annotations
 
 import copy
+import math
 import csv
 import subprocess
 import sys
@@ -15,6 +16,7 @@ from scipy import signal
 
 import tiltri
 from tiltri.scenario import ScenarioError, parse_scenario, read_toml
+from tiltri.studies import flight as flight_study_module
 from tiltri.studies._common import bundled_scenario
 from tiltri.studies.flight import FLIGHT_COLUMNS, FLIGHT_ONSET_S, flight_conditions, flight_row, flight_variant
 
@@ -193,23 +195,25 @@ def flight_study(flight_study_run):
     return flight_study_run
 
 
-def test_table5_has_a_row_per_airframe_law_condition_and_allocation(flight_study):
+def test_table5_has_a_row_per_airframe_law_condition_allocation_and_navigation(flight_study):
     out, results, rows = flight_study
     n_laws = len(tiltri.CORE_CONTROLLERS)
     assert len(rows) == sum(len(flight_conditions(af)) for af in ("tricopter_tail", "tilt_front", "tilt_all")) \
-        * n_laws * 2
+        * n_laws * 2 * 2
     with open(out / "table5.csv", newline="") as fh:
         table = list(csv.DictReader(fh))
     assert tuple(table[0]) == FLIGHT_COLUMNS and len(table) == len(rows)
     assert (out / "table5.md").read_text().startswith("Table 5")
     for fig in ("fig23_flight_paths", "fig24_flight_position_error", "fig25_flight_effectiveness",
-                "fig26_flight_actuators"):
+                "fig26_flight_actuators", "fig27_flight_navigation"):
         assert (out / f"{fig}.png").is_file() and (out / f"{fig}.pdf").is_file()
     assert (out / "manifest.json").is_file()
     # the rows are what flight_row gives of the runs kept (the figures' law)
-    by_key = {(r["airframe"], r["law"], r["condition"], r["allocation"]): r for r in rows}
+    by_key = {(r["airframe"], r["law"], r["condition"], r["allocation"], r["navigation"]): r for r in rows}
+    assert list(by_key) == [(r["airframe"], r["law"], r["condition"], r["allocation"], r["navigation"]) for r in rows]
+    assert {k[4] for k in results} == {"truth", "eskf"} and all(k[1] == "rastc" for k in results)
     for key, res in results.items():
-        again = flight_row(*key, res)
+        again = flight_row(*key[:4], res, navigation=key[4])
         assert {k: v for k, v in again.items() if not (isinstance(v, float) and np.isnan(v))} == \
             {k: v for k, v in by_key[key].items() if not (isinstance(v, float) and np.isnan(v))}
 
@@ -219,8 +223,8 @@ def test_table5_active_allocation_and_its_limits(flight_study):
     every law crashes either way (its two front rotors cannot cancel their pitch moment: no
     allocation can); no healthy run declares a fault; on the Y tricopter with the tail servo stuck,
     active allocation lands more laws than passive keeps flying, and every active run there reports
-    yaw lost while no passive one does."""
-    _, _, rows = flight_study
+    yaw lost while no passive one does (on the true state)."""
+    rows = [r for r in flight_study[2] if r["navigation"] == "truth"]
     for r in rows:
         if r["law"] == "rastc" and r["allocation"] == "active" and r["condition"] != "rotor_lost":
             assert r["status"] in ("completed", "landed"), r
@@ -259,3 +263,43 @@ def test_the_shipped_gains_are_the_tuning_of_the_shipped_flight_contest(airframe
         assert set(t["gains"]) == set(bounds)
         assert all(bounds[k][0] <= v <= bounds[k][1] for k, v in t["gains"].items())
         assert flight_gains(t["law"], airframe) == t["gains"]
+
+
+#: the laws whose Table 5 outcomes do not depend on what the stack navigates on (the others' gains,
+#: tuned on the true state, have the least margin: docs/flight.md)
+NAV_ROBUST = ("rastc", "smc", "pid", "stsmc", "geometric")
+
+
+def test_table5_on_the_filter_flies_the_robust_laws_as_on_the_truth(flight_study):
+    """Navigated by the filter (GNSS, barometer, magnetometer, flight_nav.toml), every run of the laws
+    of NAV_ROBUST crashes where it does on the true state and only there, no healthy run of theirs
+    declares a fault, the attitude the law reads stays within 3 deg of the truth and the
+    filter's position within 5 m of the true one (the receiver's wander, which no filter on GNSS
+    alone can see, moves the vehicle with it)."""
+    rows = flight_study[2]
+    key = lambda r: (r["airframe"], r["law"], r["condition"], r["allocation"])  # noqa: E731
+    truth = {key(r): r for r in rows if r["navigation"] == "truth"}
+    eskf = {key(r): r for r in rows if r["navigation"] == "eskf"}
+    assert set(truth) == set(eskf)
+    for k, r in eskf.items():
+        assert math.isnan(truth[k]["nav_position_error_max_m"])
+        if k[1] not in NAV_ROBUST:
+            continue
+        assert r["crashed"] == truth[k]["crashed"], k
+        if k[2] == "healthy":
+            assert np.isnan(r["detection_time_s"]), k
+        if not r["crashed"]:
+            assert 0 < r["nav_attitude_error_max_deg"] < 3.0, k
+            assert 0 < r["nav_position_error_max_m"] < 5.0, k
+
+
+def test_table5_rows_do_not_depend_on_the_worker_count(flight_study, tmp_path):
+    part = dict(airframes=("tricopter_tail",), laws=("rastc",), conditions=("tail_rotor_eta0.6",), series=False)
+    one = flight_study_module.run_flight(tmp_path / "one", workers=1, **part)[1]
+    two = flight_study_module.run_flight(tmp_path / "two", workers=2, **part)[1]
+    whole = [r for r in flight_study[2] if (r["airframe"], r["law"], r["condition"]) ==
+             ("tricopter_tail", "rastc", "tail_rotor_eta0.6")]
+    strip = lambda rows: [{k: v for k, v in r.items() if not (isinstance(v, float) and np.isnan(v))}  # noqa: E731
+                          for r in rows]
+    assert len(one) == 4 and strip(one) == strip(two) == strip(whole)
+    assert (tmp_path / "one" / "table5.csv").read_bytes() == (tmp_path / "two" / "table5.csv").read_bytes()

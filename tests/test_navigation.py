@@ -126,15 +126,14 @@ def test_navigation_truth_reproduces_flight_toml_exactly():
         np.testing.assert_array_equal(getattr(truth, name), getattr(base, name), err_msg=name)
 
 
-def test_the_filter_needs_the_flight_stack_and_the_sensors():
+def test_the_filter_needs_the_sensors_and_flies_without_the_stack():
     d = read_toml(FLIGHT)
     d["navigation"] = {"filter": "eskf"}
     no_sensors = {k: v for k, v in d.items() if k not in ("sensors", "estimator")}
     with pytest.raises(ScenarioError, match=r"navigation\.filter.*\[sensors\]"):
         parse_scenario(no_sensors, "x.toml")
     no_stack = {k: v for k, v in d.items() if k not in ("mission", "position_control", "fault_tolerance")}
-    with pytest.raises(ScenarioError, match=r"navigation\.filter.*position flight stack"):
-        parse_scenario(no_stack, "x.toml")
+    assert not parse_scenario(no_stack, "x.toml").flight_stack  # attitude flight on the filter (Table 4)
     with pytest.raises(ScenarioError, match=r"sensors\.gnss\.preset"):
         parse_scenario(tiltri.scenario.merge(d, {"sensors": {"gnss": {"preset": "ms5611"}}}), "x.toml")
 

@@ -24,6 +24,7 @@ from helpers import PAPER, ROOT
 PLANTS = ["paper", "vehicle"]
 LAWS = ["rastc", "rastc_nocuc", "smc"]
 SENSING = ["perfect", "icm42688p", "mpu6000", "mpu6000_delay2", "mpu6000_delay2_bias_mahony"]
+ESKF = "mpu6000_delay2_bias_eskf"  # the vehicle's only: the navigation filter on IMU, GNSS, baro and magnetometer
 COLUMNS = ["plant", "controller", "sensing", "status", "ise_deg2s", "ise_law_deg2s", "energy", "chattering",
            "estimate_error_max_deg", "overshoot_max_pct", "settling_max_s"]
 INDICES = COLUMNS[4:]
@@ -48,7 +49,11 @@ def _sections(sensing: str) -> dict:
             "mpu6000": {"sensors": mpu},
             "mpu6000_delay2": {"sensors": {**mpu, "gyro": {"delay_samples": 2}, "accel": {"delay_samples": 2}}},
             "mpu6000_delay2_bias_mahony": {"sensors": {**mpu, "gyro": {"delay_samples": 2, "bias_deg_s": [1.0] * 3},
-                                                       "accel": {"delay_samples": 2}}, "estimator": {}}}[sensing]
+                                                       "accel": {"delay_samples": 2}}, "estimator": {}},
+            ESKF: {"sensors": {**mpu, "gyro": {"delay_samples": 2, "bias_deg_s": [1.0] * 3},
+                               "accel": {"delay_samples": 2}, "gnss": {"preset": "ublox_m8"},
+                               "baro": {"preset": "ms5611"}, "mag": {"preset": "rm3100"}},
+                   "navigation": read_toml(SCENARIOS / "flight_nav.toml")["navigation"]}}[sensing]
 
 
 def _direct(plant: str, law: str, sensing: str) -> tiltri.Result:
@@ -61,16 +66,16 @@ def _direct(plant: str, law: str, sensing: str) -> tiltri.Result:
     return tiltri.simulate(tiltri.parse_scenario(d, "direct"), law)
 
 
-def test_table4_has_30_rows_in_order_with_the_stated_columns(table4):
+def test_table4_has_33_rows_in_order_with_the_stated_columns(table4):
     out, results, rows, csv_rows, _ = table4
     assert list(csv_rows[0]) == COLUMNS
-    order = [(p, k, s) for p in PLANTS for k in LAWS for s in SENSING]
+    order = [(p, k, s) for p in PLANTS for k in LAWS for s in SENSING + [ESKF] if p == "vehicle" or s != ESKF]
     assert [(r["plant"], r["controller"], r["sensing"]) for r in csv_rows] == order
     assert [(r["plant"], r["controller"], r["sensing"]) for r in rows] == order
     assert list(results) == order
     md = (out / "table4.md").read_text().splitlines()
     assert md[0].startswith("Table 4")
-    assert sum(line.startswith(("| paper |", "| vehicle |")) for line in md) == 30
+    assert sum(line.startswith(("| paper |", "| vehicle |")) for line in md) == 33
     assert not list(out.glob(".*tmp*")), "no temporary files left behind"
     assert all(r["status"] == "completed" for r in rows)  # with these sensors every run completes
 
@@ -78,7 +83,7 @@ def test_table4_has_30_rows_in_order_with_the_stated_columns(table4):
 @pytest.mark.parametrize("plant,law,sensing", [
     ("paper", "rastc", "mpu6000"), ("paper", "smc", "mpu6000_delay2_bias_mahony"),
     ("vehicle", "rastc_nocuc", "icm42688p"), ("vehicle", "smc", "mpu6000_delay2"),
-    ("vehicle", "rastc", "mpu6000_delay2_bias_mahony"),
+    ("vehicle", "rastc", "mpu6000_delay2_bias_mahony"), ("vehicle", "smc", ESKF),
 ])
 def test_rows_match_direct_runs_of_the_same_variants(table4, plant, law, sensing):
     row = table4[4][plant, law, sensing]
@@ -205,6 +210,27 @@ def test_on_the_vehicle_the_estimator_follows_the_thrust_axis_and_the_attitude_r
     assert np.rad2deg(np.max(np.abs(alone.attitude_estimate - alone.Z))) > 40.0
 
 
+def test_on_the_vehicle_the_navigation_filter_keeps_the_attitude_where_the_estimator_ran_off(table4):
+    """The same biased, delayed MPU-6000 read by the error-state Kalman filter with GNSS, barometer and
+    magnetometer: the GNSS velocity makes the tilt observable while the vehicle accelerates, so the
+    attitude the law receives stays within about 2 deg of the truth (its largest error is in the first
+    seconds, while the filter learns the 1 deg/s gyro bias; within 0.6 deg after 5 s) where the
+    estimator's ran more than 20 deg off, and the true tracking error is over 200 times smaller."""
+    by_key, results = table4[4], table4[1]
+    for law in LAWS:
+        row, mahony = by_key["vehicle", law, ESKF], by_key["vehicle", law, "mpu6000_delay2_bias_mahony"]
+        assert row["status"] == "completed", law
+        assert row["estimate_error_max_deg"] < 2.5 and mahony["estimate_error_max_deg"] > 20.0, law
+        assert row["ise_deg2s"] < mahony["ise_deg2s"] / 30.0, law
+        res = results["vehicle", law, ESKF]
+        np.testing.assert_array_equal(res.attitude_estimate, res.nav_attitude)  # what the law received: the filter's
+        err = np.rad2deg(np.abs(np.angle(np.exp(1j * (res.nav_attitude - res.Z)))))
+        assert err[res.t > 5.0].max() < 0.6, law
+        bias = np.rad2deg(res.nav_std[-1, :3])  # the filter's own attitude std at the end [deg]
+        assert np.all(bias < 0.5), law
+        assert np.max(np.linalg.norm(res.velocity, axis=1)) < 10.0, law  # m/s: the law flies the true attitude
+
+
 def test_a_diverged_run_keeps_its_row_with_nan_indices():
     res = tiltri.simulate(vehicle_study.vehicle_variant("tricopter_tail", "healthy"), "smc")  # diverges before 8 s (Table 3)
     assert res.status == "diverged"
@@ -258,6 +284,6 @@ def test_docs_report_table4_as_computed(table4):
             for sensing, cell in zip(SENSING, parts[2:]):
                 cells[key][parts[0], parts[1], sensing] = float(cell)
     for name, got in cells.items():
-        assert sorted(got) == sorted(by_key), name
+        assert sorted(got) == sorted(k for k in by_key if k[2] != ESKF), name
         for k, value in got.items():
             assert value == pytest.approx(by_key[k][name], rel=5e-4), (name, k)

@@ -176,11 +176,11 @@ _STUDIES = {
     "sensing": ("sensing", "run_sensing", "SENSING_COLUMNS", ("plant", "controller", "sensing", "status"),
                 "Table 4: the three controllers with simulated sensors and the attitude estimator",
                 "table4.csv, table4.md, figures fig21-fig22"),
-    "flight": ("flight", "run_flight", "FLIGHT_COLUMNS", ("airframe", "law", "condition", "allocation", "status",
-                                                          "lost_axes"),
+    "flight": ("flight", "run_flight", "FLIGHT_COLUMNS", ("airframe", "law", "condition", "allocation", "navigation",
+                                                          "status", "lost_axes"),
                "Table 5: every law in the position flight stack, faults from {FLIGHT_ONSET_S:g} s, passive and "
-               "active allocation",
-               "table5.csv, table5.md, figures fig23-fig26"),
+               "active allocation, on the true state and on the navigation filter",
+               "table5.csv, table5.md, figures fig23-fig27"),
 }
 
 
@@ -483,7 +483,7 @@ def build_parser() -> argparse.ArgumentParser:
     for name, text in (("vehicle", "the paper's study on the rotor-level vehicle: Table 3 and Figs 14-20"),
                        ("sensing", "the laws with simulated sensors and the estimator: Table 4 and Figs 21-22"),
                        ("flight", "every law in the position flight stack, passive and active fault tolerance: "
-                                  "Table 5 and Figs 23-26")):
+                                  "Table 5 and Figs 23-27")):
         studies.append(ps := sub.add_parser(name, help=text))
         ps.add_argument("--out", type=Path, default=Path(f"out/{name}"), help=f"output folder (default: out/{name})")
         ps.set_defaults(func=_cmd_study)

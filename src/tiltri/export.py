@@ -24,6 +24,7 @@ SUFFIX_TEXT = ", ".join(SUFFIXES[:-1]) + " or " + SUFFIXES[-1]
 
 _AXES = ("roll", "pitch", "yaw")
 _ROTORS = ("0", "1", "2")
+_NAV_SCALARS = ("gnss_north", "gnss_east", "gnss_down", "gnss_v_north", "gnss_v_east", "gnss_v_down", "baro", "heading")
 _WRENCH = ("T", "roll", "pitch", "yaw")
 
 #: signal -> (unit, component labels or None for a scalar)
@@ -44,6 +45,7 @@ SIGNALS: dict[str, tuple[str, tuple[str, ...] | None]] = {
     "nav_attitude": ("rad", _AXES),
     "nav_std": ("rad, m/s, m", ("roll", "pitch", "yaw", "v_north", "v_east", "v_down", "north", "east", "down")),
     "nav_gnss_ratio": ("-", None), "nav_status": ("-", None),
+    "nav_innov": ("m, m/s, m, rad", _NAV_SCALARS), "nav_ratio": ("-", _NAV_SCALARS),
 }
 
 

@@ -94,6 +94,10 @@ class Result:
     nav_attitude: np.ndarray | None = None  #: (n, 3) the attitude the law read from it [rad]
     nav_std: np.ndarray | None = None       #: (n, 9) its std: attitude [rad], velocity [m/s], position [m]
     nav_gnss_ratio: np.ndarray | None = None  #: (n,) the largest test ratio of its last GNSS fusion [-]
+    #: (n, 8) the last innovation y = z - h(x) of each scalar it fuses: GNSS position N, E, D [m],
+    #: velocity N, E, D [m/s], baro height [m], magnetometer heading [rad] (held between fusions)
+    nav_innov: np.ndarray | None = None
+    nav_ratio: np.ndarray | None = None     #: (n, 8) their test ratios y^2 / (gate^2 S) [-] (rejected above 1)
     nav_status: np.ndarray | None = None    #: (n,) its status word (tt_eskf.h: 1 tilt unaligned, 2 GNSS rejected, ...)
     gyro: np.ndarray | None = None               #: (n, 3) the gyro as measured [rad/s] (Omega when perfect)
     attitude_estimate: np.ndarray | None = None  #: (n, 3) the attitude the law received [rad] (Z when perfect)

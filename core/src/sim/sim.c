@@ -86,7 +86,8 @@ static void log_row(const tt_log *log, long k, double t, const double *x, const 
                     const tt_plant_record *pr, const tt_actuation_record *ar, const tt_sensing_record *sr)
 {
     const long r1 = k * (log->stride ? log->stride : 1), r3 = k * (log->stride ? log->stride : 3),
-               r4 = k * (log->stride ? log->stride : 4), r9 = k * (log->stride ? log->stride : 9);
+               r4 = k * (log->stride ? log->stride : 4), r9 = k * (log->stride ? log->stride : 9),
+               r8 = k * (log->stride ? log->stride : 8);
     put1(log->t, r1, t);
     put3d(log->Z, r3, x);
     put3d(log->Omega, r3, x + 3);
@@ -125,6 +126,8 @@ static void log_row(const tt_log *log, long k, double t, const double *x, const 
     put3d(log->nav_attitude, r3, ar->nav_attitude);
     putn(log->nav_std, r9, ar->nav_std, 9);
     put1(log->nav_gnss_ratio, r1, ar->nav_gnss_ratio);
+    putn(log->nav_innov, r8, ar->nav_innov, 8);
+    putn(log->nav_ratio, r8, ar->nav_ratio, 8);
     put1(log->nav_status, r1, (double)ar->nav_status);
     put3d(log->gyro, r3, sr->gyro);
     put3d(log->attitude_estimate, r3, sr->attitude_estimate);
@@ -278,6 +281,7 @@ tt_status tt_sim_run(const tt_sim_params *sp, const tt_sim_plant *plant, const d
     arec.saturated = arec.fault_flags = arec.lost = arec.nav_status = 0;
     arec.hover_thrust = arec.nav_gnss_ratio = 0.0;
     for (q = 0; q < 9; ++q) arec.nav_std[q] = 0.0;
+    for (q = 0; q < 8; ++q) arec.nav_innov[q] = arec.nav_ratio[q] = 0.0;
     for (q = 0; q < 3; ++q) arec.nav_position[q] = arec.nav_velocity[q] = arec.nav_attitude[q] = 0.0;
     row.log = log;
     row.ref = &ref;
@@ -311,11 +315,14 @@ tt_status tt_sim_run(const tt_sim_params *sp, const tt_sim_plant *plant, const d
         }
         tt_command_eval_at(&sp->command, t, &cursor, &ref);
         if (act && act->guide) { /* the outer loops set the law's reference */
+            const tt_real z0[3] = {meas.Z[0], meas.Z[1], meas.Z[2]};
             st = act->guide(act->params, act->state, t, x, &meas, &ref); /* may replace meas.Z, meas.Omega */
             if (st != TT_OK) {
                 stop(rep, st, k, t, x, nx);
                 return st;
             }
+            for (q = 0; q < 3; ++q) /* the navigation filter's attitude replaced the estimate: what the law receives */
+                if (meas.Z[q] != z0[q]) srec.attitude_estimate[q] = (double)meas.Z[q];
         }
         /* the row logs the controller state before this sample's update */
         if (log->weights)

@@ -32,6 +32,7 @@ static void idle_record(tt_actuation_record *rec)
     rec->hover_thrust = rec->nav_gnss_ratio = 0.0;
     for (i = 0; i < 3; ++i) rec->nav_position[i] = rec->nav_velocity[i] = rec->nav_attitude[i] = 0.0;
     for (i = 0; i < 9; ++i) rec->nav_std[i] = 0.0;
+    for (i = 0; i < 8; ++i) rec->nav_innov[i] = rec->nav_ratio[i] = 0.0;
 }
 
 
@@ -76,18 +77,22 @@ tt_status tt_vehicle_fcs_init(const tt_vehicle_fcs_params *p, tt_vehicle_fcs_sta
     st = tt_alloc_check(&p->alloc, &f);
     if (st != TT_OK) return prefixed(st, field, f, alloc_names, 24);
     st = tt_alloc_init(&p->alloc, &s->alloc);
-    if (st != TT_OK || !p->stack) return st;
+    if (st != TT_OK) return st;
+    if (p->stack != 0 && p->stack != 1) return tt_reject(field, "stack");
+    if (p->nav != 0 && p->nav != 1) return tt_reject(field, "nav");
+    if (!p->stack && !p->nav) return TT_OK;
+    if (!(p->dt > 0) || !isfinite(p->dt)) return tt_reject(field, "dt");
     /* the flight stack: a part's check names the part (its members are checked at load, from the
      * same tables) */
-    if (p->stack != 1 || !(p->dt > 0) || !isfinite(p->dt)) return tt_reject(field, p->stack != 1 ? "stack" : "dt");
-    if (p->active != 0 && p->active != 1) return tt_reject(field, "active");
-    if (p->land_on_lost != 0 && p->land_on_lost != 1) return tt_reject(field, "land_on_lost");
-    if (!(p->eta_lost >= 0 && p->eta_lost <= 1)) return tt_reject(field, "eta_lost");
-    if (tt_posctl_init(&p->posctl, &s->posctl) != TT_OK) return tt_reject(field, "posctl");
-    if (tt_mission_init(&p->mission, &s->mission) != TT_OK) return tt_reject(field, "mission");
-    if (tt_fdi_init(&p->fdi, &s->fdi) != TT_OK) return tt_reject(field, "fdi");
-    if (tt_telemetry_init(&p->telemetry, &s->telemetry) != TT_OK) return tt_reject(field, "telemetry");
-    if (p->nav != 0 && p->nav != 1) return tt_reject(field, "nav");
+    if (p->stack) {
+        if (p->active != 0 && p->active != 1) return tt_reject(field, "active");
+        if (p->land_on_lost != 0 && p->land_on_lost != 1) return tt_reject(field, "land_on_lost");
+        if (!(p->eta_lost >= 0 && p->eta_lost <= 1)) return tt_reject(field, "eta_lost");
+        if (tt_posctl_init(&p->posctl, &s->posctl) != TT_OK) return tt_reject(field, "posctl");
+        if (tt_mission_init(&p->mission, &s->mission) != TT_OK) return tt_reject(field, "mission");
+        if (tt_fdi_init(&p->fdi, &s->fdi) != TT_OK) return tt_reject(field, "fdi");
+        if (tt_telemetry_init(&p->telemetry, &s->telemetry) != TT_OK) return tt_reject(field, "telemetry");
+    }
     s->nav_started = s->imu_n = 0;
     if (p->nav) {
         st = nav_check(p, field);
@@ -216,10 +221,24 @@ static void nav_output(const tt_vehicle_fcs_params *p, tt_vehicle_fcs_state *s, 
     int i;
     for (i = 0; i < 4; ++i) old[i] = s->nav_out.q[i];
     tt_eskf_output_get(&p->eskf, &s->eskf, &s->nav_out);
+    if (stepped && p->nav_att_tau > 0) { /* propagated, then q_n <- q_n (x) q{min(1, N dt / tau) e}, e: q_n to the output */
+        const tt_real ratio = (tt_real)p->nav_decimation * (tt_real)p->dt / p->nav_att_tau,
+                      g = ratio < 1 ? ratio : TT_R(1.0);
+        tt_real e[4], w[3];
+        for (i = 0; i < 3; ++i) w[i] = s->gyro_prev[i] - s->nav_out.gyro_bias[i]; /* this sample's step, as between */
+        qpropagate(s->nav_q, w, (tt_real)p->dt);
+        inv[0] = s->nav_q[0];
+        for (i = 1; i < 4; ++i) inv[i] = -s->nav_q[i];
+        qmul(inv, s->nav_out.q, e);
+        for (i = 0; i < 3; ++i) w[i] = (e[0] >= 0 ? 2 : -2) * e[1 + i] * g; /* the small-angle rotation vector */
+        qpropagate(s->nav_q, w, TT_R(1.0));
+        return;
+    }
     if (stepped) {
         for (i = 0; i < 4; ++i) s->nav_q[i] = s->nav_out.q[i];
         return;
     }
+    if (p->nav_att_tau > 0) return; /* a fusion between steps: tracked from the next step */
     if (old[0] == s->nav_out.q[0] && old[1] == s->nav_out.q[1] && old[2] == s->nav_out.q[2]
         && old[3] == s->nav_out.q[3])
         return;
@@ -333,6 +352,7 @@ static tt_status vehicle_guide(const void *params, void *state, double t, const 
     tt_real pos[3];
     tt_status st;
     int i;
+    if (!p->stack) return navigate(p, s, t, x, m); /* attitude flight on the filter: the command stays the reference */
     if (p->nav) {
         tt_real f[3];
         st = navigate(p, s, t, x, m);
@@ -396,6 +416,16 @@ static void nav_record(const tt_vehicle_fcs_params *p, const tt_vehicle_fcs_stat
     for (i = 0; i < 9; ++i) rec->nav_std[i] = p->nav ? (double)o->std[i] : 0.0;
     rec->nav_gnss_ratio = r;
     rec->nav_status = p->nav ? o->status : 0;
+    for (i = 0; i < 3; ++i) {
+        rec->nav_innov[i] = p->nav ? (double)o->innov_pos[i] : 0.0;
+        rec->nav_innov[3 + i] = p->nav ? (double)o->innov_vel[i] : 0.0;
+        rec->nav_ratio[i] = p->nav ? (double)o->ratio_pos[i] : 0.0;
+        rec->nav_ratio[3 + i] = p->nav ? (double)o->ratio_vel[i] : 0.0;
+    }
+    rec->nav_innov[6] = p->nav ? (double)o->innov_baro : 0.0;
+    rec->nav_innov[7] = p->nav ? (double)o->innov_mag : 0.0;
+    rec->nav_ratio[6] = p->nav ? (double)o->ratio_baro : 0.0;
+    rec->nav_ratio[7] = p->nav ? (double)o->ratio_mag : 0.0;
 }
 
 static tt_status stack_actuate(const tt_vehicle_fcs_params *p, tt_vehicle_fcs_state *s, const double *x,
@@ -487,13 +517,14 @@ static tt_status vehicle_actuate(const void *params, void *state, double t, cons
     }
     rec->saturated = a.saturated;
     idle_record(rec);
+    if (p->nav) nav_record(p, s, rec);
     return TT_OK;
 }
 
 void tt_actuation_vehicle(tt_actuation *a, const tt_vehicle_fcs_params *p, tt_vehicle_fcs_state *s)
 {
     a->step = vehicle_actuate;
-    a->guide = p->stack ? vehicle_guide : 0;
+    a->guide = p->stack || p->nav ? vehicle_guide : 0;
     a->params = p;
     a->state = s;
 }

@@ -130,7 +130,10 @@ class Core:
         set_unkeyed_defaults(p.alloc)  # what the flight stack sets (eta 1, no thrust bounds, ...)
         fill_keyed(p.alloc, s, count=len(a.rotors))  # the allocator's model of the airframe, from its keys
         p.alloc.n_rotors = len(a.rotors)
+        p.dt = s.simulation.controller_period_s
         if not s.flight_stack:
+            if s.nav_filter:  # attitude flight on the filter's attitude and rate
+                self.nav_params(s, p)
             return p
         n = len(a.rotors)
         ft = s.fault_tolerance or s.section_default("fault_tolerance")
@@ -140,7 +143,7 @@ class Core:
         for part in (p.posctl, p.mission, p.fdi, p.telemetry):
             set_unkeyed_defaults(part)
             fill_keyed(part, sections)
-        p.stack, p.dt = 1, s.simulation.controller_period_s
+        p.stack = 1
         pc, m = p.posctl, sections.mission
         pc.mass, pc.g = s.model_mass, GRAVITY
         pc.thrust_total = n * a.k_f_n_s2 * a.rotor_speed_max_rad_s ** 2
@@ -171,7 +174,7 @@ class Core:
         filter's IMU noise densities the section leaves unset are the IMU's where positive; its delay
         horizon covers the most delayed sensor (tt_vehicle_fcs.h)."""
         nav, sens = s.navigation, s.sensors
-        p.nav, p.nav_decimation = 1, nav.decimation_samples
+        p.nav, p.nav_decimation, p.nav_att_tau = 1, nav.decimation_samples, nav.output_attitude_tau_s
         set_unkeyed_defaults(p.eskf)
         fill_keyed(p.eskf, SimpleNamespace(navigation=nav))
         p.eskf.g = GRAVITY
@@ -454,7 +457,7 @@ YAW_MODES = {"hold": 0, "waypoint": 1}
 STACK_LOG = {"position_sp": 3, "eta_hat": 3, "fault_flags": 1, "lost": 1, "hover_thrust": 1}
 #: what the navigation filter adds (navigation.filter = "eskf")
 NAV_LOG = {"nav_position": 3, "nav_velocity": 3, "nav_attitude": 3, "nav_std": 9, "nav_gnss_ratio": 1,
-           "nav_status": 1}
+           "nav_innov": 8, "nav_ratio": 8, "nav_status": 1}
 #: what a vehicle with a [world] section adds (the air and the battery)
 WORLD_LOG = ("wind", "airspeed", "battery_voltage", "battery_current", "battery_soc", "motor_current")
 #: bytes per value in the log (double)
@@ -488,8 +491,8 @@ def run(s: Scenario, make_controller: Callable[[Core], tuple[Any, int]], precisi
                        and (s.world is not None or n not in WORLD_LOG)})
         if s.flight_stack:
             widths.update({n: w for n, w in STACK_LOG.items() if fields is None or n in fields})
-            if s.nav_filter:
-                widths.update({n: w for n, w in NAV_LOG.items() if fields is None or n in fields})
+        if s.nav_filter:
+            widths.update({n: w for n, w in NAV_LOG.items() if fields is None or n in fields})
     sens = core.setup_sensing(s)
     if sens is not None:
         widths.update({n: 3 for n in ("gyro", "attitude_estimate") if fields is None or n in fields})

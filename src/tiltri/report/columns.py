@@ -60,6 +60,10 @@ COLUMNS: dict[str, tuple[str, str]] = {
     "rms_attitude_error_deg": ("deg", "RMS of ‖e1‖, the attitude's distance from the position loop's reference"),
     "detection_time_s": ("s", "from the fault's onset to the detector's first declaration (negative: a false alarm)"),
     "lost_axes": ("", "the axes the allocator reported it could no longer produce"),
+    "navigation": ("", "truth: the stack flies on the plant's true position and velocity; eskf: on the navigation "
+                       "filter's estimate from the IMU, GNSS, barometer and magnetometer"),
+    "nav_position_error_max_m": ("m", "the largest distance from the navigation filter's position to the true one"),
+    "nav_attitude_error_max_deg": ("deg", "the largest |filter's attitude − Z| over the samples and axes"),
     # sensing in the loop (Table 4)
     "ise_law_deg2s": ("deg²·s", "ISE of the error the law received (from the attitude estimate)"),
     "estimate_error_max_deg": ("deg", "the largest |attitude estimate − Z| over the samples and axes"),

@@ -330,8 +330,8 @@ def _figures_sensing(runs: _Runs) -> list[_Figure]:
 
 
 def _figures_flight(runs: _Runs) -> list[_Figure]:
-    """The flight study: RASTC's distance to the position set-point and its estimate of the faulty
-    rotor's effectiveness, passive against active allocation."""
+    """The flight study: RASTC's distance to the position set-point, passive against active
+    allocation, on the true state and on the navigation filter."""
     _NED = ("north", "east", "down")
 
     def distance(run):
@@ -347,16 +347,21 @@ def _figures_flight(runs: _Runs) -> list[_Figure]:
         panels = []
         for cond in runs.values("condition"):
             curves = []
-            for k, alloc in enumerate(("passive", "active")):
-                run = runs.find(airframe=af, law=law, condition=cond, allocation=alloc)
+            navs = runs.values("navigation") or [None]  # a manifest from before the filter rows has none
+            combos = [(alloc, nav) for nav in navs for alloc in ("passive", "active")]
+            for k, (alloc, nav) in enumerate(combos):
+                keys = {"airframe": af, "law": law, "condition": cond, "allocation": alloc}
+                run = runs.find(**keys, **({} if nav is None else {"navigation": nav}))
                 if run is not None and runs.column(run, "t") is not None and distance(run) is not None:
                     ended = "" if run.get("status") == "completed" else f", {run.get('status')}"
-                    curves.append(_Curve(f"{alloc}{ended}", runs.column(run, "t"), distance(run),
-                                         SERIES_COLOURS[k]))
+                    name = alloc if nav is None else f"{alloc}, {nav}"
+                    curves.append(_Curve(f"{name}{ended}", runs.column(run, "t"), distance(run),
+                                         SERIES_COLOURS[k % len(SERIES_COLOURS)]))
             if curves:
                 panels.append((f"{cond}: position error [m]", curves))
         if panels:
-            figs.append(_Figure(f"{af}: {law}'s distance to the position set-point, passive and active", panels))
+            figs.append(_Figure(f"{af}: {law}'s distance to the position set-point, passive and active, "
+                                "on the truth and on the filter", panels))
     return figs
 
 

@@ -175,10 +175,13 @@ def _vehicle_checks(s: Scenario, source: str) -> None:
         if s.world is not None:
             raise ScenarioError(source, "world", None, "the air and the rotors' inertia act on the rotor-level "
                                 "vehicle (vehicle.airframe); the paper's plant has neither")
-        for name in ("mission", "position_control", "navigation"):
+        for name in ("mission", "position_control"):
             if getattr(s, name) is not None:
                 raise ScenarioError(source, name, None, "the position flight stack flies the rotor-level vehicle "
                                     "(vehicle.airframe); the paper's plant has attitude only")
+        if s.navigation is not None:
+            raise ScenarioError(source, "navigation", None, "the navigation filter flies the rotor-level vehicle "
+                                "(vehicle.airframe): its GNSS and barometer see a position the paper's plant has not")
         return
     if s.flight_stack:
         _flight_checks(s, source)
@@ -214,11 +217,8 @@ def _vehicle_checks(s: Scenario, source: str) -> None:
 
 
 def _navigation_checks(s: Scenario, source: str) -> None:
-    """navigation.filter = "eskf": the flight stack flies on it, and it reads the IMU of [sensors]."""
-    if not s.flight_stack:
-        raise ScenarioError(source, "navigation.filter", s.navigation.filter,
-                            "the navigation filter feeds the position flight stack: it needs a [mission] or "
-                            "[position_control] section")
+    """navigation.filter = "eskf": the rotor-level vehicle flies on it (the law's attitude and rate, and
+    the position flight stack's position and velocity when one runs), and it reads the IMU of [sensors]."""
     if s.sensors is None:
         raise ScenarioError(source, "navigation.filter", s.navigation.filter,
                             "the navigation filter reads the IMU: it needs a [sensors] section")

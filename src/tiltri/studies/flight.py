@@ -1,10 +1,12 @@
 """The flight study (docs/flight.md, ``tiltri flight``): every law as the inner loop of the position
 flight stack, on the three airframes, healthy and under rotor and servo faults, with the fault-blind
-(passive) and the reconfiguring (active) allocation: Table 5 and Figs 23-26.
+(passive) and the reconfiguring (active) allocation, navigating on the true state and on the
+navigation filter: Table 5 and Figs 23-27.
 
 The mission of every run (scenarios/flight.toml): hold the start, a fault at
 :data:`FLIGHT_ONSET_S`, a 5 m waypoint north at 10 s, in moderate turbulence and a 5 m/s mean wind,
-read through an ICM-42688-P class IMU and the attitude estimator.
+read through an ICM-42688-P class IMU and the attitude estimator; the filter's rows add
+flight_nav.toml's GNSS, barometer and magnetometer and fly on the error-state Kalman filter.
 """
 
 from __future__ import annotations
@@ -12,6 +14,7 @@ from __future__ import annotations
 import copy
 import json
 import math
+import os
 from importlib import resources
 from pathlib import Path
 from typing import Mapping
@@ -20,6 +23,7 @@ import numpy as np
 
 from .._io import write_text
 from ..campaign.config import _parse_path, _put
+from ..campaign.engine import parallel_map
 from ..campaign.loading import _base_data
 from ..controllers import CORE_CONTROLLERS
 from ..scenario import Scenario, parse_scenario, read_toml, recording_reads
@@ -28,25 +32,31 @@ from ._common import begin_study, bundled_scenario, metrics_table_csv, metrics_t
 from ._style import _SHORT, _STYLE, mark_events, plt, save
 
 __all__ = ["run_flight", "write_flight_gains", "flight_variant", "flight_row", "flight_gains", "FLIGHT_AIRFRAMES", "FLIGHT_CONDITIONS",
-           "FLIGHT_COLUMNS", "FLIGHT_ONSET_S", "FLIGHT_ALLOCATIONS", "FLIGHT_LAWS", "FLIGHT_FIGURE_LAW",
-           "flight_conditions"]
+           "FLIGHT_COLUMNS", "FLIGHT_ONSET_S", "FLIGHT_ALLOCATIONS", "FLIGHT_NAVIGATIONS", "FLIGHT_LAWS", "FLIGHT_FIGURE_LAW",
+           "flight_conditions", "navigation_figure"]
 
 FLIGHT_AIRFRAMES = ("tricopter_tail", "tilt_front", "tilt_all")
 #: every law of the core, each the inner loop of the stack
 FLIGHT_LAWS: tuple[str, ...] = tuple(CORE_CONTROLLERS)
 FLIGHT_ONSET_S = 8.0  #: onset of every fault condition [s], 2 s before the waypoint
 FLIGHT_ALLOCATIONS = ("passive", "active")
+#: what the stack navigates on: the plant's true state, or the navigation filter on IMU, GNSS, barometer
+#: and magnetometer (scenarios/flight_nav.toml's [navigation] and sensors)
+FLIGHT_NAVIGATIONS = ("truth", "eskf")
 #: the conditions of every airframe; tilt_all adds "rotor_lost" (the tail rotor at eta 0)
 FLIGHT_CONDITIONS = ("healthy", "tail_rotor_eta0.6", "front_left_rotor_eta0.6", "servo_stuck", "servo_rate_10deg_s")
 #: "the servo" of the servo conditions, as in Table 3: the tail's, the front left's on tilt_front
 FLIGHT_SERVO = {"tricopter_tail": 2, "tilt_front": 0, "tilt_all": 2}
-FLIGHT_COLUMNS = ("airframe", "law", "condition", "allocation", "status", "max_position_error_m",
+FLIGHT_COLUMNS = ("airframe", "law", "condition", "allocation", "navigation", "status", "max_position_error_m",
                   "final_position_error_m", "rms_attitude_error_deg", "detection_time_s", "lost_axes", "crashed",
-                  "energy_wh")
+                  "energy_wh", "nav_position_error_max_m", "nav_attitude_error_max_deg")
 #: the law of the figures (its passive and active runs side by side)
 FLIGHT_FIGURE_LAW = "rastc"
 #: the effort weight of the tuned gains the study flies (scenarios/contest_flight_AIRFRAME.toml)
 FLIGHT_GAINS_EFFORT = 0.1
+#: Fig 27: the navigation filter's runs of the figures' law on this airframe, active allocation
+NAV_FIGURE_AIRFRAME = "tricopter_tail"
+NAV_FIGURE_CONDITIONS = ("healthy", "tail_rotor_eta0.6")
 _AXIS_NAMES = {1: "thrust", 2: "roll", 4: "pitch", 8: "yaw", 16: "Fx", 32: "Fy"}
 
 
@@ -95,23 +105,45 @@ def write_flight_gains(tuned: str | Path, out: str | Path) -> None:
     write_text(Path(out), json.dumps(keep, indent=1) + "\n")
 
 
+def _navigation_sections(nav_base: dict | None = None) -> dict:
+    """What the filter rows add to flight.toml: flight_nav.toml's [navigation] and its GNSS, barometer
+    and magnetometer (the IMU and its seed are flight.toml's)."""
+    nav = nav_base if nav_base is not None else read_toml(bundled_scenario("flight_nav"))
+    return {"navigation": copy.deepcopy(nav["navigation"]),
+            "sensors": {k: copy.deepcopy(nav["sensors"][k]) for k in ("gnss", "baro", "mag")}}
+
+
 def flight_variant(airframe: str, law: str, condition: str, allocation: str, base: dict | None = None,
-                   gains: str = "tuned") -> Scenario:
+                   gains: str = "tuned", navigation: str = "truth", nav_base: dict | None = None) -> Scenario:
     """A Table 5 scenario: flight.toml on ``airframe`` under ``condition`` with ``allocation``
     ("passive" or "active"); ``gains`` "tuned" gives ``law`` :func:`flight_gains` of the airframe,
-    "paper" keeps the scenario's (the paper's)."""
+    "paper" keeps the scenario's (the paper's). ``navigation`` "truth" flies on the plant's state,
+    "eskf" on the navigation filter with flight_nav.toml's sensors and settings (``nav_base``: that
+    file's data, to read it once for many variants)."""
+    return parse_scenario(*_variant_data(airframe, law, condition, allocation, base, gains, navigation, nav_base))
+
+
+def _variant_data(airframe: str, law: str, condition: str, allocation: str, base: dict | None, gains: str,
+                  navigation: str, nav_base: dict | None) -> tuple[dict, str]:
+    """The data and source name :func:`flight_variant` parses."""
+    if navigation not in FLIGHT_NAVIGATIONS:
+        raise ValueError(f"navigation must be one of {', '.join(FLIGHT_NAVIGATIONS)}, not {navigation!r}")
     data = copy.deepcopy(base if base is not None else read_toml(bundled_scenario("flight")))
-    data["name"] = f"flight/{airframe}/{law}/{condition}/{allocation}"
+    data["name"] = f"flight/{airframe}/{law}/{condition}/{allocation}" + ("/eskf" if navigation == "eskf" else "")
     data["vehicle"]["airframe"] = airframe
     data["vehicle"]["faults"] = _faults(airframe, condition)
     data.setdefault("fault_tolerance", {})["allocation"] = allocation
+    if navigation == "eskf":
+        nav = _navigation_sections(nav_base)
+        data["navigation"] = nav["navigation"]
+        data.setdefault("sensors", {}).update(nav["sensors"])
     if gains == "tuned":  # on the whole scenario, every [control] block at its value or default
         data = _base_data(parse_scenario(data, "flight.toml"))
         for key, value in flight_gains(law, airframe).items():
             _put(data, _parse_path(key), value)
     elif gains != "paper":
         raise ValueError(f"gains must be 'tuned' or 'paper', not {gains!r}")
-    return parse_scenario(data, f"flight.toml [{airframe}, {law}, {condition}, {allocation}]")
+    return data, f"flight.toml [{airframe}, {law}, {condition}, {allocation}, {navigation}]"
 
 
 def _target_error(res: Result) -> np.ndarray:
@@ -128,7 +160,7 @@ def _lost_names(mask: int) -> str:
 
 
 def flight_row(airframe: str, law: str, condition: str, allocation: str, res: Result,
-               onset: float = FLIGHT_ONSET_S) -> dict:
+               onset: float = FLIGHT_ONSET_S, navigation: str = "truth") -> dict:
     """One row of Table 5 from a run.
 
     ``max_position_error_m``: the largest distance from the vehicle to the mission's position
@@ -138,10 +170,13 @@ def flight_row(airframe: str, law: str, condition: str, allocation: str, res: Re
     onset to the first sample at which the detector declared a fault (NaN when it declared none; a
     declaration before the onset is a false alarm and is given as a negative time);
     ``lost_axes``: what the allocator reported it could no longer produce; ``crashed``: the run
-    diverged or met the ground faster or more tilted than a landing; ``energy_wh`` the pack's.
+    diverged or met the ground faster or more tilted than a landing; ``energy_wh`` the pack's;
+    with the filter (``navigation`` "eskf"), ``nav_position_error_max_m`` and
+    ``nav_attitude_error_max_deg``: the largest distance from the filter's position to the true one
+    and the largest wrapped |nav_attitude - Z| over the axes, over the run (NaN on the truth).
     """
     row = {"airframe": airframe, "law": law, "condition": condition, "allocation": allocation,
-           "status": res.status}
+           "navigation": navigation, "status": res.status}
     nan = float("nan")
     err = _target_error(res)
     after = res.t > onset
@@ -156,56 +191,84 @@ def flight_row(airframe: str, law: str, condition: str, allocation: str, res: Re
             "detection_time_s": detection,
             "lost_axes": _lost_names(int(res.lost.max())),
             "crashed": bool(res.status in ("diverged", "crashed")),
-            "energy_wh": vm.energy_wh if vm is not None and res.status != "diverged" else nan}
+            "energy_wh": vm.energy_wh if vm is not None and res.status != "diverged" else nan,
+            **_nav_errors(res)}
+
+
+def _nav_errors(res: Result) -> dict:
+    nan = float("nan")
+    if res.nav_position is None:
+        return {"nav_position_error_max_m": nan, "nav_attitude_error_max_deg": nan}
+    dp = res.nav_position - res.position
+    att = np.abs(np.angle(np.exp(1j * (res.nav_attitude - res.Z))))
+    return {"nav_position_error_max_m": float(np.sqrt(np.einsum("ij,ij->i", dp, dp)).max()),
+            "nav_attitude_error_max_deg": float(np.rad2deg(att.max()))}
+
+
+def _flight_run(_shared, task):
+    """One Table 5 run on a worker, from the variant's data and source: (row, the Result when the
+    figures keep it, else None)."""
+    key, (data, source), keep = task
+    res = simulate(parse_scenario(data, source), key[1])
+    return flight_row(*key[:4], res, navigation=key[4]), (res if keep else None)
 
 
 def run_flight(out_dir: str | Path = "out/flight", airframes: tuple[str, ...] = FLIGHT_AIRFRAMES,
                laws: tuple[str, ...] = FLIGHT_LAWS, allocations: tuple[str, ...] = FLIGHT_ALLOCATIONS,
-               conditions: tuple[str, ...] | None = None, series: bool = True, gains: str = "tuned"):
-    """The flight study (Table 5, Figs 23-26): every airframe x law x condition x allocation.
+               conditions: tuple[str, ...] | None = None, series: bool = True, gains: str = "tuned",
+               navigations: tuple[str, ...] = FLIGHT_NAVIGATIONS, workers: int | None = None):
+    """The flight study (Table 5, Figs 23-27): every airframe x law x condition x allocation x
+    navigation, on ``workers`` local processes (default one per CPU; the rows do not depend on it).
 
     Returns
     -------
-    results : dict[tuple[str, str, str, str], Result]
+    results : dict[tuple[str, str, str, str, str], Result]
         The runs of the figures' law (:data:`FLIGHT_FIGURE_LAW`), keyed by (airframe, law, condition,
-        allocation): the series and the manifest hold these (a run logs 20 MB; the table holds every run).
+        allocation, navigation): the series and the manifest hold these (a run logs 20 MB; the table
+        holds every run).
     rows : list[dict]
-        Table 5 rows (:data:`FLIGHT_COLUMNS`).
+        Table 5 rows (:data:`FLIGHT_COLUMNS`), in the order of the keys.
     """
     out = begin_study(out_dir)
     with recording_reads() as inputs:
         base = read_toml(bundled_scenario("flight"))
+        nav_base = read_toml(bundled_scenario("flight_nav")) if "eskf" in navigations else None
         for af in airframes:  # the gains files, among the inputs
             flight_gains(laws[0], af)
-        keys = [(af, law, cond, alloc) for af in airframes for law in laws
+        keys = [(af, law, cond, alloc, nav) for af in airframes for law in laws
                 for cond in (conditions or flight_conditions(af)) if cond in flight_conditions(af)
-                for alloc in allocations]
-        variants = {k: flight_variant(*k, base=base, gains=gains) for k in keys}
+                for alloc in allocations for nav in navigations]
+        data = {k: _variant_data(*k[:4], base, gains, k[4], nav_base) for k in keys}
+        variants = {k: parse_scenario(*data[k]) for k in keys}  # checked here; each worker parses its own
     law = FLIGHT_FIGURE_LAW if FLIGHT_FIGURE_LAW in laws else laws[0]
     # a run's log is 20 MB: the rows of every run, the runs of the figures' law kept (and their series)
-    results, rows = {}, []
-    for k, sc in variants.items():
-        res = simulate(sc, k[1])
-        rows.append(flight_row(*k, res))
-        if k[1] == law:
-            results[k] = res
+    tasks = [(i, (k, data[k], k[1] == law)) for i, k in enumerate(keys)]
+    done = dict(parallel_map(_flight_run, None, tasks, workers=min(workers or os.cpu_count() or 1, len(tasks))))
+    rows = [done[i][0] for i in range(len(keys))]
+    results = {k: done[i][1] for i, k in enumerate(keys) if done[i][1] is not None}
     title = (f"Table 5: every law in the position flight stack, faults from {FLIGHT_ONSET_S:g} s, "
-             "a 5 m waypoint at 10 s, passive and active allocation")
+             "a 5 m waypoint at 10 s, passive and active allocation, on the true state and on the navigation filter")
     write_text(out / "table5.csv", metrics_table_csv(rows, FLIGHT_COLUMNS))
     write_text(out / "table5.md", metrics_table_md(rows, FLIGHT_COLUMNS, title=title))
     figures = []
     shown = {af: [c for c in ("healthy", "tail_rotor_eta0.6", "servo_stuck") if c in flight_conditions(af)
                   and (conditions is None or c in conditions)] for af in airframes}
-    figures += save(flight_paths_figure(results, airframes, law, shown), out, "fig23_flight_paths")
-    figures += save(flight_error_figure(results, airframes, law, shown), out, "fig24_flight_position_error")
-    figures += save(flight_effectiveness_figure(results, airframes, law), out, "fig25_flight_effectiveness")
-    figures += save(flight_actuators_figure(results, airframes, law, shown), out, "fig26_flight_actuators")
-    write_manifest(out, "flight", ("airframe", "law", "condition", "allocation"), results,
+    truth = {k[:4]: res for k, res in results.items() if k[4] == "truth"}
+    if truth:
+        figures += save(flight_paths_figure(truth, airframes, law, shown), out, "fig23_flight_paths")
+        figures += save(flight_error_figure(truth, airframes, law, shown), out, "fig24_flight_position_error")
+        figures += save(flight_effectiveness_figure(truth, airframes, law), out, "fig25_flight_effectiveness")
+        figures += save(flight_actuators_figure(truth, airframes, law, shown), out, "fig26_flight_actuators")
+    nav_runs = [(k, res) for k, res in results.items() if k[4] == "eskf" and k[0] == NAV_FIGURE_AIRFRAME
+                and k[2] in NAV_FIGURE_CONDITIONS and k[3] == "active"]
+    if nav_runs:
+        figures += save(navigation_figure(nav_runs), out, "fig27_flight_navigation")
+    write_manifest(out, "flight", ("airframe", "law", "condition", "allocation", "navigation"), results,
                    [variants[k] for k in results], inputs, ["table5"], figures, series)
     return results, rows
 
 
-# --- figures (Figs 23-26) -------------------------------------------------------------------------
+# --- figures (Figs 23-27) -------------------------------------------------------------------------
 
 _ALLOC_STYLE = {"passive": dict(color="C3", lw=1.1, ls="--"), "active": dict(color="C0", lw=1.2)}
 
@@ -320,4 +383,68 @@ def flight_actuators_figure(results: Mapping, airframes, law: str, shown: Mappin
             for ax in (speed, tilt):
                 mark_events(ax, [res])
     fig.suptitle(f"{_SHORT.get(law, law)}, active allocation: rotor speeds and tilts")
+    return fig
+
+
+def _fusions(values: np.ndarray) -> np.ndarray:
+    """The rows at which a held signal (the filter's last innovations) took a new value."""
+    changed = np.any(np.diff(values, axis=0) != 0, axis=1)
+    return np.flatnonzero(changed) + 1
+
+
+def navigation_figure(runs):
+    """Fig 27: the navigation filter against the truth, one column per run (``runs``: (key, Result)
+    pairs, key (airframe, law, condition, allocation, navigation)).
+
+    Rows: the position, velocity and attitude errors of the filter's output (estimate - truth; the
+    attitude as Euler angles, wrapped) per axis with the filter's own 3-sigma band (its horizon's std,
+    ``Result.nav_std``); the GNSS position and velocity innovations at each fusion; the barometer and
+    heading innovations; every scalar's test ratio y^2 / (gate^2 S) on a log axis, with the gate at 1
+    (above it a scalar is rejected)."""
+    n = len(runs)
+    fig, axes = plt.subplots(7, n, figsize=(4.6 * n, 14.0), squeeze=False, sharex="col", constrained_layout=True)
+    axis_style = [dict(color="C0"), dict(color="C1"), dict(color="C2")]
+    for j, (key, res) in enumerate(runs):
+        t = res.t
+        blocks = [("position error [m]", res.nav_position - res.position, res.nav_std[:, 6:9], ("N", "E", "D")),
+                  ("velocity error [m/s]", res.nav_velocity - res.velocity, res.nav_std[:, 3:6], ("N", "E", "D")),
+                  ("attitude error [deg]", np.rad2deg(np.angle(np.exp(1j * (res.nav_attitude - res.Z)))),
+                   np.rad2deg(res.nav_std[:, 0:3]), ("roll", "pitch", "yaw"))]
+        for r, (label, err, std, names) in enumerate(blocks):
+            ax = axes[r, j]
+            for i in range(3):
+                ax.plot(t, err[:, i], lw=0.8, label=names[i], **axis_style[i])
+                ax.fill_between(t, -3 * std[:, i], 3 * std[:, i], alpha=0.12, lw=0, **axis_style[i])
+            ax.set_ylabel(label)
+            inside = np.mean(np.abs(err) <= 3 * std, axis=0)  # the fraction of samples inside the band
+            ax.text(0.01, 0.02, "inside 3σ: " + ", ".join(f"{nm} {100 * f:.0f} %" for nm, f in zip(names, inside)),
+                    transform=ax.transAxes, fontsize=7)
+            if r == 0:
+                ax.set_title(f"{key[0]}: {key[2]}, {key[3]} allocation ({_SHORT.get(key[1], key[1])})", fontsize=8)
+            ax.legend(fontsize=6, ncol=3, loc="upper right")
+            mark_events(ax, [res])
+        k = _fusions(res.nav_innov[:, :6])
+        for r, (offset, label) in enumerate(((0, "GNSS position\ninnovation [m]"), (3, "GNSS velocity\ninnovation [m/s]"))):
+            ax = axes[3 + r, j]
+            for i in range(3):
+                ax.plot(t[k], res.nav_innov[k, offset + i], ".", ms=2, label="NED"[i], **axis_style[i])
+            ax.set_ylabel(label)
+            ax.legend(fontsize=6, ncol=3, loc="upper right")
+        ax = axes[5, j]
+        kb, km = _fusions(res.nav_innov[:, 6:7]), _fusions(res.nav_innov[:, 7:8])
+        ax.plot(t[kb], res.nav_innov[kb, 6], ".", ms=2, color="C4", label="baro [m]")
+        ax.plot(t[km], np.rad2deg(res.nav_innov[km, 7]), ".", ms=2, color="C5", label="heading [deg]")
+        ax.set_ylabel("baro, heading\ninnovation")
+        ax.legend(fontsize=6, loc="upper right")
+        ax = axes[6, j]
+        for i, (name, rows) in enumerate((("GNSS pos", k), ("GNSS vel", k), ("baro", kb), ("heading", km))):
+            cols = {0: slice(0, 3), 1: slice(3, 6), 2: slice(6, 7), 3: slice(7, 8)}[i]
+            ratio = np.max(res.nav_ratio[rows, cols], axis=1)
+            ax.semilogy(t[rows], np.maximum(ratio, 1e-6), ".", ms=2, color=f"C{[0, 1, 4, 5][i]}", label=name)
+        ax.axhline(1.0, color="k", lw=0.8, ls="--", label="gate")
+        ax.set_ylim(1e-6, 1e3)
+        ax.set_ylabel("test ratio\n(largest of the kind)")
+        ax.set_xlabel("t [s]")
+        ax.legend(fontsize=6, ncol=5, loc="upper right")
+    fig.suptitle("The navigation filter against the truth: errors with the filter's 3σ band, innovations, test ratios")
     return fig

@@ -27,7 +27,10 @@ SENSING_PLANTS = ("paper", "vehicle")
 #: the vehicle plant of Table 4: the airframe on which every law completes with perfect sensing (Table 3)
 SENSING_AIRFRAME = "tilt_all"
 SENSING_SEED = 1  #: ``sensors.seed`` of every Table 4 variant with sensors
-SENSING_CONDITIONS = ("perfect", "icm42688p", "mpu6000", "mpu6000_delay2", "mpu6000_delay2_bias_mahony")
+SENSING_CONDITIONS = ("perfect", "icm42688p", "mpu6000", "mpu6000_delay2", "mpu6000_delay2_bias_mahony",
+                      "mpu6000_delay2_bias_eskf")
+#: the conditions that need the rotor-level vehicle (the navigation filter's GNSS sees a position)
+SENSING_VEHICLE_ONLY = ("mpu6000_delay2_bias_eskf",)
 SENSING_COLUMNS = ("plant", "controller", "sensing", "status", "ise_deg2s", "ise_law_deg2s", "energy", "chattering",
                    "estimate_error_max_deg", "overshoot_max_pct", "settling_max_s")
 _SMOOTH_LAWS = ("rastc", "rastc_nocuc")  # the laws whose torque shows the sensor noise at its own scale
@@ -40,7 +43,14 @@ def sensing_title(sensing: str) -> str:
             "icm42688p": "ICM-42688-P noise",
             "mpu6000": "MPU-6000 noise",
             "mpu6000_delay2": "MPU-6000, 2-sample delay",
-            "mpu6000_delay2_bias_mahony": "MPU-6000, 2-sample delay,\n1 deg/s gyro bias, Mahony"}[sensing]
+            "mpu6000_delay2_bias_mahony": "MPU-6000, 2-sample delay,\n1 deg/s gyro bias, Mahony",
+            "mpu6000_delay2_bias_eskf": "MPU-6000, 2-sample delay,\n1 deg/s gyro bias, ESKF + GNSS"}[sensing]
+
+
+def sensing_conditions(plant: str) -> tuple[str, ...]:
+    """The Table 4 conditions of ``plant``: every one on the vehicle; on the paper's torque-level
+    plant all but :data:`SENSING_VEHICLE_ONLY` (it has no position for a GNSS to see)."""
+    return tuple(c for c in SENSING_CONDITIONS if plant == "vehicle" or c not in SENSING_VEHICLE_ONLY)
 
 
 def _sensing_sections(sensing: str) -> dict:
@@ -56,6 +66,15 @@ def _sensing_sections(sensing: str) -> dict:
                         "gyro": {"delay_samples": 2, "bias_deg_s": [1.0, 1.0, 1.0]}, "accel": {"delay_samples": 2}},
             "estimator": {}},  # every estimator default: k_P = 1 /s, k_I = 0.1 /s^2
     }
+    # the same sensors read by the navigation filter instead of the estimator, with the GNSS, barometer
+    # and magnetometer and the filter's settings of Table 5's filter rows (scenarios/flight_nav.toml)
+    if sensing == "mpu6000_delay2_bias_eskf":
+        nav = read_toml(bundled_scenario("flight_nav"))
+        eskf = sections["mpu6000_delay2_bias_mahony"]
+        del eskf["estimator"]
+        eskf["sensors"].update({k: nav["sensors"][k] for k in ("gnss", "baro", "mag")})
+        eskf["navigation"] = nav["navigation"]
+        sections[sensing] = eskf
     if sensing not in sections:
         raise ValueError(f"unknown sensing condition {sensing!r} (allowed: {', '.join(SENSING_CONDITIONS)})")
     return copy.deepcopy(sections[sensing])
@@ -132,9 +151,10 @@ def run_sensing(out_dir: str | Path = "out/sensing", plants: tuple[str, ...] = S
     out = begin_study(out_dir)
     with recording_reads() as inputs:
         bases = {plant: _sensing_base(plant) for plant in plants}
-        variants = {(p, c): sensing_variant(p, c, bases[p]) for p in plants for c in conditions}
+        variants = {(p, c): sensing_variant(p, c, bases[p]) for p in plants for c in conditions
+                    if c in sensing_conditions(p)}
     results = {(p, law, c): simulate(variants[p, c], law)
-               for p in plants for law in PAPER_CONTROLLERS for c in conditions}
+               for p in plants for law in PAPER_CONTROLLERS for c in conditions if (p, c) in variants}
     rows = [sensing_row(p, c, res) for (p, _, c), res in results.items()]
     write_text(out / "table4.csv", metrics_table_csv(rows, SENSING_COLUMNS))
     title = (f"Table 4: the three laws with simulated sensors (seed {SENSING_SEED}; ISE of the true error Z − y_d); "

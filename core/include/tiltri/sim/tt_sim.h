@@ -104,6 +104,8 @@ TT_STRUCT(tt_sim_params);
     MEMBER(S, double *, nav_attitude, 1, 1, "rad", "(rows, 3)  the attitude the law read from it")   \
     MEMBER(S, double *, nav_std, 1, 1, "rad; m/s; m", "(rows, 9)  its std: attitude, velocity, position") \
     MEMBER(S, double *, nav_gnss_ratio, 1, 1, "-", "(rows)     largest test ratio of the last GNSS fusion") \
+    MEMBER(S, double *, nav_innov, 1, 1, "m; m/s; m; rad", "(rows, 8)  last innovations: GNSS pos (3), vel (3), baro, mag") \
+    MEMBER(S, double *, nav_ratio, 1, 1, "-", "(rows, 8)  their test ratios") \
     MEMBER(S, double *, nav_status, 1, 1, "", "(rows)     the filter's status word (tt_eskf.h bits)") \
     /* the sensing stage's record (tt_sensing_record); without one, the truth */                       \
     MEMBER(S, double *, gyro, 1, 1, "rad/s", "(rows, 3)  gyro as measured")                            \
@@ -125,6 +127,9 @@ TT_STRUCT(tt_log);
     MEMBER(V, double, nav_attitude, 3, 1, "rad", "the attitude the law read from it (0 without)") \
     MEMBER(V, double, nav_std, 9, 1, "rad; m/s; m", "its std: attitude (3), velocity (3), position (3); 0 without") \
     MEMBER(S, double, nav_gnss_ratio, 1, 1, "-", "largest test ratio of the last GNSS fusion (0 without)") \
+    MEMBER(V, double, nav_innov, 8, 1, "m; m/s; m; rad",                                              \
+      "the last innovation of each scalar: GNSS position N, E, D, velocity N, E, D, baro, heading (0 without)") \
+    MEMBER(V, double, nav_ratio, 8, 1, "-", "their test ratios y^2 / (gate^2 S) (0 without)")       \
     MEMBER(S, int, nav_status, 1, 1, "", "the filter's status word (tt_eskf.h bits; 0 without)")
 TT_STRUCT(tt_actuation_record);
 

@@ -30,8 +30,10 @@
  *         (partial). When the allocator reports an axis it cannot produce, the stack gives up yaw
  *         (its set-point follows the measured yaw) and, with land_on_lost, lands where it is.
  *
- * Navigation as on a flight controller (nav = 1), each controller sample k at t_k, dt = the
- * controller period, N = nav_decimation (the filter's rate is 1 / (N dt): 250 Hz at 1 kHz, N = 4):
+ * Navigation as on a flight controller (nav = 1, with the stack or without it: in attitude flight the
+ * guide runs the navigation alone, the command stays the law's reference and the thrust command keeps
+ * the true height), each controller sample k at t_k, dt = the controller period, N = nav_decimation
+ * (the filter's rate is 1 / (N dt): 250 Hz at 1 kHz, N = 4):
  *   start (k = 0): the filter (tt_eskf.h) is reset at the true state (q of the true Euler angles,
  *     the true position and velocity, zero biases): a flight controller aligned on the ground.
  *   filter step: when N raw IMU samples (m->gyro, m->accel: the sensors' raw readings, before any
@@ -50,12 +52,19 @@
  *         of north reads psi - D, tt_navsensors.h), fused by tt_eskf_fuse_mag_yaw.
  *     The declination is the place's (a flight controller's magnetic model); hard and soft iron and
  *     disturbances are not compensated (the gate rejects what does not fit).
- *   the law's measurement: Z = the Euler angles of q_n, where q_n is the filter's output attitude
- *     at each filter step and, between steps, propagated each sample by the bias-corrected gyro of
- *     the previous sample, q_n <- q_n (x) q{(gyro_{k-1} - b_g) dt} (the filter's own forward-Euler
- *     step at the controller rate: holding the output would hand the law an attitude up to
- *     (N - 1) dt old, a lag inside the attitude loop; a fusion between steps (only while the
- *     horizon's buffer fills) moves q_n by the change it made to the output, q_n <- q_o' q_o^-1 q_n);
+ *   the law's measurement: Z = the Euler angles of q_n, propagated each sample by the bias-corrected
+ *     gyro of the previous sample, q_n <- q_n (x) q{(gyro_{k-1} - b_g) dt} (the filter's own
+ *     forward-Euler step at the controller rate: holding the output would hand the law an attitude
+ *     up to (N - 1) dt old, a lag inside the attitude loop), and drawn to the filter's output q_o:
+ *       nav_att_tau = 0: q_n = q_o at each filter step (a fusion between steps, only while the
+ *         horizon's buffer fills, moves q_n by the change it made to the output, q_n <- q_o' q_o^-1 q_n);
+ *       nav_att_tau > 0 (EKF2's output tracking): at each filter step, after this sample's
+ *         propagation, q_n <- q_n (x) q{g e}, e = 2 sgn(d_w) (d_x, d_y, d_z) with d = q_n^-1 (x) q_o
+ *         (the small-angle rotation from q_n to the output), g = min(1, N dt / nav_att_tau): a
+ *         first-order tracking of time constant nav_att_tau, so a fusion's correction reaches the
+ *         law spread over it instead of as a step. (EKF2 applies 0.5 dt / delay of the error per
+ *         update, a time constant of about twice the delay, because it compares at the delayed
+ *         horizon; q_n is compared with the output now, so the loop has no delay.)
  *     Omega = the sensing stage's low-passed gyro (m->gyro_filtered) - b_g.
  *   the position loop's nav: the filter's output position and velocity (held between steps; the
  *     mission's position too), Z as the law's, and the kinematic acceleration for the hover-thrust
@@ -102,6 +111,8 @@ extern "C" {
       "0: the stack navigates on the truth; 1: on the navigation filter (navigation.filter)")                   \
     PARAM(S, int, nav_decimation, 1, 1, "controller samples", (4), 1, 100, TT_CLOSED,                            \
       "navigation.decimation_samples", "controller samples per filter step N (the IMU is averaged over them)")  \
+    PARAM(S, tt_real, nav_att_tau, 1, 1, "s", (0.1), 0, TT_INF, TT_HI_OPEN, "navigation.output_attitude_tau_s",   \
+      "time constant with which the law's attitude q_n tracks the filter's output (0: it takes the output at once)") \
     MEMBER(S, tt_eskf_params, eskf, 1, 1, "", "the navigation filter (nav = 1)")                                  \
     MEMBER(S, tt_gnss_params, gnss, 1, 1, "", "the GNSS receiver (simulated world)")                             \
     MEMBER(S, tt_baro_params, baro, 1, 1, "", "the barometer (simulated world)")                                 \
