@@ -19,7 +19,7 @@ apt_install = if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null; then \
 	else echo "make $@: needs the Debian packages $(1); install them (apt-get install $(1), as root) and run it again" >&2; \
 	  exit 1; fi
 
-.PHONY: flight-gains docs paper test test-core test-asan test-py bench fuzz embedded contest browser clean
+.PHONY: flight-gains docs paper test test-core test-asan test-py bench fuzz embedded m7 contest browser clean
 
 paper: $(STAMP)
 	$(VENV)/bin/tiltri paper --out out/paper
@@ -107,6 +107,24 @@ embedded:
 	arm-none-eabi-ar rcs $(EMBEDDED_DIR)/libtiltri_ctrl_m7.a $(addprefix $(EMBEDDED_DIR)/,$(addsuffix .o,$(CONTROLLER_SOURCES)))
 	$(PYTHON) benchmarks/embedded_size.py $(EMBEDDED_DIR)
 
+# the instruction count on the Cortex-M7 (docs/embedded.md): benchmarks/m7's bare-metal program linked
+# against the library above (never into it) and newlib, for QEMU's mps2-an500, which count_m7.py runs
+# (qemu-system-arm from Debian's packages, installed when missing); the library is rebuilt by `make
+# embedded` first when a flight source or header is newer than it
+M7_DIR := build/m7
+ARM_ARCH := -mcpu=cortex-m7 -mfpu=fpv5-d16 -mfloat-abi=hard -mthumb
+M7_LIB := $(EMBEDDED_DIR)/libtiltri_ctrl_m7.a
+m7:
+	@command -v qemu-system-arm >/dev/null || { $(call apt_install,qemu-system-arm); }
+	@test -f $(M7_LIB) && test -z "$$(find core/src/flight core/include -name '*.[ch]' -newer $(M7_LIB))" \
+	  || $(MAKE) --no-print-directory embedded
+	mkdir -p $(M7_DIR)
+	for f in count_m7 startup; do arm-none-eabi-gcc $(ARM_CFLAGS) -Icore/tests -Ibenchmarks/m7 \
+	  -c benchmarks/m7/$$f.c -o $(M7_DIR)/$$f.o || exit 1; done
+	arm-none-eabi-gcc $(ARM_ARCH) -c benchmarks/m7/calib.S -o $(M7_DIR)/calib.o
+	arm-none-eabi-gcc $(ARM_ARCH) -nostartfiles -T benchmarks/m7/m7.ld $(addprefix $(M7_DIR)/,startup.o count_m7.o calib.o) \
+	  $(M7_LIB) -lm -lc -lgcc -o $(M7_DIR)/count_m7.elf
+
 # headless Chromium and its WebDriver (Debian's packages), for the report's browser test
 CHROMIUM ?= /usr/bin/chromium
 CHROMEDRIVER ?= /usr/bin/chromedriver
@@ -137,6 +155,8 @@ bench: $(STAMP)
 	build/bench/bench_step || echo bench_step >> $(BENCH_MISSED)
 	build/bench/bench_step_f32 || echo bench_step_f32 >> $(BENCH_MISSED)
 	$(PYTHON) benchmarks/count_step.py build/bench || echo count_step >> $(BENCH_MISSED)
+	$(MAKE) --no-print-directory m7 && $(PYTHON) benchmarks/count_m7.py $(M7_DIR)/count_m7.elf \
+	  || echo count_m7 >> $(BENCH_MISSED)
 	@if test -s $(BENCH_MISSED); then echo "bench: MISSED or not run:" $$(cat $(BENCH_MISSED)); exit 1; fi
 	@echo "bench: every target met"
 
