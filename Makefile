@@ -19,7 +19,7 @@ apt_install = if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null; then \
 	else echo "make $@: needs the Debian packages $(1); install them (apt-get install $(1), as root) and run it again" >&2; \
 	  exit 1; fi
 
-.PHONY: flight-gains docs paper test test-core test-asan test-py bench fuzz embedded contest browser clean
+.PHONY: flight-gains docs paper test test-core test-asan test-py bench bench-peers fuzz embedded contest browser clean
 
 paper: $(STAMP)
 	$(VENV)/bin/tiltri paper --out out/paper
@@ -139,6 +139,22 @@ bench: $(STAMP)
 	$(PYTHON) benchmarks/count_step.py build/bench || echo count_step >> $(BENCH_MISSED)
 	@if test -s $(BENCH_MISSED); then echo "bench: MISSED or not run:" $$(cat $(BENCH_MISSED)); exit 1; fi
 	@echo "bench: every target met"
+
+# tiltri beside a peer simulator, crazyflow (a JAX quadrotor simulator), world-steps per second on one
+# core each at 1 and 1024 worlds (benchmarks/peers/README.md); not part of `make bench` or `make test`.
+# crazyflow and JAX live in their own venv, never in $(VENV); about 7 minutes
+PEERS_VENV := build/peers-venv
+PEERS_STAMP := $(PEERS_VENV)/.crazyflow-0.4.0
+PEERS_PACKAGES := crazyflow==0.4.0 jax==0.10.1 jaxlib==0.10.1
+bench-peers: $(STAMP) $(PEERS_STAMP)
+	OMP_NUM_THREADS=1 MKL_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 \
+	  $(PY) benchmarks/peers/run.py --peer-python $(PEERS_VENV)/bin/python
+
+$(PEERS_STAMP):
+	$(PYTHON) -m venv $(PEERS_VENV)
+	$(PEERS_VENV)/bin/python -m pip install --quiet --upgrade pip
+	$(PEERS_VENV)/bin/python -m pip install --quiet $(PEERS_PACKAGES)
+	touch $@
 
 $(PY):
 	$(PYTHON) -m venv $(VENV)
