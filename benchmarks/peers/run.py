@@ -193,7 +193,7 @@ def main() -> int:
     ap.add_argument("--core", type=int, default=None)
     ap.add_argument("--out", default=str(HERE))
     a = ap.parse_args()
-    peer_python = Path(a.peer_python)
+    peer_python = Path(os.path.abspath(a.peer_python))  # not resolve(): the venv's python is a link
     if not peer_python.exists():
         print(f"bench-peers: {peer_python} is missing: `make bench-peers` creates it (crazyflow in its own venv)",
               file=sys.stderr)
