@@ -1,6 +1,7 @@
 /* test_eskf.c - properties of the error-state Kalman filter with delayed horizon (tt_eskf.h), on a
  * simulated vehicle whose truth follows the filter's own discrete kinematics (so the model is exact
- * and only the noises and the estimation remain). Runs in both precisions; the truth is double. */
+ * and only the noises and the estimation remain), its GNSS position and barometer off by
+ * Gauss-Markov biases where a test asks for them. Runs in both precisions; the truth is double. */
 #include <stddef.h>
 #include <stdint.h>
 
@@ -18,6 +19,9 @@ typedef struct {
     int k;           /* IMU samples so far */
     int moving;      /* 0: at rest level */
     double gstd, astd; /* per-sample IMU noise std */
+    /* the sensor biases (sim_biases): GNSS position wander w (NED) and baro bias c, Gauss-Markov of
+     * std sw (per axis) / sc and time tw / tc; none (no draw) while a std is 0 */
+    double w[3], c, sw[3], tw, sc, tc, hw[HIST][3], hc[HIST];
 } sim;
 
 static double urand(sim *s)
@@ -71,6 +75,30 @@ static void record(sim *s)
     memcpy(s->hq[h], s->q, sizeof s->q);
     memcpy(s->hv[h], s->v, sizeof s->v);
     memcpy(s->hp[h], s->p, sizeof s->p);
+    memcpy(s->hw[h], s->w, sizeof s->w);
+    s->hc[h] = s->c;
+}
+
+/* x <- exp(-DT / tau) x + sd sqrt(1 - exp(-2 DT / tau)) n: the Gauss-Markov step at the IMU rate */
+static double gm_step(sim *s, double x, double sd, double tau)
+{
+    const double f = exp(-DT / tau);
+    return sd > 0 ? f * x + sd * sqrt(1 - f * f) * nrand(s) : x;
+}
+
+/* Gauss-Markov GNSS wander (std sh, sh, sv; time tw) and baro bias (std sc; time tc), stationary: drawn
+ * from their distribution at the current sample (call after sim_init). */
+static void sim_biases(sim *s, double sh, double sv, double tw, double sc, double tc)
+{
+    int i;
+    s->sw[0] = s->sw[1] = sh;
+    s->sw[2] = sv;
+    s->tw = tw;
+    s->sc = sc;
+    s->tc = tc;
+    for (i = 0; i < 3; ++i) s->w[i] = s->sw[i] * nrand(s);
+    s->c = sc * nrand(s);
+    record(s);
 }
 
 /* the smooth path: Euler angles Z(t) with rates, world acceleration; body rate w = E(Z) Z_dot */
@@ -125,6 +153,8 @@ static void sim_imu(sim *s, tt_real gyro[3], tt_real accel[3])
     dq_mul(s->q, dq, qn);
     n = sqrt(qn[0] * qn[0] + qn[1] * qn[1] + qn[2] * qn[2] + qn[3] * qn[3]);
     for (i = 0; i < 4; ++i) s->q[i] = qn[i] / n;
+    for (i = 0; i < 3; ++i) s->w[i] = gm_step(s, s->w[i], s->sw[i], s->tw);
+    s->c = gm_step(s, s->c, s->sc, s->tc);
     ++s->k;
     record(s);
 }
@@ -155,6 +185,9 @@ static void params(tt_eskf_params *p)
     p->std_max_pos = 200;
     p->std_max_gyro_bias = TT_R(0.05);
     p->std_max_accel_bias = 1;
+    /* no sensor bias states (sigma 0: inert, the 15-state filter); the times valid */
+    p->gnss_wander_tau = 100;
+    p->baro_bias_tau = 300;
 }
 
 /* measurements of sample k (after the k-th predict): GNSS 10 Hz delayed 30 samples (150 ms), baro
@@ -174,14 +207,15 @@ static void measure(const tt_eskf_params *p, tt_eskf_state *e, sim *s, meas_cfg 
         const int h = (k - m->gnss_delay) % HIST;
         tt_real pos[3], vel[3];
         for (i = 0; i < 3; ++i) {
-            pos[i] = (tt_real)(s->hp[h][i] + m->jump[i] + m->scale * 0.5 * nrand(s));
+            pos[i] = (tt_real)(s->hp[h][i] + s->hw[h][i] + m->jump[i] + m->scale * 0.5 * nrand(s));
             vel[i] = (tt_real)(s->hv[h][i] + m->scale * 0.3 * nrand(s));
             m->jump[i] = 0;
         }
         CHECK(tt_eskf_fuse_gnss(p, e, pos, vel, m->gnss_claimed_delay) == TT_OK);
     }
     if (m->baro && k % 4 == 0 && k >= 2)
-        CHECK(tt_eskf_fuse_baro(p, e, (tt_real)(-s->hp[(k - 2) % HIST][2] + m->scale * 1.0 * nrand(s)), 2) == TT_OK);
+        CHECK(tt_eskf_fuse_baro(p, e, (tt_real)(-s->hp[(k - 2) % HIST][2] + s->hc[(k - 2) % HIST] + m->scale * 1.0 * nrand(s)),
+                                2) == TT_OK);
     if (m->mag && k % 4 == 0)
         CHECK(tt_eskf_fuse_mag_yaw(p, e, (tt_real)(q_yaw(s->q) + m->scale * 0.05 * nrand(s)), 0) == TT_OK);
 }
@@ -212,14 +246,23 @@ static void init_from(const tt_eskf_params *p, tt_eskf_state *e, const sim *s)
     CHECK(tt_eskf_init(p, e, q0, p0, v0) == TT_OK);
 }
 
-/* Cholesky of the (double) copy of P: 1 when positive definite */
+/* Cholesky of the (double) copy of P over its live states (an inert bias state's row and column
+ * must be exactly 0): 1 when that is positive definite */
 static int cholesky_ok(const tt_eskf_state *e)
 {
     double L[TT_ESKF_N][TT_ESKF_N];
-    int i, j, k;
-    for (i = 0; i < TT_ESKF_N; ++i)
+    int ix[TT_ESKF_N], n = 0, i, j, k;
+    for (i = 0; i < TT_ESKF_N; ++i) {
+        if (e->P[i][i] != 0) {
+            ix[n++] = i;
+            continue;
+        }
+        for (j = 0; j < TT_ESKF_N; ++j)
+            if (e->P[i][j] != 0 || e->P[j][i] != 0) return 0;
+    }
+    for (i = 0; i < n; ++i)
         for (j = 0; j <= i; ++j) {
-            double acc = (double)e->P[i][j];
+            double acc = (double)e->P[ix[i]][ix[j]];
             for (k = 0; k < j; ++k) acc -= L[i][k] * L[j][k];
             if (i == j) {
                 if (!(acc > 0)) return 0;
@@ -577,13 +620,249 @@ static void test_reset_and_health(void)
     CHECK(o.status & TT_ESKF_COV_BOUND);
 }
 
+/* ---- the sensor bias states (b_p, b_b) ------------------------------------------------------ */
+
+/* The 15-state filter's output, recorded by this test's build of that filter (before b_p and b_b
+ * joined it) after 20 s of noisy flight with every kind of measurement (seed 11, below): q, v, p,
+ * b_g, b_a at the horizon and the output position (19), P's diagonal (15) and P[0][9], P[3][12],
+ * P[6][3], P[8][14]. */
+static const double GOLDEN_15[38] = {
+#ifdef TT_SINGLE_PRECISION
+    0x1.524d82p-1, 0x1.93b56cp-3, 0x1.f6bd7ap-7, 0x1.72bd2p-1,
+    -0x1.9ac0a4p+1, 0x1.dbe666p+2, -0x1.f10288p-3, 0x1.25e55ep+6,
+    0x1.c05e92p+6, 0x1.2afd12p-4, 0x1.2ce74cp-9, 0x1.892546p-12,
+    0x1.f1b4e4p-14, 0x1.1bef22p-4, 0x1.13f9fp-5, 0x1.e66b7p-5,
+    0x1.23c95cp+6, 0x1.c51e54p+6, 0x1.251eep-5, 0x1.d0e58ap-15,
+    0x1.c2b1aep-15, 0x1.be7b0ep-16, 0x1.e2e34p-8, 0x1.e44b6ap-8,
+    0x1.6ee05ap-9, 0x1.e8c3f2p-7, 0x1.e9f2d4p-7, 0x1.dfab44p-8,
+    0x1.ad9802p-21, 0x1.9f19aep-21, 0x1.4f0808p-21, 0x1.780274p-9,
+    0x1.3235bap-9, 0x1.5b5a2ep-14, -0x1.5ad052p-19, -0x1.3b6d2p-11,
+    0x1.bf2d0cp-8, -0x1.12669ep-13,
+#else
+    0x1.524d92e6c4d32p-1, 0x1.93b4ef7918773p-3, 0x1.f6b569b4782afp-7, 0x1.72bd1a213d49ap-1,
+    -0x1.9abf6c659b72fp+1, 0x1.dbe683df1f71ap+2, -0x1.f1015cc1e0235p-3, 0x1.25e55d2bc1f91p+6,
+    0x1.c05e88a481ca6p+6, 0x1.2af9c52420e53p-4, 0x1.2cf09ac8c6442p-9, 0x1.897d8fa6800b6p-12,
+    0x1.f01c00357f3aap-14, 0x1.1bea01f0c9f6ep-4, 0x1.13da0f0dff2c2p-5, 0x1.e668450203025p-5,
+    0x1.23c962a31ade3p+6, 0x1.c51e4aec7ce66p+6, 0x1.25191f6fa1c8fp-5, 0x1.d0e618162740ap-15,
+    0x1.c2b158080120bp-15, 0x1.be7b171dde3d5p-16, 0x1.e2e3d26e7657bp-8, 0x1.e44bdb41a54d7p-8,
+    0x1.6ee0f9af69e79p-9, 0x1.e8c407f95577fp-7, 0x1.e9f2ead6adce5p-7, 0x1.dfab6fbd429e5p-8,
+    0x1.ada0d3b98649dp-21, 0x1.9f212159981e3p-21, 0x1.4f0853e456f0fp-21, 0x1.7802df68584fp-9,
+    0x1.323737cd22e1cp-9, 0x1.5b5bf2edbbaf4p-14, -0x1.5ad6b53797536p-19, -0x1.3b6bedf011545p-11,
+    0x1.bf2d57b159b1dp-8, -0x1.1266702359079p-13,
+#endif
+};
+
+/* With the four bias sigmas 0 the bias states are inert (rows and columns of P exactly 0, estimates
+ * 0) and the first 15 give the 15-state filter's numbers: bit for bit with this compiler (the worst
+ * difference printed is 0); the bound allows another compiler's contraction into fused multiply-adds
+ * (measured with clang -march=haswell -ffp-contract=fast: 1e-13 in double, 2e-4 in float). */
+static void test_inert_bias_states(void)
+{
+#ifdef TT_SINGLE_PRECISION
+    const double TOL = 1e-3;
+#else
+    const double TOL = 1e-9;
+#endif
+    tt_eskf_params p;
+    tt_eskf_state e;
+    tt_eskf_output o;
+    sim s;
+    meas_cfg m = all_meas(1);
+    double got[38], worst = 0;
+    int i, j, nonzero = 0;
+    params(&p);
+    sim_init(&s, 11, 1, 1);
+    s.bg[0] = 0.004;
+    s.ba[2] = 0.06;
+    init_from(&p, &e, &s);
+    for (i = 0; i < (int)(20 / DT); ++i) {
+        tt_real gyro[3], accel[3];
+        sim_imu(&s, gyro, accel);
+        CHECK(tt_eskf_predict(&p, &e, gyro, accel, (tt_real)DT) == TT_OK);
+        measure(&p, &e, &s, &m);
+        for (j = 0; j < TT_ESKF_N; ++j) {
+            int c;
+            for (c = 15; c < TT_ESKF_N; ++c) nonzero += e.P[c][j] != 0 || e.P[j][c] != 0;
+        }
+    }
+    tt_eskf_output_get(&p, &e, &o);
+    for (i = 0; i < 4; ++i) got[i] = (double)e.q[i];
+    for (i = 0; i < 3; ++i) {
+        got[4 + i] = (double)e.v[i];
+        got[7 + i] = (double)e.p[i];
+        got[10 + i] = (double)e.bg[i];
+        got[13 + i] = (double)e.ba[i];
+        got[16 + i] = (double)o.pos[i];
+    }
+    for (i = 0; i < 15; ++i) got[19 + i] = (double)e.P[i][i];
+    got[34] = (double)e.P[0][9];
+    got[35] = (double)e.P[3][12];
+    got[36] = (double)e.P[6][3];
+    got[37] = (double)e.P[8][14];
+    for (i = 0; i < 38; ++i) {
+        const double d = fabs(got[i] - GOLDEN_15[i]) / fabs(GOLDEN_15[i]);
+        if (d > worst) worst = d;
+    }
+    printf("eskf bias states inert (sigma 0): worst relative difference from the 15-state filter %.3g"
+           " (bound %.0e), non-zero bias entries of P %d, fused %d %d %d %d\n", worst, TOL, nonzero, o.fused[0],
+           o.fused[1], o.fused[2], o.fused[3]);
+    CHECK(worst <= TOL);
+    CHECK(nonzero == 0);
+    CHECK(o.fused[0] == 594 && o.fused[1] == 594 && o.fused[2] == 992 && o.fused[3] == 992);
+    for (i = 0; i < 3; ++i) CHECK(e.bp[i] == 0 && o.gnss_bias[i] == 0 && o.std[15 + i] == 0);
+    CHECK(e.bb == 0 && o.baro_bias == 0 && o.std[18] == 0);
+}
+
+/* No measurement: the bias covariance from 0 follows sigma^2 (1 - exp(-2 t / tau)) and from sigma^2
+ * stays there; an estimate decays as exp(-t / tau); the bias states stay uncorrelated with the other
+ * 15 (exactly 0 off their block). t counts the horizon's samples (D = 32 behind). */
+static void test_gauss_markov_propagation(void)
+{
+#ifdef TT_SINGLE_PRECISION
+    const double TOL = 1e-4; /* measured 9.5e-6 */
+#else
+    const double TOL = 1e-12; /* measured 1.8e-14 */
+#endif
+    const double sig[4] = {2.0, 2.0, 4.0, 0.5}, tau[4] = {100, 100, 100, 300}, T = 300;
+    tt_eskf_params p;
+    tt_eskf_state e, st;
+    const tt_real gyro[3] = {0, 0, 0}, accel[3] = {0, 0, (tt_real)-G0};
+    double worst_grow = 0, worst_stay = 0, worst_decay = 0;
+    int k, c, i, cross = 0;
+    params(&p);
+    p.gnss_wander_h = TT_R(2.0);
+    p.gnss_wander_v = TT_R(4.0);
+    p.gnss_wander_tau = 100;
+    p.baro_bias_std = TT_R(0.5);
+    p.baro_bias_tau = 300;
+    CHECK(tt_eskf_init(&p, &e, 0, 0, 0) == TT_OK);
+    st = e; /* from the stationary variance, with estimates 1 m */
+    for (c = 0; c < 4; ++c) CHECK(e.P[15 + c][15 + c] == (tt_real)(sig[c] * sig[c]));
+    for (c = 0; c < 3; ++c) st.bp[c] = 1;
+    st.bb = 1;
+    for (c = 15; c < TT_ESKF_N; ++c) e.P[c][c] = 0; /* from 0 */
+    for (k = 1; k <= (int)(T / DT); ++k) {
+        CHECK(tt_eskf_predict(&p, &e, gyro, accel, (tt_real)DT) == TT_OK);
+        CHECK(tt_eskf_predict(&p, &st, gyro, accel, (tt_real)DT) == TT_OK);
+        if ((k - p.delay) % 2000 == 0 && k > p.delay) {
+            const double t = (k - p.delay) * DT;
+            for (c = 0; c < 4; ++c) {
+                const double want = sig[c] * sig[c] * (1 - exp(-2 * t / tau[c])), s2 = sig[c] * sig[c];
+                const double d = fabs((double)e.P[15 + c][15 + c] - want) / want;
+                const double ds = fabs((double)st.P[15 + c][15 + c] - s2) / s2;
+                const double b = c < 3 ? (double)st.bp[c] : (double)st.bb;
+                const double dd = fabs(b - exp(-t / tau[c])) / exp(-t / tau[c]);
+                if (d > worst_grow) worst_grow = d;
+                if (ds > worst_stay) worst_stay = ds;
+                if (dd > worst_decay) worst_decay = dd;
+            }
+        }
+        for (c = 15; c < TT_ESKF_N; ++c)
+            for (i = 0; i < 15; ++i) cross += e.P[c][i] != 0 || e.P[i][c] != 0 || st.P[c][i] != 0;
+    }
+    printf("eskf Gauss-Markov, %.0f s without measurements: P_bb from 0 against sigma^2 (1 - exp(-2 t/tau)) worst"
+           " relative %.2e, from sigma^2 %.2e, estimate against exp(-t/tau) %.2e (bound %.0e); at the end"
+           " std (%.3f, %.3f, %.3f, %.3f) m\n", T, worst_grow, worst_stay, worst_decay, TOL,
+           sqrt((double)e.P[15][15]), sqrt((double)e.P[16][16]), sqrt((double)e.P[17][17]), sqrt((double)e.P[18][18]));
+    CHECK(worst_grow < TOL && worst_stay < TOL && worst_decay < TOL);
+    CHECK(cross == 0);
+}
+
+/* A constant baro bias of 1.5 m is learnt on the moving vehicle from the GNSS height (no wander in
+ * the truth; the filter's GNSS bias states off, sigma 0) and the barometer, both noisy; the filter's
+ * baro bias is a near random walk (sigma 3 m, tau 1e5 s). */
+static void test_baro_bias_learnt(void)
+{
+    tt_eskf_params p;
+    tt_eskf_state e;
+    tt_eskf_output o;
+    sim s;
+    meas_cfg m = all_meas(1);
+    const double B = 1.5, BOUND = 0.1, T = 60;
+    double err;
+    params(&p);
+    p.baro_bias_std = 3;
+    p.baro_bias_tau = TT_R(1e5);
+    sim_init(&s, 12, 1, 1);
+    s.c = B; /* constant: its std sc stays 0 */
+    record(&s);
+    init_from(&p, &e, &s);
+    settle(&p, &e, &s, &m, T);
+    tt_eskf_output_get(&p, &e, &o);
+    err = fabs((double)o.baro_bias - B);
+    printf("eskf baro bias %.1f m, GNSS height and baro fused: learnt %.4f m in %.0f s (error %.4f m, bound %.2f m),"
+           " std %.4f m; height error %.4f m\n", B, (double)o.baro_bias, T, err, BOUND, (double)o.std[18],
+           pos_err(&e, &s, 2));
+    CHECK(err < BOUND);
+    CHECK(err < 3 * (double)o.std[18]);
+    CHECK(o.std[18] < TT_R(0.1));
+    CHECK(fabs(pos_err(&e, &s, 2)) < 0.3);
+    CHECK(o.status == 0);
+}
+
+/* 600 s of noisy flight with the GNSS wander (2, 2, 4 m; 100 s) and the baro bias (0.5 m; 300 s) in
+ * the truth and in the filter: P symmetric and positive definite (all 19 states live) at every
+ * sample, the position and every bias error inside the filter's 3 sigma in >= 95 % of the samples
+ * per state. */
+static void test_bias_states_600s(void)
+{
+    tt_eskf_params p;
+    tt_eskf_state e;
+    tt_eskf_output o;
+    sim s;
+    meas_cfg m = all_meas(1);
+    tt_real gyro[3], accel[3];
+    int k, i, bad = 0, nonsym = 0, inside[7] = {0, 0, 0, 0, 0, 0, 0}, n = 0;
+    double worst = 1;
+    params(&p);
+    p.gnss_wander_h = 2;
+    p.gnss_wander_v = 4;
+    p.gnss_wander_tau = 100;
+    p.baro_bias_std = TT_R(0.5);
+    p.baro_bias_tau = 300;
+    sim_init(&s, 13, 1, 1);
+    sim_biases(&s, 2, 4, 100, 0.5, 300);
+    s.bg[1] = 0.003; s.ba[0] = 0.05;
+    init_from(&p, &e, &s);
+    for (k = 0; k < (int)(600 / DT); ++k) {
+        sim_imu(&s, gyro, accel);
+        CHECK(tt_eskf_predict(&p, &e, gyro, accel, (tt_real)DT) == TT_OK);
+        measure(&p, &e, &s, &m);
+        bad += !cholesky_ok(&e);
+        nonsym += !symmetric(&e);
+        if (k % 20 == 0) {
+            const int h = (s.k - e.buf_n) % HIST;
+            for (i = 0; i < 7; ++i) {
+                const double err = i < 3 ? pos_err(&e, &s, i)
+                                         : (i < 6 ? (double)e.bp[i - 3] - s.hw[h][i - 3] : (double)e.bb - s.hc[h]);
+                const int ix = i < 3 ? 6 + i : 12 + i;
+                inside[i] += fabs(err) <= 3 * sqrt((double)e.P[ix][ix]);
+            }
+            ++n;
+        }
+    }
+    tt_eskf_output_get(&p, &e, &o);
+    for (i = 0; i < 7; ++i)
+        if ((double)inside[i] / n < worst) worst = (double)inside[i] / n;
+    printf("eskf 600 s with GNSS wander and baro bias: Cholesky failed %d times, asymmetric %d; inside 3 sigma:"
+           " p %.1f %.1f %.1f %%, b_p %.1f %.1f %.1f %%, b_b %.1f %%; end std p (%.2f, %.2f, %.2f) m, b_b %.2f m,"
+           " status %d, sizeof state %lu B\n", bad, nonsym, 100.0 * inside[0] / n, 100.0 * inside[1] / n,
+           100.0 * inside[2] / n, 100.0 * inside[3] / n, 100.0 * inside[4] / n, 100.0 * inside[5] / n,
+           100.0 * inside[6] / n, (double)o.std[6], (double)o.std[7], (double)o.std[8], (double)o.std[18], o.status,
+           (unsigned long)sizeof e);
+    CHECK(bad == 0 && nonsym == 0);
+    CHECK(worst >= 0.95);
+    CHECK(o.status == 0);
+}
+
 static void test_check_names(void)
 {
     static const char *const names[] = {"gyro_noise", "accel_noise", "gyro_bias_rw", "accel_bias_rw", "gnss_pos",
                                         "gnss_vel", "baro", "mag_yaw", "gate", "init_att_std", "init_vel_std",
                                         "init_pos_std", "init_gyro_bias_std", "init_accel_bias_std", "delay", "g",
                                         "tilt_align_std", "gnss_reject_k", "std_max_att", "std_max_vel",
-                                        "std_max_pos", "std_max_gyro_bias", "std_max_accel_bias"};
+                                        "std_max_pos", "std_max_gyro_bias", "std_max_accel_bias", "gnss_wander_h",
+                                        "gnss_wander_v", "gnss_wander_tau", "baro_bias_std", "baro_bias_tau"};
     tt_eskf_params p;
     tt_eskf_state e;
     const char *field = 0;
@@ -593,6 +872,8 @@ static void test_check_names(void)
     p.gyro_bias_rw = 0;
     p.accel_bias_rw = 0;
     CHECK(tt_eskf_check(&p, &field) == TT_OK); /* constant biases allowed */
+    p.gnss_wander_h = p.gnss_wander_v = p.baro_bias_std = 0;
+    CHECK(tt_eskf_check(&p, &field) == TT_OK); /* no sensor bias states */
     for (i = 0; i < (int)(sizeof names / sizeof names[0]); ++i) {
         params(&p);
         switch (i) {
@@ -618,7 +899,12 @@ static void test_check_names(void)
         case 19: p.std_max_vel = 0; break;
         case 20: p.std_max_pos = 0; break;
         case 21: p.std_max_gyro_bias = 0; break;
-        default: p.std_max_accel_bias = 0; break;
+        case 22: p.std_max_accel_bias = 0; break;
+        case 23: p.gnss_wander_h = -1; break;
+        case 24: p.gnss_wander_v = (tt_real)NAN; break;
+        case 25: p.gnss_wander_tau = 0; break;
+        case 26: p.baro_bias_std = (tt_real)INFINITY; break;
+        default: p.baro_bias_tau = -1; break;
         }
         field = 0;
         CHECK(tt_eskf_check(&p, &field) == TT_ERR_PARAM && field && strcmp(field, names[i]) == 0);
@@ -641,6 +927,10 @@ int main(void)
     test_delayed_fusion();
     test_nonfinite();
     test_reset_and_health();
+    test_inert_bias_states();
+    test_gauss_markov_propagation();
+    test_baro_bias_learnt();
+    test_bias_states_600s();
     test_check_names();
     TEST_MAIN_END();
 }

@@ -7,13 +7,17 @@
 
 #ifdef TT_SINGLE_PRECISION
 #define ek_atan2 atan2f
+#define ek_expm1 expm1f
 #define EK_SMALL_ANGLE TT_R(1e-5)
 #else
 #define ek_atan2 atan2
+#define ek_expm1 expm1
 #define EK_SMALL_ANGLE TT_R(1e-10)
 #endif
 
 #define N TT_ESKF_N
+#define NK 15 /* the kinematic states (dtheta, dv, dp, db_g, db_a); the sensor biases from here on */
+#define NB (N - NK)
 #define BUF (TT_ESKF_MAX_DELAY + 1)
 #define QN TT_ESKF_QUEUE
 
@@ -31,6 +35,11 @@ tt_status tt_eskf_check(const tt_eskf_params *p, const char **field)
     if (!positive(p->gnss_vel)) return tt_reject(field, "gnss_vel");
     if (!positive(p->baro)) return tt_reject(field, "baro");
     if (!positive(p->mag_yaw)) return tt_reject(field, "mag_yaw");
+    if (!nonneg(p->gnss_wander_h)) return tt_reject(field, "gnss_wander_h");
+    if (!nonneg(p->gnss_wander_v)) return tt_reject(field, "gnss_wander_v");
+    if (!positive(p->gnss_wander_tau)) return tt_reject(field, "gnss_wander_tau");
+    if (!nonneg(p->baro_bias_std)) return tt_reject(field, "baro_bias_std");
+    if (!positive(p->baro_bias_tau)) return tt_reject(field, "baro_bias_tau");
     if (!positive(p->gate)) return tt_reject(field, "gate");
     if (!positive(p->init_att_std)) return tt_reject(field, "init_att_std");
     if (!positive(p->init_vel_std)) return tt_reject(field, "init_vel_std");
@@ -132,13 +141,27 @@ static void symmetrise(tt_real P[N][N])
 
 static int all_finite_P(const tt_real P[N][N]) { return tt_all_finite(&P[0][0], N * N); }
 
+/* sigma and tau of bias state NK + c (tt_eskf.h: b_p N, E, D, then b_b) */
+static void bias_model(const tt_eskf_params *pr, int c, tt_real *sigma, tt_real *tau)
+{
+    *sigma = c < 2 ? pr->gnss_wander_h : (c == 2 ? pr->gnss_wander_v : pr->baro_bias_std);
+    *tau = c < 3 ? pr->gnss_wander_tau : pr->baro_bias_tau;
+}
+
+/* the structural non-zeros of row i of F15 (tt_eskf.h), ascending; -1 ends a row */
+static const signed char F_NZ[NK][8] = {
+    {0, 1, 2, 9, -1}, {0, 1, 2, 10, -1}, {0, 1, 2, 11, -1},                                  /* dtheta */
+    {0, 1, 2, 3, 12, 13, 14, -1}, {0, 1, 2, 4, 12, 13, 14, -1}, {0, 1, 2, 5, 12, 13, 14, -1}, /* dv */
+    {3, 6, -1}, {4, 7, -1}, {5, 8, -1},                                                     /* dp */
+    {9, -1}, {10, -1}, {11, -1}, {12, -1}, {13, -1}, {14, -1}};                             /* db_g, db_a */
+
 /* the horizon's prediction with one sample; TT_ERR_OUTPUT_NONFINITE leaves s untouched */
 static tt_status horizon_step(const tt_eskf_params *pr, tt_eskf_state *s, const tt_real *imu)
 {
     const tt_real dt = imu[6];
-    tt_real F[N][N], A[N][N], Pn[N][N], R[3][3], Ri[3][3], a[3], th[3], dq[4];
-    tt_real q[4], v[3], p[3];
-    int i, j, k;
+    tt_real F[NK][NK], A[NK][NK], Pn[N][N], R[3][3], Ri[3][3], a[3], th[3], dq[4], m1[NB], m2[NB], s2[NB];
+    tt_real q[4], v[3], p[3], bp[3], bb;
+    int i, j, k, c, d, on[NB];
 
     qrot(s->q, R);
     for (i = 0; i < 3; ++i) {
@@ -148,7 +171,7 @@ static tt_status horizon_step(const tt_eskf_params *pr, tt_eskf_state *s, const 
     qexp(th, dq);
     qrot(dq, Ri);
     memset(F, 0, sizeof F);
-    for (i = 0; i < N; ++i) F[i][i] = 1;
+    for (i = 0; i < NK; ++i) F[i][i] = 1;
     for (i = 0; i < 3; ++i) {
         for (j = 0; j < 3; ++j) {
             F[i][j] = Ri[j][i];          /* R{w dt}^T */
@@ -159,23 +182,23 @@ static tt_status horizon_step(const tt_eskf_params *pr, tt_eskf_state *s, const 
     }
     /* F[dv, dtheta] = -R [a]x dt: column j of R [a]x is R (a x e_j) */
     for (j = 0; j < 3; ++j) {
-        tt_real c[3];
-        c[0] = j == 0 ? 0 : (j == 1 ? -a[2] : a[1]);   /* a x e_j, x component */
-        c[1] = j == 0 ? a[2] : (j == 1 ? 0 : -a[0]);
-        c[2] = j == 0 ? -a[1] : (j == 1 ? a[0] : 0);
-        for (i = 0; i < 3; ++i) F[3 + i][j] = -(R[i][0] * c[0] + R[i][1] * c[1] + R[i][2] * c[2]) * dt;
+        tt_real cr[3];
+        cr[0] = j == 0 ? 0 : (j == 1 ? -a[2] : a[1]);   /* a x e_j, x component */
+        cr[1] = j == 0 ? a[2] : (j == 1 ? 0 : -a[0]);
+        cr[2] = j == 0 ? -a[1] : (j == 1 ? a[0] : 0);
+        for (i = 0; i < 3; ++i) F[3 + i][j] = -(R[i][0] * cr[0] + R[i][1] * cr[1] + R[i][2] * cr[2]) * dt;
     }
-    /* A = F P, Pn = A F^T + Q */
-    for (i = 0; i < N; ++i)
-        for (j = 0; j < N; ++j) {
+    /* the 15 kinematic states: A = F15 P15, Pn15 = A F15^T + Q15 (dense, the 15-state filter's sums) */
+    for (i = 0; i < NK; ++i)
+        for (j = 0; j < NK; ++j) {
             tt_real acc = 0;
-            for (k = 0; k < N; ++k) acc += F[i][k] * s->P[k][j];
+            for (k = 0; k < NK; ++k) acc += F[i][k] * s->P[k][j];
             A[i][j] = acc;
         }
-    for (i = 0; i < N; ++i)
-        for (j = 0; j < N; ++j) {
+    for (i = 0; i < NK; ++i)
+        for (j = 0; j < NK; ++j) {
             tt_real acc = 0;
-            for (k = 0; k < N; ++k) acc += A[i][k] * F[j][k];
+            for (k = 0; k < NK; ++k) acc += A[i][k] * F[j][k];
             Pn[i][j] = acc;
         }
     for (i = 0; i < 3; ++i) {
@@ -184,41 +207,76 @@ static tt_status horizon_step(const tt_eskf_params *pr, tt_eskf_state *s, const 
         Pn[9 + i][9 + i] += pr->gyro_bias_rw * pr->gyro_bias_rw * dt;
         Pn[12 + i][12 + i] += pr->accel_bias_rw * pr->accel_bias_rw * dt;
     }
+    /* the sensor biases: F diagonal (phi), no coupling; a state of sigma 0 stays 0. In phi - 1 =
+     * m1 and phi^2 - 1 = m2 (expm1: exact to rounding however long tau is against dt) */
+    for (c = 0; c < NB; ++c) {
+        tt_real sg, tau;
+        bias_model(pr, c, &sg, &tau);
+        on[c] = sg > 0;
+        m1[c] = on[c] ? ek_expm1(-dt / tau) : 0;
+        m2[c] = on[c] ? ek_expm1(-2 * dt / tau) : 0;
+        s2[c] = sg * sg;
+    }
+    for (c = 0; c < NB; ++c) {
+        const int cc = NK + c;
+        if (!on[c]) {
+            for (i = 0; i < N; ++i) Pn[cc][i] = Pn[i][cc] = 0;
+            continue;
+        }
+        for (i = 0; i < NK; ++i) { /* phi_c F15 P[0:15, c] over F15's non-zeros */
+            const signed char *nz = F_NZ[i];
+            tt_real acc = 0;
+            for (k = 0; nz[k] >= 0; ++k) acc += F[i][(int)nz[k]] * s->P[(int)nz[k]][cc];
+            Pn[i][cc] = Pn[cc][i] = acc + acc * m1[c];
+        }
+        for (d = 0; d < NB; ++d) { /* phi_c phi_d P_cd (+ the noise: phi^2 P + sigma^2 (1 - phi^2)) */
+            const tt_real x = s->P[cc][NK + d];
+            Pn[cc][NK + d] = d == c ? x + m2[c] * (x - s2[c]) : x + x * (m1[c] + m1[d] + m1[c] * m1[d]);
+        }
+    }
     symmetrise(Pn);
     for (i = 0; i < 4; ++i) q[i] = s->q[i];
     for (i = 0; i < 3; ++i) {
         v[i] = s->v[i];
         p[i] = s->p[i];
+        bp[i] = s->bp[i] + m1[i] * s->bp[i];
     }
+    bb = s->bb + m1[3] * s->bb;
     nominal_step(pr, q, v, p, s->bg, s->ba, imu);
     if (!all_finite_P((const tt_real(*)[N])Pn) || !tt_all_finite(q, 4) || !tt_all_finite(v, 3)
-        || !tt_all_finite(p, 3))
+        || !tt_all_finite(p, 3) || !tt_all_finite(bp, 3) || !tt_isfinite(bb))
         return TT_ERR_OUTPUT_NONFINITE;
     memcpy(s->P, Pn, sizeof Pn);
     for (i = 0; i < 4; ++i) s->q[i] = q[i];
     for (i = 0; i < 3; ++i) {
         s->v[i] = v[i];
         s->p[i] = p[i];
+        s->bp[i] = bp[i];
     }
+    s->bb = bb;
     return TT_OK;
 }
 
 /* ---- scalar update ----------------------------------------------------------------------- */
 
 /* One scalar fusion of innovation y with row H and noise variance r2 (tt_eskf.h): gate, Joseph
- * update, injection, reset. Writes the innovation's S and test ratio; 1 when fused. */
+ * update, injection, reset. Writes the innovation's S and test ratio; 1 when fused. The products
+ * with H run over its non-zeros (at most 3 of 19), in ascending order: the dense sums' numbers,
+ * since a term of H_j = 0 adds an exact zero (P is finite). */
 static int fuse_scalar(const tt_eskf_params *pr, tt_eskf_state *s, const tt_real H[N], tt_real y, tt_real r2,
                        tt_real *S_out, tt_real *ratio_out)
 {
     tt_real PH[N], K[N], AH[N], A[N][N], Pn[N][N], dx[N], G[3][3], T[3][N], q[4], dq[4], S, ratio;
-    int i, j, k;
+    int i, j, k, nz[N], nn = 0;
+    for (j = 0; j < N; ++j)
+        if (H[j] != 0) nz[nn++] = j;
     for (i = 0; i < N; ++i) {
         tt_real acc = 0;
-        for (j = 0; j < N; ++j) acc += s->P[i][j] * H[j];
+        for (k = 0; k < nn; ++k) acc += s->P[i][nz[k]] * H[nz[k]];
         PH[i] = acc;
     }
     S = r2;
-    for (i = 0; i < N; ++i) S += H[i] * PH[i];
+    for (k = 0; k < nn; ++k) S += H[nz[k]] * PH[nz[k]];
     ratio = y * y / (pr->gate * pr->gate * S);
     *S_out = S;
     *ratio_out = ratio;
@@ -232,7 +290,7 @@ static int fuse_scalar(const tt_eskf_params *pr, tt_eskf_state *s, const tt_real
         for (j = 0; j < N; ++j) A[i][j] = s->P[i][j] - K[i] * PH[j];
     for (i = 0; i < N; ++i) {
         tt_real acc = 0;
-        for (j = 0; j < N; ++j) acc += A[i][j] * H[j];
+        for (k = 0; k < nn; ++k) acc += A[i][nz[k]] * H[nz[k]];
         AH[i] = acc;
     }
     for (i = 0; i < N; ++i)
@@ -269,7 +327,9 @@ static int fuse_scalar(const tt_eskf_params *pr, tt_eskf_state *s, const tt_real
         s->p[i] += dx[6 + i];
         s->bg[i] += dx[9 + i];
         s->ba[i] += dx[12 + i];
+        s->bp[i] += dx[15 + i];
     }
+    s->bb += dx[18];
     return 1;
 }
 
@@ -290,7 +350,8 @@ static void fuse_gnss_now(const tt_eskf_params *pr, tt_eskf_state *s, const tt_r
         memset(H, 0, sizeof H);
         H[(pos ? 6 : 3) + ax] = 1;
         if (pos) {
-            s->innov_pos[ax] = z[i] - s->p[ax];
+            H[15 + ax] = 1;
+            s->innov_pos[ax] = z[i] - (s->p[ax] + s->bp[ax]);
             ok = fuse_scalar(pr, s, H, s->innov_pos[ax], pr->gnss_pos * pr->gnss_pos, &s->var_pos[ax],
                              &s->ratio_pos[ax]);
         } else {
@@ -309,7 +370,8 @@ static void fuse_baro_now(const tt_eskf_params *pr, tt_eskf_state *s, tt_real h_
     tt_real H[N];
     memset(H, 0, sizeof H);
     H[8] = -1;
-    s->innov_baro = h_up - (-s->p[2]);
+    H[18] = 1;
+    s->innov_baro = h_up - (-s->p[2] + s->bb);
     count(s, 2, fuse_scalar(pr, s, H, s->innov_baro, pr->baro * pr->baro, &s->var_baro, &s->ratio_baro));
 }
 
@@ -354,7 +416,7 @@ static void update_health(const tt_eskf_params *pr, tt_eskf_state *s)
     const tt_real t2 = pr->tilt_align_std * pr->tilt_align_std;
     if (!(s->P[0][0] <= t2) || !(s->P[1][1] <= t2)) st |= TT_ESKF_TILT_UNALIGNED;
     if (s->gnss_run >= pr->gnss_reject_k) st |= TT_ESKF_GNSS_REJECTED;
-    for (i = 0; i < N; ++i) {
+    for (i = 0; i < NK; ++i) { /* a bias state's std is bounded by its sigma (tt_eskf.h) */
         if (!(s->P[i][i] <= m[i / 3] * m[i / 3])) st |= TT_ESKF_COV_BOUND;
     }
     s->status = st;
@@ -412,7 +474,12 @@ tt_status tt_eskf_reset(const tt_eskf_params *p, tt_eskf_state *s, const tt_real
     sd[2] = p->init_pos_std;
     sd[3] = p->init_gyro_bias_std;
     sd[4] = p->init_accel_bias_std;
-    for (i = 0; i < N; ++i) s->P[i][i] = sd[i / 3] * sd[i / 3];
+    for (i = 0; i < NK; ++i) s->P[i][i] = sd[i / 3] * sd[i / 3];
+    for (i = 0; i < NB; ++i) { /* the stationary variance sigma^2 */
+        tt_real sg, tau;
+        bias_model(p, i, &sg, &tau);
+        s->P[NK + i][NK + i] = sg * sg;
+    }
     update_health(p, s);
     return TT_OK;
 }
@@ -564,6 +631,7 @@ void tt_eskf_output_get(const tt_eskf_params *p, const tt_eskf_state *s, tt_eskf
         out->vel[i] = s->ov[i];
         out->gyro_bias[i] = s->bg[i];
         out->accel_bias[i] = s->ba[i];
+        out->gnss_bias[i] = s->bp[i];
         out->innov_pos[i] = s->innov_pos[i];
         out->var_pos[i] = s->var_pos[i];
         out->ratio_pos[i] = s->ratio_pos[i];
@@ -572,6 +640,7 @@ void tt_eskf_output_get(const tt_eskf_params *p, const tt_eskf_state *s, tt_eskf
         out->ratio_vel[i] = s->ratio_vel[i];
     }
     for (i = 0; i < N; ++i) out->std[i] = tt_sqrt(s->P[i][i] > 0 ? s->P[i][i] : 0);
+    out->baro_bias = s->bb;
     out->innov_baro = s->innov_baro;
     out->var_baro = s->var_baro;
     out->ratio_baro = s->ratio_baro;

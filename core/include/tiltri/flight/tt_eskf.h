@@ -14,43 +14,79 @@
  *   [1, theta/2] below |theta| = 1e-10 rad (float: 1e-5 rad; then equal to the closed form to the
  *   last bit). R{theta} = R(q{theta}). [a]x: the skew matrix with [a]x b = a x b.
  *
- * Nominal state x = (q, v [m/s], p [m], b_g [rad/s], b_a [m/s^2]), all at the filter's horizon.
- * Error state dx (15) = (dtheta [rad], dv [m/s], dp [m], db_g [rad/s], db_a [m/s^2]); dtheta is
- * the LOCAL (body-frame) attitude error, Sola's choice: q_true = q (x) q{dtheta}. Covariance P of
- * dx, 15x15, in that order (index 0-2 dtheta, 3-5 dv, 6-8 dp, 9-11 db_g, 12-14 db_a).
+ * Nominal state x = (q, v [m/s], p [m], b_g [rad/s], b_a [m/s^2], b_p [m], b_b [m]), all at the
+ * filter's horizon; b_p (NED) is the GNSS position's bias, b_b the barometer's (height up positive,
+ * in the sense of the height). Error state dx (19) = (dtheta [rad], dv [m/s], dp [m], db_g [rad/s],
+ * db_a [m/s^2], db_p [m], db_b [m]); dtheta is the LOCAL (body-frame) attitude error, Sola's choice:
+ * q_true = q (x) q{dtheta}. Covariance P of dx, 19x19, in that order (index 0-2 dtheta, 3-5 dv, 6-8
+ * dp, 9-11 db_g, 12-14 db_a, 15-17 db_p, 18 db_b).
+ *
+ * Coloured measurement noise by state augmentation: a GNSS receiver's slow position error (its
+ * wander: atmosphere, orbits, multipath) and a barometer's drift are each a first-order Gauss-Markov
+ * process of std sigma and correlation time tau, b' = -b / tau + w, which the filter carries as a
+ * state (a white model cannot hold them: over a flight they are biases). Axis sigmas: (sigma_h,
+ * sigma_h, sigma_v) = (gnss_wander_h, gnss_wander_h, gnss_wander_v) for b_p with tau_p =
+ * gnss_wander_tau; sigma_b = baro_bias_std for b_b with tau_b = baro_bias_tau (a tau long against
+ * the flight makes it a random walk of density sigma sqrt(2 / tau), a constant bias in the limit).
+ * A bias state of sigma = 0 is inert: its row and column of P stay exactly 0 and its estimate 0, so
+ * that with the four sigmas 0 the first 15 states give the 15-state filter's numbers (bit for bit:
+ * every term the four add to a sum is an exact zero; tests/test_eskf.c checks it against the
+ * 15-state build's recorded output).
  *
  * Prediction with one IMU sample (gyro w_m [rad/s], accel a_m [m/s^2], dt [s]); R = R(q) before the
  * step, w = w_m - b_g, a = a_m - b_a (Sola (260), the explicit Euler form of the nominal):
  *   p <- p + v dt + 1/2 (R a + g_vec) dt^2,   v <- v + (R a + g_vec) dt,
- *   q <- q (x) q{w dt}, then q / |q|;  b_g, b_a constant.
+ *   q <- q (x) q{w dt}, then q / |q|;  b_g, b_a constant;
+ *   b_p,i <- phi_p b_p,i,  b_b <- phi_b b_b,   phi = exp(-dt / tau) of each bias (its exact
+ *   discretisation over dt).
  * Error state (Sola (268)-(269), local error): dx <- F dx + noise, F = I except
  *   F[dtheta, dtheta] = R{w dt}^T,  F[dtheta, db_g] = -I dt,
  *   F[dv, dtheta] = -R [a]x dt,     F[dv, db_a] = -R dt,     F[dp, dv] = I dt,
- *   P <- F P F^T + Q,  Q = diag(Ng^2 dt I3, Na^2 dt I3, 0, Nbg^2 dt I3, Nba^2 dt I3),
+ *   F[db_p, db_p] = phi_p I3,       F[db_b, db_b] = phi_b,
+ *   P <- F P F^T + Q,  Q = diag(Ng^2 dt I3, Na^2 dt I3, 0, Nbg^2 dt I3, Nba^2 dt I3,
+ *                             sigma_h^2 c_p, sigma_h^2 c_p, sigma_v^2 c_p, sigma_b^2 c_b),
+ *   c = 1 - exp(-2 dt / tau) = 1 - phi^2: the Gauss-Markov process's exact covariance step, from 0
+ *   P_bb(t) = sigma^2 (1 - exp(-2 t / tau)), at sigma^2 stationary,
  * with the densities Ng = gyro_noise [rad/s/sqrt(Hz)], Na = accel_noise [m/s^2/sqrt(Hz)], Nbg =
  * gyro_bias_rw [rad/s^2/sqrt(Hz)], Nba = accel_bias_rw [m/s^3/sqrt(Hz)] (a density N of white noise
  * gives a per-sample variance (N/sqrt(dt))^2 dt^2 = N^2 dt: Sola's sigma^2 dt^2 with sigma the
- * per-sample std). Then P <- (P + P^T)/2.
+ * per-sample std). Then P <- (P + P^T)/2. The bias states couple to nothing in F, so the step is
+ * computed by blocks, with F15 the first 15 rows and columns of F and c, d bias indices:
+ *   P15 <- F15 P15 F15^T + Q15          (the 15-state filter's dense product, unchanged),
+ *   P[0:15, c] <- phi_c F15 P[0:15, c]  (F15's structural non-zeros only: 45 a column),
+ *   P[c, d] <- phi_c phi_d P[c, d] + Q[c, c] [c = d];  a state with sigma = 0 is skipped (kept 0).
+ * The code multiplies by m1 = phi - 1 = expm1(-dt / tau) and m2 = phi^2 - 1 = expm1(-2 dt / tau),
+ * which keep their relative precision however long tau is against dt (phi itself rounds to 1 in
+ * float at dt / tau < 3e-8, and its rounding compounds over the steps): x <- x + m1 x for the
+ * estimates and the cross block, P[c, d] <- P[c, d] + (m1_c + m1_d + m1_c m1_d) P[c, d] (c != d),
+ * P[c, c] <- P[c, c] + m2 (P[c, c] - sigma_c^2) (the same step, stationary at sigma^2 exactly).
  *
  * Scalar update (every measurement is fused as a sequence of scalars, each a complete ESKF update):
- * a row H (1x15) and a measurement noise variance r^2, innovation y = z - h(x):
+ * a row H (1x19) and a measurement noise variance r^2, innovation y = z - h(x):
  *   S = H P H^T + r^2,   test ratio = y^2 / (gate^2 S);   rejected (nothing fused) when > 1 or S
  *   is not positive; else K = P H^T / S, dx = K y,
  *   P <- (I - K H) P (I - K H)^T + r^2 K K^T   (Joseph form);
  * injection (Sola 7.1): q <- q (x) q{dtheta}, q / |q|; v += dv; p += dp; b_g += db_g; b_a += db_a;
- * reset (Sola 7.2, local error): dx <- 0, P <- G P G^T, G = blockdiag(I3 - [dtheta/2]x, I12);
+ * b_p += db_p; b_b += db_b;
+ * reset (Sola 7.2, local error): dx <- 0, P <- G P G^T, G = blockdiag(I3 - [dtheta/2]x, I16);
  * then P <- (P + P^T)/2.
  * A scalar whose result (x or P) is not finite is not fused (counted as rejected).
  * The measurements (the next scalar sees the state the previous one left):
- *   GNSS position pos [m, NED]: 3 scalars i = N, E, D, h = p_i, H = e(dp_i), r = gnss_pos [m];
+ *   GNSS position pos [m, NED]: 3 scalars i = N, E, D, h = p_i + b_p,i, H = e(dp_i) + e(db_p,i),
+ *     r = gnss_pos [m] (the white part of the receiver's error);
  *   GNSS velocity vel [m/s, NED]: 3 scalars, h = v_i, H = e(dv_i), r = gnss_vel [m/s] (after pos);
- *   barometer height_up [m] (up positive): h = -p_D, H = -e(dp_D), r = baro [m];
+ *   barometer height_up [m] (up positive): h = -p_D + b_b, H = -e(dp_D) + e(db_b), r = baro [m];
  *   magnetometer heading yaw_meas [rad] (yaw only: the heading the magnetometer's body-frame
  *     field gives after declination; no 3-axis field): h = psi(q), y wrapped to [-pi, pi]
  *     (atan2(sin, cos)); with R = R(q), n = r11^2 + r21^2 (the small-angle change of psi for
  *     R <- R (I + [dtheta]x)):
  *       H[dtheta] = (0, (r21 r13 - r11 r23)/n, (r11 r22 - r21 r12)/n),  r = mag_yaw [rad];
  *     not fused (rejected) when n < 1e-6 (gimbal lock: no heading).
+ * Observability: the GNSS sees p + b_p and the baro -p_D + b_b; the IMU ties p to its own past. So
+ * the biases are told from the position by their priors and correlation times, and the baro's from
+ * the GNSS height (b_p,D + b_b is what the two see together): with a vertical wander far above the
+ * baro's bias, b_b stays near its prior. The position's std then holds the wander's share, and the
+ * position error, the receiver's bias the filter cannot tell, stays inside it.
  * Innovation, S and test ratio of each scalar are kept per kind (the last update of that kind).
  * A GNSS measurement counts as rejected when any of its 6 scalars is; gnss_run counts the GNSS
  * measurements rejected in a row (0 after one with none rejected).
@@ -74,20 +110,28 @@
  * Health (state and output): status, a word of TT_ESKF_* bits:
  *   TT_ESKF_TILT_UNALIGNED  sqrt(max(P00, P11)) > tilt_align_std (roll/pitch error std in body)
  *   TT_ESKF_GNSS_REJECTED   gnss_run >= gnss_reject_k
- *   TT_ESKF_COV_BOUND       some error state's std sqrt(P_ii) > the std_max_* of its block
+ *   TT_ESKF_COV_BOUND       some error state's std sqrt(P_ii) > the std_max_* of its block (the
+ *                           15 first: a bias state's std never exceeds its sigma, P_bb <= sigma^2
+ *                           from the start by the prediction's form, and an update only lowers it)
  *   TT_ESKF_NONFINITE       the last call was refused for a NaN/Inf input (cleared by the next
  *                           accepted call; counted in nonfinite)
  * and per kind k (0 GNSS position, 1 GNSS velocity, 2 baro, 3 mag) fused[k] and rejected[k]
  * (scalars), dropped[k] (measurements; kinds 0, 1 count GNSS measurements); the last innovation,
  * its variance S and test ratio of each scalar.
  *
- * Initialisation: x = (q0 / |q0| (NULL: identity), v0, p0 (NULL: 0), 0, 0), P = diag(init_att_std^2
- * I3, init_vel_std^2 I3, init_pos_std^2 I3, init_gyro_bias_std^2 I3, init_accel_bias_std^2 I3),
- * buffer and queues empty, output = x.
+ * Initialisation: x = (q0 / |q0| (NULL: identity), v0, p0 (NULL: 0), 0, 0, 0, 0), P = diag(
+ * init_att_std^2 I3, init_vel_std^2 I3, init_pos_std^2 I3, init_gyro_bias_std^2 I3,
+ * init_accel_bias_std^2 I3, sigma_h^2, sigma_h^2, sigma_v^2, sigma_b^2): the biases start at their
+ * stationary distribution (the processes have run long before the filter starts), buffer and
+ * queues empty, output = x.
  *
- * Memory (the state, TT_ESKF_MAX_DELAY = 64, TT_ESKF_QUEUE = 16): 3728 B in float32, 7176 B in
- * double (test_eskf prints sizeof); P is 900 B / 1800 B of it, the IMU buffer 1820 B / 3640 B.
- * Cost: a prediction is a dense 15x15 F P F^T (6750 multiply-adds); a scalar update O(15^2).
+ * Memory (the state, TT_ESKF_MAX_DELAY = 64, TT_ESKF_QUEUE = 16): 4288 B in float32, 8296 B in
+ * double (test_eskf prints sizeof; the 15-state filter's were 3728 B / 7176 B); P is 1444 B / 2888 B
+ * of it, the IMU buffer 1820 B / 3640 B.
+ * Cost: a prediction is the dense 15x15 F15 P15 F15^T (6750 multiply-adds, as the 15-state
+ * filter's) and the bias blocks, 4 x (45 + 15) + 16 = 256 more (4 %; a dense 19x19 product would
+ * be 13718); a scalar update is O(19^2) (about 5 x 19^2 multiply-adds: the Joseph form's two
+ * outer products, the reset, the symmetrisation; the products with H over its non-zeros).
  */
 #ifndef TILTRI_TT_ESKF_H
 #define TILTRI_TT_ESKF_H
@@ -99,7 +143,7 @@
 extern "C" {
 #endif
 
-#define TT_ESKF_N 15          /* error-state dimension */
+#define TT_ESKF_N 19          /* error-state dimension: 15 of the IMU's kinematics, 4 sensor biases */
 #define TT_ESKF_MAX_DELAY 64  /* most samples the horizon may lag (D) */
 #define TT_ESKF_QUEUE 16      /* measurements of one kind waiting for the horizon */
 #define TT_ESKF_KINDS 4       /* 0 GNSS position, 1 GNSS velocity, 2 baro, 3 mag */
@@ -123,6 +167,16 @@ extern "C" {
     PARAM(S, tt_real, gnss_vel, 1, 1, "m/s", (0.3), 0, TT_INF, TT_OPEN, "navigation.gnss_velocity_m_s", "GNSS velocity noise std, per axis") \
     PARAM(S, tt_real, baro, 1, 1, "m", (1.0), 0, TT_INF, TT_OPEN, "navigation.baro_m", "barometric height noise std")            \
     PARAM(S, tt_real, mag_yaw, 1, 1, "rad", (0.05), 0, TT_INF, TT_OPEN, "navigation.mag_heading_deg", "magnetometer heading noise std")    \
+    PARAM(S, tt_real, gnss_wander_h, 1, 1, "m", (2.0), 0, TT_INF, TT_HI_OPEN, "navigation.gnss_wander_h_m",                               \
+      "GNSS position bias b_p std sigma_h, N and E (Gauss-Markov; 0: no bias state). 2 m: a u-blox M8 class receiver") \
+    PARAM(S, tt_real, gnss_wander_v, 1, 1, "m", (4.0), 0, TT_INF, TT_HI_OPEN, "navigation.gnss_wander_v_m",                               \
+      "GNSS position bias std sigma_v, down (0: none). 4 m: twice the horizontal, a VDOP about twice the HDOP") \
+    PARAM(S, tt_real, gnss_wander_tau, 1, 1, "s", (100), 0, TT_INF, TT_OPEN, "navigation.gnss_wander_tau_s",                             \
+      "GNSS position bias correlation time tau_p")                                                                \
+    PARAM(S, tt_real, baro_bias_std, 1, 1, "m", (0.5), 0, TT_INF, TT_HI_OPEN, "navigation.baro_bias_std_m",                               \
+      "barometer bias b_b std sigma_b (Gauss-Markov; 0: no bias state). 0.5 m: weather and temperature over a flight") \
+    PARAM(S, tt_real, baro_bias_tau, 1, 1, "s", (300), 0, TT_INF, TT_OPEN, "navigation.baro_bias_tau_s",                                  \
+      "barometer bias correlation time tau_b (long: a random walk of density sigma_b sqrt(2 / tau_b))")           \
     PARAM(S, tt_real, gate, 1, 1, "-", (5), 0, TT_INF, TT_OPEN, "navigation.gate_sigma",                                             \
       "innovation gate in standard deviations: rejected when y^2 > gate^2 S")                                   \
     PARAM(S, tt_real, init_att_std, 1, 1, "rad", (0.1), 0, TT_INF, TT_OPEN, "navigation.initial_attitude_std_deg", "initial attitude error std")   \
@@ -153,8 +207,10 @@ TT_STRUCT(tt_eskf_params);
     MEMBER(V, tt_real, p, 3, 1, "m", "position at the horizon, NED")                                             \
     MEMBER(V, tt_real, bg, 3, 1, "rad/s", "gyro bias estimate, FRD")                                             \
     MEMBER(V, tt_real, ba, 3, 1, "m/s^2", "accelerometer bias estimate, FRD")                                    \
-    MEMBER(A, tt_real, P, TT_ESKF_N, TT_ESKF_N, "rad; m/s; m; rad/s; m/s^2 (products)",                         \
-      "error-state covariance at the horizon, order dtheta, dv, dp, db_g, db_a")                                 \
+    MEMBER(V, tt_real, bp, 3, 1, "m", "GNSS position bias estimate, NED")                                        \
+    MEMBER(S, tt_real, bb, 1, 1, "m", "barometer bias estimate (height up)")                                     \
+    MEMBER(A, tt_real, P, TT_ESKF_N, TT_ESKF_N, "rad; m/s; m; rad/s; m/s^2; m; m (products)",                  \
+      "error-state covariance at the horizon, order dtheta, dv, dp, db_g, db_a, db_p, db_b")                     \
     MEMBER(A, tt_real, buf, TT_ESKF_MAX_DELAY + 1, 7, "rad/s; m/s^2; s",                                         \
       "IMU ring buffer: gyro (3), accel (3), dt per sample")                                                     \
     MEMBER(S, int, buf_head, 1, 1, "-", "index of the oldest buffered sample")                                   \
@@ -199,7 +255,10 @@ TT_STRUCT(tt_eskf_state);
     MEMBER(V, tt_real, vel, 3, 1, "m/s", "output-predicted velocity, NED")                                       \
     MEMBER(V, tt_real, gyro_bias, 3, 1, "rad/s", "gyro bias estimate")                                           \
     MEMBER(V, tt_real, accel_bias, 3, 1, "m/s^2", "accelerometer bias estimate")                                 \
-    MEMBER(V, tt_real, std, TT_ESKF_N, 1, "rad; m/s; m; rad/s; m/s^2", "sqrt of P's diagonal (at the horizon)") \
+    MEMBER(V, tt_real, gnss_bias, 3, 1, "m", "GNSS position bias estimate b_p, NED")                             \
+    MEMBER(S, tt_real, baro_bias, 1, 1, "m", "barometer bias estimate b_b (height up)")                          \
+    MEMBER(V, tt_real, std, TT_ESKF_N, 1, "rad; m/s; m; rad/s; m/s^2; m; m",                                      \
+      "sqrt of P's diagonal (at the horizon), the error state's order")                                           \
     MEMBER(V, tt_real, innov_pos, 3, 1, "m", "last GNSS position innovations")                                  \
     MEMBER(V, tt_real, var_pos, 3, 1, "m^2", "their variances S")                                                \
     MEMBER(V, tt_real, ratio_pos, 3, 1, "-", "their test ratios")                                                \
@@ -218,12 +277,14 @@ TT_STRUCT(tt_eskf_state);
     MEMBER(S, int, status, 1, 1, "-", "health word, TT_ESKF_* bits")
 TT_STRUCT(tt_eskf_output);
 
-/* Validate: TT_OK, or TT_ERR_PARAM with *field (when not NULL) naming the member: a noise, std or
- * gate not positive and finite ("gyro_noise", "accel_noise", "gnss_pos", "gnss_vel", "baro",
- * "mag_yaw", "gate", "init_att_std", "init_vel_std", "init_pos_std", "init_gyro_bias_std",
- * "init_accel_bias_std", "g", "tilt_align_std", "std_max_att", "std_max_vel", "std_max_pos",
- * "std_max_gyro_bias", "std_max_accel_bias"), a random walk negative or not finite
- * ("gyro_bias_rw", "accel_bias_rw"), "delay" outside [0, TT_ESKF_MAX_DELAY], "gnss_reject_k" < 1. */
+/* Validate: TT_OK, or TT_ERR_PARAM with *field (when not NULL) naming the member: a noise, std,
+ * correlation time or gate not positive and finite ("gyro_noise", "accel_noise", "gnss_pos",
+ * "gnss_vel", "baro", "mag_yaw", "gnss_wander_tau", "baro_bias_tau", "gate", "init_att_std",
+ * "init_vel_std", "init_pos_std", "init_gyro_bias_std", "init_accel_bias_std", "g",
+ * "tilt_align_std", "std_max_att", "std_max_vel", "std_max_pos", "std_max_gyro_bias",
+ * "std_max_accel_bias"), a random walk or bias std negative or not finite ("gyro_bias_rw",
+ * "accel_bias_rw", "gnss_wander_h", "gnss_wander_v", "baro_bias_std"), "delay" outside
+ * [0, TT_ESKF_MAX_DELAY], "gnss_reject_k" < 1. */
 tt_status tt_eskf_check(const tt_eskf_params *p, const char **field);
 
 /* Validate p (tt_eskf_check), then tt_eskf_reset. */
@@ -257,7 +318,8 @@ tt_status tt_eskf_fuse_baro(const tt_eskf_params *p, tt_eskf_state *s, tt_real h
  * tt_eskf_fuse_gnss. */
 tt_status tt_eskf_fuse_mag_yaw(const tt_eskf_params *p, tt_eskf_state *s, tt_real yaw_meas, int delay_samples);
 
-/* The navigation solution now (output predictor), the horizon's biases and std devs, and the health. */
+/* The navigation solution now (output predictor), the horizon's biases (IMU and sensors) and std
+ * devs, and the health. */
 void tt_eskf_output_get(const tt_eskf_params *p, const tt_eskf_state *s, tt_eskf_output *out);
 
 #ifdef __cplusplus
