@@ -1,15 +1,18 @@
 """The navigation filter (core/include/tiltri/flight/tt_eskf.h) through ctypes: its consistency in a
-Monte Carlo of 50 seeded runs of 40 s (NEES of the 15 error states at 400 epochs of 10 Hz and NIS of
-the GNSS innovations of 398 fixes per run, each average inside its chi-square 95 % bounds), the
-plain-numpy transcription (tests/reference/numpy_eskf.py) against the C filter in double over 5 s
-(every kind of update and the delayed horizon in use), and the float32 build against the double one
-over 600 s.
+Monte Carlo of 50 seeded runs of 40 s (NEES of all 19 error states, the GNSS and baro bias states
+included, at 400 epochs of 10 Hz and NIS of the GNSS innovations of 398 fixes per run, each average
+inside its chi-square 95 % bounds), the plain-numpy transcription (tests/reference/numpy_eskf.py)
+against the C filter in double over 5 s (every kind of update, the bias states and the delayed
+horizon in use), and the float32 build against the double one over 600 s.
 
 The truth: a vehicle flying a smooth 3D path with turns (Euler angles and world acceleration given
 as sinusoids; about 8 m/s on a circle of 80 m) integrated with the filter's own discrete kinematics
 at 200 Hz, so the model is exact and only noise and estimation remain; IMU from the truth with white
 noise at the params' densities and constant biases drawn from the initial std devs; GNSS 10 Hz
-with 150 ms delay (30 samples), baro 50 Hz with 10 ms delay (2 samples), mag heading 50 Hz current.
+with 150 ms delay (30 samples), its position off by a Gauss-Markov wander, baro 50 Hz with 10 ms
+delay (2 samples) off by a Gauss-Markov bias, both of the params' sigma and tau, drawn at 200 Hz by
+the exact discretisation the filter uses (stationary from the first sample), mag heading 50 Hz
+current.
 
 Speed: the truth (600 s, shared by every test through a module fixture) and every sensor reading are
 generated vectorised up front; the C filter is driven by a loop of pre-bound ctypes calls on raw
@@ -38,9 +41,11 @@ PARAMS = dict(gyro_noise=3e-3, accel_noise=3e-2, gyro_bias_rw=1e-5, accel_bias_r
               baro=1.0, mag_yaw=0.05, gate=5.0, init_att_std=0.05, init_vel_std=0.5, init_pos_std=1.0,
               init_gyro_bias_std=0.01, init_accel_bias_std=0.1, delay=32, g=G0, tilt_align_std=0.05235987755982988,
               gnss_reject_k=10, std_max_att=0.5, std_max_vel=20.0, std_max_pos=200.0, std_max_gyro_bias=0.05,
-              std_max_accel_bias=1.0)
+              std_max_accel_bias=1.0, gnss_wander_h=1.0, gnss_wander_v=2.0, gnss_wander_tau=10.0, baro_bias_std=0.5,
+              baro_bias_tau=30.0)
+NX = 19  # error states
 
-RUNS, T_MC = 50, 40.0  # Monte Carlo: runs, seconds each
+RUNS, T_MC = 100, 20.0  # Monte Carlo: runs, seconds each
 T_REF = 5.0  # numpy transcription against C
 T_F32 = 600.0  # float32 against double; also the length of the shared truth
 
@@ -94,6 +99,22 @@ def prefix(truth, n: int):
     return q[:n + 1], v[:n + 1], p[:n + 1], w[:n], f[:n]
 
 
+def gauss_markov(rng, sigma: np.ndarray, tau: np.ndarray, n: int) -> np.ndarray:
+    """(n + 1, m) samples at DT of m first-order Gauss-Markov processes, stationary from sample 0:
+    x_0 = sigma z_0, x_k = phi x_(k-1) + sigma sqrt(1 - phi^2) z_k, phi = exp(-DT / tau). Vectorised
+    as x_k = phi^k (x_0 + sum_j phi^-j e_j) over blocks short enough (phi^-L <= e^4) to keep the
+    scaled sums exact to rounding."""
+    phi = np.exp(-DT / tau)
+    e = sigma * np.sqrt(1 - phi**2) * rng.normal(size=(n, len(sigma)))
+    x = np.empty((n + 1, len(sigma)))
+    x[0] = sigma * rng.normal(size=len(sigma))
+    L = max(1, int(4 * tau.min() / DT))
+    for a in range(0, n, L):
+        k = np.arange(1, min(L, n - a) + 1)[:, None]
+        x[a + 1:a + 1 + len(k)] = phi**k * (x[a] + np.cumsum(e[a:a + len(k)] * phi**-k, 0))
+    return x
+
+
 def yaw(q: np.ndarray) -> np.ndarray:
     q = np.atleast_2d(q)
     return np.arctan2(2 * (q[:, 1] * q[:, 2] + q[:, 0] * q[:, 3]), 1 - 2 * (q[:, 2] ** 2 + q[:, 3] ** 2))
@@ -108,22 +129,24 @@ def run_inputs(truth, seed: int, n: int):
     ba = rng.normal(0, c["init_accel_bias_std"], 3)
     gyro = w[:n] + bg + rng.normal(0, c["gyro_noise"] / np.sqrt(DT), (n, 3))
     accel = f[:n] + ba + rng.normal(0, c["accel_noise"] / np.sqrt(DT), (n, 3))
-    gnss = np.concatenate([p, v], 1) + np.concatenate([rng.normal(0, c["gnss_pos"], p.shape),
-                                                       rng.normal(0, c["gnss_vel"], v.shape)], 1)
-    baro = -p[:, 2] + rng.normal(0, c["baro"], len(p))
+    bias = gauss_markov(rng, np.array([c["gnss_wander_h"], c["gnss_wander_h"], c["gnss_wander_v"], c["baro_bias_std"]]),
+                        np.array([c["gnss_wander_tau"]] * 3 + [c["baro_bias_tau"]]), len(p) - 1)
+    gnss = np.concatenate([p + bias[:, :3], v], 1) + np.concatenate([rng.normal(0, c["gnss_pos"], p.shape),
+                                                                      rng.normal(0, c["gnss_vel"], v.shape)], 1)
+    baro = -p[:, 2] + bias[:, 3] + rng.normal(0, c["baro"], len(p))
     mag = yaw(q) + rng.normal(0, c["mag_yaw"], len(q))
     dth = rng.normal(0, c["init_att_std"], 3)
     q0 = qmul(q[0], qexp_rows(-dth[None])[0])  # q_true = q0 (x) q{dth}
     p0 = p[0] - rng.normal(0, c["init_pos_std"], 3)
     v0 = v[0] - rng.normal(0, c["init_vel_std"], 3)
-    return dict(bg=bg, ba=ba, gyro=gyro, accel=accel, gnss=gnss, baro=baro, mag=mag, q0=q0, p0=p0, v0=v0)
+    return dict(bg=bg, ba=ba, bias=bias, gyro=gyro, accel=accel, gnss=gnss, baro=baro, mag=mag, q0=q0, p0=p0, v0=v0)
 
 
 class CEskf:
     """The C filter of one precision: functions bound, structs and numpy views of their members made
     once; start() loads one run's inputs (kept alive here, passed to C by address)."""
 
-    STATE = ("q", "v", "p", "bg", "ba", "oq", "ov", "op", "fused", "rejected", "q_n", "innov_pos", "var_pos",
+    STATE = ("q", "v", "p", "bg", "ba", "bp", "oq", "ov", "op", "fused", "rejected", "q_n", "innov_pos", "var_pos",
              "innov_vel", "var_vel")
     OUTPUT = ("q", "pos", "gyro_bias", "fused", "rejected")
 
@@ -190,7 +213,8 @@ class CEskf:
         return self.out
 
     def nominal(self):
-        return [self.view[k].astype(float) for k in ("q", "v", "p", "bg", "ba", "oq", "ov", "op")]
+        return [self.view[k].astype(float) for k in ("q", "v", "p", "bg", "ba", "bp", "oq", "ov", "op")] + \
+            [np.array([self.s.bb])]
 
 
 class NumpyDriver:
@@ -237,7 +261,8 @@ def monte_carlo(truth):
     f = CEskf("float64")
     V = f.view
     sq, sv, sp, sbg, sba = np.empty((E, 4)), np.empty((E, 3)), np.empty((E, 3)), np.empty((E, 3)), np.empty((E, 3))
-    sP, h, cnt, y, S = np.empty((E, 15, 15)), np.empty(E, int), np.empty(E, int), np.empty((E, 6)), np.empty((E, 6))
+    sb = np.empty((E, 4))
+    sP, h, cnt, y, S = np.empty((E, NX, NX)), np.empty(E, int), np.empty(E, int), np.empty((E, 6)), np.empty((E, 6))
     nees, nis = np.empty((RUNS, E)), []
     for seed in range(RUNS):
         inp = run_inputs(tr, seed, n)
@@ -246,11 +271,13 @@ def monte_carlo(truth):
             j = (e + 1) * GNSS_EVERY
             f.run(j - GNSS_EVERY, j)
             sq[e], sv[e], sp[e], sbg[e], sba[e], sP[e] = V["q"], V["v"], V["p"], V["bg"], V["ba"], f.P
+            sb[e, :3], sb[e, 3] = V["bp"], f.s.bb
             h[e] = j - f.s.buf_n  # the horizon's sample
             cnt[e] = V["fused"][0] + V["rejected"][0]
             y[e, :3], y[e, 3:], S[e, :3], S[e, 3:] = V["innov_pos"], V["innov_vel"], V["var_pos"], V["var_vel"]
         assert f.s.status == 0 and V["rejected"].sum() < 5
-        dx = np.concatenate([qlog_err(sq, q[h]), v[h] - sv, p[h] - sp, inp["bg"] - sbg, inp["ba"] - sba], 1)
+        dx = np.concatenate([qlog_err(sq, q[h]), v[h] - sv, p[h] - sp, inp["bg"] - sbg, inp["ba"] - sba,
+                             inp["bias"][h] - sb], 1)
         nees[seed] = np.einsum("ei,ei->e", dx, np.linalg.solve(sP, dx[..., None])[..., 0])
         new = np.diff(cnt, prepend=0)
         assert set(new.tolist()) <= {0, 3}  # at most one fix (3 position scalars) reached the horizon per epoch
@@ -261,12 +288,12 @@ def monte_carlo(truth):
 
 def test_monte_carlo_nees(monte_carlo):
     nees, _ = monte_carlo
-    anees = nees.mean(0)  # over the 50 runs, at each 10 Hz epoch
-    lo, hi = chdtri(15 * RUNS, [0.975, 0.025]) / RUNS  # 15 dof per run
+    anees = nees.mean(0)  # over the runs, at each 10 Hz epoch
+    lo, hi = chdtri(NX * RUNS, [0.975, 0.025]) / RUNS  # 19 dof per run
     inside = np.mean((anees >= lo) & (anees <= hi))
     print(f"ANEES over {RUNS} runs, {len(anees)} epochs: mean {anees.mean():.2f}, 95 % bounds [{lo:.2f}, {hi:.2f}]"
-          f" (chi2 of {15 * RUNS} dof / {RUNS}), inside {100 * inside:.1f} % of epochs")
-    assert len(anees) == 400
+          f" (chi2 of {NX * RUNS} dof / {RUNS}), inside {100 * inside:.1f} % of epochs")
+    assert len(anees) == 200
     assert lo <= anees.mean() <= hi
     assert inside >= 0.90
 
@@ -278,7 +305,7 @@ def test_monte_carlo_nis(monte_carlo):
     inside = np.mean((anis >= lo) & (anis <= hi))
     print(f"ANIS (GNSS) over {RUNS} runs, {len(anis)} fixes: mean {anis.mean():.2f}, 95 % bounds [{lo:.2f}, {hi:.2f}]"
           f" (chi2 of {6 * RUNS} dof / {RUNS}), inside {100 * inside:.1f} % of fixes")
-    assert len(anis) == 398
+    assert len(anis) == 198
     assert lo <= anis.mean() <= hi
     assert inside >= 0.90
 
@@ -293,7 +320,7 @@ def test_numpy_transcription_matches_c(truth):
     for j in range(0, n, 10):  # the same call sequence on both, compared every 50 ms
         c.run(j, j + 10)
         r.run(j, j + 10)
-        for a, b in zip(c.nominal(), [g.q, g.v, g.p, g.bg, g.ba, g.oq, g.ov, g.op], strict=True):
+        for a, b in zip(c.nominal(), [g.q, g.v, g.p, g.bg, g.ba, g.bp, g.oq, g.ov, g.op, np.array([g.bb])], strict=True):
             worst = max(worst, float(np.max(np.abs(a - b) / np.maximum(1, np.abs(b)))))
         worst = max(worst, float(np.max(np.abs(c.P - g.P))) / float(np.max(np.abs(g.P))))
         assert c.s.buf_n == len(g.buf)

@@ -1,10 +1,13 @@
 """Plain-numpy reference of the navigation filter, written from the equations of
 core/include/tiltri/flight/tt_eskf.h (its header comment), not from eskf.c.
 
-Nominal x = (q, v, p, b_g, b_a) at the horizon; error state (dtheta local, dv, dp, db_g, db_a);
-P 15x15. Prediction (Sola (260), (268)-(269)), scalar updates with gate, Joseph form, injection and
-reset (Sola 7.1, 7.2), the delayed horizon of D samples with a FIFO queue per measurement kind,
-and the output predictor by re-propagation through the buffered samples.
+Nominal x = (q, v, p, b_g, b_a, b_p, b_b) at the horizon; error state (dtheta local, dv, dp, db_g,
+db_a, db_p, db_b); P 19x19, the GNSS position bias b_p and the barometer bias b_b first-order
+Gauss-Markov states. Prediction (Sola (260), (268)-(269), and b <- exp(-dt/tau) b with
+Q = sigma^2 (1 - exp(-2 dt/tau))) as one dense F P F^T, scalar updates (GNSS position h = p + b_p,
+baro h = -p_D + b_b) with gate, Joseph form, injection and reset (Sola 7.1, 7.2), the delayed
+horizon of D samples with a FIFO queue per measurement kind, and the output predictor by
+re-propagation through the buffered samples.
 """
 
 from __future__ import annotations
@@ -14,6 +17,7 @@ from collections import deque
 import numpy as np
 
 SMALL_ANGLE = 1e-10
+N = 19  # error states: dtheta 0-2, dv 3-5, dp 6-8, db_g 9-11, db_a 12-14, db_p 15-17, db_b 18
 
 
 def skew(a: np.ndarray) -> np.ndarray:
@@ -61,9 +65,14 @@ class NumpyEskf:
         self.p = np.asarray(p0, float).copy()
         self.bg = np.zeros(3)
         self.ba = np.zeros(3)
-        sd = np.repeat([c["init_att_std"], c["init_vel_std"], c["init_pos_std"], c["init_gyro_bias_std"],
-                        c["init_accel_bias_std"]], 3)
-        self.P = np.diag(sd**2)
+        self.bp = np.zeros(3)
+        self.bb = 0.0
+        # the sensor biases' std and correlation time, per state 15..18
+        self.b_sigma = np.array([c["gnss_wander_h"], c["gnss_wander_h"], c["gnss_wander_v"], c["baro_bias_std"]])
+        self.b_tau = np.array([c["gnss_wander_tau"]] * 3 + [c["baro_bias_tau"]])
+        sd = np.concatenate([np.repeat([c["init_att_std"], c["init_vel_std"], c["init_pos_std"],
+                                        c["init_gyro_bias_std"], c["init_accel_bias_std"]], 3), self.b_sigma])
+        self.P = np.diag(sd**2)  # the biases at their stationary variance
         self.D = int(c["delay"])
         self.buf: deque = deque()
         self.queues = {"gnss": deque(), "baro": deque(), "mag": deque()}  # [wait, z]
@@ -91,17 +100,22 @@ class NumpyEskf:
         c = self.c
         R = rot(self.q)
         a = a_m - self.ba
-        F = np.eye(15)
+        phi = np.exp(-dt / self.b_tau)
+        F = np.eye(N)
         F[0:3, 0:3] = rot(qexp((w_m - self.bg) * dt)).T
         F[0:3, 9:12] = -np.eye(3) * dt
         F[3:6, 0:3] = -R @ skew(a) * dt
         F[3:6, 12:15] = -R * dt
         F[6:9, 3:6] = np.eye(3) * dt
-        Q = np.diag(np.repeat([c["gyro_noise"]**2 * dt, c["accel_noise"]**2 * dt, 0.0, c["gyro_bias_rw"]**2 * dt,
-                               c["accel_bias_rw"]**2 * dt], 3))
+        F[15:19, 15:19] = np.diag(phi)
+        Q = np.diag(np.concatenate([np.repeat([c["gyro_noise"]**2 * dt, c["accel_noise"]**2 * dt, 0.0,
+                                               c["gyro_bias_rw"]**2 * dt, c["accel_bias_rw"]**2 * dt], 3),
+                                    self.b_sigma**2 * (1 - np.exp(-2 * dt / self.b_tau))]))
         P = F @ self.P @ F.T + Q
         self.P = 0.5 * (P + P.T)
         self.q, self.v, self.p = self._nominal(self.q, self.v, self.p, imu)
+        self.bp = phi[:3] * self.bp
+        self.bb = phi[3] * self.bb
 
     def _scalar(self, H, y, r2):
         S = H @ self.P @ H + r2
@@ -110,9 +124,9 @@ class NumpyEskf:
             return False, S, ratio
         K = self.P @ H / S
         dx = K * y
-        IKH = np.eye(15) - np.outer(K, H)
+        IKH = np.eye(N) - np.outer(K, H)
         P = IKH @ self.P @ IKH.T + r2 * np.outer(K, K)
-        G = np.eye(15)
+        G = np.eye(N)
         G[0:3, 0:3] = np.eye(3) - skew(0.5 * dx[0:3])
         P = G @ P @ G.T
         self.P = 0.5 * (P + P.T)
@@ -122,6 +136,8 @@ class NumpyEskf:
         self.p = self.p + dx[6:9]
         self.bg = self.bg + dx[9:12]
         self.ba = self.ba + dx[12:15]
+        self.bp = self.bp + dx[15:18]
+        self.bb = self.bb + dx[18]
         return True, S, ratio
 
     def _count(self, kind, ok):
@@ -132,11 +148,12 @@ class NumpyEskf:
         if which == "gnss":
             bad = False
             for i in range(6):
-                H = np.zeros(15)
+                H = np.zeros(N)
                 ax = i % 3
                 if i < 3:
                     H[6 + ax] = 1.0
-                    y = z[i] - self.p[ax]
+                    H[15 + ax] = 1.0
+                    y = z[i] - (self.p[ax] + self.bp[ax])
                     ok, S, r = self._scalar(H, y, c["gnss_pos"] ** 2)
                     key = "pos"
                 else:
@@ -149,9 +166,10 @@ class NumpyEskf:
                 bad |= not ok
             self.gnss_run = self.gnss_run + 1 if bad else 0
         elif which == "baro":
-            H = np.zeros(15)
+            H = np.zeros(N)
             H[8] = -1.0
-            y = z - (-self.p[2])
+            H[18] = 1.0
+            y = z - (-self.p[2] + self.bb)
             ok, S, r = self._scalar(H, y, c["baro"] ** 2)
             self.innov["baro"], self.var["baro"], self.ratio["baro"] = y, S, r
             self._count(2, ok)
@@ -165,7 +183,7 @@ class NumpyEskf:
                 self.var["mag"], self.ratio["mag"] = 0.0, 0.0
                 self._count(3, False)
                 return
-            H = np.zeros(15)
+            H = np.zeros(N)
             H[1] = (R[1, 0] * R[0, 2] - R[0, 0] * R[1, 2]) / n
             H[2] = (R[0, 0] * R[1, 1] - R[1, 0] * R[0, 1]) / n
             ok, S, r = self._scalar(H, y, c["mag_yaw"] ** 2)
