@@ -171,8 +171,10 @@ class Core:
     def nav_params(self, s: Scenario, p) -> None:
         """The navigation filter and its sensors (nav = 1): [navigation] into tt_eskf_params, the
         [sensors.gnss], [sensors.baro] and [sensors.mag] sections into the world's sensor models. The
-        filter's IMU noise densities the section leaves unset are the IMU's where positive; its delay
-        horizon covers the most delayed sensor (tt_vehicle_fcs.h)."""
+        filter's IMU noise densities the section leaves unset are the IMU's where positive; its sensor
+        bias models the section leaves unset are the GNSS wander's and the barometer's (0 included:
+        a sensor without one gives an inert state; nav_bias_models); its delay horizon covers the most
+        delayed sensor (tt_vehicle_fcs.h)."""
         nav, sens = s.navigation, s.sensors
         p.nav, p.nav_decimation, p.nav_att_tau = 1, nav.decimation_samples, nav.output_attitude_tau_s
         set_unkeyed_defaults(p.eskf)
@@ -192,6 +194,9 @@ class Core:
             fill_keyed(part, SimpleNamespace(sensors=SimpleNamespace(**blocks)))
             part.dt, part.seed = dt, sens.seed
         p.gnss.n_outages = len(blocks["gnss"].outages)
+        for key, value in nav_bias_models(p.gnss, p.baro).items():
+            if key not in nav.model_fields_set:
+                setattr(p.eskf, _core_member("navigation." + key), value)
         p.mag.n_disturbances = len(blocks["mag"].disturbances)
         delays = {"gnss": p.gnss.delay, "baro": p.baro.delay, "mag": p.mag.delay}
         horizon = {kind: (2 * d + n) // (2 * n) for kind, d in delays.items()}  # floor(d / N + 1/2)
@@ -298,6 +303,23 @@ class Core:
                                 "and in its documented range")
         ctrl._keep = (params, state)  # the struct holds raw pointers into these
         return ctrl, ctrl.n_weights
+
+
+def nav_bias_models(gnss: Any, baro: Any) -> dict[str, float]:
+    """The navigation filter's sensor bias models (tt_eskf.h's Gauss-Markov b_p and b_b) from the
+    world's GNSS and barometer params, by [navigation] key.
+
+    GNSS: the wander as it is, sigma_h = wander_h, sigma_v = wander_v, tau_p = wander_tau (the same
+    process). Barometer: its bias is b_0 + a random walk of density K + a Gauss-Markov drift (std
+    drift, time drift_tau), folded into one Gauss-Markov state with tau_b = drift_tau and
+    sigma_b^2 = b_0^2 + drift^2 + K^2 drift_tau / 2. That is the drift exactly when b_0 = K = 0; its
+    initial variance covers b_0 and the drift's stationary spread (the walk starts at 0: K^2 tau / 2
+    more, conservative); its variance rate at the start, 2 sigma_b^2 / tau_b, is the truth's
+    2 drift^2 / drift_tau + K^2 plus 2 b_0^2 / tau_b (conservative); a walk is held to K^2 t while
+    t << drift_tau, after which the model's variance stops at sigma_b^2 while the walk's grows."""
+    var_b = baro.bias ** 2 + baro.drift ** 2 + baro.bias_walk ** 2 * baro.drift_tau / 2
+    return {"gnss_wander_h_m": gnss.wander_h, "gnss_wander_v_m": gnss.wander_v, "gnss_wander_tau_s": gnss.wander_tau,
+            "baro_bias_std_m": math.sqrt(var_b), "baro_bias_tau_s": baro.drift_tau}
 
 
 def _core_member(key: str) -> str:
@@ -456,8 +478,8 @@ YAW_MODES = {"hold": 0, "waypoint": 1}
 #: what the position flight stack adds
 STACK_LOG = {"position_sp": 3, "eta_hat": 3, "fault_flags": 1, "lost": 1, "hover_thrust": 1}
 #: what the navigation filter adds (navigation.filter = "eskf")
-NAV_LOG = {"nav_position": 3, "nav_velocity": 3, "nav_attitude": 3, "nav_std": 9, "nav_gnss_ratio": 1,
-           "nav_innov": 8, "nav_ratio": 8, "nav_status": 1}
+NAV_LOG = {"nav_position": 3, "nav_velocity": 3, "nav_attitude": 3, "nav_std": 9, "nav_bias": 4, "nav_bias_std": 4,
+           "nav_gnss_ratio": 1, "nav_innov": 8, "nav_ratio": 8, "nav_status": 1}
 #: what a vehicle with a [world] section adds (the air and the battery)
 WORLD_LOG = ("wind", "airspeed", "battery_voltage", "battery_current", "battery_soc", "motor_current")
 #: bytes per value in the log (double)
