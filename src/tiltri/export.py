@@ -44,6 +44,8 @@ SIGNALS: dict[str, tuple[str, tuple[str, ...] | None]] = {
     "nav_position": ("m", ("north", "east", "down")), "nav_velocity": ("m/s", ("north", "east", "down")),
     "nav_attitude": ("rad", _AXES),
     "nav_std": ("rad, m/s, m", ("roll", "pitch", "yaw", "v_north", "v_east", "v_down", "north", "east", "down")),
+    "nav_bias": ("m", ("gnss_north", "gnss_east", "gnss_down", "baro")),
+    "nav_bias_std": ("m", ("gnss_north", "gnss_east", "gnss_down", "baro")),
     "nav_gnss_ratio": ("-", None), "nav_status": ("-", None),
     "nav_innov": ("m, m/s, m, rad", _NAV_SCALARS), "nav_ratio": ("-", _NAV_SCALARS),
 }

@@ -93,6 +93,8 @@ class Result:
     nav_velocity: np.ndarray | None = None  #: (n, 3) its NED velocity [m/s]
     nav_attitude: np.ndarray | None = None  #: (n, 3) the attitude the law read from it [rad]
     nav_std: np.ndarray | None = None       #: (n, 9) its std: attitude [rad], velocity [m/s], position [m]
+    nav_bias: np.ndarray | None = None      #: (n, 4) its sensor biases: GNSS position N, E, D and baro [m]
+    nav_bias_std: np.ndarray | None = None  #: (n, 4) their std [m]
     nav_gnss_ratio: np.ndarray | None = None  #: (n,) the largest test ratio of its last GNSS fusion [-]
     #: (n, 8) the last innovation y = z - h(x) of each scalar it fuses: GNSS position N, E, D [m],
     #: velocity N, E, D [m/s], baro height [m], magnetometer heading [rad] (held between fusions)

@@ -125,6 +125,8 @@ static void log_row(const tt_log *log, long k, double t, const double *x, const 
     put3d(log->nav_velocity, r3, ar->nav_velocity);
     put3d(log->nav_attitude, r3, ar->nav_attitude);
     putn(log->nav_std, r9, ar->nav_std, 9);
+    put4d(log->nav_bias, r4, ar->nav_bias);
+    put4d(log->nav_bias_std, r4, ar->nav_bias_std);
     put1(log->nav_gnss_ratio, r1, ar->nav_gnss_ratio);
     putn(log->nav_innov, r8, ar->nav_innov, 8);
     putn(log->nav_ratio, r8, ar->nav_ratio, 8);
@@ -282,6 +284,7 @@ tt_status tt_sim_run(const tt_sim_params *sp, const tt_sim_plant *plant, const d
     arec.hover_thrust = arec.nav_gnss_ratio = 0.0;
     for (q = 0; q < 9; ++q) arec.nav_std[q] = 0.0;
     for (q = 0; q < 8; ++q) arec.nav_innov[q] = arec.nav_ratio[q] = 0.0;
+    for (q = 0; q < 4; ++q) arec.nav_bias[q] = arec.nav_bias_std[q] = 0.0;
     for (q = 0; q < 3; ++q) arec.nav_position[q] = arec.nav_velocity[q] = arec.nav_attitude[q] = 0.0;
     row.log = log;
     row.ref = &ref;

@@ -33,6 +33,7 @@ static void idle_record(tt_actuation_record *rec)
     for (i = 0; i < 3; ++i) rec->nav_position[i] = rec->nav_velocity[i] = rec->nav_attitude[i] = 0.0;
     for (i = 0; i < 9; ++i) rec->nav_std[i] = 0.0;
     for (i = 0; i < 8; ++i) rec->nav_innov[i] = rec->nav_ratio[i] = 0.0;
+    for (i = 0; i < 4; ++i) rec->nav_bias[i] = rec->nav_bias_std[i] = 0.0;
 }
 
 
@@ -414,6 +415,10 @@ static void nav_record(const tt_vehicle_fcs_params *p, const tt_vehicle_fcs_stat
         if (p->nav && (double)o->ratio_vel[i] > r) r = (double)o->ratio_vel[i];
     }
     for (i = 0; i < 9; ++i) rec->nav_std[i] = p->nav ? (double)o->std[i] : 0.0;
+    for (i = 0; i < 4; ++i) { /* the error state's 15-18: db_p, db_b */
+        rec->nav_bias[i] = p->nav ? (double)(i < 3 ? o->gnss_bias[i] : o->baro_bias) : 0.0;
+        rec->nav_bias_std[i] = p->nav ? (double)o->std[15 + i] : 0.0;
+    }
     rec->nav_gnss_ratio = r;
     rec->nav_status = p->nav ? o->status : 0;
     for (i = 0; i < 3; ++i) {

@@ -103,6 +103,8 @@ TT_STRUCT(tt_sim_params);
     MEMBER(S, double *, nav_velocity, 1, 1, "m/s", "(rows, 3)  its NED velocity")                     \
     MEMBER(S, double *, nav_attitude, 1, 1, "rad", "(rows, 3)  the attitude the law read from it")   \
     MEMBER(S, double *, nav_std, 1, 1, "rad; m/s; m", "(rows, 9)  its std: attitude, velocity, position") \
+    MEMBER(S, double *, nav_bias, 1, 1, "m", "(rows, 4)  its sensor biases: GNSS position N, E, D, baro") \
+    MEMBER(S, double *, nav_bias_std, 1, 1, "m", "(rows, 4)  their std")                               \
     MEMBER(S, double *, nav_gnss_ratio, 1, 1, "-", "(rows)     largest test ratio of the last GNSS fusion") \
     MEMBER(S, double *, nav_innov, 1, 1, "m; m/s; m; rad", "(rows, 8)  last innovations: GNSS pos (3), vel (3), baro, mag") \
     MEMBER(S, double *, nav_ratio, 1, 1, "-", "(rows, 8)  their test ratios") \
@@ -126,6 +128,8 @@ TT_STRUCT(tt_log);
     MEMBER(V, double, nav_velocity, 3, 1, "m/s", "its NED velocity (0 without)")          \
     MEMBER(V, double, nav_attitude, 3, 1, "rad", "the attitude the law read from it (0 without)") \
     MEMBER(V, double, nav_std, 9, 1, "rad; m/s; m", "its std: attitude (3), velocity (3), position (3); 0 without") \
+    MEMBER(V, double, nav_bias, 4, 1, "m", "its sensor bias estimates: GNSS position N, E, D (3), baro (1); 0 without") \
+    MEMBER(V, double, nav_bias_std, 4, 1, "m", "their std (0 without)")                  \
     MEMBER(S, double, nav_gnss_ratio, 1, 1, "-", "largest test ratio of the last GNSS fusion (0 without)") \
     MEMBER(V, double, nav_innov, 8, 1, "m; m/s; m; rad",                                              \
       "the last innovation of each scalar: GNSS position N, E, D, velocity N, E, D, baro, heading (0 without)") \

@@ -70,8 +70,9 @@
  *     mission's position too), Z as the law's, and the kinematic acceleration for the hover-thrust
  *     estimator R(q_n) (m->accel - b_a) + g e_z.
  *   record: nav_position, nav_velocity (the output), nav_attitude (Z), nav_std (the horizon's std of
- *     attitude, velocity, position), nav_gnss_ratio (the largest of the last GNSS fusion's 6 test
- *     ratios), nav_status (the filter's status word).
+ *     attitude, velocity, position), nav_bias and nav_bias_std (the horizon's GNSS position bias
+ *     N, E, D and baro bias, and their std), nav_gnss_ratio (the largest of the last GNSS fusion's 6
+ *     test ratios), nav_status (the filter's status word).
  */
 #ifndef TILTRI_TT_VEHICLE_FCS_H
 #define TILTRI_TT_VEHICLE_FCS_H
