@@ -1,7 +1,8 @@
 """The navigation filter (core/include/tiltri/flight/tt_eskf.h) through ctypes: its consistency in a
-Monte Carlo of 50 seeded runs of 40 s (NEES of all 19 error states, the GNSS and baro bias states
-included, at 400 epochs of 10 Hz and NIS of the GNSS innovations of 398 fixes per run, each average
-inside its chi-square 95 % bounds), the plain-numpy transcription (tests/reference/numpy_eskf.py)
+Monte Carlo of 100 seeded runs of 20 s (NEES of all 19 error states, the GNSS and baro bias states
+included, at 200 epochs of 10 Hz and NIS of the GNSS innovations of 198 fixes per run, each average
+inside its chi-square 95 % bounds; the runs are the independent draws, the epochs of a run are
+correlated through its slow states), the plain-numpy transcription (tests/reference/numpy_eskf.py)
 against the C filter in double over 5 s (every kind of update, the bias states and the delayed
 horizon in use), and the float32 build against the double one over 600 s.
 
