@@ -92,7 +92,7 @@ def test_flight_nav_with_the_full_presets_flies_with_the_attitude_inside_1_deg()
     assert r.status == "completed"
     roll_pitch = np.rad2deg(np.abs(_wrap(r.nav_attitude - r.Z)))[:, :2].max(axis=0)
     yaw = np.rad2deg(np.abs(_wrap(r.nav_attitude[:, 2] - r.Z[:, 2]))).max()
-    assert (roll_pitch < 1.0).all() and yaw < 1.5, (roll_pitch, yaw)  # measured 0.51, 0.43 and 0.65 deg
+    assert (roll_pitch < 1.0).all() and yaw < 1.5, (roll_pitch, yaw)  # measured 0.41, 0.39 and 0.59 deg
     # the receiver's wander (2.12 m per axis with the white noise) goes to the GNSS bias state: the
     # position is off by far less (measured 0.93 m); the velocity inside the filter's 3 sigma
     err = np.abs(r.nav_position - r.position)[:, :2].max()
