@@ -185,7 +185,9 @@ def namespaces(request, paper_runs) -> dict:
             keys.setdefault("navigation", "truth")
             return [r for r in rows if all(r[k] in (v if isinstance(v, tuple) else (v,)) for k, v in keys.items())]
 
-        return {**_common(), "R": results, "rows": rows, "row": lambda *k: by_key[k if len(k) == 5 else (*k, "truth")],
+        robust = ("rastc", "pid", "stsmc", "geometric")  # tests/test_flight.py's NAV_ROBUST
+        return {**_common(), "R": results, "rows": rows, "ROBUST": robust,
+                "row": lambda *k: by_key[k if len(k) == 5 else (*k, "truth")],
                 "select": select,
                 "count": lambda **keys: len(select(**keys))}
 

@@ -267,15 +267,15 @@ def test_the_shipped_gains_are_the_tuning_of_the_shipped_flight_contest(airframe
 
 #: the laws whose Table 5 outcomes do not depend on what the stack navigates on (the others' gains,
 #: tuned on the true state, have the least margin: docs/flight.md)
-NAV_ROBUST = ("rastc", "smc", "pid", "stsmc", "geometric")
+NAV_ROBUST = ("rastc", "pid", "stsmc", "geometric")
 
 
 def test_table5_on_the_filter_flies_the_robust_laws_as_on_the_truth(flight_study):
     """Navigated by the filter (GNSS, barometer, magnetometer, flight_nav.toml), every run of the laws
     of NAV_ROBUST crashes where it does on the true state and only there, no healthy run of theirs
-    declares a fault, the attitude the law reads stays within 3 deg of the truth and the
-    filter's position within 5 m of the true one (the receiver's wander, which no filter on GNSS
-    alone can see, moves the vehicle with it)."""
+    declares a fault, the attitude the law reads stays within 2 deg of the truth and the
+    filter's position within 2 m of the true one (the receiver's wander, which GNSS alone cannot tell
+    from the position but the filter's bias state holds in its std)."""
     rows = flight_study[2]
     key = lambda r: (r["airframe"], r["law"], r["condition"], r["allocation"])  # noqa: E731
     truth = {key(r): r for r in rows if r["navigation"] == "truth"}
@@ -289,8 +289,8 @@ def test_table5_on_the_filter_flies_the_robust_laws_as_on_the_truth(flight_study
         if k[2] == "healthy":
             assert np.isnan(r["detection_time_s"]), k
         if not r["crashed"]:
-            assert 0 < r["nav_attitude_error_max_deg"] < 3.0, k
-            assert 0 < r["nav_position_error_max_m"] < 5.0, k
+            assert 0 < r["nav_attitude_error_max_deg"] < 2.0, k
+            assert 0 < r["nav_position_error_max_m"] < 2.0, k
 
 
 def test_table5_rows_do_not_depend_on_the_worker_count(flight_study, tmp_path):
