@@ -294,12 +294,13 @@ def test_table5_on_the_filter_flies_the_robust_laws_as_on_the_truth(flight_study
 
 
 def test_table5_rows_do_not_depend_on_the_worker_count(flight_study, tmp_path):
-    part = dict(airframes=("tricopter_tail",), laws=("rastc",), conditions=("tail_rotor_eta0.6",), series=False)
+    part = dict(airframes=("tricopter_tail",), laws=("rastc",), conditions=("tail_rotor_eta0.6",),
+                allocations=("active",), series=False)
     one = flight_study_module.run_flight(tmp_path / "one", workers=1, **part)[1]
     two = flight_study_module.run_flight(tmp_path / "two", workers=2, **part)[1]
-    whole = [r for r in flight_study[2] if (r["airframe"], r["law"], r["condition"]) ==
-             ("tricopter_tail", "rastc", "tail_rotor_eta0.6")]
+    whole = [r for r in flight_study[2] if (r["airframe"], r["law"], r["condition"], r["allocation"]) ==
+             ("tricopter_tail", "rastc", "tail_rotor_eta0.6", "active")]
     strip = lambda rows: [{k: v for k, v in r.items() if not (isinstance(v, float) and np.isnan(v))}  # noqa: E731
                           for r in rows]
-    assert len(one) == 4 and strip(one) == strip(two) == strip(whole)
+    assert len(one) == 2 and strip(one) == strip(two) == strip(whole)
     assert (tmp_path / "one" / "table5.csv").read_bytes() == (tmp_path / "two" / "table5.csv").read_bytes()
