@@ -54,21 +54,13 @@ static void exo_args(const tt_plant_params *p, double t, double arg[5])
     arg[4] = p->zeta_forcing_freq * t;
 }
 
-static void exo_from_sines(const tt_plant_params *p, const double val[5], tt_plant_exo *e)
-{
-    int i;
-    for (i = 0; i < 3; ++i) e->d_tau[i] = p->dist_offset[i] + p->dist_amp[i] * val[i]; /* (68) */
-    e->sin_lambda = val[3];                                                            /* (67) */
-    e->zeta_forcing = p->zeta_forcing_amp * val[4];                                    /* docs/model.md V */
-}
-
 void tt_plant_exogenous(const tt_plant_params *p, double t, tt_plant_exo *e)
 {
     double arg[5], val[5];
     int i;
     exo_args(p, t, arg);
     for (i = 0; i < 5; ++i) val[i] = sin(arg[i]);
-    exo_from_sines(p, val, e);
+    tt_exo_from_sines(p, val, e);
 }
 
 static void exo_freqs(const tt_plant_params *p, double w[5])
@@ -107,7 +99,7 @@ void tt_plant_exo_seq_init(const tt_plant_params *p, double half, tt_plant_exo_s
         q->coef[i] = q->reinsch[i] ? 4.0 * sh * sh : 2.0 * cos(th);
     }
     exo_seq_anchor(p, q);
-    exo_from_sines(p, q->cur, e);
+    tt_exo_from_sines(p, q->cur, e);
 }
 
 void tt_plant_exo_seq_next(const tt_plant_params *p, tt_plant_exo_seq *q, tt_plant_exo *e)
@@ -117,27 +109,17 @@ void tt_plant_exo_seq_next(const tt_plant_params *p, tt_plant_exo_seq *q, tt_pla
     if (q->k % TT_EXO_ANCHOR == 0) {
         exo_seq_anchor(p, q);
     } else {
-        for (i = 0; i < 5; ++i) {
-            if (q->reinsch[i]) {
-                q->aux[i] -= q->coef[i] * q->cur[i]; /* d_{k+1} = d_k - 4 sin^2(theta/2) s_k */
-                q->cur[i] += q->aux[i];              /* s_{k+1} = s_k + d_{k+1} */
-            } else {
-                const double next = q->coef[i] * q->cur[i] - q->aux[i]; /* 2 cos(theta) s_k - s_{k-1} */
-                q->aux[i] = q->cur[i];
-                q->cur[i] = next;
-            }
-        }
+        for (i = 0; i < 5; ++i) tt_exo_recur(q->reinsch[i], q->coef[i], &q->cur[i], &q->aux[i]);
     }
-    exo_from_sines(p, q->cur, e);
+    tt_exo_from_sines(p, q->cur, e);
 }
 
 /* The actuator side of (3), fixed over a step: tau = K_u u + tau_f. */
 static void applied_torque(const tt_plant_params *p, double t, const double u[3], double tau[3])
 {
     const double *K_u, *tau_f;
-    int i;
     tt_plant_faults(p, t, &K_u, &tau_f);
-    for (i = 0; i < 3; ++i) tau[i] = K_u[i] * u[i] + tau_f[i]; /* (3) */
+    tt_att_tau(K_u, tau_f, u, tau);
 }
 
 void tt_plant_deriv(const tt_plant_params *p, double t_fault, const tt_plant_exo *e,
@@ -157,24 +139,9 @@ static tt_status rk4_step_trig(const tt_plant_params *p, double t, double h, con
                                const att_trig *t0_in, double x[TT_PLANT_NX])
 {
     const double Jinv[3] = {1.0 / p->J[0], 1.0 / p->J[1], 1.0 / p->J[2]};
-    const att_trig t0 = *t0_in;
-    double k1[TT_PLANT_NX], k2[TT_PLANT_NX], k3[TT_PLANT_NX], k4[TT_PLANT_NX], xs[TT_PLANT_NX];
     double tau[3];
-    att_trig ts;
-    int i;
-
     applied_torque(p, t, u, tau); /* faults in force at the start of the step hold over it */
-    tt_att_deriv(p, Jinv, e0, x, &t0, tau, k1);
-    for (i = 0; i < TT_PLANT_NX; ++i) xs[i] = x[i] + 0.5 * h * k1[i];
-    tt_att_trig_stage(x, &t0, xs, &ts);
-    tt_att_deriv(p, Jinv, em, xs, &ts, tau, k2);
-    for (i = 0; i < TT_PLANT_NX; ++i) xs[i] = x[i] + 0.5 * h * k2[i];
-    tt_att_trig_stage(x, &t0, xs, &ts);
-    tt_att_deriv(p, Jinv, em, xs, &ts, tau, k3);
-    for (i = 0; i < TT_PLANT_NX; ++i) xs[i] = x[i] + h * k3[i];
-    tt_att_trig_stage(x, &t0, xs, &ts);
-    tt_att_deriv(p, Jinv, e1, xs, &ts, tau, k4);
-    for (i = 0; i < TT_PLANT_NX; ++i) x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+    tt_att_rk4(p, Jinv, tau, h, e0, em, e1, t0_in, x, 0);
     return finite_n(x, TT_PLANT_NX) ? TT_OK : TT_ERR_PLANT_NONFINITE;
 }
 

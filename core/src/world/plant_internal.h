@@ -105,4 +105,78 @@ static inline void tt_att_deriv(const tt_plant_params *p, const double Jinv[3], 
     dx[6] = -p->zeta_decay * zeta + p->zeta_gain * rho + e->zeta_forcing; /* docs/model.md V */
 }
 
+/* ---- the torque-level plant's step as pieces: plant.c runs them for one world, the batch engine
+ * (core/src/sim/batch.c) for many side by side, with the very same operations ---- */
+
+/* trig of a stage state xs from the trig t0 of the step's start state x by tt_shift_small alone,
+ * whatever the shift: *far |= 1 when a shift exceeds 2^-7 rad (or is NaN), where tt_att_trig_stage
+ * takes libm instead; a step with far set must be taken again by tt_att_rk4 with far = NULL */
+static inline void tt_att_trig_stage_poly(const double x[TT_PLANT_NX], const att_trig *t0, const double xs[TT_PLANT_NX],
+                                          att_trig *tr, int *far)
+{
+    const double d0 = xs[0] - x[0], d1 = xs[1] - x[1];
+    *far |= !(fabs(d0) <= 0x1p-7) | !(fabs(d1) <= 0x1p-7);
+    tt_shift_small(t0->sphi, t0->cphi, d0, &tr->sphi, &tr->cphi);
+    tt_shift_small(t0->sth, t0->cth, d1, &tr->sth, &tr->cth);
+}
+
+/* the actuator side of (3): tau = K_u u + tau_f, with the faults in force over the step */
+static inline void tt_att_tau(const double K_u[3], const double tau_f[3], const double u[3], double tau[3])
+{
+    int i;
+    for (i = 0; i < 3; ++i) tau[i] = K_u[i] * u[i] + tau_f[i]; /* (3) */
+}
+
+/* One classic RK4 step of h [s] of (1)-(5) under the torque tau held, from x (overwritten) with t0
+ * the trig of x and e0, em, e1 the time-only inputs at t, t + h/2, t + h. far == NULL: each
+ * stage's trig by tt_att_trig_stage; otherwise by tt_att_trig_stage_poly (see there). */
+static inline void tt_att_rk4(const tt_plant_params *p, const double Jinv[3], const double tau[3], double h,
+                              const tt_plant_exo *e0, const tt_plant_exo *em, const tt_plant_exo *e1,
+                              const att_trig *t0_in, double x[TT_PLANT_NX], int *far)
+{
+    const att_trig t0 = *t0_in;
+    double k1[TT_PLANT_NX], k2[TT_PLANT_NX], k3[TT_PLANT_NX], k4[TT_PLANT_NX], xs[TT_PLANT_NX];
+    att_trig ts;
+    int i;
+
+    tt_att_deriv(p, Jinv, e0, x, &t0, tau, k1);
+    for (i = 0; i < TT_PLANT_NX; ++i) xs[i] = x[i] + 0.5 * h * k1[i];
+    if (far) tt_att_trig_stage_poly(x, &t0, xs, &ts, far);
+    else tt_att_trig_stage(x, &t0, xs, &ts);
+    tt_att_deriv(p, Jinv, em, xs, &ts, tau, k2);
+    for (i = 0; i < TT_PLANT_NX; ++i) xs[i] = x[i] + 0.5 * h * k2[i];
+    if (far) tt_att_trig_stage_poly(x, &t0, xs, &ts, far);
+    else tt_att_trig_stage(x, &t0, xs, &ts);
+    tt_att_deriv(p, Jinv, em, xs, &ts, tau, k3);
+    for (i = 0; i < TT_PLANT_NX; ++i) xs[i] = x[i] + h * k3[i];
+    if (far) tt_att_trig_stage_poly(x, &t0, xs, &ts, far);
+    else tt_att_trig_stage(x, &t0, xs, &ts);
+    tt_att_deriv(p, Jinv, e1, xs, &ts, tau, k4);
+    for (i = 0; i < TT_PLANT_NX; ++i) x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+}
+
+/* One sinusoid of tt_plant_exo_seq one grid step on, between anchors: Reinsch's form or the plain
+ * one (tt_plant.h) */
+static inline void tt_exo_recur(int reinsch, double coef, double *cur, double *aux)
+{
+    if (reinsch) {
+        *aux -= coef * *cur; /* d_{k+1} = d_k - 4 sin^2(theta/2) s_k */
+        *cur += *aux;        /* s_{k+1} = s_k + d_{k+1} */
+    } else {
+        const double next = coef * *cur - *aux; /* 2 cos(theta) s_k - s_{k-1} */
+        *aux = *cur;
+        *cur = next;
+    }
+}
+
+/* the time-only inputs from the five sines val = sin(dist_freq_i t + dist_phase_i) (3),
+ * sin(lambda_freq t), sin(zeta_forcing_freq t) */
+static inline void tt_exo_from_sines(const tt_plant_params *p, const double val[5], tt_plant_exo *e)
+{
+    int i;
+    for (i = 0; i < 3; ++i) e->d_tau[i] = p->dist_offset[i] + p->dist_amp[i] * val[i]; /* (68) */
+    e->sin_lambda = val[3];                                                            /* (67) */
+    e->zeta_forcing = p->zeta_forcing_amp * val[4];                                    /* docs/model.md V */
+}
+
 #endif /* TILTRI_PLANT_INTERNAL_H */
