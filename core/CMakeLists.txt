@@ -62,6 +62,34 @@ endfunction()
 # the vehicle's RK4 runs over 19 states: there vectorising the stage sums pays (make bench)
 set_source_files_properties(src/world/vehicle.c PROPERTIES COMPILE_OPTIONS "$<$<CONFIG:Release>:-ftree-vectorize>")
 
+# The batch engine (src/sim/batch.c, tt_batch.h) runs the one-world math across worlds in SIMD
+# lanes: vectorised, but every operation rounded as in the one-world build (-ffp-contract=off: no
+# FMA; never fast-math); -fno-trapping-math lets if-conversion compute a branch not taken (no value
+# changes); out of link-time optimisation, so that its flags and the compiler's vectorisation
+# report (TILTRI_BATCH_REPORT) are its own. -mavx2 (4 doubles a vector) where the building machine
+# has AVX2 (TILTRI_BATCH_AVX2).
+include(CheckCSourceRuns)
+check_c_source_runs("int main(void) { return __builtin_cpu_supports(\"avx2\") ? 0 : 1; }" TILTRI_HOST_AVX2)
+option(TILTRI_BATCH_AVX2 "Build the batch engine with -mavx2 (the building machine's CPU has it)" ${TILTRI_HOST_AVX2})
+option(TILTRI_BATCH_REPORT "Write the compiler's vectorisation report of the batch engine (batch_vec.txt in the build folder)" OFF)
+set(TILTRI_BATCH_FLAGS -ffp-contract=off -fno-trapping-math)
+if(CMAKE_C_COMPILER_ID MATCHES "GNU|Clang")
+  list(APPEND TILTRI_BATCH_FLAGS -fopenmp-simd -DTT_BATCH_OMP_SIMD=1 -fno-lto)
+  if(CMAKE_C_COMPILER_ID STREQUAL "GNU")
+    # no end-of-scope clobbers of the inlined pieces' local arrays: with them GCC 12 does not
+    # if-convert the law's loops (measured: tt_st_chi's branches kept RASTC's front scalar)
+    list(APPEND TILTRI_BATCH_FLAGS -fstack-reuse=none)
+  endif()
+  if(TILTRI_BATCH_AVX2)
+    list(APPEND TILTRI_BATCH_FLAGS -mavx2)
+  endif()
+endif()
+if(TILTRI_BATCH_REPORT AND CMAKE_C_COMPILER_ID STREQUAL "GNU")
+  list(APPEND TILTRI_BATCH_FLAGS -fopt-info-vec-all=${CMAKE_CURRENT_BINARY_DIR}/batch_vec.txt)
+endif()
+set_source_files_properties(src/sim/batch.c PROPERTIES COMPILE_OPTIONS
+  "$<$<CONFIG:Release>:-ftree-vectorize>;${TILTRI_BATCH_FLAGS}")
+
 # double controllers (default) and float controllers (TT_SINGLE_PRECISION)
 tiltri_core_library(tiltri_core SHARED)
 tiltri_core_library(tiltri_core_f32 SHARED)

@@ -14,6 +14,7 @@
 #include "tiltri/sim/tt_vehicle_fcs.h"
 #include "tiltri/sim/tt_sensing.h"
 #include "tiltri/sim/tt_env.h"
+#include "tiltri/sim/tt_batch.h"
 
 #ifdef __cplusplus
 extern "C" {

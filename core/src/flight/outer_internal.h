@@ -105,17 +105,12 @@ TT_INLINE tt_status tt_outer_eval_trig(const tt_outer_params *p, const tt_real e
 TT_INLINE int tt_saturate_inline(const tt_outer_params *p, tt_real u[3], int sat[3])
 {
     int i, any = 0;
-    for (i = 0; i < 3; ++i) {
+    for (i = 0; i < 3; ++i) { /* as selects, not branches: the batch engine vectorises it */
         const tt_real m = p->u_max[i];
-        sat[i] = 0;
-        if (m > 0 && u[i] > m) {
-            u[i] = m;
-            sat[i] = 1;
-        } else if (m > 0 && u[i] < -m) {
-            u[i] = -m;
-            sat[i] = -1;
-        }
-        any |= sat[i] != 0;
+        const int hi = m > 0 && u[i] > m, lo = m > 0 && u[i] < -m; /* never both: -m < 0 < m */
+        u[i] = hi ? m : lo ? -m : u[i];
+        sat[i] = hi - lo;
+        any |= hi | lo;
     }
     return any;
 }

@@ -180,6 +180,7 @@ TT_INLINE tt_status tt_rastc_back(const tt_rastc_params *p, tt_rastc_state *s, c
      * du_i/de0_i < 0, zint_i and th1_hat through -J v, Theta_hat[:, i] through -Theta^T Phi. */
     if (TT_SATURATE(&p->outer, out->u, sat) && p->outer.anti_windup) {
         int hold_th1 = 0;
+        TT_NODE_UNROLL
         for (i = 0; i < 3; ++i) {
             if (tt_winds_up(sat, i, -q->e1[i])) e0n[i] = s->e0[i];
             if (tt_winds_up(sat, i, -q->chi2[i])) zintn[i] = s->zint[i];

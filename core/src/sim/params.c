@@ -73,6 +73,8 @@
     X(tt_controller) \
     X(tt_sim_params) \
     X(tt_log) \
+    X(tt_batch_world) \
+    X(tt_batch_result) \
     X(tt_actuation_record) \
     X(tt_actuation) \
     X(tt_sim_report) \

@@ -10,6 +10,10 @@
 
 #include "tiltri/world/tt_plant.h"
 
+#ifndef TT_INLINE /* the batch engine (core/src/sim/batch.c) makes the pieces always_inline */
+#define TT_INLINE static inline
+#endif
+
 /* sin and cos of roll and pitch: the only transcendental functions of the attitude state. */
 typedef struct {
     double sphi, cphi, sth, cth;
@@ -20,7 +24,7 @@ typedef struct {
 
 /* trig of the attitude block x[0..1] by libm (from local copies of the angles, so that each
  * pair is one sincos: a store through tr might otherwise alias x) */
-static inline void tt_att_trig(const double x[TT_PLANT_NX], att_trig *tr)
+TT_INLINE void tt_att_trig(const double x[TT_PLANT_NX], att_trig *tr)
 {
     const double phi = x[0], theta = x[1];
     const double sphi = sin(phi), cphi = cos(phi), sth = sin(theta), cth = cos(theta);
@@ -32,7 +36,7 @@ static inline void tt_att_trig(const double x[TT_PLANT_NX], att_trig *tr)
 
 /* 1 when a[i] and b[i] are the same bits for every i < n (a zero's sign included): whether trig
  * kept at the angles b may stand for that of the angles a */
-static inline int tt_same_bits(const double *a, const double *b, int n)
+TT_INLINE int tt_same_bits(const double *a, const double *b, int n)
 {
     int i, same = 1;
     for (i = 0; i < n; ++i) {
@@ -47,7 +51,7 @@ static inline int tt_same_bits(const double *a, const double *b, int n)
 /* sin, cos of a + d from s = sin a, c = cos a for |d| <= 2^-7, by the addition formulas with
  * Taylor polynomials of sin d (to d^5) and cos d (to d^6): the first omitted terms,
  * d^7/5040 <= 4.5e-17 |d| and d^8/40320 <= 1.4e-21, are under half an ulp */
-static inline void tt_shift_small(double s, double c, double d, double *s_out, double *c_out)
+TT_INLINE void tt_shift_small(double s, double c, double d, double *s_out, double *c_out)
 {
     const double d2 = d * d;
     const double sd = d * (1.0 - d2 * (1.0 / 6.0) * (1.0 - d2 * (1.0 / 20.0)));
@@ -58,7 +62,7 @@ static inline void tt_shift_small(double s, double c, double d, double *s_out, d
 
 /* sin, cos of a + d from s = sin a, c = cos a: tt_shift_small for |d| <= 2^-7 (every RK4 stage
  * of an attitude loop: d = stage fraction * h * angle rate), otherwise from libm at a + d. */
-static inline void tt_shift_trig(double s, double c, double a_plus_d, double d, double *s_out, double *c_out)
+TT_INLINE void tt_shift_trig(double s, double c, double a_plus_d, double d, double *s_out, double *c_out)
 {
     if (fabs(d) <= 0x1p-7) {
         tt_shift_small(s, c, d, s_out, c_out);
@@ -69,7 +73,7 @@ static inline void tt_shift_trig(double s, double c, double a_plus_d, double d, 
 }
 
 /* trig of a stage state xs from the trig t0 of the step's start state x */
-static inline void tt_att_trig_stage(const double x[TT_PLANT_NX], const att_trig *t0, const double xs[TT_PLANT_NX],
+TT_INLINE void tt_att_trig_stage(const double x[TT_PLANT_NX], const att_trig *t0, const double xs[TT_PLANT_NX],
                                      att_trig *tr)
 {
     tt_shift_trig(t0->sphi, t0->cphi, xs[0], xs[0] - x[0], &tr->sphi, &tr->cphi);
@@ -77,7 +81,7 @@ static inline void tt_att_trig_stage(const double x[TT_PLANT_NX], const att_trig
 }
 
 /* d/dt of the attitude block [Z, Omega, zeta] under the body torque tau [N m], (1)-(5), (67)-(68) */
-static inline void tt_att_deriv(const tt_plant_params *p, const double Jinv[3], const tt_plant_exo *e,
+TT_INLINE void tt_att_deriv(const tt_plant_params *p, const double Jinv[3], const tt_plant_exo *e,
                                 const double x[TT_PLANT_NX], const att_trig *tr, const double tau[3],
                                 double dx[TT_PLANT_NX])
 {
@@ -111,7 +115,7 @@ static inline void tt_att_deriv(const tt_plant_params *p, const double Jinv[3], 
 /* trig of a stage state xs from the trig t0 of the step's start state x by tt_shift_small alone,
  * whatever the shift: *far |= 1 when a shift exceeds 2^-7 rad (or is NaN), where tt_att_trig_stage
  * takes libm instead; a step with far set must be taken again by tt_att_rk4 with far = NULL */
-static inline void tt_att_trig_stage_poly(const double x[TT_PLANT_NX], const att_trig *t0, const double xs[TT_PLANT_NX],
+TT_INLINE void tt_att_trig_stage_poly(const double x[TT_PLANT_NX], const att_trig *t0, const double xs[TT_PLANT_NX],
                                           att_trig *tr, int *far)
 {
     const double d0 = xs[0] - x[0], d1 = xs[1] - x[1];
@@ -121,7 +125,7 @@ static inline void tt_att_trig_stage_poly(const double x[TT_PLANT_NX], const att
 }
 
 /* the actuator side of (3): tau = K_u u + tau_f, with the faults in force over the step */
-static inline void tt_att_tau(const double K_u[3], const double tau_f[3], const double u[3], double tau[3])
+TT_INLINE void tt_att_tau(const double K_u[3], const double tau_f[3], const double u[3], double tau[3])
 {
     int i;
     for (i = 0; i < 3; ++i) tau[i] = K_u[i] * u[i] + tau_f[i]; /* (3) */
@@ -130,7 +134,7 @@ static inline void tt_att_tau(const double K_u[3], const double tau_f[3], const 
 /* One classic RK4 step of h [s] of (1)-(5) under the torque tau held, from x (overwritten) with t0
  * the trig of x and e0, em, e1 the time-only inputs at t, t + h/2, t + h. far == NULL: each
  * stage's trig by tt_att_trig_stage; otherwise by tt_att_trig_stage_poly (see there). */
-static inline void tt_att_rk4(const tt_plant_params *p, const double Jinv[3], const double tau[3], double h,
+TT_INLINE void tt_att_rk4(const tt_plant_params *p, const double Jinv[3], const double tau[3], double h,
                               const tt_plant_exo *e0, const tt_plant_exo *em, const tt_plant_exo *e1,
                               const att_trig *t0_in, double x[TT_PLANT_NX], int *far)
 {
@@ -157,7 +161,7 @@ static inline void tt_att_rk4(const tt_plant_params *p, const double Jinv[3], co
 
 /* One sinusoid of tt_plant_exo_seq one grid step on, between anchors: Reinsch's form or the plain
  * one (tt_plant.h) */
-static inline void tt_exo_recur(int reinsch, double coef, double *cur, double *aux)
+TT_INLINE void tt_exo_recur(int reinsch, double coef, double *cur, double *aux)
 {
     if (reinsch) {
         *aux -= coef * *cur; /* d_{k+1} = d_k - 4 sin^2(theta/2) s_k */
@@ -171,7 +175,7 @@ static inline void tt_exo_recur(int reinsch, double coef, double *cur, double *a
 
 /* the time-only inputs from the five sines val = sin(dist_freq_i t + dist_phase_i) (3),
  * sin(lambda_freq t), sin(zeta_forcing_freq t) */
-static inline void tt_exo_from_sines(const tt_plant_params *p, const double val[5], tt_plant_exo *e)
+TT_INLINE void tt_exo_from_sines(const tt_plant_params *p, const double val[5], tt_plant_exo *e)
 {
     int i;
     for (i = 0; i < 3; ++i) e->d_tau[i] = p->dist_offset[i] + p->dist_amp[i] * val[i]; /* (68) */

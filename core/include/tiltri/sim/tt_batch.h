@@ -1,0 +1,99 @@
+/*
+ * tt_batch.h - the batch engine: many worlds of the paper's torque-level plant (tt_plant.h, no
+ * sensing stage, no actuation stage) under one of the paper's laws, advanced in lockstep, each
+ * world's indices accumulated as it runs (no time series is kept).
+ *
+ * A world is what tt_sim_run takes for that plant: loop settings (tt_sim_params: plant step h,
+ * substeps S, n_samples N, the command, compute_delay, theta_max), plant params, law params and
+ * the initial state x0. Every value may differ from world to world except h, S and N (the time
+ * grid t_k = k S h is shared) and, for RASTC, n_nodes and cuc (the shape of the network). A world
+ * runs exactly the loop of tt_sim_run (sim.c) with the law's and the plant's own operations
+ * (rastc_internal.h, smc_internal.h, plant_internal.h), and stops as tt_sim_run stops it: a law
+ * status other than TT_OK (TT_ERR_INPUT_NONFINITE, TT_ERR_SINGULAR, TT_ERR_OUTPUT_NONFINITE), a
+ * non-finite torque (TT_ERR_OUTPUT_NONFINITE), a non-finite plant state (TT_ERR_PLANT_NONFINITE,
+ * the last finite state kept) or |pitch| at theta_max (TT_ERR_ENVELOPE). A world that stops is
+ * masked: it no longer counts, and the worlds beside it run on unchanged.
+ *
+ * Results equal tt_sim_run's bit for bit: status, rows, t_stop, x_stop, nonfinite, the law's final
+ * state (tested, core/tests/test_batch.c). No vector libm replaces libm: sin, cos and exp are
+ * libm's, called per world; every other operation is an IEEE operation of the same operands in the
+ * same order (the engine's object is built without contraction into FMA and without fast-math).
+ *
+ * Indices of a world over the rows k = 0 .. rows-1 it logged (tt_sim_run's log: t_k, e1_k =
+ * Z - y_d, u_k after the torque limit), as tiltri.metrics.compute_metrics defines them, with the
+ * trapezoid T(y) = sum_{k>=1} (t_k - t_{k-1}) (y_k + y_{k-1}) / 2:
+ *   ise        = T(|e1|^2)                                   [rad^2 s]
+ *   ise_axis_i = T(e1_i^2)                                   [rad^2 s]
+ *   iae        = T(sum_i |e1_i|)                             [rad s]
+ *   itae       = T(t sum_i |e1_i|)                           [rad s^2]
+ *   energy     = T(|u|^2)                                    [N^2 m^2 s]
+ *   chattering = sum_{k>=1} sum_i |u_k,i - u_k-1,i| / (t_rows-1 - t_0)   [N m / s]
+ * summed in order of k (compute_metrics sums pairwise: the two agree to rounding, about 1e-15
+ * relative). With fewer than 2 rows every index is NaN. Python reports the indices of a run that
+ * did not complete as NaN; here they are those of the rows it logged.
+ *
+ * Memory: no allocation. The caller owns the worlds (sizeof(tt_batch_world) each, with the params
+ * they point to), the results (sizeof(tt_batch_result) each) and one work area of
+ * tt_batch_work_size() bytes, whatever the number of worlds: the engine runs TT_BATCH_LANES
+ * worlds side by side at a time (a chunk, its state laid out as structure of arrays in the work
+ * area), chunk after chunk.
+ */
+#ifndef TILTRI_TT_BATCH_H
+#define TILTRI_TT_BATCH_H
+
+#include "tiltri/tt_params.h"
+#include "tiltri/sim/tt_sim.h"
+#include "tiltri/world/tt_plant.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define TT_BATCH_LANES 16 /* worlds run side by side (one chunk) */
+
+/* The law of a batch. */
+typedef enum {
+    TT_BATCH_SMC = 0,  /* tt_smc_params, tt_smc_state                                        */
+    TT_BATCH_RASTC = 1 /* tt_rastc_params (cuc 1: rastc, 0: rastc without CUC), tt_rastc_state */
+} tt_batch_law;
+
+#define TT_TABLE_tt_batch_world(PARAM, MEMBER)                                                                  \
+    MEMBER(S, const tt_sim_params *, sim, 1, 1, "",                                                             \
+      "loop settings; plant_dt, substeps and n_samples equal in every world of a batch")                        \
+    MEMBER(S, const tt_plant_params *, plant, 1, 1, "", "the plant, checked as tt_sim_run checks it")           \
+    MEMBER(S, const void *, law, 1, 1, "", "the batch's law params (tt_smc_params or tt_rastc_params)")         \
+    MEMBER(V, double, x0, TT_PLANT_NX, 1, "rad; rad/s; -", "initial state [Z, Omega, zeta]")                     \
+    MEMBER(S, void *, law_state, 1, 1, "", "NULL, or where the law's state at the end of the run is written")
+TT_STRUCT(tt_batch_world);
+
+#define TT_TABLE_tt_batch_result(PARAM, MEMBER)                                                             \
+    MEMBER(S, int, status, 1, 1, "", "tt_status of the run, as tt_sim_run's; TT_ERR_PARAM: not run")        \
+    MEMBER(S, long, rows, 1, 1, "", "samples logged (tt_sim_report.rows)")                                  \
+    MEMBER(S, double, t_stop, 1, 1, "s", "time of the last finite plant state (tt_sim_report.t_stop)")     \
+    MEMBER(V, double, x_stop, TT_PLANT_NX, 1, "rad; rad/s; -", "that state")                               \
+    MEMBER(S, int, nonfinite, 1, 1, "", "tt_sim_report.nonfinite")                                          \
+    MEMBER(S, double, ise, 1, 1, "rad^2 s", "integral of |e1|^2 dt (trapezoid over the rows)")              \
+    MEMBER(V, double, ise_axis, 3, 1, "rad^2 s", "integral of e1_i^2 dt per axis")                          \
+    MEMBER(S, double, iae, 1, 1, "rad s", "integral of sum_i |e1_i| dt")                                    \
+    MEMBER(S, double, itae, 1, 1, "rad s^2", "integral of t sum_i |e1_i| dt")                               \
+    MEMBER(S, double, energy, 1, 1, "N^2 m^2 s", "integral of |u|^2 dt")                                    \
+    MEMBER(S, double, chattering, 1, 1, "N m/s", "sum of |u_k,i - u_k-1,i| over rows and axes / duration")
+TT_STRUCT(tt_batch_result);
+
+/* Bytes of the work area tt_batch_run needs (any alignment; the same for any number of worlds). */
+unsigned long tt_batch_work_size(void);
+
+/* Run worlds[0 .. n_worlds-1] under law (tt_batch_law) to their ends and write results[w].
+ * A world whose plant, loop settings, x0 or law params fail the checks of tt_sim_run and the law's
+ * _init is not run: status TT_ERR_PARAM, rows 0, x_stop = x0. Returns TT_OK; TT_ERR_NULL for a NULL
+ * argument or world member; TT_ERR_PARAM (nothing run) for an unknown law, n_worlds < 0, a work
+ * area under tt_batch_work_size() bytes, worlds whose plant_dt, substeps or n_samples differ from
+ * world 0's, or, with RASTC, whose n_nodes or cuc do. */
+tt_status tt_batch_run(int law, long n_worlds, const tt_batch_world *worlds, tt_batch_result *results, void *work,
+                       unsigned long work_size);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* TILTRI_TT_BATCH_H */

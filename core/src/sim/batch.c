@@ -1,0 +1,922 @@
+/* batch.c - the batch engine (tt_batch.h): TT_BATCH_LANES worlds of the torque-level plant side
+ * by side, their states laid out as structure of arrays, each arithmetic pass a loop over the
+ * worlds that the compiler vectorises (#pragma omp simd), the libm calls (sin, cos, exp) and the
+ * rare events (a fault onset, an anchor of the exogenous sines, a stage angle beyond the
+ * polynomial's range, a world that stops) in scalar passes over the worlds that need them.
+ *
+ * The math is the one of the one-world loop: the laws' and the plant's inline pieces
+ * (rastc_internal.h, smc_internal.h, outer_internal.h, plant_internal.h), run on lane-local copies
+ * of each world's values, in the order tt_sim_run (sim.c) runs them. This file is built with its
+ * own flags (core/CMakeLists.txt): vectorisation, -ffp-contract=off (no FMA: each operation rounds
+ * as in the one-world build), -fno-trapping-math (if-conversion may compute a branch not taken;
+ * no value changes), never fast-math. */
+#define TT_BATCH_BUILD 1
+#if defined(__GNUC__)
+#define TT_INLINE static inline __attribute__((always_inline))
+#endif
+#if defined(__GNUC__) && !defined(__clang__)
+#define TT_NODE_UNROLL _Pragma("GCC unroll 16")
+#elif defined(__clang__)
+#define TT_NODE_UNROLL _Pragma("unroll")
+#endif
+#if defined(TT_BATCH_OMP_SIMD)
+#define TT_SIMD _Pragma("omp simd")
+#else
+#define TT_SIMD
+#endif
+
+#include <stddef.h>
+#include <stdint.h>
+
+#if defined(__GNUC__) && !defined(__clang__)
+/* rastc_pass_any: GCC cannot see that tt_rastc_back's anti-windup reads only the weights its node
+ * loop wrote (j < n_nodes) once that loop is unrolled for an unknown count */
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
+
+#include "tiltri/sim/tt_batch.h"
+#include "sim_internal.h"
+#include "../world/plant_internal.h"
+#include "../flight/rastc_internal.h"
+#include "../flight/smc_internal.h"
+
+#define L TT_BATCH_LANES
+#define NX TT_PLANT_NX
+#define NN TT_RBF_MAX_NODES
+
+/* The plant's side of a chunk: every member a row of L doubles, one value per lane. */
+typedef struct {
+    double x[NX][L];        /* state now                                          */
+    double xp[NX][L];       /* at the start of the last step                      */
+    double tr[4][L];        /* sin phi, cos phi, sin theta, cos theta of x (libm) */
+    double in[3][L];        /* input held over the sample                  [N m]  */
+    double nx[3][L];        /* input computed at this sample               [N m]  */
+    double Ku[3][L];        /* faults in force: effectiveness                     */
+    double tf[3][L];        /* additive fault                              [N m]  */
+    double tnext[L];        /* next fault onset, +inf: none                [s]    */
+    double J[3][L], Jinv[3][L], lc[L], lz[L], za[L], zb[L], doff[3][L], damp[3][L], zfa[L];
+    double cur[5][L], aux[5][L], coef[5][L], rein[5][L]; /* tt_plant_exo_seq              */
+    double ex[3][5][L];     /* time-only inputs at the step's start, middle, end: d_tau (3),
+                             * sin_lambda, zeta_forcing                                    */
+    double thmax[L];        /* theta_max                                   [rad]  */
+    double delay[L];        /* compute_delay                                      */
+    double far[L];          /* the vector step's stage shift beyond 2^-7 rad      */
+    double bad[L];          /* non-finite or outside the envelope                 */
+    /* indices over the rows logged, and the last row */
+    double ise[L], ise3[3][L], iae[L], itae[L], en[L], chat[L], pe[3][L], pu[3][L];
+} plant_soa;
+
+/* The law's side of a chunk (tt_real rows). */
+typedef struct {
+    tt_real J[3][L], k0[3][L], k1[3][L], k2[3][L], umax[3][L], aw[L];
+    tt_real eta[3][L];
+    tt_real ups1[L], ups2[L], kappa[L], eps1[L], gth1[L], mu[NN][L], sigma[L], gam[L], lam[L], gamma0[L];
+    tt_real e0[3][L], ul[3][L], th1[L], zint[3][L], th[NN][3][L], r[L];     /* state                */
+    tt_real qe1[3][L], qe2[3][L], ge2[3][L], chi1[3][L], chi2[3][L], th2[L]; /* tt_rastc_mid          */
+    tt_real phi[NN][L];                                                      /* exponents, then phi   */
+    tt_real u[3][L], e1[3][L];                                               /* output                */
+    tt_real yd[3][L], yd1[3][L], yd2[3][L];                                  /* reference             */
+    tt_real tr[4][L];                                                        /* trig of the measured Z */
+    tt_real dt[L]; /* the sample period, S h (a row, not a scalar: the laws' check of it then
+                    * vectorises as every other condition)                                       */
+} law_soa;
+
+typedef struct {
+    long world[L];  /* the lane's world (a padding lane: its donor's)          */
+    int live[L];    /* 1 while the lane's world runs                           */
+    int st[L];      /* the law's status at this sample                         */
+    int fk[L];      /* fault changes passed                                    */
+    long cursor[L]; /* the command's trajectory interval                       */
+} lane_book;
+
+typedef struct {
+    plant_soa P;
+    law_soa Q;
+    lane_book B;
+    int lim; /* some lane has a torque limit (u_max > 0) */
+} chunk;
+
+#define ALIGN 64
+
+unsigned long tt_batch_work_size(void) { return (unsigned long)(sizeof(chunk) + ALIGN); }
+
+/* what every world of the batch shares */
+typedef struct {
+    int law, nn, cuc, S;
+    long N;
+    double h;
+    tt_real dt;
+    const tt_batch_world *worlds;
+    tt_batch_result *res;
+} batch;
+
+/* ---- one lane's values in and out of the structure of arrays ------------------------------- */
+
+static void put_law_state(const batch *b, law_soa *Q, int l, const void *state)
+{
+    int i, j;
+    if (b->law == TT_BATCH_SMC) {
+        const tt_smc_state *s = (const tt_smc_state *)state;
+        for (i = 0; i < 3; ++i) {
+            Q->e0[i][l] = s->e0[i];
+            Q->ul[i][l] = s->u_last[i];
+        }
+        return;
+    }
+    {
+        const tt_rastc_state *s = (const tt_rastc_state *)state;
+        for (i = 0; i < 3; ++i) {
+            Q->e0[i][l] = s->e0[i];
+            Q->zint[i][l] = s->zint[i];
+            Q->ul[i][l] = s->u_last[i];
+        }
+        Q->th1[l] = s->th1_hat;
+        Q->r[l] = s->r;
+        for (j = 0; j < NN; ++j)
+            for (i = 0; i < 3; ++i) Q->th[j][i][l] = s->Theta_hat[j][i];
+    }
+}
+
+static void get_law_state(const batch *b, const law_soa *Q, int l, void *state)
+{
+    int i, j;
+    if (b->law == TT_BATCH_SMC) {
+        tt_smc_state *s = (tt_smc_state *)state;
+        for (i = 0; i < 3; ++i) {
+            s->e0[i] = Q->e0[i][l];
+            s->u_last[i] = Q->ul[i][l];
+        }
+        return;
+    }
+    {
+        tt_rastc_state *s = (tt_rastc_state *)state;
+        for (i = 0; i < 3; ++i) {
+            s->e0[i] = Q->e0[i][l];
+            s->zint[i] = Q->zint[i][l];
+            s->u_last[i] = Q->ul[i][l];
+        }
+        s->th1_hat = Q->th1[l];
+        s->r = Q->r[l];
+        for (j = 0; j < NN; ++j)
+            for (i = 0; i < 3; ++i) s->Theta_hat[j][i] = Q->th[j][i][l];
+    }
+}
+
+static void put_outer(law_soa *Q, int l, const tt_outer_params *o)
+{
+    int i;
+    for (i = 0; i < 3; ++i) {
+        Q->J[i][l] = o->J[i];
+        Q->k0[i][l] = o->k0[i];
+        Q->k1[i][l] = o->k1[i];
+        Q->k2[i][l] = o->k2[i];
+        Q->umax[i][l] = o->u_max[i];
+    }
+    Q->aw[l] = (tt_real)o->anti_windup;
+}
+
+/* Lane l takes world w's values at t = 0 (tt_sim_run's start, the plant's start, the law's reset). */
+static void init_lane(const batch *b, chunk *c, int l, long w)
+{
+    const tt_batch_world *wd = &b->worlds[w];
+    const tt_plant_params *p = wd->plant;
+    plant_soa *P = &c->P;
+    law_soa *Q = &c->Q;
+    tt_plant_exo_seq seq;
+    tt_plant_exo e;
+    att_trig t0;
+    int i, j;
+
+    for (i = 0; i < NX; ++i) P->x[i][l] = P->xp[i][l] = wd->x0[i];
+    tt_att_trig(wd->x0, &t0);
+    P->tr[0][l] = t0.sphi;
+    P->tr[1][l] = t0.cphi;
+    P->tr[2][l] = t0.sth;
+    P->tr[3][l] = t0.cth;
+    for (i = 0; i < 3; ++i) {
+        P->in[i][l] = P->nx[i][l] = 0.0;
+        P->Ku[i][l] = p->K_u[i];
+        P->tf[i][l] = p->tau_f[i];
+        P->J[i][l] = p->J[i];
+        P->Jinv[i][l] = 1.0 / p->J[i];
+        P->doff[i][l] = p->dist_offset[i];
+        P->damp[i][l] = p->dist_amp[i];
+    }
+    P->tnext[l] = p->n_faults > 0 ? p->fault_t[0] : (double)INFINITY;
+    P->lc[l] = p->lambda_coef;
+    P->lz[l] = p->lambda_zeta;
+    P->za[l] = p->zeta_decay;
+    P->zb[l] = p->zeta_gain;
+    P->zfa[l] = p->zeta_forcing_amp;
+    tt_plant_exo_seq_init(p, 0.5 * b->h, &seq, &e); /* attitude_start: the RK4 stage times */
+    for (i = 0; i < 5; ++i) {
+        P->cur[i][l] = seq.cur[i];
+        P->aux[i][l] = seq.aux[i];
+        P->coef[i][l] = seq.coef[i];
+        P->rein[i][l] = seq.reinsch[i];
+    }
+    for (i = 0; i < 3; ++i) P->ex[0][i][l] = e.d_tau[i];
+    P->ex[0][3][l] = e.sin_lambda;
+    P->ex[0][4][l] = e.zeta_forcing;
+    P->thmax[l] = wd->sim->theta_max;
+    P->delay[l] = wd->sim->compute_delay;
+    P->far[l] = P->bad[l] = 0;
+    P->ise[l] = P->iae[l] = P->itae[l] = P->en[l] = P->chat[l] = 0;
+    for (i = 0; i < 3; ++i) P->ise3[i][l] = P->pe[i][l] = P->pu[i][l] = 0;
+
+    if (b->law == TT_BATCH_SMC) {
+        const tt_smc_params *sp = (const tt_smc_params *)wd->law;
+        tt_smc_state s;
+        put_outer(Q, l, &sp->outer);
+        for (i = 0; i < 3; ++i) Q->eta[i][l] = sp->eta[i];
+        tt_smc_reset(sp, &s);
+        put_law_state(b, Q, l, &s);
+    } else {
+        const tt_rastc_params *rp = (const tt_rastc_params *)wd->law;
+        tt_rastc_state s;
+        put_outer(Q, l, &rp->outer);
+        Q->ups1[l] = rp->ups1;
+        Q->ups2[l] = rp->ups2;
+        Q->kappa[l] = rp->kappa;
+        Q->eps1[l] = rp->eps1;
+        Q->gth1[l] = rp->gamma_th1;
+        for (j = 0; j < NN; ++j) Q->mu[j][l] = rp->mu[j];
+        Q->sigma[l] = rp->sigma;
+        Q->gam[l] = rp->Gamma_Theta;
+        Q->lam[l] = rp->lambda_Theta;
+        Q->gamma0[l] = rp->gamma0;
+        tt_rastc_reset(rp, &s);
+        put_law_state(b, Q, l, &s);
+    }
+    for (i = 0; i < 3; ++i) Q->u[i][l] = Q->e1[i][l] = 0;
+    Q->dt[l] = b->dt;
+    c->B.world[l] = w;
+    c->B.st[l] = TT_OK;
+    c->B.fk[l] = 0;
+    c->B.cursor[l] = 0;
+}
+
+/* Lane l's world ends: its report (tt_sim_run's stop()), its indices and its law state; the lane
+ * is masked. */
+static void stop_lane(const batch *b, chunk *c, int l, int status, long rows, double t, const double *x, int nonfinite)
+{
+    const tt_batch_world *wd = &b->worlds[c->B.world[l]];
+    tt_batch_result *r = &b->res[c->B.world[l]];
+    const plant_soa *P = &c->P;
+    int i;
+    r->status = status;
+    r->rows = rows;
+    r->t_stop = t;
+    for (i = 0; i < NX; ++i) r->x_stop[i] = x[i];
+    r->nonfinite = nonfinite;
+    if (rows >= 2) {
+        r->ise = P->ise[l];
+        for (i = 0; i < 3; ++i) r->ise_axis[i] = P->ise3[i][l];
+        r->iae = P->iae[l];
+        r->itae = P->itae[l];
+        r->energy = P->en[l];
+        r->chattering = P->chat[l] / ((double)((rows - 1) * b->S) * b->h - 0.0); /* duration t[-1] - t[0] */
+    } else {
+        r->ise = r->iae = r->itae = r->energy = r->chattering = NAN;
+        for (i = 0; i < 3; ++i) r->ise_axis[i] = NAN;
+    }
+    if (wd->law_state) get_law_state(b, &c->Q, l, wd->law_state);
+    c->B.live[l] = 0;
+}
+
+static void lane_x(const plant_soa *P, int l, int prev, double x[NX])
+{
+    int q;
+    for (q = 0; q < NX; ++q) x[q] = prev ? P->xp[q][l] : P->x[q][l];
+}
+
+/* ---- the passes of a sample ---------------------------------------------------------------- */
+
+/* the command at t for every running lane (one evaluation for lanes that share loop settings) */
+static void reference_pass(const batch *b, chunk *c, double t)
+{
+    law_soa *Q = &c->Q;
+    const tt_sim_params *last = 0;
+    int l, i, from = -1;
+    for (l = 0; l < L; ++l) {
+        const tt_sim_params *sp = b->worlds[c->B.world[l]].sim;
+        if (!c->B.live[l]) continue;
+        if (sp == last) {
+            for (i = 0; i < 3; ++i) {
+                Q->yd[i][l] = Q->yd[i][from];
+                Q->yd1[i][l] = Q->yd1[i][from];
+                Q->yd2[i][l] = Q->yd2[i][from];
+            }
+        } else {
+            tt_ref ref;
+            tt_command_eval_at(&sp->command, t, &c->B.cursor[l], &ref);
+            for (i = 0; i < 3; ++i) {
+                Q->yd[i][l] = ref.yd[i];
+                Q->yd1[i][l] = ref.yd_dot[i];
+                Q->yd2[i][l] = ref.yd_ddot[i];
+            }
+            last = sp;
+            from = l;
+        }
+    }
+}
+
+/* the trig of the law's measured attitude: in double the plant's own (the same libm calls on the
+ * same values), in float the law's single-precision calls */
+#ifdef TT_SINGLE_PRECISION
+static void law_trig_pass(chunk *c)
+{
+    int l;
+    for (l = 0; l < L; ++l) {
+        tt_real Z[3];
+        tt_outer_trig tr;
+        if (!c->B.live[l]) continue;
+        Z[0] = (tt_real)c->P.x[0][l];
+        Z[1] = (tt_real)c->P.x[1][l];
+        Z[2] = (tt_real)c->P.x[2][l];
+        tt_outer_trig_of(Z, &tr);
+        c->Q.tr[0][l] = tr.sphi;
+        c->Q.tr[1][l] = tr.cphi;
+        c->Q.tr[2][l] = tr.sth;
+        c->Q.tr[3][l] = tr.cth;
+    }
+}
+#define LAW_TRIG(c, q, l) ((c)->Q.tr[q][l])
+#else
+#define LAW_TRIG(c, q, l) ((c)->P.tr[q][l])
+#endif
+
+/* the law's inputs of lane l: the measurement (the plant's attitude block), the reference, the trig */
+TT_INLINE void lane_inputs(const chunk *c, int l, tt_meas *m, tt_ref *ref, tt_outer_trig *tr)
+{
+    int i;
+    for (i = 0; i < 3; ++i) {
+        m->Z[i] = (tt_real)c->P.x[i][l];
+        m->Omega[i] = (tt_real)c->P.x[3 + i][l];
+        ref->yd[i] = c->Q.yd[i][l];
+        ref->yd_dot[i] = c->Q.yd1[i][l];
+        ref->yd_ddot[i] = c->Q.yd2[i][l];
+    }
+    tr->sphi = (tt_real)LAW_TRIG(c, 0, l);
+    tr->cphi = (tt_real)LAW_TRIG(c, 1, l);
+    tr->sth = (tt_real)LAW_TRIG(c, 2, l);
+    tr->cth = (tt_real)LAW_TRIG(c, 3, l);
+}
+
+/* every member of a law's output 0, as tt_sim_run sets it before each step (and no value of a
+ * branch not taken left undefined for the vectoriser) */
+TT_INLINE void clear_output(tt_output *o)
+{
+    int q;
+    for (q = 0; q < 3; ++q) o->u[q] = o->e1[q] = o->e2[q] = o->v[q] = 0;
+    o->th1_hat = o->th2_hat = o->r = o->theta_norm = 0;
+}
+
+/* the outer-loop params of lane l; lim = 0: a chunk whose worlds have no torque limit (u_max = 0),
+ * as a constant, so that the limit and anti-windup fold away */
+TT_INLINE void lane_outer_lim(const law_soa *Q, int l, tt_outer_params *o, const int lim)
+{
+    int i;
+    for (i = 0; i < 3; ++i) {
+        o->J[i] = Q->J[i][l];
+        o->k0[i] = Q->k0[i][l];
+        o->k1[i] = Q->k1[i][l];
+        o->k2[i] = Q->k2[i][l];
+        o->u_max[i] = lim ? Q->umax[i][l] : 0;
+    }
+    o->anti_windup = Q->aw[l] != 0;
+}
+
+TT_INLINE void lane_outer(const law_soa *Q, int l, tt_outer_params *o) { lane_outer_lim(Q, l, o, 1); }
+
+/* one lane's SMC step (the locals are the callee's, so that the vectoriser sees scalars, not
+ * per-lane copies of structs) */
+TT_INLINE void smc_lane(chunk *c, int l)
+{
+    law_soa *Q = &c->Q;
+    const tt_real dt = Q->dt[l];
+    tt_smc_params p;
+    tt_smc_state s;
+    tt_meas m;
+    tt_ref ref;
+    tt_outer_trig tr;
+    tt_output out;
+    int i;
+    tt_status st;
+    for (i = 0; i < 3; ++i) {
+        p.eta[i] = Q->eta[i][l];
+        s.e0[i] = Q->e0[i][l];
+        s.u_last[i] = Q->ul[i][l];
+    }
+    lane_outer(Q, l, &p.outer);
+    lane_inputs(c, l, &m, &ref, &tr);
+    clear_output(&out);
+    st = tt_smc_step_trig(&p, &s, &m, &ref, dt, &tr, &out);
+    for (i = 0; i < 3; ++i) {
+        Q->e0[i][l] = s.e0[i];
+        Q->ul[i][l] = s.u_last[i];
+        Q->u[i][l] = out.u[i];
+        Q->e1[i][l] = out.e1[i];
+    }
+    c->B.st[l] = st;
+}
+
+static void smc_pass(chunk *c)
+{
+    int l;
+    TT_SIMD
+    for (l = 0; l < L; ++l) smc_lane(c, l);
+}
+
+/* one lane's tt_rastc_front, and the activations' exponents */
+TT_INLINE void rastc_front_lane(chunk *c, int l, const int nn, const int cuc)
+{
+    law_soa *Q = &c->Q;
+    const tt_real dt = Q->dt[l];
+    tt_rastc_params p;
+    tt_rastc_state s;
+    tt_rastc_mid q;
+    tt_meas m;
+    tt_ref ref;
+    tt_outer_trig tr;
+    tt_output out;
+    int i, j;
+    tt_status st;
+    p.ups1 = Q->ups1[l];
+    p.ups2 = Q->ups2[l];
+    p.kappa = Q->kappa[l];
+    p.eps1 = Q->eps1[l];
+    p.sigma = Q->sigma[l];
+    lane_outer(Q, l, &p.outer);
+    p.n_nodes = nn;
+    p.cuc = cuc;
+    for (i = 0; i < 3; ++i) {
+        s.e0[i] = Q->e0[i][l];
+        s.zint[i] = Q->zint[i][l];
+    }
+    s.th1_hat = Q->th1[l];
+    s.r = Q->r[l];
+    lane_inputs(c, l, &m, &ref, &tr);
+    clear_output(&out);
+    for (i = 0; i < 3; ++i) q.e1[i] = q.e2[i] = q.ge2[i] = q.chi1[i] = q.chi2[i] = 0;
+    for (i = 0; i < TT_RBF_INPUTS; ++i) q.zn[i] = 0;
+    q.th2 = 0;
+    st = tt_rastc_front(&p, &s, &m, &ref, dt, &tr, &out, &q);
+    for (i = 0; i < 3; ++i) {
+        Q->qe1[i][l] = q.e1[i];
+        Q->qe2[i][l] = q.e2[i];
+        Q->ge2[i][l] = q.ge2[i];
+        Q->chi1[i][l] = q.chi1[i];
+        Q->chi2[i][l] = q.chi2[i];
+        Q->u[i][l] = out.u[i];
+        Q->e1[i][l] = out.e1[i];
+    }
+    Q->th2[l] = q.th2;
+    if (cuc) {
+        tt_real mean, var;
+        tt_rbf_moments(q.zn, &mean, &var);
+        TT_NODE_UNROLL
+        for (j = 0; j < nn; ++j) {
+            p.mu[j] = Q->mu[j][l];
+            Q->phi[j][l] = tt_rbf_arg(&p, j, mean, var);
+        }
+    }
+    c->B.st[l] = st;
+}
+
+/* one lane's tt_rastc_back; a lane whose front failed commits nothing (its world stops) */
+TT_INLINE void rastc_back_lane(chunk *c, int l, const int nn, const int cuc, const int lim)
+{
+    law_soa *Q = &c->Q;
+    const tt_real dt = Q->dt[l];
+    tt_rastc_params p;
+    tt_rastc_state s;
+    tt_rastc_mid q;
+    tt_meas m;
+    tt_ref ref;
+    tt_outer_trig tr;
+    tt_output out;
+    tt_real phi[NN];
+    int i, j, ok;
+    tt_status st;
+    p.gamma_th1 = Q->gth1[l];
+    p.kappa = Q->kappa[l];
+    p.eps1 = Q->eps1[l];
+    lane_outer_lim(Q, l, &p.outer, lim);
+    p.Gamma_Theta = Q->gam[l];
+    p.lambda_Theta = Q->lam[l];
+    p.gamma0 = Q->gamma0[l];
+    p.n_nodes = nn;
+    p.cuc = cuc;
+    for (i = 0; i < 3; ++i) {
+        s.e0[i] = Q->e0[i][l];
+        s.zint[i] = Q->zint[i][l];
+        s.u_last[i] = Q->ul[i][l];
+        q.e1[i] = Q->qe1[i][l];
+        q.e2[i] = Q->qe2[i][l];
+        q.ge2[i] = Q->ge2[i][l];
+        q.chi1[i] = Q->chi1[i][l];
+        q.chi2[i] = Q->chi2[i][l];
+    }
+    s.th1_hat = Q->th1[l];
+    s.r = Q->r[l];
+    q.th2 = Q->th2[l];
+    TT_NODE_UNROLL
+    for (j = 0; j < nn; ++j) {
+        phi[j] = cuc ? Q->phi[j][l] : 0;
+        for (i = 0; i < 3; ++i) s.Theta_hat[j][i] = Q->th[j][i][l];
+    }
+    lane_inputs(c, l, &m, &ref, &tr);
+    clear_output(&out);
+    for (i = 0; i < 3; ++i) out.u[i] = Q->u[i][l];
+    ok = c->B.st[l] == TT_OK;
+    st = tt_rastc_back(&p, &s, &m, dt, &q, phi, &out);
+    for (i = 0; i < 3; ++i) {
+        Q->e0[i][l] = ok ? s.e0[i] : Q->e0[i][l];
+        Q->zint[i][l] = ok ? s.zint[i] : Q->zint[i][l];
+        Q->ul[i][l] = ok ? s.u_last[i] : Q->ul[i][l];
+        Q->u[i][l] = out.u[i];
+    }
+    Q->th1[l] = ok ? s.th1_hat : Q->th1[l];
+    Q->r[l] = ok ? s.r : Q->r[l];
+    if (cuc) {
+        TT_NODE_UNROLL
+        for (j = 0; j < nn; ++j)
+            for (i = 0; i < 3; ++i) Q->th[j][i][l] = ok ? s.Theta_hat[j][i] : Q->th[j][i][l];
+    }
+    c->B.st[l] = ok ? (int)st : c->B.st[l];
+}
+
+/* RASTC with nn nodes and cuc as constants where the caller passes literals (the loops over the
+ * nodes then unroll and the passes vectorise across the lanes) */
+TT_INLINE void rastc_pass(chunk *c, const int nn, const int cuc, const int lim)
+{
+    int l, j;
+    TT_SIMD
+    for (l = 0; l < L; ++l) rastc_front_lane(c, l, nn, cuc);
+    if (cuc) /* the activations: exp, per node and running world (tt_rbf_phi) */
+        for (l = 0; l < L; ++l)
+            if (c->B.live[l] && c->B.st[l] == TT_OK)
+                for (j = 0; j < nn; ++j) c->Q.phi[j][l] = tt_rbf_act(c->Q.phi[j][l]);
+    TT_SIMD
+    for (l = 0; l < L; ++l) rastc_back_lane(c, l, nn, cuc, lim);
+}
+
+/* the paper's network (10 nodes) as a constant: its passes vectorise; with CUC and a torque limit
+ * GCC 12 does not vectorise the back pass (it cannot mix the int masks of the limit's sat[] with
+ * the double masks of the weights' anti-windup), so chunks without a limit take their own */
+static void rastc_pass_10_cuc_free(chunk *c) { rastc_pass(c, 10, 1, 0); }
+static void rastc_pass_10_cuc(chunk *c) { rastc_pass(c, 10, 1, 1); }
+static void rastc_pass_10_nocuc(chunk *c) { rastc_pass(c, 10, 0, 1); }
+/* any other shape: the same passes, the back pass scalar across the lanes */
+static void rastc_pass_any(const batch *b, chunk *c) { rastc_pass(c, b->nn, b->cuc, 1); }
+
+static void law_pass(const batch *b, chunk *c)
+{
+#ifdef TT_SINGLE_PRECISION
+    law_trig_pass(c);
+#endif
+    if (b->law == TT_BATCH_SMC) smc_pass(c);
+    else if (b->nn == 10 && b->cuc && !c->lim) rastc_pass_10_cuc_free(c);
+    else if (b->nn == 10 && b->cuc) rastc_pass_10_cuc(c);
+    else if (b->nn == 10) rastc_pass_10_nocuc(c);
+    else rastc_pass_any(b, c);
+}
+
+/* row k of the log (t_k, e1, u) into the indices, and the input hold (tt_sim_sample) */
+static void row_pass(const batch *b, chunk *c, long k)
+{
+    plant_soa *P = &c->P;
+    const law_soa *Q = &c->Q;
+    const double t = (double)(k * b->S) * b->h, tp = (double)((k - 1) * b->S) * b->h, d = t - tp;
+    const int first = k == 0;
+    int l;
+    TT_SIMD
+    for (l = 0; l < L; ++l) {
+        double e[3], u[3];
+        int i;
+        for (i = 0; i < 3; ++i) {
+            e[i] = (double)Q->e1[i][l];
+            u[i] = (double)Q->u[i][l];
+        }
+        if (!first) {
+            const double y = e[0] * e[0] + e[1] * e[1] + e[2] * e[2];
+            const double yp = P->pe[0][l] * P->pe[0][l] + P->pe[1][l] * P->pe[1][l] + P->pe[2][l] * P->pe[2][l];
+            const double a = fabs(e[0]) + fabs(e[1]) + fabs(e[2]);
+            const double ap = fabs(P->pe[0][l]) + fabs(P->pe[1][l]) + fabs(P->pe[2][l]);
+            const double us = u[0] * u[0] + u[1] * u[1] + u[2] * u[2];
+            const double usp = P->pu[0][l] * P->pu[0][l] + P->pu[1][l] * P->pu[1][l] + P->pu[2][l] * P->pu[2][l];
+            P->ise[l] += d * (y + yp) / 2.0;
+            for (i = 0; i < 3; ++i) P->ise3[i][l] += d * (e[i] * e[i] + P->pe[i][l] * P->pe[i][l]) / 2.0;
+            P->iae[l] += d * (a + ap) / 2.0;
+            P->itae[l] += d * (t * a + tp * ap) / 2.0;
+            P->en[l] += d * (us + usp) / 2.0;
+            P->chat[l] += fabs(u[0] - P->pu[0][l]) + fabs(u[1] - P->pu[1][l]) + fabs(u[2] - P->pu[2][l]);
+        }
+        for (i = 0; i < 3; ++i) {
+            P->pe[i][l] = e[i];
+            P->pu[i][l] = u[i];
+            P->nx[i][l] = u[i];
+            /* the input over this sample: this sample's, or with a computation delay the last one's */
+            P->in[i][l] = (P->delay[l] == 0 || first) ? u[i] : P->in[i][l];
+        }
+    }
+}
+
+/* the law's status and the torque's finite check of every running lane (tt_sim_run, tt_sim_sample) */
+static void law_stops(const batch *b, chunk *c, long k, double t)
+{
+    int l, i;
+    for (l = 0; l < L; ++l) {
+        int st = c->B.st[l];
+        double x[NX];
+        if (!c->B.live[l]) continue;
+        if (st == TT_OK) {
+            tt_real u[3];
+            for (i = 0; i < 3; ++i) u[i] = c->Q.u[i][l];
+            if (!tt_all_finite(u, 3)) st = TT_ERR_OUTPUT_NONFINITE;
+        }
+        if (st == TT_OK) continue;
+        lane_x(&c->P, l, 0, x);
+        stop_lane(b, c, l, st, k, t, x, 0);
+    }
+}
+
+/* ---- the plant ----------------------------------------------------------------------------- */
+
+/* one lane's time-only inputs one grid step on, between anchors (tt_plant_exo_seq_next) */
+TT_INLINE void exo_lane(plant_soa *P, int l, int slot)
+{
+    tt_plant_params p;
+    tt_plant_exo e;
+    double val[5];
+    int i;
+    TT_NODE_UNROLL
+    for (i = 0; i < 5; ++i) {
+        double cur = P->cur[i][l], aux = P->aux[i][l];
+        tt_exo_recur(P->rein[i][l] != 0, P->coef[i][l], &cur, &aux);
+        P->cur[i][l] = val[i] = cur;
+        P->aux[i][l] = aux;
+    }
+    for (i = 0; i < 3; ++i) {
+        p.dist_offset[i] = P->doff[i][l];
+        p.dist_amp[i] = P->damp[i][l];
+    }
+    p.zeta_forcing_amp = P->zfa[l];
+    tt_exo_from_sines(&p, val, &e);
+    for (i = 0; i < 3; ++i) P->ex[slot][i][l] = e.d_tau[i];
+    P->ex[slot][3][l] = e.sin_lambda;
+    P->ex[slot][4][l] = e.zeta_forcing;
+}
+
+/* the time-only inputs at grid index kk of the stage times into slot (1: the step's middle, 2:
+ * its end): tt_plant_exo_seq_next, anchored on libm for every lane at the same index */
+static void exo_pass(const batch *b, chunk *c, long kk, int slot)
+{
+    plant_soa *P = &c->P;
+    int l;
+    if (kk % TT_EXO_ANCHOR == 0) {
+        for (l = 0; l < L; ++l) {
+            tt_plant_exo_seq q;
+            tt_plant_exo e;
+            int i;
+            q.half = 0.5 * b->h;
+            q.k = kk - 1;
+            for (i = 0; i < 5; ++i) {
+                q.coef[i] = P->coef[i][l];
+                q.reinsch[i] = P->rein[i][l] != 0;
+                q.cur[i] = P->cur[i][l];
+                q.aux[i] = P->aux[i][l];
+            }
+            tt_plant_exo_seq_next(b->worlds[c->B.world[l]].plant, &q, &e);
+            for (i = 0; i < 5; ++i) {
+                P->cur[i][l] = q.cur[i];
+                P->aux[i][l] = q.aux[i];
+            }
+            for (i = 0; i < 3; ++i) P->ex[slot][i][l] = e.d_tau[i];
+            P->ex[slot][3][l] = e.sin_lambda;
+            P->ex[slot][4][l] = e.zeta_forcing;
+        }
+        return;
+    }
+    TT_SIMD
+    for (l = 0; l < L; ++l) exo_lane(P, l, slot);
+}
+
+/* the faults in force over the step from t (tt_plant_faults), for the lanes that passed an onset */
+static void fault_pass(const batch *b, chunk *c, double t)
+{
+    plant_soa *P = &c->P;
+    int l, any = 0;
+    for (l = 0; l < L; ++l) any |= t >= P->tnext[l];
+    if (!any) return;
+    for (l = 0; l < L; ++l) {
+        const tt_plant_params *p = b->worlds[c->B.world[l]].plant;
+        const double *K_u, *tau_f;
+        int i, k = c->B.fk[l];
+        if (!(t >= P->tnext[l])) continue;
+        while (k < p->n_faults && t >= p->fault_t[k]) ++k;
+        c->B.fk[l] = k;
+        tt_plant_faults(p, t, &K_u, &tau_f);
+        for (i = 0; i < 3; ++i) {
+            P->Ku[i][l] = K_u[i];
+            P->tf[i][l] = tau_f[i];
+        }
+        P->tnext[l] = k < p->n_faults ? p->fault_t[k] : (double)INFINITY;
+    }
+}
+
+/* One RK4 step of lane l from x (kept as xp): the vector pass with far (the stage trig by the
+ * polynomial alone, *far set where that is not the one-world step), or with far = NULL the
+ * one-world step itself (a lane's retake) */
+TT_INLINE void lane_rk4(plant_soa *P, int l, double h, int *far)
+{
+    tt_plant_params p;
+    tt_plant_exo e[3];
+    att_trig t0;
+    double x[NX], Jinv[3], K_u[3], tau_f[3], u[3], tau[3];
+    int i, q, finite = 1, outside;
+    for (i = 0; i < 3; ++i) {
+        p.J[i] = P->J[i][l];
+        Jinv[i] = P->Jinv[i][l];
+        K_u[i] = P->Ku[i][l];
+        tau_f[i] = P->tf[i][l];
+        u[i] = P->in[i][l];
+    }
+    p.lambda_coef = P->lc[l];
+    p.lambda_zeta = P->lz[l];
+    p.zeta_decay = P->za[l];
+    p.zeta_gain = P->zb[l];
+    for (q = 0; q < 3; ++q) {
+        for (i = 0; i < 3; ++i) e[q].d_tau[i] = P->ex[q][i][l];
+        e[q].sin_lambda = P->ex[q][3][l];
+        e[q].zeta_forcing = P->ex[q][4][l];
+    }
+    t0.sphi = P->tr[0][l];
+    t0.cphi = P->tr[1][l];
+    t0.sth = P->tr[2][l];
+    t0.cth = P->tr[3][l];
+    for (q = 0; q < NX; ++q) x[q] = P->xp[q][l] = P->x[q][l];
+    tt_att_tau(K_u, tau_f, u, tau);
+    tt_att_rk4(&p, Jinv, tau, h, &e[0], &e[1], &e[2], &t0, x, far);
+    for (q = 0; q < NX; ++q) {
+        finite &= isfinite(x[q]) != 0;
+        P->x[q][l] = x[q];
+    }
+    outside = P->thmax[l] > 0 && !(fabs(x[1]) < P->thmax[l]); /* the attitude envelope */
+    P->bad[l] = !finite || outside;
+}
+
+/* plant step i (t = i h) of every lane, inside sample k */
+static void plant_pass(const batch *b, chunk *c, long i, long k, long *kseq)
+{
+    plant_soa *P = &c->P;
+    const double h = b->h, t = (double)i * h;
+    int l, q;
+
+    exo_pass(b, c, *kseq + 1, 1);
+    exo_pass(b, c, *kseq + 2, 2);
+    *kseq += 2;
+    fault_pass(b, c, t);
+
+    TT_SIMD
+    for (l = 0; l < L; ++l) {
+        int far = 0;
+        lane_rk4(P, l, h, &far);
+        P->far[l] = far;
+    }
+
+    for (l = 0; l < L; ++l) {
+        double x[NX];
+        if (!c->B.live[l]) continue;
+        if (P->far[l] != 0) { /* a stage angle beyond the polynomial's range: the one-world step */
+            for (q = 0; q < NX; ++q) P->x[q][l] = P->xp[q][l];
+            lane_rk4(P, l, h, 0);
+        }
+        if (P->bad[l] != 0) {
+            int nonfinite = 0, finite = 1;
+            for (q = 0; q < NX; ++q)
+                if (!isfinite(P->x[q][l])) {
+                    nonfinite |= 1 << q;
+                    finite = 0;
+                }
+            lane_x(P, l, 1, x); /* the last state inside, finite */
+            stop_lane(b, c, l, finite ? TT_ERR_ENVELOPE : TT_ERR_PLANT_NONFINITE, k + 1, t, x,
+                      finite ? 0 : nonfinite);
+            continue;
+        }
+        { /* the end state's trig, for the next step and the law (attitude_step) */
+            att_trig t1;
+            lane_x(P, l, 0, x);
+            tt_att_trig(x, &t1);
+            P->tr[0][l] = t1.sphi;
+            P->tr[1][l] = t1.cphi;
+            P->tr[2][l] = t1.sth;
+            P->tr[3][l] = t1.cth;
+        }
+    }
+    for (q = 0; q < 5; ++q)
+        for (l = 0; l < L; ++l) P->ex[0][q][l] = P->ex[2][q][l]; /* the next step starts at this one's end */
+}
+
+static int n_live(const chunk *c)
+{
+    int l, n = 0;
+    for (l = 0; l < L; ++l) n += c->B.live[l];
+    return n;
+}
+
+/* The worlds base .. base + m - 1 (m <= L) to their ends. */
+static void run_chunk(const batch *b, chunk *c, long base, int m)
+{
+    long donor = -1, k, kseq = 0;
+    int l, i;
+
+    for (l = 0; l < m; ++l) { /* the checks of tt_sim_run and the law's init */
+        const tt_batch_world *wd = &b->worlds[base + l];
+        tt_sim_plant plant;
+        tt_status st;
+        plant.model = &tt_attitude_model;
+        plant.params = wd->plant;
+        plant.work = 0;
+        st = tt_sim_check(wd->sim, &plant, wd->x0, 0);
+        if (st == TT_OK) st = b->law == TT_BATCH_SMC ? tt_smc_check((const tt_smc_params *)wd->law, 0)
+                                                    : tt_rastc_check((const tt_rastc_params *)wd->law, 0);
+        c->B.live[l] = st == TT_OK;
+        if (st == TT_OK) {
+            if (donor < 0) donor = base + l;
+            continue;
+        }
+        {
+            tt_batch_result *r = &b->res[base + l];
+            r->status = TT_ERR_PARAM;
+            r->rows = 0;
+            r->t_stop = 0;
+            r->nonfinite = 0;
+            for (i = 0; i < NX; ++i) r->x_stop[i] = wd->x0[i];
+            r->ise = r->iae = r->itae = r->energy = r->chattering = NAN;
+            for (i = 0; i < 3; ++i) r->ise_axis[i] = NAN;
+        }
+    }
+    if (donor < 0) return;
+    c->lim = 0;
+    for (l = 0; l < L; ++l) { /* a lane without a world runs a copy of the first, masked */
+        if (l >= m) c->B.live[l] = 0;
+        init_lane(b, c, l, c->B.live[l] ? base + l : donor);
+        for (i = 0; i < 3; ++i) c->lim |= c->Q.umax[i][l] > 0;
+    }
+
+    for (k = 0; k <= b->N; ++k) {
+        const double t = (double)(k * b->S) * b->h;
+        reference_pass(b, c, t);
+        law_pass(b, c);
+        law_stops(b, c, k, t);
+        row_pass(b, c, k);
+        if (k == b->N || !n_live(c)) break;
+        for (i = 0; i < b->S; ++i) plant_pass(b, c, k * b->S + i, k, &kseq);
+        for (l = 0; l < L; ++l) /* with a computation delay the input computed now acts over the next sample */
+            for (i = 0; i < 3; ++i)
+                if (c->P.delay[l] != 0) c->P.in[i][l] = c->P.nx[i][l];
+        if (!n_live(c)) break;
+    }
+    for (l = 0; l < L; ++l) {
+        double x[NX];
+        if (!c->B.live[l]) continue;
+        lane_x(&c->P, l, 0, x);
+        stop_lane(b, c, l, TT_OK, b->N + 1, (double)(b->N * b->S) * b->h, x, 0);
+    }
+}
+
+tt_status tt_batch_run(int law, long n_worlds, const tt_batch_world *worlds, tt_batch_result *results, void *work,
+                       unsigned long work_size)
+{
+    batch b;
+    chunk *c;
+    long w;
+    if (!worlds || !results || !work) return n_worlds == 0 && results && work ? TT_OK : TT_ERR_NULL;
+    if ((law != TT_BATCH_SMC && law != TT_BATCH_RASTC) || n_worlds < 0 || work_size < tt_batch_work_size())
+        return TT_ERR_PARAM;
+    for (w = 0; w < n_worlds; ++w)
+        if (!worlds[w].sim || !worlds[w].plant || !worlds[w].law) return TT_ERR_NULL;
+    if (n_worlds == 0) return TT_OK;
+    b.law = law;
+    b.h = worlds[0].sim->plant_dt;
+    b.S = worlds[0].sim->substeps;
+    b.N = worlds[0].sim->n_samples;
+    b.dt = (tt_real)(b.S * b.h);
+    b.nn = law == TT_BATCH_RASTC ? ((const tt_rastc_params *)worlds[0].law)->n_nodes : 0;
+    b.cuc = law == TT_BATCH_RASTC ? ((const tt_rastc_params *)worlds[0].law)->cuc : 0;
+    b.worlds = worlds;
+    b.res = results;
+    for (w = 0; w < n_worlds; ++w) {
+        const tt_sim_params *sp = worlds[w].sim;
+        if (!(sp->plant_dt == b.h) || sp->substeps != b.S || sp->n_samples != b.N) return TT_ERR_PARAM;
+        if (law == TT_BATCH_RASTC && (((const tt_rastc_params *)worlds[w].law)->n_nodes != b.nn
+                                      || ((const tt_rastc_params *)worlds[w].law)->cuc != b.cuc))
+            return TT_ERR_PARAM;
+    }
+    if (b.nn < 0 || b.nn > NN) b.nn = 1; /* each world's check rejects it */
+    c = (chunk *)(void *)((uintptr_t)((char *)work + ALIGN - 1) & ~(uintptr_t)(ALIGN - 1));
+    for (w = 0; w < n_worlds; w += L) run_chunk(&b, c, w, n_worlds - w < L ? (int)(n_worlds - w) : L);
+    return TT_OK;
+}
