@@ -10,3 +10,14 @@ foreach(variant "" "_f32")
   target_compile_options(bench_step${variant} PRIVATE -O2)
   target_include_directories(bench_step${variant} PRIVATE ../core/tests)
 endforeach()
+
+# the batch engine against the one-world loop (bench_batch.py); bench_batch_prof builds the engine
+# into the program with TT_BATCH_PROFILE (its passes timed), with the engine's own flags
+add_executable(bench_batch batch/bench_batch.c)
+target_link_libraries(bench_batch PRIVATE tiltri_core)
+target_include_directories(bench_batch PRIVATE ../core/tests)
+add_executable(bench_batch_prof batch/bench_batch.c)
+target_link_libraries(bench_batch_prof PRIVATE tiltri_core)
+target_include_directories(bench_batch_prof PRIVATE ../core/tests)
+target_compile_definitions(bench_batch_prof PRIVATE TT_BATCH_PROFILE)
+target_compile_options(bench_batch_prof PRIVATE -fno-math-errno ${TILTRI_BATCH_FLAGS_ALL})

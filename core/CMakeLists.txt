@@ -78,7 +78,7 @@ if(CMAKE_C_COMPILER_ID MATCHES "GNU|Clang")
   if(CMAKE_C_COMPILER_ID STREQUAL "GNU")
     # no end-of-scope clobbers of the inlined pieces' local arrays: with them GCC 12 does not
     # if-convert the law's loops (measured: tt_st_chi's branches kept RASTC's front scalar)
-    list(APPEND TILTRI_BATCH_FLAGS -fstack-reuse=none)
+    list(APPEND TILTRI_BATCH_FLAGS -fstack-reuse=none -fallow-store-data-races)
   endif()
   if(TILTRI_BATCH_AVX2)
     list(APPEND TILTRI_BATCH_FLAGS -mavx2)
@@ -89,6 +89,8 @@ if(TILTRI_BATCH_REPORT AND CMAKE_C_COMPILER_ID STREQUAL "GNU")
 endif()
 set_source_files_properties(src/sim/batch.c PROPERTIES COMPILE_OPTIONS
   "$<$<CONFIG:Release>:-ftree-vectorize>;${TILTRI_BATCH_FLAGS}")
+# for benchmarks/batch, which builds the engine once more with its pass counters
+set(TILTRI_BATCH_FLAGS_ALL "-ftree-vectorize;${TILTRI_BATCH_FLAGS}" CACHE INTERNAL "the batch engine's flags")
 
 # double controllers (default) and float controllers (TT_SINGLE_PRECISION)
 tiltri_core_library(tiltri_core SHARED)

@@ -11,7 +11,7 @@
 #define ROWS 20001
 
 static double tl[ROWS], e1l[3 * ROWS], ul[3 * ROWS];
-static double work[16384]; /* 128 KiB, more than tt_batch_work_size() (checked) */
+static double work[65536]; /* 512 KiB, more than tt_batch_work_size() (checked) */
 
 typedef union {
     tt_smc_state smc;

@@ -40,6 +40,21 @@
 #include "../flight/rastc_internal.h"
 #include "../flight/smc_internal.h"
 
+/* TT_BATCH_PROFILE (benchmarks/batch/bench_batch.c builds this file with it): the time stamp
+ * counter's ticks per pass, summed in the chunk */
+#ifdef TT_BATCH_PROFILE
+#include <x86intrin.h>
+#define PROF(c, slot, stmt)                             \
+    do {                                                \
+        const unsigned long long t0_ = __rdtsc();       \
+        stmt;                                           \
+        (c)->prof[slot] += __rdtsc() - t0_;             \
+    } while (0)
+enum { PROF_REF, PROF_LAW, PROF_EXP, PROF_LAW2, PROF_ROW, PROF_EXO, PROF_FAULT, PROF_RK4, PROF_PLANT1, PROF_MISC, PROF_N };
+#else
+#define PROF(c, slot, stmt) stmt
+#endif
+
 #define L TT_BATCH_LANES
 #define NX TT_PLANT_NX
 #define NN TT_RBF_MAX_NODES
@@ -93,7 +108,12 @@ typedef struct {
     plant_soa P;
     law_soa Q;
     lane_book B;
-    int lim; /* some lane has a torque limit (u_max > 0) */
+    int nl;    /* lanes in use: the chunk's worlds rounded up to a multiple of 8 (<= L) */
+    int lim;   /* some lane has a torque limit (u_max > 0) */
+    int delay; /* some lane has a computation delay */
+#ifdef TT_BATCH_PROFILE
+    unsigned long long prof[PROF_N];
+#endif
 } chunk;
 
 #define ALIGN 64
@@ -295,10 +315,11 @@ static void lane_x(const plant_soa *P, int l, int prev, double x[NX])
 /* the command at t for every running lane (one evaluation for lanes that share loop settings) */
 static void reference_pass(const batch *b, chunk *c, double t)
 {
+    const int nl = c->nl;
     law_soa *Q = &c->Q;
     const tt_sim_params *last = 0;
     int l, i, from = -1;
-    for (l = 0; l < L; ++l) {
+    for (l = 0; l < nl; ++l) {
         const tt_sim_params *sp = b->worlds[c->B.world[l]].sim;
         if (!c->B.live[l]) continue;
         if (sp == last) {
@@ -326,8 +347,9 @@ static void reference_pass(const batch *b, chunk *c, double t)
 #ifdef TT_SINGLE_PRECISION
 static void law_trig_pass(chunk *c)
 {
+    const int nl = c->nl;
     int l;
-    for (l = 0; l < L; ++l) {
+    for (l = 0; l < nl; ++l) {
         tt_real Z[3];
         tt_outer_trig tr;
         if (!c->B.live[l]) continue;
@@ -423,9 +445,10 @@ TT_INLINE void smc_lane(chunk *c, int l)
 
 static void smc_pass(chunk *c)
 {
+    const int nl = c->nl;
     int l;
     TT_SIMD
-    for (l = 0; l < L; ++l) smc_lane(c, l);
+    for (l = 0; l < nl; ++l) smc_lane(c, l);
 }
 
 /* one lane's tt_rastc_front, and the activations' exponents */
@@ -551,15 +574,22 @@ TT_INLINE void rastc_back_lane(chunk *c, int l, const int nn, const int cuc, con
  * nodes then unroll and the passes vectorise across the lanes) */
 TT_INLINE void rastc_pass(chunk *c, const int nn, const int cuc, const int lim)
 {
+    const int nl = c->nl;
     int l, j;
-    TT_SIMD
-    for (l = 0; l < L; ++l) rastc_front_lane(c, l, nn, cuc);
+    PROF(c, PROF_LAW, {
+        TT_SIMD
+        for (l = 0; l < nl; ++l) rastc_front_lane(c, l, nn, cuc);
+    });
     if (cuc) /* the activations: exp, per node and running world (tt_rbf_phi) */
-        for (l = 0; l < L; ++l)
-            if (c->B.live[l] && c->B.st[l] == TT_OK)
-                for (j = 0; j < nn; ++j) c->Q.phi[j][l] = tt_rbf_act(c->Q.phi[j][l]);
-    TT_SIMD
-    for (l = 0; l < L; ++l) rastc_back_lane(c, l, nn, cuc, lim);
+        PROF(c, PROF_EXP, {
+            for (l = 0; l < nl; ++l)
+                if (c->B.live[l] && c->B.st[l] == TT_OK)
+                    for (j = 0; j < nn; ++j) c->Q.phi[j][l] = tt_rbf_act(c->Q.phi[j][l]);
+        });
+    PROF(c, PROF_LAW2, {
+        TT_SIMD
+        for (l = 0; l < nl; ++l) rastc_back_lane(c, l, nn, cuc, lim);
+    });
 }
 
 /* the paper's network (10 nodes) as a constant: its passes vectorise; with CUC and a torque limit
@@ -576,58 +606,74 @@ static void law_pass(const batch *b, chunk *c)
 #ifdef TT_SINGLE_PRECISION
     law_trig_pass(c);
 #endif
-    if (b->law == TT_BATCH_SMC) smc_pass(c);
+    if (b->law == TT_BATCH_SMC) PROF(c, PROF_LAW, smc_pass(c));
     else if (b->nn == 10 && b->cuc && !c->lim) rastc_pass_10_cuc_free(c);
     else if (b->nn == 10 && b->cuc) rastc_pass_10_cuc(c);
     else if (b->nn == 10) rastc_pass_10_nocuc(c);
     else rastc_pass_any(b, c);
 }
 
-/* row k of the log (t_k, e1, u) into the indices, and the input hold (tt_sim_sample) */
+/* row k of the log (t_k, e1, u) of lane l into its indices (k >= 1: the trapezoid from row k - 1 at
+ * tp to row k at t), and the input hold of tt_sim_sample */
+TT_INLINE void row_lane(plant_soa *P, const law_soa *Q, int l, const int first, double t, double tp)
+{
+    const double d = t - tp;
+    double e[3], u[3];
+    int i;
+    for (i = 0; i < 3; ++i) {
+        e[i] = (double)Q->e1[i][l];
+        u[i] = (double)Q->u[i][l];
+    }
+    if (!first) {
+        const double y = e[0] * e[0] + e[1] * e[1] + e[2] * e[2];
+        const double yp = P->pe[0][l] * P->pe[0][l] + P->pe[1][l] * P->pe[1][l] + P->pe[2][l] * P->pe[2][l];
+        const double a = fabs(e[0]) + fabs(e[1]) + fabs(e[2]);
+        const double ap = fabs(P->pe[0][l]) + fabs(P->pe[1][l]) + fabs(P->pe[2][l]);
+        const double us = u[0] * u[0] + u[1] * u[1] + u[2] * u[2];
+        const double usp = P->pu[0][l] * P->pu[0][l] + P->pu[1][l] * P->pu[1][l] + P->pu[2][l] * P->pu[2][l];
+        P->ise[l] += d * (y + yp) / 2.0;
+        for (i = 0; i < 3; ++i) P->ise3[i][l] += d * (e[i] * e[i] + P->pe[i][l] * P->pe[i][l]) / 2.0;
+        P->iae[l] += d * (a + ap) / 2.0;
+        P->itae[l] += d * (t * a + tp * ap) / 2.0;
+        P->en[l] += d * (us + usp) / 2.0;
+        P->chat[l] += fabs(u[0] - P->pu[0][l]) + fabs(u[1] - P->pu[1][l]) + fabs(u[2] - P->pu[2][l]);
+    }
+    for (i = 0; i < 3; ++i) {
+        P->pe[i][l] = e[i];
+        P->pu[i][l] = u[i];
+        P->nx[i][l] = u[i];
+    }
+}
+
 static void row_pass(const batch *b, chunk *c, long k)
 {
-    plant_soa *P = &c->P;
-    const law_soa *Q = &c->Q;
-    const double t = (double)(k * b->S) * b->h, tp = (double)((k - 1) * b->S) * b->h, d = t - tp;
-    const int first = k == 0;
+    const int nl = c->nl;
+    const double t = (double)(k * b->S) * b->h, tp = (double)((k - 1) * b->S) * b->h;
     int l;
-    TT_SIMD
-    for (l = 0; l < L; ++l) {
-        double e[3], u[3];
-        int i;
-        for (i = 0; i < 3; ++i) {
-            e[i] = (double)Q->e1[i][l];
-            u[i] = (double)Q->u[i][l];
-        }
-        if (!first) {
-            const double y = e[0] * e[0] + e[1] * e[1] + e[2] * e[2];
-            const double yp = P->pe[0][l] * P->pe[0][l] + P->pe[1][l] * P->pe[1][l] + P->pe[2][l] * P->pe[2][l];
-            const double a = fabs(e[0]) + fabs(e[1]) + fabs(e[2]);
-            const double ap = fabs(P->pe[0][l]) + fabs(P->pe[1][l]) + fabs(P->pe[2][l]);
-            const double us = u[0] * u[0] + u[1] * u[1] + u[2] * u[2];
-            const double usp = P->pu[0][l] * P->pu[0][l] + P->pu[1][l] * P->pu[1][l] + P->pu[2][l] * P->pu[2][l];
-            P->ise[l] += d * (y + yp) / 2.0;
-            for (i = 0; i < 3; ++i) P->ise3[i][l] += d * (e[i] * e[i] + P->pe[i][l] * P->pe[i][l]) / 2.0;
-            P->iae[l] += d * (a + ap) / 2.0;
-            P->itae[l] += d * (t * a + tp * ap) / 2.0;
-            P->en[l] += d * (us + usp) / 2.0;
-            P->chat[l] += fabs(u[0] - P->pu[0][l]) + fabs(u[1] - P->pu[1][l]) + fabs(u[2] - P->pu[2][l]);
-        }
-        for (i = 0; i < 3; ++i) {
-            P->pe[i][l] = e[i];
-            P->pu[i][l] = u[i];
-            P->nx[i][l] = u[i];
-            /* the input over this sample: this sample's, or with a computation delay the last one's */
-            P->in[i][l] = (P->delay[l] == 0 || first) ? u[i] : P->in[i][l];
-        }
+    int i;
+    if (k == 0) {
+        TT_SIMD
+        for (l = 0; l < nl; ++l) row_lane(&c->P, &c->Q, l, 1, t, tp);
+    } else {
+        TT_SIMD
+        for (l = 0; l < nl; ++l) row_lane(&c->P, &c->Q, l, 0, t, tp);
     }
+    /* the input over this sample: this sample's, or with a computation delay the last one's */
+    if (k == 0 || !c->delay)
+        for (i = 0; i < 3; ++i)
+            for (l = 0; l < nl; ++l) c->P.in[i][l] = c->P.nx[i][l];
+    else
+        for (l = 0; l < nl; ++l)
+            if (c->P.delay[l] == 0)
+                for (i = 0; i < 3; ++i) c->P.in[i][l] = c->P.nx[i][l];
 }
 
 /* the law's status and the torque's finite check of every running lane (tt_sim_run, tt_sim_sample) */
 static void law_stops(const batch *b, chunk *c, long k, double t)
 {
+    const int nl = c->nl;
     int l, i;
-    for (l = 0; l < L; ++l) {
+    for (l = 0; l < nl; ++l) {
         int st = c->B.st[l];
         double x[NX];
         if (!c->B.live[l]) continue;
@@ -673,10 +719,11 @@ TT_INLINE void exo_lane(plant_soa *P, int l, int slot)
  * its end): tt_plant_exo_seq_next, anchored on libm for every lane at the same index */
 static void exo_pass(const batch *b, chunk *c, long kk, int slot)
 {
+    const int nl = c->nl;
     plant_soa *P = &c->P;
     int l;
     if (kk % TT_EXO_ANCHOR == 0) {
-        for (l = 0; l < L; ++l) {
+        for (l = 0; l < nl; ++l) {
             tt_plant_exo_seq q;
             tt_plant_exo e;
             int i;
@@ -700,17 +747,18 @@ static void exo_pass(const batch *b, chunk *c, long kk, int slot)
         return;
     }
     TT_SIMD
-    for (l = 0; l < L; ++l) exo_lane(P, l, slot);
+    for (l = 0; l < nl; ++l) exo_lane(P, l, slot);
 }
 
 /* the faults in force over the step from t (tt_plant_faults), for the lanes that passed an onset */
 static void fault_pass(const batch *b, chunk *c, double t)
 {
+    const int nl = c->nl;
     plant_soa *P = &c->P;
     int l, any = 0;
-    for (l = 0; l < L; ++l) any |= t >= P->tnext[l];
+    for (l = 0; l < nl; ++l) any |= t >= P->tnext[l];
     if (!any) return;
-    for (l = 0; l < L; ++l) {
+    for (l = 0; l < nl; ++l) {
         const tt_plant_params *p = b->worlds[c->B.world[l]].plant;
         const double *K_u, *tau_f;
         int i, k = c->B.fk[l];
@@ -770,23 +818,28 @@ TT_INLINE void lane_rk4(plant_soa *P, int l, double h, int *far)
 /* plant step i (t = i h) of every lane, inside sample k */
 static void plant_pass(const batch *b, chunk *c, long i, long k, long *kseq)
 {
+    const int nl = c->nl;
     plant_soa *P = &c->P;
     const double h = b->h, t = (double)i * h;
     int l, q;
 
-    exo_pass(b, c, *kseq + 1, 1);
-    exo_pass(b, c, *kseq + 2, 2);
+    PROF(c, PROF_EXO, exo_pass(b, c, *kseq + 1, 1); exo_pass(b, c, *kseq + 2, 2));
     *kseq += 2;
-    fault_pass(b, c, t);
+    PROF(c, PROF_FAULT, fault_pass(b, c, t));
 
-    TT_SIMD
-    for (l = 0; l < L; ++l) {
-        int far = 0;
-        lane_rk4(P, l, h, &far);
-        P->far[l] = far;
-    }
-
-    for (l = 0; l < L; ++l) {
+    PROF(c, PROF_RK4, {
+        TT_SIMD
+        for (l = 0; l < nl; ++l) {
+            int far = 0;
+            lane_rk4(P, l, h, &far);
+            P->far[l] = far;
+        }
+    });
+#ifdef TT_BATCH_PROFILE
+    {
+        const unsigned long long t0_ = __rdtsc();
+#endif
+    for (l = 0; l < nl; ++l) {
         double x[NX];
         if (!c->B.live[l]) continue;
         if (P->far[l] != 0) { /* a stage angle beyond the polynomial's range: the one-world step */
@@ -815,14 +868,19 @@ static void plant_pass(const batch *b, chunk *c, long i, long k, long *kseq)
             P->tr[3][l] = t1.cth;
         }
     }
+#ifdef TT_BATCH_PROFILE
+        c->prof[PROF_PLANT1] += __rdtsc() - t0_;
+    }
+#endif
     for (q = 0; q < 5; ++q)
-        for (l = 0; l < L; ++l) P->ex[0][q][l] = P->ex[2][q][l]; /* the next step starts at this one's end */
+        for (l = 0; l < nl; ++l) P->ex[0][q][l] = P->ex[2][q][l]; /* the next step starts at this one's end */
 }
 
 static int n_live(const chunk *c)
 {
+    const int nl = c->nl;
     int l, n = 0;
-    for (l = 0; l < L; ++l) n += c->B.live[l];
+    for (l = 0; l < nl; ++l) n += c->B.live[l];
     return n;
 }
 
@@ -859,27 +917,29 @@ static void run_chunk(const batch *b, chunk *c, long base, int m)
         }
     }
     if (donor < 0) return;
-    c->lim = 0;
-    for (l = 0; l < L; ++l) { /* a lane without a world runs a copy of the first, masked */
+    c->lim = c->delay = 0;
+    c->nl = (m + 7) / 8 * 8 < L ? (m + 7) / 8 * 8 : L; /* a small batch runs on fewer lanes */
+    for (l = 0; l < c->nl; ++l) { /* a lane without a world runs a copy of the first, masked */
         if (l >= m) c->B.live[l] = 0;
         init_lane(b, c, l, c->B.live[l] ? base + l : donor);
         for (i = 0; i < 3; ++i) c->lim |= c->Q.umax[i][l] > 0;
+        c->delay |= c->P.delay[l] != 0;
     }
 
     for (k = 0; k <= b->N; ++k) {
         const double t = (double)(k * b->S) * b->h;
-        reference_pass(b, c, t);
+        PROF(c, PROF_REF, reference_pass(b, c, t));
         law_pass(b, c);
-        law_stops(b, c, k, t);
-        row_pass(b, c, k);
+        PROF(c, PROF_ROW, law_stops(b, c, k, t); row_pass(b, c, k));
         if (k == b->N || !n_live(c)) break;
         for (i = 0; i < b->S; ++i) plant_pass(b, c, k * b->S + i, k, &kseq);
-        for (l = 0; l < L; ++l) /* with a computation delay the input computed now acts over the next sample */
-            for (i = 0; i < 3; ++i)
-                if (c->P.delay[l] != 0) c->P.in[i][l] = c->P.nx[i][l];
+        if (c->delay) /* with a computation delay the input computed now acts over the next sample */
+            for (l = 0; l < c->nl; ++l)
+                if (c->P.delay[l] != 0)
+                    for (i = 0; i < 3; ++i) c->P.in[i][l] = c->P.nx[i][l];
         if (!n_live(c)) break;
     }
-    for (l = 0; l < L; ++l) {
+    for (l = 0; l < c->nl; ++l) {
         double x[NX];
         if (!c->B.live[l]) continue;
         lane_x(&c->P, l, 0, x);
@@ -917,6 +977,9 @@ tt_status tt_batch_run(int law, long n_worlds, const tt_batch_world *worlds, tt_
     }
     if (b.nn < 0 || b.nn > NN) b.nn = 1; /* each world's check rejects it */
     c = (chunk *)(void *)((uintptr_t)((char *)work + ALIGN - 1) & ~(uintptr_t)(ALIGN - 1));
+#ifdef TT_BATCH_PROFILE
+    for (w = 0; w < PROF_N; ++w) c->prof[w] = 0;
+#endif
     for (w = 0; w < n_worlds; w += L) run_chunk(&b, c, w, n_worlds - w < L ? (int)(n_worlds - w) : L);
     return TT_OK;
 }

@@ -49,7 +49,9 @@
 extern "C" {
 #endif
 
-#define TT_BATCH_LANES 16 /* worlds run side by side (one chunk) */
+#ifndef TT_BATCH_LANES
+#define TT_BATCH_LANES 64 /* worlds side by side (a chunk); of 8, 16, 32 and 64 the fastest (benchmarks/README.md) */
+#endif
 
 /* The law of a batch. */
 typedef enum {
