@@ -15,7 +15,7 @@ from .controllers import (CORE_CONTROLLERS, Controller, NativeLaw, core_controll
 from .metrics import Metrics, VehicleMetrics, compute_metrics, vehicle_metrics
 from .scenario import Scenario, ScenarioError, check_precision, load_scenario
 
-__all__ = ["Result", "simulate", "run_metrics", "STATE_NAMES"]
+__all__ = ["Result", "simulate", "run_metrics", "run_metrics_batch", "STATE_NAMES"]
 
 #: Names of the plant states in messages and ``Result.nonfinite``, from the core's registry:
 #: phi, theta, psi [rad], roll_rate, pitch_rate, yaw_rate [rad/s], zeta [-].
@@ -214,6 +214,12 @@ def _run(scenario, controller, precision, record_weights=False, fields=None):
         reason = (f"{_core.STATUS[rep.status]} at {speed:.3g} m/s and {tilt:.3g} deg of tilt (a landing: at most "
                   f"{w.landing_speed_m_s:g} m/s and {w.landing_tilt_deg:g} deg)")
         return scenario, name, arrays, rep, _core.GROUNDED[rep.status], reason
+    status, reason = _outcome(scenario, name, precision, rep)
+    return scenario, name, arrays, rep, status, reason
+
+
+def _outcome(scenario: Scenario, name: str, precision: str, rep) -> tuple[str, str]:
+    """("completed" or "diverged", why) of a run that ended with report rep (neither refused nor grounded)."""
     if rep.status not in _core.DIVERGED and rep.status != _core.Status.OK:
         raise RuntimeError(f"simulation stopped at t = {rep.t_stop:g} s: {name} returned "
                            f"{_core.STATUS.get(rep.status, f'status {rep.status}')}")
@@ -223,7 +229,7 @@ def _run(scenario, controller, precision, record_weights=False, fields=None):
         reason += f" (|pitch| reached simulation.max_pitch_deg = {scenario.simulation.max_pitch_deg:g} deg)"
     if rep.status == _core.Status.ERR_INPUT_NONFINITE:
         reason += f" (the plant state left the range of {name}'s {precision} arithmetic)"
-    return scenario, name, arrays, rep, status, reason
+    return status, reason
 
 
 def simulate(scenario: Scenario | str | os.PathLike, controller: str | Controller = "rastc", *, precision: str = "float64",
@@ -294,3 +300,33 @@ def run_metrics(scenario: Scenario | str | os.PathLike, controller: str | Contro
         arrays = {k: v[:0] for k, v in arrays.items()}  # no indices for a run that stopped early
     return (compute_metrics(arrays["t"], arrays["e1"], arrays["u"], y_d=arrays["y_d"], setpoints=scenario.setpoints,
                             fault_onsets=scenario.fault_onsets), status, rep.t_stop, reason)
+
+
+def run_metrics_batch(scenarios, controller: str = "rastc", *,
+                      precision: str = "float64") -> list[tuple[Metrics, str, float, str]]:
+    """:func:`run_metrics` of many runs in one call of the core's batch engine (tt_batch.h): the
+    scenarios (or paths) on the paper's torque-level plant with perfect sensing, on one time grid,
+    under ``controller`` ("rastc", "rastc_nocuc" or "smc"), side by side in SIMD lanes.
+
+    Per scenario, (metrics, status, t_stop, reason) as :func:`run_metrics` returns them, with the
+    indices the engine accumulates: ``ise_rad2s``, ``ise_deg2s``, ``iae``, ``itae``, ``energy``,
+    ``chattering`` and the per-axis ISE (equal to run_metrics' to rounding, about 1e-15 relative:
+    the engine sums in time order, numpy pairwise); the step-response and recovery indices are NaN
+    (not accumulated by the engine yet). Status, t_stop and reason equal run_metrics' exactly."""
+    scenarios = [_scenario(s) for s in scenarios]
+    for s in scenarios:
+        check_precision(s, precision)
+    deg2 = (180.0 / math.pi) ** 2
+    out = []
+    for s, r in zip(scenarios, _core.run_batch(scenarios, controller, precision), strict=True):
+        if r.status == _core.Status.ERR_PARAM:
+            raise ScenarioError(s.source, "<scenario>", None, "rejected by the core's plant or loop check")
+        status, reason = _outcome(s, controller, precision, _core.report_of(r))
+        if status != "completed":
+            m = compute_metrics(np.zeros(0), np.zeros((0, 3)), np.zeros((0, 3)))
+        else:
+            m = Metrics(ise_rad2s=r.ise, ise_deg2s=r.ise * deg2, iae=r.iae, itae=r.itae, energy=r.energy,
+                        chattering=r.chattering, ise_roll_deg2s=r.ise_axis[0] * deg2,
+                        ise_pitch_deg2s=r.ise_axis[1] * deg2, ise_yaw_deg2s=r.ise_axis[2] * deg2)
+        out.append((m, status, r.t_stop, reason))
+    return out
