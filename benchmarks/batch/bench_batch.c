@@ -189,14 +189,14 @@ static void rate(int law, double seconds)
         time_batch(law, W, &wall, &cpu);
         runs += W;
     }
-    printf("rate law %s runs %ld wall_s %.4f cpu_s %.4f\n", law_names[law], runs, (clock_ns(CLOCK_MONOTONIC) - w0) * 1e-9,
+    printf("rate 1 law %s runs %ld wall_s %.4f cpu_s %.4f\n", law_names[law], runs, (clock_ns(CLOCK_MONOTONIC) - w0) * 1e-9,
            (clock_ns(CLOCK_PROCESS_CPUTIME_ID) - c0) * 1e-9);
 }
 
 #ifdef TT_BATCH_PROFILE
 static void profile(int law)
 {
-    static const char *const names[PROF_N] = {"reference", "law", "law_exp", "law_back", "row_and_stops",
+    static const char *const names[PROF_N] = {"reference", "law_front", "law_exp", "law_back", "row_and_stops",
                                               "exo", "faults", "plant_rk4", "plant_trig_and_checks", "other"};
     const chunk *c = (const chunk *)(void *)((uintptr_t)((char *)work + ALIGN - 1) & ~(uintptr_t)(ALIGN - 1));
     const double steps = (double)sim.n_samples * W;
@@ -215,7 +215,7 @@ static void profile(int law)
     }
     for (k = 0; k < PROF_N; ++k)
         if (k != PROF_MISC) sum += (double)c->prof[k];
-    printf("profile law %s lanes %d total_ns %.2f", law_names[law], TT_BATCH_LANES, (double)total * ns_per_tick / steps);
+    printf("profile 1 law %s lanes %d total_ns %.2f", law_names[law], TT_BATCH_LANES, (double)total * ns_per_tick / steps);
     for (k = 0; k < PROF_N; ++k)
         printf(" %s %.2f", names[k],
                (k == PROF_MISC ? (double)total - sum : (double)c->prof[k]) * ns_per_tick / steps);

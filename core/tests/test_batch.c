@@ -7,7 +7,7 @@
 
 #include "tt_test.h"
 
-#define MAXW 64
+#define MAXW 160
 #define ROWS 20001
 
 static double tl[ROWS], e1l[3 * ROWS], ul[3 * ROWS];
@@ -248,6 +248,28 @@ static void check_arguments(void)
            need, (unsigned long)sizeof(tt_batch_world), (unsigned long)sizeof(tt_batch_result));
 }
 
+/* worlds that share one tt_sim_params (the command evaluated once a sample for the chunk), here
+ * a piecewise-cubic trajectory (the cursor kept from sample to sample) */
+static void check_shared_command(int law)
+{
+    static double t_knot[4] = {0.0, 1.0, 2.5, 4.0}, coef[3 * 3 * 4];
+    const int kind = law > TT_BATCH_RASTC ? TT_BATCH_RASTC : law, n = 70;
+    int w, k, good = 0;
+    for (k = 0; k < 3 * 3 * 4; ++k) coef[k] = 0.01 * sin(0.7 * k + 0.3); /* small cubics, rad */
+    for (w = 0; w < n; ++w) make_world(law, w, 4.0, 0);
+    sims[0].command.n_knots = 4;
+    sims[0].command.t_knot = t_knot;
+    sims[0].command.coef = coef;
+    for (w = 0; w < n; ++w) {
+        sims[w] = sims[0]; /* the same values, for the one-world runs */
+        worlds[w].sim = &sims[0];
+    }
+    CHECK(run_batch(kind, n) == TT_OK);
+    for (w = 0; w < n; ++w) good += matches_alone(kind, w, 0);
+    printf("shared trajectory command (law %d), %d worlds: %d equal to tt_sim_run\n", law, n, good);
+    CHECK(good == n);
+}
+
 /* substeps 4 at a quarter of the plant step: the same results as tt_sim_run */
 static void check_substeps(void)
 {
@@ -273,6 +295,7 @@ int main(void)
         check_batch(laws_[k], 7, 20.0, 1, names[k]);
         check_batch(laws_[k], 64, 2.0, 1, names[k]);
         check_masking(laws_[k]);
+        check_shared_command(laws_[k]);
     }
     check_substeps();
     TEST_MAIN_END();

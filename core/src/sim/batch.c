@@ -111,6 +111,8 @@ typedef struct {
     int nl;    /* lanes in use: the chunk's worlds rounded up to a multiple of 8 (<= L) */
     int lim;   /* some lane has a torque limit (u_max > 0) */
     int delay; /* some lane has a computation delay */
+    int one_sim; /* every lane has the same loop settings (tt_sim_params), so the same command */
+    long cursor; /* then the command's trajectory interval */
 #ifdef TT_BATCH_PROFILE
     unsigned long long prof[PROF_N];
 #endif
@@ -312,13 +314,25 @@ static void lane_x(const plant_soa *P, int l, int prev, double x[NX])
 
 /* ---- the passes of a sample ---------------------------------------------------------------- */
 
-/* the command at t for every running lane (one evaluation for lanes that share loop settings) */
+/* the command at t for every running lane (one evaluation for lanes that share loop settings;
+ * one for the whole chunk, broadcast, when every lane does) */
 static void reference_pass(const batch *b, chunk *c, double t)
 {
     const int nl = c->nl;
     law_soa *Q = &c->Q;
     const tt_sim_params *last = 0;
     int l, i, from = -1;
+    if (c->one_sim) {
+        tt_ref ref;
+        tt_command_eval_at(&b->worlds[c->B.world[0]].sim->command, t, &c->cursor, &ref);
+        for (i = 0; i < 3; ++i)
+            for (l = 0; l < nl; ++l) {
+                Q->yd[i][l] = ref.yd[i];
+                Q->yd1[i][l] = ref.yd_dot[i];
+                Q->yd2[i][l] = ref.yd_ddot[i];
+            }
+        return;
+    }
     for (l = 0; l < nl; ++l) {
         const tt_sim_params *sp = b->worlds[c->B.world[l]].sim;
         if (!c->B.live[l]) continue;
@@ -672,7 +686,13 @@ static void row_pass(const batch *b, chunk *c, long k)
 static void law_stops(const batch *b, chunk *c, long k, double t)
 {
     const int nl = c->nl;
-    int l, i;
+    int l, i, any = 0;
+    for (l = 0; l < nl; ++l) { /* first whether any lane stops (most samples none does) */
+        int bad = c->B.st[l] != TT_OK;
+        for (i = 0; i < 3; ++i) bad |= !(tt_fabs(c->Q.u[i][l]) <= TT_REAL_MAX);
+        any |= bad & c->B.live[l];
+    }
+    if (!any) return;
     for (l = 0; l < nl; ++l) {
         int st = c->B.st[l];
         double x[NX];
@@ -918,12 +938,15 @@ static void run_chunk(const batch *b, chunk *c, long base, int m)
     }
     if (donor < 0) return;
     c->lim = c->delay = 0;
+    c->one_sim = 1;
+    c->cursor = 0;
     c->nl = (m + 7) / 8 * 8 < L ? (m + 7) / 8 * 8 : L; /* a small batch runs on fewer lanes */
     for (l = 0; l < c->nl; ++l) { /* a lane without a world runs a copy of the first, masked */
         if (l >= m) c->B.live[l] = 0;
         init_lane(b, c, l, c->B.live[l] ? base + l : donor);
         for (i = 0; i < 3; ++i) c->lim |= c->Q.umax[i][l] > 0;
         c->delay |= c->P.delay[l] != 0;
+        c->one_sim &= b->worlds[c->B.world[l]].sim == b->worlds[c->B.world[0]].sim;
     }
 
     for (k = 0; k <= b->N; ++k) {
