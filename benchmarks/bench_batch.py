@@ -149,13 +149,13 @@ def main() -> int:
         row = _lines(_run([str(prof), "profile", law], cpu), "profile")[0]
         total = float(row["total_ns"])
         parts = {k: float(v) for k, v in row.items() if k not in ("profile", "law", "lanes", "total_ns")}
-        libm = parts["law_exp"] + parts["plant_trig_and_checks"]
+        libm = parts["law_exp"] + parts["plant_trig_and_checks"] + parts["exo_anchor_steps"]
         vector = parts["law_front"] + parts["law_back"] + parts["plant_rk4"] + parts["exo"]
         print(f"    {law}: total {total:.1f} (unprofiled {medians[law]:.1f}); "
               + ", ".join(f"{k} {v:.1f}" for k, v in parts.items()))
-        print(f"      scalar libm passes (exp; sincos of the end state, with the stop checks) {libm:.1f} "
-              f"({libm / total:.0%}); vectorised passes (law, plant RK4, exogenous sines with their libm anchors) "
-              f"{vector:.1f} ({vector / total:.0%})")
+        print(f"      the scalar passes around libm (exp; sincos of the end state, with the stop checks; the "
+              f"steps that anchor the exogenous sines on sin and cos) {libm:.1f} ({libm / total:.0%}); the "
+              f"vectorised passes (law, plant RK4, the sines' recurrence) {vector:.1f} ({vector / total:.0%})")
 
     med1 = 1e9 / STEPS / medians["rastc"]
     checks = [(med1 >= TARGET_1, f"rastc, 1024 worlds on 1 core: {med1:.0f} runs/s < {TARGET_1:.0f} runs/s "

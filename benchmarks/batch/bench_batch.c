@@ -197,7 +197,8 @@ static void rate(int law, double seconds)
 static void profile(int law)
 {
     static const char *const names[PROF_N] = {"reference", "law_front", "law_exp", "law_back", "row_and_stops",
-                                              "exo", "faults", "plant_rk4", "plant_trig_and_checks", "other"};
+                                              "exo", "exo_anchor_steps", "faults", "plant_rk4",
+                                              "plant_trig_and_checks", "other"};
     const chunk *c = (const chunk *)(void *)((uintptr_t)((char *)work + ALIGN - 1) & ~(uintptr_t)(ALIGN - 1));
     const double steps = (double)sim.n_samples * W;
     double wall, cpu, t0, tick0, ns_per_tick, sum = 0;

@@ -50,12 +50,13 @@
         stmt;                                           \
         (c)->prof[slot] += __rdtsc() - t0_;             \
     } while (0)
-enum { PROF_REF, PROF_LAW, PROF_EXP, PROF_LAW2, PROF_ROW, PROF_EXO, PROF_FAULT, PROF_RK4, PROF_PLANT1, PROF_MISC, PROF_N };
+enum { PROF_REF, PROF_LAW, PROF_EXP, PROF_LAW2, PROF_ROW, PROF_EXO, PROF_ANCHOR, PROF_FAULT, PROF_RK4, PROF_PLANT1, PROF_MISC, PROF_N };
 #else
 #define PROF(c, slot, stmt) stmt
 #endif
 
 #define L TT_BATCH_LANES
+#define VL ((int)(32 / sizeof(tt_real))) /* lanes a small chunk is rounded up to: one vector of tt_real */
 #define NX TT_PLANT_NX
 #define NN TT_RBF_MAX_NODES
 
@@ -70,7 +71,7 @@ typedef struct {
     double tf[3][L];        /* additive fault                              [N m]  */
     double tnext[L];        /* next fault onset, +inf: none                [s]    */
     double J[3][L], Jinv[3][L], lc[L], lz[L], za[L], zb[L], doff[3][L], damp[3][L], zfa[L];
-    double cur[5][L], aux[5][L], coef[5][L], rein[5][L]; /* tt_plant_exo_seq              */
+    double cur[5][L], aux[5][L], coef[5][L], rein[5][L], sh[5][L]; /* tt_plant_exo_seq     */
     double ex[3][5][L];     /* time-only inputs at the step's start, middle, end: d_tau (3),
                              * sin_lambda, zeta_forcing                                    */
     double thmax[L];        /* theta_max                                   [rad]  */
@@ -108,7 +109,7 @@ typedef struct {
     plant_soa P;
     law_soa Q;
     lane_book B;
-    int nl;    /* lanes in use: the chunk's worlds rounded up to a multiple of 8 (<= L) */
+    int nl;    /* lanes in use: the chunk's worlds rounded up to a multiple of VL (<= L) */
     int lim;   /* some lane has a torque limit (u_max > 0) */
     int delay; /* some lane has a computation delay */
     int one_sim; /* every lane has the same loop settings (tt_sim_params), so the same command */
@@ -236,6 +237,7 @@ static void init_lane(const batch *b, chunk *c, int l, long w)
         P->aux[i][l] = seq.aux[i];
         P->coef[i][l] = seq.coef[i];
         P->rein[i][l] = seq.reinsch[i];
+        P->sh[i][l] = seq.sh[i];
     }
     for (i = 0; i < 3; ++i) P->ex[0][i][l] = e.d_tau[i];
     P->ex[0][3][l] = e.sin_lambda;
@@ -752,6 +754,7 @@ static void exo_pass(const batch *b, chunk *c, long kk, int slot)
             for (i = 0; i < 5; ++i) {
                 q.coef[i] = P->coef[i][l];
                 q.reinsch[i] = P->rein[i][l] != 0;
+                q.sh[i] = P->sh[i][l];
                 q.cur[i] = P->cur[i][l];
                 q.aux[i] = P->aux[i][l];
             }
@@ -843,7 +846,8 @@ static void plant_pass(const batch *b, chunk *c, long i, long k, long *kseq)
     const double h = b->h, t = (double)i * h;
     int l, q;
 
-    PROF(c, PROF_EXO, exo_pass(b, c, *kseq + 1, 1); exo_pass(b, c, *kseq + 2, 2));
+    PROF(c, (*kseq + 1) % TT_EXO_ANCHOR == 0 || (*kseq + 2) % TT_EXO_ANCHOR == 0 ? PROF_ANCHOR : PROF_EXO,
+         exo_pass(b, c, *kseq + 1, 1); exo_pass(b, c, *kseq + 2, 2));
     *kseq += 2;
     PROF(c, PROF_FAULT, fault_pass(b, c, t));
 
@@ -940,7 +944,7 @@ static void run_chunk(const batch *b, chunk *c, long base, int m)
     c->lim = c->delay = 0;
     c->one_sim = 1;
     c->cursor = 0;
-    c->nl = (m + 7) / 8 * 8 < L ? (m + 7) / 8 * 8 : L; /* a small batch runs on fewer lanes */
+    c->nl = (m + VL - 1) / VL * VL < L ? (m + VL - 1) / VL * VL : L; /* a small batch runs on fewer lanes */
     for (l = 0; l < c->nl; ++l) { /* a lane without a world runs a copy of the first, masked */
         if (l >= m) c->B.live[l] = 0;
         init_lane(b, c, l, c->B.live[l] ? base + l : donor);

@@ -82,7 +82,7 @@ static void exo_seq_anchor(const tt_plant_params *p, tt_plant_exo_seq *q)
         const double th = w[i] * q->half;
         q->cur[i] = sin(a[i]);
         /* Reinsch: d_k = sin(a) - sin(a - th) = 2 cos(a - th/2) sin(th/2), without cancellation */
-        q->aux[i] = q->reinsch[i] ? 2.0 * cos(a[i] - 0.5 * th) * sin(0.5 * th) : sin(a[i] - th);
+        q->aux[i] = q->reinsch[i] ? 2.0 * cos(a[i] - 0.5 * th) * q->sh[i] : sin(a[i] - th); /* sh = sin(th/2) */
     }
 }
 
@@ -95,6 +95,7 @@ void tt_plant_exo_seq_init(const tt_plant_params *p, double half, tt_plant_exo_s
     q->k = 0;
     for (i = 0; i < 5; ++i) {
         const double th = w[i] * half, sh = sin(0.5 * th);
+        q->sh[i] = sh;
         q->reinsch[i] = cos(th) >= 0;
         q->coef[i] = q->reinsch[i] ? 4.0 * sh * sh : 2.0 * cos(th);
     }

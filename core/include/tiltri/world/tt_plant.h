@@ -88,6 +88,7 @@ typedef struct {
     double half;        /* grid spacing                                    [s]   */
     long k;             /* index of the current sample                           */
     double coef[5];     /* 4 sin^2(theta/2) (Reinsch) or 2 cos(theta) (plain)    */
+    double sh[5];       /* sin(theta/2), kept for the anchors                    */
     int reinsch[5];     /* which form                                            */
     double cur[5];      /* sin(w t_k + phase)                                    */
     double aux[5];      /* Reinsch: d_k = s_k - s_{k-1}; plain: s_{k-1}          */
