@@ -310,7 +310,7 @@ def run_metrics_batch(scenarios, controller: str = "rastc", *,
 
     Per scenario, (metrics, status, t_stop, reason) as :func:`run_metrics` returns them, with the
     indices the engine accumulates: ``ise_rad2s``, ``ise_deg2s``, ``iae``, ``itae``, ``energy``,
-    ``chattering`` and the per-axis ISE (equal to run_metrics' to rounding, about 1e-15 relative:
+    ``chattering`` and the per-axis ISE (equal to run_metrics' to rounding, under 1e-14 relative:
     the engine sums in time order, numpy pairwise); the step-response and recovery indices are NaN
     (not accumulated by the engine yet). Status, t_stop and reason equal run_metrics' exactly."""
     scenarios = [_scenario(s) for s in scenarios]

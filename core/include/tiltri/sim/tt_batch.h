@@ -28,8 +28,8 @@
  *   itae       = T(t sum_i |e1_i|)                           [rad s^2]
  *   energy     = T(|u|^2)                                    [N^2 m^2 s]
  *   chattering = sum_{k>=1} sum_i |u_k,i - u_k-1,i| / (t_rows-1 - t_0)   [N m / s]
- * summed in order of k (compute_metrics sums pairwise: the two agree to rounding, about 1e-15
- * relative). With fewer than 2 rows every index is NaN. Python reports the indices of a run that
+ * summed in order of k (compute_metrics sums pairwise: the two agree to rounding, under 1e-14
+ * relative in tests/test_batch_engine.py). With fewer than 2 rows every index is NaN. Python reports the indices of a run that
  * did not complete as NaN; here they are those of the rows it logged.
  *
  * Memory: no allocation. The caller owns the worlds (sizeof(tt_batch_world) each, with the params
