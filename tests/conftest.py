@@ -2,6 +2,12 @@
 
 from __future__ import annotations
 
+import multiprocessing
+import shutil
+import tempfile
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
 import pytest
 
 import tiltri
@@ -28,14 +34,51 @@ def vehicle_study_run(tmp_path_factory):
     return out, results, rows
 
 
-@pytest.fixture(scope="session")
-def flight_study_run(tmp_path_factory):
-    """``tiltri flight`` once per session: (out folder, results of the figures' law, rows) of Table 5."""
+def _flight_study(out: Path):
     from tiltri.studies import flight
 
-    out = tmp_path_factory.mktemp("flight")
-    results, rows = flight.run_flight(out, series=False)  # the figures and table; no 20 MB series per run
+    results, rows = flight.run_flight(out, series=False, workers=1)  # the figures and table; no 20 MB series per run
     return out, results, rows
+
+
+#: the tests that read Table 5 (the doc-number test through request.getfixturevalue)
+_FLIGHT_READERS = ("test_every_quoted_number_is_the_program_s",)
+
+
+def pytest_collection_modifyitems(session, config, items):
+    """When the session will read Table 5, start the study at once in a process of its own: pytest runs
+    on one core, and the study's 512 runs take the other while the tests before it run."""
+    if not any("flight_study_run" in item.fixturenames or item.name in _FLIGHT_READERS for item in items):
+        return
+    out = Path(tempfile.mkdtemp(prefix="tiltri-flight-"))
+    pool = ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("fork"))
+    config.stash[_FLIGHT] = (pool, pool.submit(_flight_study, out), out)
+
+
+def pytest_unconfigure(config):
+    started = config.stash.get(_FLIGHT, None)
+    if started is not None:
+        pool, future, out = started
+        if future.done():
+            pool.shutdown(wait=True)
+        else:  # the session ended before a test read it (-x, -k, Ctrl-C): stopped, not waited for
+            from tiltri.campaign.engine import _stop_pool
+
+            _stop_pool(pool)
+        shutil.rmtree(out, ignore_errors=True)
+
+
+_FLIGHT = pytest.StashKey[tuple]()
+
+
+@pytest.fixture(scope="session")
+def flight_study_run(request, tmp_path_factory):
+    """``tiltri flight`` once per session: (out folder, results of the figures' law, rows) of Table 5,
+    from the process started at collection (or run here when none was)."""
+    started = request.config.stash.get(_FLIGHT, None)
+    if started is not None:
+        return started[1].result()
+    return _flight_study(tmp_path_factory.mktemp("flight"))
 
 
 @pytest.fixture(scope="session")

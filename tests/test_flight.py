@@ -295,7 +295,7 @@ def test_table5_on_the_filter_flies_the_robust_laws_as_on_the_truth(flight_study
 
 def test_table5_rows_do_not_depend_on_the_worker_count(flight_study, tmp_path):
     part = dict(airframes=("tricopter_tail",), laws=("rastc",), conditions=("tail_rotor_eta0.6",),
-                allocations=("active",), series=False)
+                allocations=("active",), series=False, figures=False)
     one = flight_study_module.run_flight(tmp_path / "one", workers=1, **part)[1]
     two = flight_study_module.run_flight(tmp_path / "two", workers=2, **part)[1]
     whole = [r for r in flight_study[2] if (r["airframe"], r["law"], r["condition"], r["allocation"]) ==
@@ -304,3 +304,4 @@ def test_table5_rows_do_not_depend_on_the_worker_count(flight_study, tmp_path):
                           for r in rows]
     assert len(one) == 2 and strip(one) == strip(two) == strip(whole)
     assert (tmp_path / "one" / "table5.csv").read_bytes() == (tmp_path / "two" / "table5.csv").read_bytes()
+    assert not list((tmp_path / "one").glob("fig*"))  # figures=False draws none

@@ -216,9 +216,11 @@ def _flight_run(_shared, task):
 def run_flight(out_dir: str | Path = "out/flight", airframes: tuple[str, ...] = FLIGHT_AIRFRAMES,
                laws: tuple[str, ...] = FLIGHT_LAWS, allocations: tuple[str, ...] = FLIGHT_ALLOCATIONS,
                conditions: tuple[str, ...] | None = None, series: bool = True, gains: str = "tuned",
-               navigations: tuple[str, ...] = FLIGHT_NAVIGATIONS, workers: int | None = None):
+               navigations: tuple[str, ...] = FLIGHT_NAVIGATIONS, workers: int | None = None,
+               figures: bool = True):
     """The flight study (Table 5, Figs 23-27): every airframe x law x condition x allocation x
-    navigation, on ``workers`` local processes (default one per CPU; the rows do not depend on it).
+    navigation, on ``workers`` local processes (default one per CPU; the rows do not depend on it);
+    ``figures`` False draws none (the table and the manifest only).
 
     Returns
     -------
@@ -250,27 +252,38 @@ def run_flight(out_dir: str | Path = "out/flight", airframes: tuple[str, ...] = 
              "a 5 m waypoint at 10 s, passive and active allocation, on the true state and on the navigation filter")
     write_text(out / "table5.csv", metrics_table_csv(rows, FLIGHT_COLUMNS))
     write_text(out / "table5.md", metrics_table_md(rows, FLIGHT_COLUMNS, title=title))
-    figures = []
+    drawn = []
     shown = {af: [c for c in ("healthy", "tail_rotor_eta0.6", "servo_stuck") if c in flight_conditions(af)
                   and (conditions is None or c in conditions)] for af in airframes}
-    truth = {k[:4]: res for k, res in results.items() if k[4] == "truth"}
+    truth = {k[:4]: res for k, res in results.items() if k[4] == "truth"} if figures else {}
     if truth:
-        figures += save(flight_paths_figure(truth, airframes, law, shown), out, "fig23_flight_paths")
-        figures += save(flight_error_figure(truth, airframes, law, shown), out, "fig24_flight_position_error")
-        figures += save(flight_effectiveness_figure(truth, airframes, law), out, "fig25_flight_effectiveness")
-        figures += save(flight_actuators_figure(truth, airframes, law, shown), out, "fig26_flight_actuators")
+        drawn += save(flight_paths_figure(truth, airframes, law, shown), out, "fig23_flight_paths")
+        drawn += save(flight_error_figure(truth, airframes, law, shown), out, "fig24_flight_position_error")
+        drawn += save(flight_effectiveness_figure(truth, airframes, law), out, "fig25_flight_effectiveness")
+        drawn += save(flight_actuators_figure(truth, airframes, law, shown), out, "fig26_flight_actuators")
     nav_runs = [(k, res) for k, res in results.items() if k[4] == "eskf" and k[0] == NAV_FIGURE_AIRFRAME
                 and k[2] in NAV_FIGURE_CONDITIONS and k[3] == "active"]
-    if nav_runs:
-        figures += save(navigation_figure(nav_runs), out, "fig27_flight_navigation")
+    if nav_runs and figures:
+        drawn += save(navigation_figure(nav_runs), out, "fig27_flight_navigation")
     write_manifest(out, "flight", ("airframe", "law", "condition", "allocation", "navigation"), results,
-                   [variants[k] for k in results], inputs, ["table5"], figures, series)
+                   [variants[k] for k in results], inputs, ["table5"], drawn, series)
     return results, rows
 
 
 # --- figures (Figs 23-27) -------------------------------------------------------------------------
 
 _ALLOC_STYLE = {"passive": dict(color="C3", lw=1.1, ls="--"), "active": dict(color="C0", lw=1.2)}
+
+
+#: the most samples a smooth curve of the figures draws (every k-th sample past it: at the figures'
+#: size nothing shows the difference, and the PDF renders several times faster)
+_CURVE_POINTS = 4000
+
+
+def _every(n: int) -> slice:
+    """Every k-th of n samples, k = ceil(n / _CURVE_POINTS), the last one kept: for smooth curves."""
+    k = max(1, -(-n // _CURVE_POINTS))
+    return slice(None, None, k) if (n - 1) % k == 0 else np.r_[0:n:k, n - 1]
 
 
 def _get(results, af, law, cond, alloc) -> Result | None:
@@ -298,8 +311,9 @@ def flight_paths_figure(results: Mapping, airframes, law: str, shown: Mapping[st
                 res = _get(results, af, law, cond, alloc)
                 if res is None or cond not in shown[af]:
                     continue
-                top.plot(res.position[:, 1], res.position[:, 0], label=_label(res, alloc), **style)
-                alt.plot(res.t, -res.position[:, 2], **style)
+                s = _every(len(res.t))
+                top.plot(res.position[s, 1], res.position[s, 0], label=_label(res, alloc), **style)
+                alt.plot(res.t[s], -res.position[s, 2], **style)
             top.plot([0], [0], "k+", ms=8)
             top.plot([0], [5], "kx", ms=8)
             top.set_title(f"{af}: {cond}", fontsize=8)
@@ -325,7 +339,8 @@ def flight_error_figure(results: Mapping, airframes, law: str, shown: Mapping[st
                 res = _get(results, af, law, cond, alloc)
                 if res is None or cond not in shown[af]:
                     continue
-                ax.plot(res.t, _target_error(res), label=_label(res, alloc), **style)
+                s = _every(len(res.t))
+                ax.plot(res.t[s], _target_error(res)[s], label=_label(res, alloc), **style)
             ax.set_title(f"{af}: {cond}", fontsize=8)
             ax.set_xlabel("t [s]")
             ax.set_ylabel("position error [m]")
@@ -405,7 +420,7 @@ def navigation_figure(runs):
     fig, axes = plt.subplots(7, n, figsize=(4.6 * n, 14.0), squeeze=False, sharex="col", constrained_layout=True)
     axis_style = [dict(color="C0"), dict(color="C1"), dict(color="C2")]
     for j, (key, res) in enumerate(runs):
-        t = res.t
+        t, s = res.t, _every(len(res.t))
         blocks = [("position error [m]", res.nav_position - res.position, res.nav_std[:, 6:9], ("N", "E", "D")),
                   ("velocity error [m/s]", res.nav_velocity - res.velocity, res.nav_std[:, 3:6], ("N", "E", "D")),
                   ("attitude error [deg]", np.rad2deg(np.angle(np.exp(1j * (res.nav_attitude - res.Z)))),
@@ -413,8 +428,8 @@ def navigation_figure(runs):
         for r, (label, err, std, names) in enumerate(blocks):
             ax = axes[r, j]
             for i in range(3):
-                ax.plot(t, err[:, i], lw=0.8, label=names[i], **axis_style[i])
-                ax.fill_between(t, -3 * std[:, i], 3 * std[:, i], alpha=0.12, lw=0, **axis_style[i])
+                ax.plot(t[s], err[s, i], lw=0.8, label=names[i], **axis_style[i])
+                ax.fill_between(t[s], -3 * std[s, i], 3 * std[s, i], alpha=0.12, lw=0, **axis_style[i])
             ax.set_ylabel(label)
             inside = np.mean(np.abs(err) <= 3 * std, axis=0)  # the fraction of samples inside the band
             ax.text(0.01, 0.02, "inside 3σ: " + ", ".join(f"{nm} {100 * f:.0f} %" for nm, f in zip(names, inside)),
