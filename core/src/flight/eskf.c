@@ -4,15 +4,12 @@
 #include <string.h>
 
 #include "tiltri/tt_check.h"
+#include "quat_internal.h"
 
 #ifdef TT_SINGLE_PRECISION
-#define ek_atan2 atan2f
 #define ek_expm1 expm1f
-#define EK_SMALL_ANGLE TT_R(1e-5)
 #else
-#define ek_atan2 atan2
 #define ek_expm1 expm1
-#define EK_SMALL_ANGLE TT_R(1e-10)
 #endif
 
 #define N TT_ESKF_N
@@ -58,56 +55,6 @@ tt_status tt_eskf_check(const tt_eskf_params *p, const char **field)
     return TT_OK;
 }
 
-/* ---- quaternion helpers ------------------------------------------------------------------ */
-
-/* c = a (x) b, Hamilton */
-static void qmul(const tt_real a[4], const tt_real b[4], tt_real c[4])
-{
-    c[0] = a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3];
-    c[1] = a[0] * b[1] + a[1] * b[0] + a[2] * b[3] - a[3] * b[2];
-    c[2] = a[0] * b[2] - a[1] * b[3] + a[2] * b[0] + a[3] * b[1];
-    c[3] = a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0];
-}
-
-/* q{theta}, Sola (101) */
-static void qexp(const tt_real th[3], tt_real q[4])
-{
-    const tt_real a = tt_sqrt(th[0] * th[0] + th[1] * th[1] + th[2] * th[2]);
-    tt_real k;
-    if (a < EK_SMALL_ANGLE) {
-        q[0] = 1;
-        k = TT_R(0.5);
-    } else {
-        q[0] = tt_cos(TT_R(0.5) * a);
-        k = tt_sin(TT_R(0.5) * a) / a;
-    }
-    q[1] = k * th[0];
-    q[2] = k * th[1];
-    q[3] = k * th[2];
-}
-
-static void qnormalize(tt_real q[4])
-{
-    const tt_real n = tt_sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
-    int i;
-    for (i = 0; i < 4; ++i) q[i] /= n;
-}
-
-/* R(q), body to NED */
-static void qrot(const tt_real q[4], tt_real R[3][3])
-{
-    const tt_real w = q[0], x = q[1], y = q[2], z = q[3];
-    R[0][0] = 1 - 2 * (y * y + z * z);
-    R[0][1] = 2 * (x * y - w * z);
-    R[0][2] = 2 * (x * z + w * y);
-    R[1][0] = 2 * (x * y + w * z);
-    R[1][1] = 1 - 2 * (x * x + z * z);
-    R[1][2] = 2 * (y * z - w * x);
-    R[2][0] = 2 * (x * z - w * y);
-    R[2][1] = 2 * (y * z + w * x);
-    R[2][2] = 1 - 2 * (x * x + y * y);
-}
-
 /* ---- nominal propagation ----------------------------------------------------------------- */
 
 /* one IMU sample (gyro, accel, dt) on (q, v, p) with the biases bg, ba (tt_eskf.h) */
@@ -117,7 +64,7 @@ static void nominal_step(const tt_eskf_params *pr, tt_real q[4], tt_real v[3], t
     const tt_real dt = imu[6];
     tt_real R[3][3], a[3], acc[3], th[3], dq[4], qn[4];
     int i;
-    qrot(q, R);
+    tt_q_rot(q, R);
     for (i = 0; i < 3; ++i) a[i] = imu[3 + i] - ba[i];
     for (i = 0; i < 3; ++i) acc[i] = R[i][0] * a[0] + R[i][1] * a[1] + R[i][2] * a[2];
     acc[2] += pr->g;
@@ -126,9 +73,9 @@ static void nominal_step(const tt_eskf_params *pr, tt_real q[4], tt_real v[3], t
         v[i] += acc[i] * dt;
         th[i] = (imu[i] - bg[i]) * dt;
     }
-    qexp(th, dq);
-    qmul(q, dq, qn);
-    qnormalize(qn);
+    tt_q_exp(th, dq);
+    tt_q_mul(q, dq, qn);
+    tt_q_normalize(qn);
     for (i = 0; i < 4; ++i) q[i] = qn[i];
 }
 
@@ -163,13 +110,13 @@ static tt_status horizon_step(const tt_eskf_params *pr, tt_eskf_state *s, const 
     tt_real q[4], v[3], p[3], bp[3], bb;
     int i, j, k, c, d, on[NB];
 
-    qrot(s->q, R);
+    tt_q_rot(s->q, R);
     for (i = 0; i < 3; ++i) {
         a[i] = imu[3 + i] - s->ba[i];
         th[i] = (imu[i] - s->bg[i]) * dt;
     }
-    qexp(th, dq);
-    qrot(dq, Ri);
+    tt_q_exp(th, dq);
+    tt_q_rot(dq, Ri);
     memset(F, 0, sizeof F);
     for (i = 0; i < NK; ++i) F[i][i] = 1;
     for (i = 0; i < 3; ++i) {
@@ -316,9 +263,9 @@ static int fuse_scalar(const tt_eskf_params *pr, tt_eskf_state *s, const tt_real
     }
     symmetrise(Pn);
     /* injection */
-    qexp(dx, dq);
-    qmul(s->q, dq, q);
-    qnormalize(q);
+    tt_q_exp(dx, dq);
+    tt_q_mul(s->q, dq, q);
+    tt_q_normalize(q);
     if (!all_finite_P((const tt_real(*)[N])Pn) || !tt_all_finite(q, 4) || !tt_all_finite(dx, N)) return 0;
     memcpy(s->P, Pn, sizeof Pn);
     for (i = 0; i < 4; ++i) s->q[i] = q[i];
@@ -378,10 +325,10 @@ static void fuse_baro_now(const tt_eskf_params *pr, tt_eskf_state *s, tt_real h_
 static void fuse_mag_now(const tt_eskf_params *pr, tt_eskf_state *s, tt_real yaw)
 {
     tt_real H[N], R[3][3], n, d;
-    qrot(s->q, R);
+    tt_q_rot(s->q, R);
     n = R[0][0] * R[0][0] + R[1][0] * R[1][0];
-    d = yaw - ek_atan2(R[1][0], R[0][0]);
-    s->innov_mag = ek_atan2(tt_sin(d), tt_cos(d));
+    d = yaw - tt_q_atan2(R[1][0], R[0][0]);
+    s->innov_mag = tt_q_atan2(tt_sin(d), tt_cos(d));
     if (n < TT_R(1e-6)) {
         s->var_mag = 0;
         s->ratio_mag = 0;
@@ -463,7 +410,7 @@ tt_status tt_eskf_reset(const tt_eskf_params *p, tt_eskf_state *s, const tt_real
     nq = q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3];
     if (!(nq > 0)) return TT_ERR_INPUT_NONFINITE;
     memset(s, 0, sizeof *s);
-    qnormalize(q);
+    tt_q_normalize(q);
     for (i = 0; i < 4; ++i) s->q[i] = s->oq[i] = q[i];
     for (i = 0; i < 3; ++i) {
         s->p[i] = s->op[i] = pp[i];
@@ -610,20 +557,11 @@ tt_status tt_eskf_fuse_mag_yaw(const tt_eskf_params *p, tt_eskf_state *s, tt_rea
 void tt_eskf_output_get(const tt_eskf_params *p, const tt_eskf_state *s, tt_eskf_output *out)
 {
     const tt_real *q;
-    tt_real w, x, y, z, r11, r21;
     int i;
     (void)p;
     if (!s || !out) return;
     q = s->oq;
-    w = q[0];
-    x = q[1];
-    y = q[2];
-    z = q[3];
-    r11 = 1 - 2 * (y * y + z * z);
-    r21 = 2 * (x * y + w * z);
-    out->Z[0] = ek_atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y));
-    out->Z[1] = ek_atan2(-2 * (x * z - w * y), tt_sqrt(r11 * r11 + r21 * r21));
-    out->Z[2] = ek_atan2(r21, r11);
+    tt_q_euler(q, out->Z);
     for (i = 0; i < 4; ++i) out->q[i] = q[i];
     for (i = 0; i < 3; ++i) {
         out->Omega[i] = s->gyro_last[i] - s->bg[i];

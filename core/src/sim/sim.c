@@ -72,6 +72,22 @@ static void putn(double *dst, long at, const double *src, int n)
         for (i = 0; i < n; ++i) dst[at + i] = src[i];
 }
 
+void tt_actuation_record_idle(tt_actuation_record *rec)
+{
+    int i;
+    for (i = 0; i < 4; ++i) rec->wrench_cmd[i] = rec->alloc_error[i] = 0.0;
+    for (i = 0; i < 3; ++i) {
+        rec->position_sp[i] = 0.0;
+        rec->eta_hat[i] = 1.0;
+        rec->nav_position[i] = rec->nav_velocity[i] = rec->nav_attitude[i] = 0.0;
+    }
+    rec->saturated = rec->fault_flags = rec->lost = rec->nav_status = 0;
+    rec->hover_thrust = rec->nav_gnss_ratio = 0.0;
+    for (i = 0; i < 9; ++i) rec->nav_std[i] = 0.0;
+    for (i = 0; i < 8; ++i) rec->nav_innov[i] = rec->nav_ratio[i] = 0.0;
+    for (i = 0; i < 4; ++i) rec->nav_bias[i] = rec->nav_bias_std[i] = 0.0;
+}
+
 static void stop(tt_sim_report *rep, int status, long rows, double t, const double *x, int nx)
 {
     int i;
@@ -275,17 +291,7 @@ tt_status tt_sim_run(const tt_sim_params *sp, const tt_sim_plant *plant, const d
 
     ctrl_dt = sp->substeps * sp->plant_dt;
     pm->start(plant->params, sp->plant_dt, plant->work);
-    for (q = 0; q < 4; ++q) arec.wrench_cmd[q] = arec.alloc_error[q] = 0.0;
-    for (q = 0; q < 3; ++q) {
-        arec.position_sp[q] = 0.0;
-        arec.eta_hat[q] = 1.0;
-    }
-    arec.saturated = arec.fault_flags = arec.lost = arec.nav_status = 0;
-    arec.hover_thrust = arec.nav_gnss_ratio = 0.0;
-    for (q = 0; q < 9; ++q) arec.nav_std[q] = 0.0;
-    for (q = 0; q < 8; ++q) arec.nav_innov[q] = arec.nav_ratio[q] = 0.0;
-    for (q = 0; q < 4; ++q) arec.nav_bias[q] = arec.nav_bias_std[q] = 0.0;
-    for (q = 0; q < 3; ++q) arec.nav_position[q] = arec.nav_velocity[q] = arec.nav_attitude[q] = 0.0;
+    tt_actuation_record_idle(&arec);
     row.log = log;
     row.ref = &ref;
     row.srec = &srec;

@@ -24,6 +24,12 @@ tt_status tt_sim_sample(const tt_sim_params *sp, const tt_sim_plant *plant, cons
                         int last, const tt_output *out, const double *direct, double *x, double *input, double *next,
                         tt_actuation_record *arec, const tt_sim_row *row, tt_sim_report *rep);
 
+/* An actuation record with nothing to report: no wrench demanded, no allocation error, nothing
+ * saturated, no position set-point, every rotor effectiveness 1, no fault, no lost axis, no
+ * navigation filter (what a stage without a flight stack or a filter leaves, and the loop's record
+ * before the first sample). */
+void tt_actuation_record_idle(tt_actuation_record *rec);
+
 /* The checks of the loop before a run from x0: plant model sizes and functions (an input of 3
  * torques unless with_act), plant step, substeps, n_samples, compute_delay, the plant's params,
  * the command and x0 finite. TT_OK or TT_ERR_PARAM. */

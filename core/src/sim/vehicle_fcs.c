@@ -3,6 +3,9 @@
 
 #include "tiltri/flight/tt_outer.h" /* tt_reject */
 
+#include "../flight/quat_internal.h"
+#include "sim_internal.h" /* tt_actuation_record_idle */
+
 /* names of a part's members, "thrust.kp" or "alloc.yaw": the part's check names the member */
 static tt_status prefixed(tt_status st, const char **field, const char *part_field, const char *const names[][2],
                           int n)
@@ -20,22 +23,6 @@ static tt_status prefixed(tt_status st, const char **field, const char *part_fie
     *field = part_field;
     return st;
 }
-
-static void idle_record(tt_actuation_record *rec)
-{
-    int i;
-    for (i = 0; i < 3; ++i) {
-        rec->position_sp[i] = 0.0;
-        rec->eta_hat[i] = 1.0;
-    }
-    rec->fault_flags = rec->lost = rec->nav_status = 0;
-    rec->hover_thrust = rec->nav_gnss_ratio = 0.0;
-    for (i = 0; i < 3; ++i) rec->nav_position[i] = rec->nav_velocity[i] = rec->nav_attitude[i] = 0.0;
-    for (i = 0; i < 9; ++i) rec->nav_std[i] = 0.0;
-    for (i = 0; i < 8; ++i) rec->nav_innov[i] = rec->nav_ratio[i] = 0.0;
-    for (i = 0; i < 4; ++i) rec->nav_bias[i] = rec->nav_bias_std[i] = 0.0;
-}
-
 
 /* the filter's delay of a sensor's reading: floor(delay / N + 1/2) filter samples */
 static int nav_delay(int delay, int n) { return (2 * delay + n) / (2 * n); }
@@ -132,47 +119,16 @@ static void body_to_ned(const tt_real Z[3], const tt_real f[3], tt_real a[3])
     a[2] = -st * f[0] + sf * ct * f[1] + cf * ct * f[2];
 }
 
-#ifdef TT_SINGLE_PRECISION
-#define nav_atan2 atan2f
-#define NAV_SMALL_ANGLE TT_R(1e-5)
-#else
-#define nav_atan2 atan2
-#define NAV_SMALL_ANGLE TT_R(1e-10)
-#endif
-
-static void qmul(const tt_real a[4], const tt_real b[4], tt_real c[4])
-{
-    c[0] = a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3];
-    c[1] = a[0] * b[1] + a[1] * b[0] + a[2] * b[3] - a[3] * b[2];
-    c[2] = a[0] * b[2] - a[1] * b[3] + a[2] * b[0] + a[3] * b[1];
-    c[3] = a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0];
-}
-
-static void qnormalize(tt_real q[4])
-{
-    const tt_real n = tt_sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
-    int i;
-    for (i = 0; i < 4; ++i) q[i] /= n;
-}
-
 /* q <- q (x) q{w dt} (tt_eskf.h's q{theta}), normalised */
 static void qpropagate(tt_real q[4], const tt_real w[3], tt_real dt)
 {
     const tt_real th[3] = {w[0] * dt, w[1] * dt, w[2] * dt};
-    const tt_real a = tt_sqrt(th[0] * th[0] + th[1] * th[1] + th[2] * th[2]);
-    tt_real d[4], k, r[4];
+    tt_real d[4], r[4];
     int i;
-    if (a < NAV_SMALL_ANGLE) {
-        d[0] = 1;
-        k = TT_R(0.5);
-    } else {
-        d[0] = tt_cos(TT_R(0.5) * a);
-        k = tt_sin(TT_R(0.5) * a) / a;
-    }
-    for (i = 0; i < 3; ++i) d[1 + i] = k * th[i];
-    qmul(q, d, r);
+    tt_q_exp(th, d);
+    tt_q_mul(q, d, r);
     for (i = 0; i < 4; ++i) q[i] = r[i];
-    qnormalize(q);
+    tt_q_normalize(q);
 }
 
 /* q of ZYX Euler angles Z (body to NED) */
@@ -187,23 +143,13 @@ static void q_of_euler(const double Z[3], tt_real q[4])
     q[3] = cr * cp * sy - sr * sp * cy;
 }
 
-/* ZYX Euler angles of q (tt_eskf.h's) */
-static void euler_of_q(const tt_real q[4], tt_real Z[3])
-{
-    const tt_real w = q[0], x = q[1], y = q[2], z = q[3];
-    const tt_real r11 = 1 - 2 * (y * y + z * z), r21 = 2 * (x * y + w * z);
-    Z[0] = nav_atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y));
-    Z[1] = nav_atan2(-2 * (x * z - w * y), tt_sqrt(r11 * r11 + r21 * r21));
-    Z[2] = nav_atan2(r21, r11);
-}
-
 /* R(q) f, body to NED */
 static void qrotate(const tt_real q[4], const tt_real f[3], tt_real a[3])
 {
-    const tt_real w = q[0], x = q[1], y = q[2], z = q[3];
-    a[0] = (1 - 2 * (y * y + z * z)) * f[0] + 2 * (x * y - w * z) * f[1] + 2 * (x * z + w * y) * f[2];
-    a[1] = 2 * (x * y + w * z) * f[0] + (1 - 2 * (x * x + z * z)) * f[1] + 2 * (y * z - w * x) * f[2];
-    a[2] = 2 * (x * z - w * y) * f[0] + 2 * (y * z + w * x) * f[1] + (1 - 2 * (x * x + y * y)) * f[2];
+    tt_real R[3][3];
+    int i;
+    tt_q_rot(q, R);
+    for (i = 0; i < 3; ++i) a[i] = R[i][0] * f[0] + R[i][1] * f[1] + R[i][2] * f[2];
 }
 
 /* the heading of a body field m with roll phi and pitch theta, declination added (tt_vehicle_fcs.h) */
@@ -230,7 +176,7 @@ static void nav_output(const tt_vehicle_fcs_params *p, tt_vehicle_fcs_state *s, 
         qpropagate(s->nav_q, w, (tt_real)p->dt);
         inv[0] = s->nav_q[0];
         for (i = 1; i < 4; ++i) inv[i] = -s->nav_q[i];
-        qmul(inv, s->nav_out.q, e);
+        tt_q_mul(inv, s->nav_out.q, e);
         for (i = 0; i < 3; ++i) w[i] = (e[0] >= 0 ? 2 : -2) * e[1 + i] * g; /* the small-angle rotation vector */
         qpropagate(s->nav_q, w, TT_R(1.0));
         return;
@@ -245,10 +191,10 @@ static void nav_output(const tt_vehicle_fcs_params *p, tt_vehicle_fcs_state *s, 
         return;
     inv[0] = old[0];
     for (i = 1; i < 4; ++i) inv[i] = -old[i];
-    qmul(s->nav_out.q, inv, d);
-    qmul(d, s->nav_q, r);
+    tt_q_mul(s->nav_out.q, inv, d);
+    tt_q_mul(d, s->nav_q, r);
     for (i = 0; i < 4; ++i) s->nav_q[i] = r[i];
-    qnormalize(s->nav_q);
+    tt_q_normalize(s->nav_q);
 }
 
 /* One controller sample of navigation (nav = 1, tt_vehicle_fcs.h): the filter, the sensors, and the
@@ -304,7 +250,7 @@ static tt_status navigate(const tt_vehicle_fcs_params *p, tt_vehicle_fcs_state *
     }
     ++s->imu_n;
     tr.t = t;
-    euler_of_q(s->nav_q, s->nav_Z);
+    tt_q_euler(s->nav_q, s->nav_Z);
     st = tt_gnss_step(&p->gnss, &s->gnss, &tr, &go);
     if (st == TT_OK) st = tt_baro_step(&p->baro, &s->baro, &tr, &bo);
     if (st == TT_OK) st = tt_mag_step(&p->mag, &s->mag, &tr, &mo);
@@ -332,7 +278,7 @@ static tt_status navigate(const tt_vehicle_fcs_params *p, tt_vehicle_fcs_state *
     }
     if (fused) { /* fused at once only while the horizon's buffer fills */
         nav_output(p, s, 0);
-        euler_of_q(s->nav_q, s->nav_Z);
+        tt_q_euler(s->nav_q, s->nav_Z);
     }
     for (i = 0; i < 3; ++i) {
         m->Z[i] = s->nav_Z[i];
@@ -516,12 +462,12 @@ static tt_status vehicle_actuate(const void *params, void *state, double t, cons
         input[i] = (double)a.w_cmd[i];
         input[3 + i] = (double)a.tilt_cmd[i];
     }
+    tt_actuation_record_idle(rec);
     for (i = 0; i < 4; ++i) {
         rec->wrench_cmd[i] = (double)demand[i];
         rec->alloc_error[i] = (double)a.error[i];
     }
     rec->saturated = a.saturated;
-    idle_record(rec);
     if (p->nav) nav_record(p, s, rec);
     return TT_OK;
 }
