@@ -16,6 +16,9 @@ import tiltri
 
 ROOT = Path(__file__).resolve().parents[1]
 PAPER = ROOT / "scenarios" / "paper.toml"
+#: the laws whose Table 5 outcomes do not depend on what the stack navigates on (the others' gains,
+#: tuned on the true state, have the least margin: docs/flight.md)
+NAV_ROBUST = ("rastc", "pid", "stsmc", "geometric")
 
 
 def paper_dict() -> dict:

@@ -26,7 +26,7 @@ from tiltri.studies.sensing import sensing_row
 from tiltri.studies.vehicle import VEHICLE_CONDITIONS
 
 from doc_numbers import agrees, check, table_quotes, tolerance, unmarked
-from helpers import ROOT
+from helpers import NAV_ROBUST, ROOT
 
 PAGES = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
 CONTEST_DATA = ROOT / "docs" / "data" / "contest"  #: what `make contest` keeps of out/contest (Makefile)
@@ -185,8 +185,7 @@ def namespaces(request, paper_runs) -> dict:
             keys.setdefault("navigation", "truth")
             return [r for r in rows if all(r[k] in (v if isinstance(v, tuple) else (v,)) for k, v in keys.items())]
 
-        robust = ("rastc", "pid", "stsmc", "geometric")  # tests/test_flight.py's NAV_ROBUST
-        return {**_common(), "R": results, "rows": rows, "ROBUST": robust,
+        return {**_common(), "R": results, "rows": rows, "ROBUST": NAV_ROBUST,
                 "row": lambda *k: by_key[k if len(k) == 5 else (*k, "truth")],
                 "select": select,
                 "count": lambda **keys: len(select(**keys))}

@@ -20,7 +20,7 @@ from tiltri.studies import flight as flight_study_module
 from tiltri.studies._common import bundled_scenario
 from tiltri.studies.flight import FLIGHT_COLUMNS, FLIGHT_ONSET_S, flight_conditions, flight_row, flight_variant
 
-from helpers import ROOT
+from helpers import NAV_ROBUST, ROOT
 
 ONSET = FLIGHT_ONSET_S
 
@@ -263,11 +263,6 @@ def test_the_shipped_gains_are_the_tuning_of_the_shipped_flight_contest(airframe
         assert set(t["gains"]) == set(bounds)
         assert all(bounds[k][0] <= v <= bounds[k][1] for k, v in t["gains"].items())
         assert flight_gains(t["law"], airframe) == t["gains"]
-
-
-#: the laws whose Table 5 outcomes do not depend on what the stack navigates on (the others' gains,
-#: tuned on the true state, have the least margin: docs/flight.md)
-NAV_ROBUST = ("rastc", "pid", "stsmc", "geometric")
 
 
 def test_table5_on_the_filter_flies_the_robust_laws_as_on_the_truth(flight_study):
