@@ -115,6 +115,28 @@ def test_one_or_two_workers_and_any_chunking_give_identical_rows(tmp_path):
         assert (a / "out" / f"{stem}.png").exists() and (a / "out" / f"{stem}.pdf").exists()
 
 
+def test_a_campaign_on_the_batch_engine_gives_the_one_world_rows(tmp_path):
+    """run_chunk sends the torque-level runs through the batch engine: each row as tiltri.run_metrics
+    gives it for that sample (status, t_stop, reason and the response indices exactly, the
+    trapezoid indices to 1e-12 relative)."""
+    import tiltri
+    from tiltri.campaign.runner import run_chunk
+
+    plan = load_campaign(write_campaign(tmp_path, samples=9, chunk=9, duration=1.0))
+    got = run_chunk(plan, range(9))
+    assert len(got) == 18
+    for row in got:
+        m, status, t_stop, reason = tiltri.run_metrics(plan.sample(row["sample"])[1], row["controller"])
+        assert (row["status"], row["t_stop"], row["reason"]) == (status, t_stop, reason)
+        for k, v in m.as_dict().items():
+            if isinstance(v, list):
+                continue
+            if k in ("overshoot_max_pct", "settling_max_s", "recovery_s") or k.startswith(("overshoot", "settling")):
+                assert row[k] == v or (v != v and row[k] != row[k]), k
+            else:
+                assert row[k] == pytest.approx(v, rel=1e-12, abs=0.0), k
+
+
 def test_sigkill_half_way_then_rerun_loses_and_duplicates_nothing(tmp_path):
     path = write_campaign(tmp_path, samples=600, chunk=10, duration=1.0)
     out = tmp_path / "killed"
@@ -420,7 +442,15 @@ def test_an_error_in_a_worker_reaches_the_driver_whole(tmp_path, monkeypatch):
             raise ScenarioError(scenario.source, "control.smc.switching_gain_rad_s2", (1.0, 1.0, 1.0), "rejected")
         return real(scenario, name)
 
+    real_batch = runner.run_metrics_batch
+
+    def rejecting_batch(scenarios, name):  # the batch engine's setup refuses the same sample
+        if any(s.name == "test#13" for s in scenarios):
+            raise ScenarioError(scenarios[0].source, "control.smc.switching_gain_rad_s2", (1.0, 1.0, 1.0), "rejected")
+        return real_batch(scenarios, name)
+
     monkeypatch.setattr(runner, "run_metrics", rejecting)  # run_chunk's; the forked workers inherit it
+    monkeypatch.setattr(runner, "run_metrics_batch", rejecting_batch)
     plan = load_campaign(write_campaign(tmp_path, samples=20, chunk=2, duration=0.5))
     with pytest.raises(CampaignError) as info:
         run_campaign(plan, tmp_path / "out", workers=2, progress=False)

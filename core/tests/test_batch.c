@@ -29,6 +29,43 @@ static law_params laws[MAXW];
 static tt_batch_world worlds[MAXW];
 static tt_batch_result results[MAXW];
 static law_state finals[MAXW];
+static tt_sensing_params sensing_p[MAXW]; /* the worlds with a sensing stage (sensed[w]) */
+static tt_sensing_state sensing_s[MAXW];
+static tt_sensing sensing[MAXW];
+static int sensed[MAXW];
+static law_state ctrl_state[MAXW]; /* TT_BATCH_CONTROLLER: each world's law */
+static tt_controller ctrls[MAXW];
+
+/* world w's sensing stage, fresh: a noisy gyro and accelerometer (seeded by w), a 40 Hz gyro
+ * low-pass, the Mahony estimator on odd worlds */
+static void sensing_init(int w, const double *x0)
+{
+    tt_sensing_params *p = &sensing_p[w];
+    tt_truth truth;
+    int i;
+    tt_sensors_ideal(&p->sensors, 1e-3);
+    p->sensors.gyro.noise_density = 0.003;
+    p->sensors.gyro.bias[1] = 0.01;
+    p->sensors.gyro.seed = p->sensors.accel.seed = p->sensors.heading.seed = (uint64_t)(100 + w);
+    p->sensors.accel.noise_density = 0.002;
+    p->sensors.heading.noise_density = 0.001;
+    p->lpf.cutoff_hz = 40;
+    p->lpf.sample_hz = 1000;
+    p->mahony.k_P = 1;
+    p->mahony.k_I = TT_R(0.1);
+    p->mahony.w_heading = 1;
+    p->mahony.g = TT_R(9.80665);
+    p->mahony.accel_band = TT_R(0.1);
+    for (i = 0; i < 3; ++i) p->mahony.b0[i] = 0;
+    p->estimator = w % 2;
+    for (i = 0; i < 3; ++i) {
+        truth.Z[i] = x0[i];
+        truth.Omega[i] = x0[3 + i];
+        truth.specific_force[i] = 0;
+    }
+    CHECK(tt_sensing_init(p, &sensing_s[w], &truth, 0, 0) == TT_OK);
+    tt_sensing_bind(&sensing[w], p, &sensing_s[w]);
+}
 
 static int same_bits(const double *a, const double *b, int n)
 {
@@ -85,11 +122,12 @@ static int matches_alone(int law, int w, int verbose)
     plant.model = &tt_attitude_model;
     plant.params = &plants[w];
     plant.work = &aw;
-    tt_sim_run(&sims[w], &plant, worlds[w].x0, 0, &c, 0, &log, &rep);
+    if (sensed[w]) sensing_init(w, worlds[w].x0); /* the batch's stage advanced: a fresh one */
+    tt_sim_run(&sims[w], &plant, worlds[w].x0, sensed[w] ? &sensing[w] : 0, &c, 0, &log, &rep);
     series_metrics(rep.rows, &m);
     ok &= r->status == rep.status && r->rows == rep.rows && r->nonfinite == rep.nonfinite;
     ok &= same_bits(&r->t_stop, &rep.t_stop, 1) && same_bits(r->x_stop, rep.x_stop, TT_PLANT_NX);
-    ok &= memcmp(&finals[w], &s, law == TT_BATCH_SMC ? sizeof s.smc : sizeof s.rastc) == 0;
+    if (worlds[w].law_state) ok &= memcmp(&finals[w], &s, law == TT_BATCH_SMC ? sizeof s.smc : sizeof s.rastc) == 0;
     if (rep.rows >= 2) {
         ok &= same_bits(&r->ise, &m.ise, 1) && same_bits(r->ise_axis, m.ise_axis, 3) && same_bits(&r->iae, &m.iae, 1)
               && same_bits(&r->itae, &m.itae, 1) && same_bits(&r->energy, &m.energy, 1)
@@ -167,6 +205,7 @@ static void make_world(int law, int w, double duration, int variety)
     worlds[w].plant = pp;
     worlds[w].law = &laws[w];
     worlds[w].law_state = &finals[w];
+    sensed[w] = 0;
 }
 
 static int run_batch(int law, int n)
@@ -284,6 +323,156 @@ static void check_substeps(void)
     printf("substeps 4: 7 worlds equal to tt_sim_run\n");
 }
 
+/* Sensing stages (noise, bias, low-pass; the estimator on odd worlds) on every other world: the
+ * vector passes read the stage's measurement, and each world equals tt_sim_run with its stage */
+static void check_sensing(int law, int n)
+{
+    const int kind = law > TT_BATCH_RASTC ? TT_BATCH_RASTC : law;
+    int w, good = 0, completed = 0;
+    for (w = 0; w < n; ++w) {
+        make_world(law, w, 2.0, 1);
+        if (w % 2 == 0) continue;
+        sensed[w] = 1;
+        sensing_init(w, worlds[w].x0);
+        worlds[w].sensing = &sensing[w];
+    }
+    CHECK(run_batch(kind, n) == TT_OK);
+    for (w = 0; w < n; ++w) {
+        good += matches_alone(kind, w, 0);
+        completed += results[w].status == TT_OK;
+    }
+    printf("sensing (law %d), %d worlds, every other one sensed: %d equal to tt_sim_run (%d completed)\n", law, n,
+           good, completed);
+    CHECK(good == n && completed >= n / 2);
+}
+
+/* The same worlds run as each world's own tt_controller (TT_BATCH_CONTROLLER, the path of every
+ * law without vector passes), sensed or not: results bit for bit those of the vector passes */
+static void check_controller_path(int law, int n)
+{
+    static tt_batch_result vec[MAXW];
+    const int kind = law > TT_BATCH_RASTC ? TT_BATCH_RASTC : law;
+    int w;
+    for (w = 0; w < n; ++w) {
+        make_world(law, w, 2.0, 1);
+        if (w % 3 == 1) {
+            sensed[w] = 1;
+            sensing_init(w, worlds[w].x0);
+            worlds[w].sensing = &sensing[w];
+        }
+    }
+    CHECK(run_batch(kind, n) == TT_OK);
+    memcpy(vec, results, sizeof(tt_batch_result) * (size_t)n);
+    for (w = 0; w < n; ++w) {
+        memset(&ctrl_state[w], 0, sizeof ctrl_state[w]);
+        if (kind == TT_BATCH_SMC) {
+            CHECK(tt_smc_init(&laws[w].smc, &ctrl_state[w].smc) == TT_OK);
+            tt_controller_smc(&ctrls[w], &laws[w].smc, &ctrl_state[w].smc);
+        } else {
+            CHECK(tt_rastc_init(&laws[w].rastc, &ctrl_state[w].rastc) == TT_OK);
+            tt_controller_rastc(&ctrls[w], &laws[w].rastc, &ctrl_state[w].rastc);
+        }
+        worlds[w].controller = &ctrls[w];
+        worlds[w].law = 0;
+        worlds[w].law_state = 0;
+        if (sensed[w]) sensing_init(w, worlds[w].x0);
+    }
+    CHECK(run_batch(TT_BATCH_CONTROLLER, n) == TT_OK);
+    for (w = 0; w < n; ++w) CHECK(memcmp(&results[w], &vec[w], sizeof vec[w]) == 0);
+    for (w = 0; w < n; ++w) CHECK(matches_alone(kind, w, 0));
+    printf("controller path (law %d), %d worlds: equal to the vector passes and to tt_sim_run\n", law, n);
+}
+
+/* response windows: a step window and a recovery window followed by the engine, against the same
+ * index formed from tt_sim_run's log (y = y_d + e1; err = max |e1_i| 180/pi) */
+static void check_windows(void)
+{
+    static double ydl[3 * ROWS];
+    tt_batch_window win[3];
+    tt_batch_window_result wr[3];
+    tt_attitude_work aw;
+    tt_sim_plant plant;
+    tt_controller c;
+    tt_log log;
+    tt_sim_report rep;
+    law_state s;
+    long k, nwin[3] = {0, 0, 0};
+    double peak0 = -INFINITY, last_out_t[3] = {NAN, NAN, NAN}, band2 = 0.5, pre = -INFINITY;
+    int out_last[3] = {0, 0, 0}, j;
+    make_world(TT_BATCH_SMC, 0, 20.0, 0);
+    plants[0].n_faults = 2; /* a fault at 14 s the law does not hold, gone at 16 s */
+    plants[0].fault_t[0] = 14.0;
+    plants[0].fault_t[1] = 16.0;
+    for (j = 0; j < 3; ++j) {
+        plants[0].fault_K_u[0][j] = 0.5;
+        plants[0].fault_tau_f[0][j] = 1.0;
+        plants[0].fault_K_u[1][j] = 1.0;
+        plants[0].fault_tau_f[1][j] = 0.0;
+    }
+    memset(win, 0, sizeof win);
+    win[0].kind = TT_BATCH_STEP; /* roll: 3 deg to -3 deg at 10 s (paper_sim's command) */
+    win[0].axis = 0;
+    win[0].t0 = 10.0;
+    win[0].t1 = 14.0;
+    win[0].target = sims[0].command.value[1][0];
+    win[0].sign = -1;
+    win[0].band = 0.02 * fabs(sims[0].command.value[1][0] - sims[0].command.value[0][0]);
+    win[1] = win[0]; /* a band no row meets after the step: never settled */
+    win[1].band = 1e-12;
+    win[2].kind = TT_BATCH_RECOVERY;
+    win[2].t0 = 14.0;
+    win[2].t1 = INFINITY;
+    win[2].t_pre = 13.0;
+    win[2].band = 0.5;
+    worlds[0].n_windows = 3;
+    worlds[0].windows = win;
+    worlds[0].window_results = wr;
+    CHECK(run_batch(TT_BATCH_SMC, 1) == TT_OK);
+    CHECK(results[0].status == TT_OK);
+    memset(&s, 0, sizeof s);
+    CHECK(tt_smc_init(&laws[0].smc, &s.smc) == TT_OK);
+    tt_controller_smc(&c, &laws[0].smc, &s.smc);
+    memset(&log, 0, sizeof log);
+    log.t = tl;
+    log.e1 = e1l;
+    log.u = ul;
+    log.y_d = ydl;
+    plant.model = &tt_attitude_model;
+    plant.params = &plants[0];
+    plant.work = &aw;
+    tt_sim_run(&sims[0], &plant, worlds[0].x0, 0, &c, 0, &log, &rep);
+    for (k = 0; k < rep.rows; ++k) { /* the windows from the log, in the plainest form */
+        const double t = tl[k], y = ydl[3 * k] + e1l[3 * k];
+        double err = fabs(e1l[3 * k]);
+        err = fabs(e1l[3 * k + 1]) > err ? fabs(e1l[3 * k + 1]) : err;
+        err = (fabs(e1l[3 * k + 2]) > err ? fabs(e1l[3 * k + 2]) : err) * (180.0 / 3.141592653589793);
+        for (j = 0; j < 2; ++j)
+            if (t > 10.0 && t <= 14.0) {
+                const int o = fabs(y - win[j].target) > win[j].band;
+                if (j == 0 && -(y - win[0].target) > peak0) peak0 = -(y - win[0].target);
+                if (o) last_out_t[j] = k + 1 < rep.rows ? tl[k + 1] : (double)NAN;
+                out_last[j] = o;
+                ++nwin[j];
+            }
+        if (t >= 13.0 && t < 14.0 && err > pre) pre = err;
+        if (t >= 14.0) {
+            const int o = err > (pre > band2 ? pre : band2);
+            if (o) last_out_t[2] = k + 1 < rep.rows ? tl[k + 1] : (double)NAN;
+            out_last[2] = o;
+            ++nwin[2];
+        }
+    }
+    for (j = 0; j < 3; ++j) CHECK(wr[j].n == nwin[j] && wr[j].n > 1000);
+    CHECK(same_bits(&wr[0].peak, &peak0, 1));
+    CHECK(!out_last[0] && !isnan(last_out_t[0]) && wr[0].value == last_out_t[0] - 10.0);
+    CHECK(out_last[1] && isnan(wr[1].value));
+    CHECK(wr[2].peak == (pre > band2 ? pre : band2));
+    CHECK(!out_last[2] && wr[2].value == last_out_t[2] - 14.0 && wr[2].value > 2.0); /* recovers after 16 s */
+    printf("windows: roll step overshoot peak %.6g rad, settled %.4g s after it; recovery band %.4g deg, %.4g s\n",
+           wr[0].peak, wr[0].value, wr[2].peak, wr[2].value);
+    worlds[0].n_windows = 0;
+}
+
 int main(void)
 {
     static const int laws_[3] = {TT_BATCH_SMC, TT_BATCH_RASTC, TT_BATCH_RASTC + 10};
@@ -298,5 +487,11 @@ int main(void)
         check_shared_command(laws_[k]);
     }
     check_substeps();
+    for (k = 0; k < 3; ++k) {
+        check_sensing(laws_[k], 7);
+        check_controller_path(laws_[k], 7);
+    }
+    check_sensing(TT_BATCH_RASTC, 64);
+    check_windows();
     TEST_MAIN_END();
 }

@@ -11,7 +11,8 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 __all__ = ["Metrics", "compute_metrics", "METRIC_NAMES", "RESPONSE_METRIC_NAMES", "step_response", "recovery_time",
-           "SETTLING_BAND", "RECOVERY_BAND_DEG", "RECOVERY_ENVELOPE_S", "VehicleMetrics", "vehicle_metrics", "VEHICLE_METRIC_NAMES",
+           "ResponseWindow", "response_windows", "response_indices", "SETTLING_BAND", "RECOVERY_BAND_DEG",
+           "RECOVERY_ENVELOPE_S", "VehicleMetrics", "vehicle_metrics", "VEHICLE_METRIC_NAMES",
            "CRASH_ALTITUDE_LOST_M", "CRASH_TILT_DEG"]
 
 METRIC_NAMES = ("ise_rad2s", "ise_deg2s", "iae", "itae", "energy", "chattering")
@@ -168,38 +169,79 @@ def _worst(values: list[float]) -> float:
     return float(np.max(values)) if values else _NAN
 
 
-def _response(t, e1, y_d, setpoints, fault_onsets) -> dict:
-    out: dict = {}
+@dataclass(frozen=True)
+class ResponseWindow:
+    """One window a response index is taken over: a set-point change of one axis (``kind`` "step",
+    overshoot and settling time over t0 < t <= t1) or a fault onset (``kind`` "recovery", recovery
+    time over t0 <= t < t1). The core's batch engine follows the same windows (tt_batch_window)."""
+
+    kind: str
+    axis: int          #: the step's axis, 0..2 (-1 for a recovery)
+    t0: float          #: the change or the onset [s]
+    t1: float          #: the window's end: the next change or onset, or inf [s]
+    a: float = _NAN    #: the step's set-point before [rad]
+    b: float = _NAN    #: and after [rad]
+
+
+def response_windows(setpoints: tuple[np.ndarray, np.ndarray] | None, fault_onsets: tuple[float, ...],
+                     t_first: float, t_last: float) -> list[ResponseWindow]:
+    """The windows of :func:`compute_metrics`' response indices for a run logged from t_first to
+    t_last: per axis, each set-point change that moves it by at least 1e-9 rad, up to the next
+    change or fault onset; each fault onset inside (t_first, t_last), up to the next onset or change."""
+    windows: list[ResponseWindow] = []
     changes: list[float] = []
-    if y_d is not None and setpoints is not None:
+    if setpoints is not None:
         times, values = (np.asarray(x, float) for x in setpoints)
-        y = np.asarray(y_d, float) + e1  # the attitude, Z = y_d + e1
         changes = [float(x) for x in times]
         cuts = sorted(changes + [float(x) for x in fault_onsets])
-        over_all, settle_all = [], []
-        for i, axis in enumerate(_AXES):
-            over, settle = [], []
+        for i in range(len(_AXES)):
             for j, ts in enumerate(times):
                 t_end = min((x for x in cuts if x > ts), default=np.inf)  # the next change or fault onset
                 if abs(values[j + 1, i] - values[j, i]) < _MIN_STEP_RAD:
                     continue
-                o, st = step_response(t, y[:, i], ts, values[j, i], values[j + 1, i], t_end)
-                if o == o:  # a window with samples
-                    over.append(o)
-                    settle.append(st)
+                windows.append(ResponseWindow("step", i, float(ts), float(t_end), float(values[j, i]),
+                                              float(values[j + 1, i])))
+    onsets = sorted(float(x) for x in fault_onsets if t_first < x < t_last)
+    for k, onset in enumerate(onsets):
+        later = [x for x in onsets[k + 1:] + changes if x > onset]
+        windows.append(ResponseWindow("recovery", -1, onset, float(min(later, default=np.inf))))
+    return windows
+
+
+def response_indices(windows: list[ResponseWindow], values: list, steps: bool) -> dict:
+    """The response indices of :class:`Metrics` from each window's value: a step window's
+    (overshoot [%], settling [s]), None when no sample fell in it; a recovery window's time [s].
+    ``steps``: the command has set-points (the overshoot and settling indices apply)."""
+    out: dict = {}
+    if steps:
+        over_all, settle_all = [], []
+        for i, axis in enumerate(_AXES):
+            pairs = [v for w, v in zip(windows, values, strict=True) if w.kind == "step" and w.axis == i
+                     and v is not None]
+            over, settle = [o for o, _ in pairs], [st for _, st in pairs]
             out[f"overshoot_{axis}_pct"], out[f"settling_{axis}_s"] = _worst(over), _worst(settle)
             over_all += over
             settle_all += settle
         out["overshoot_max_pct"], out["settling_max_s"] = _worst(over_all), _worst(settle_all)
-    onsets = sorted(float(x) for x in fault_onsets if t[0] < x < t[-1])
-    if onsets:
-        recovery = []
-        for k, onset in enumerate(onsets):
-            later = [x for x in onsets[k + 1:] + changes if x > onset]
-            recovery.append(recovery_time(t, e1, onset, min(later, default=np.inf)))
-        out["fault_onsets_s"], out["recovery_times_s"] = tuple(onsets), tuple(recovery)
-        out["recovery_s"] = _worst(recovery)
+    rec = [(w.t0, v) for w, v in zip(windows, values, strict=True) if w.kind == "recovery"]
+    if rec:
+        out["fault_onsets_s"], out["recovery_times_s"] = tuple(o for o, _ in rec), tuple(v for _, v in rec)
+        out["recovery_s"] = _worst([v for _, v in rec])
     return out
+
+
+def _response(t, e1, y_d, setpoints, fault_onsets) -> dict:
+    setpoints = setpoints if y_d is not None else None
+    windows = response_windows(setpoints, fault_onsets, t[0], t[-1])
+    y = None if setpoints is None else np.asarray(y_d, float) + e1  # the attitude, Z = y_d + e1
+    values: list = []
+    for w in windows:
+        if w.kind == "step":
+            o, st = step_response(t, y[:, w.axis], w.t0, w.a, w.b, w.t1)
+            values.append((o, st) if o == o else None)  # None: a window without samples
+        else:
+            values.append(recovery_time(t, e1, w.t0, w.t1))
+    return response_indices(windows, values, setpoints is not None)
 
 
 def compute_metrics(t: np.ndarray, e1: np.ndarray, u: np.ndarray, *, y_d: np.ndarray | None = None,

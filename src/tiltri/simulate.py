@@ -12,7 +12,8 @@ import numpy as np
 from . import _core
 from .controllers import (CORE_CONTROLLERS, Controller, NativeLaw, core_controller, load_controller, native_controller,
                           python_controller)
-from .metrics import Metrics, VehicleMetrics, compute_metrics, vehicle_metrics
+from .metrics import (RECOVERY_BAND_DEG, RECOVERY_ENVELOPE_S, SETTLING_BAND, Metrics, VehicleMetrics, compute_metrics,
+                      response_indices, response_windows, vehicle_metrics)
 from .scenario import Scenario, ScenarioError, check_precision, load_scenario
 
 __all__ = ["Result", "simulate", "run_metrics", "run_metrics_batch", "STATE_NAMES"]
@@ -304,31 +305,58 @@ def run_metrics(scenario: Scenario | str | os.PathLike, controller: str | Contro
                             fault_onsets=scenario.fault_onsets), status, rep.t_stop, reason)
 
 
-def run_metrics_batch(scenarios, controller: str = "rastc", *,
+def _batch_windows(s: Scenario):
+    """The response windows of scenario s for the batch engine, as compute_metrics forms them."""
+    sim = s.simulation
+    t_last = float(sim.n_samples * sim.substeps) * sim.plant_step_s  # the last row's t, as the core forms it
+    return (response_windows(s.setpoints, s.fault_onsets, 0.0, t_last), SETTLING_BAND, RECOVERY_BAND_DEG,
+            RECOVERY_ENVELOPE_S)
+
+
+def run_metrics_batch(scenarios, controller: str | NativeLaw = "rastc", *,
                       precision: str = "float64") -> list[tuple[Metrics, str, float, str]]:
     """:func:`run_metrics` of many runs in one call of the core's batch engine (tt_batch.h): the
-    scenarios (or paths) on the paper's torque-level plant with perfect sensing, on one time grid,
-    under ``controller`` ("rastc", "rastc_nocuc" or "smc"), side by side in SIMD lanes.
+    scenarios (or paths) on the paper's torque-level plant, each with its own sensing stage or
+    perfect sensing, on one time grid, under ``controller`` (a law of the core by name, or a
+    :class:`~tiltri.controllers.NativeLaw`), side by side in SIMD lanes (rastc, rastc_nocuc and
+    smc in vector passes; any other law stepped lane by lane).
 
-    Per scenario, (metrics, status, t_stop, reason) as :func:`run_metrics` returns them, with the
-    indices the engine accumulates: ``ise_rad2s``, ``ise_deg2s``, ``iae``, ``itae``, ``energy``,
-    ``chattering`` and the per-axis ISE (equal to run_metrics' to rounding, under 1e-14 relative:
-    the engine sums in time order, numpy pairwise); the step-response and recovery indices are NaN
-    (not accumulated by the engine yet). Status, t_stop and reason equal run_metrics' exactly."""
+    Per scenario, (metrics, status, t_stop, reason) as :func:`run_metrics` returns them: status,
+    t_stop, reason and the step-response and recovery indices exactly; the trapezoid indices
+    (``ise_rad2s``, ``iae``, ``itae``, ``energy``, ``chattering``, per-axis ISE) to rounding, under
+    1e-12 relative (the engine sums in time order, numpy pairwise)."""
     scenarios = [_scenario(s) for s in scenarios]
+    make, name = None, controller
+    if isinstance(controller, str) and controller not in CORE_CONTROLLERS:
+        controller = load_controller(controller, scenarios[0]) if scenarios else controller
+    if isinstance(controller, NativeLaw):
+        law, name = controller, controller.name
+
+        def make(core, s):
+            return native_controller(law, s)(core)
+    elif not (isinstance(controller, str) and controller in CORE_CONTROLLERS):
+        raise ValueError(f"the batch engine runs the core's laws ({', '.join(CORE_CONTROLLERS)}) and native "
+                         f"laws, not {name!r}")
     for s in scenarios:
-        check_precision(s, precision)
+        if isinstance(controller, str):
+            check_precision(s, precision)
     deg2 = (180.0 / math.pi) ** 2
     out = []
-    for s, r in zip(scenarios, _core.run_batch(scenarios, controller, precision), strict=True):
+    runs = _core.run_batch(scenarios, controller if make is None else name, precision, windows=_batch_windows,
+                           make=make)
+    for s, (r, wres) in zip(scenarios, runs, strict=True):
         if r.status == _core.Status.ERR_PARAM:
             raise ScenarioError(s.source, "<scenario>", None, "rejected by the core's plant or loop check")
-        status, reason = _outcome(s, controller, precision, _core.report_of(r))
+        status, reason = _outcome(s, name, precision, _core.report_of(r))
         if status != "completed":
             m = compute_metrics(np.zeros(0), np.zeros((0, 3)), np.zeros((0, 3)))
         else:
+            windows = _batch_windows(s)[0]
+            values = [(None if v.n == 0 else (100.0 * max(0.0, v.peak) / abs(w.b - w.a), v.value))
+                      if w.kind == "step" else v.value for w, v in zip(windows, wres, strict=True)]
             m = Metrics(ise_rad2s=r.ise, ise_deg2s=r.ise * deg2, iae=r.iae, itae=r.itae, energy=r.energy,
                         chattering=r.chattering, ise_roll_deg2s=r.ise_axis[0] * deg2,
-                        ise_pitch_deg2s=r.ise_axis[1] * deg2, ise_yaw_deg2s=r.ise_axis[2] * deg2)
+                        ise_pitch_deg2s=r.ise_axis[1] * deg2, ise_yaw_deg2s=r.ise_axis[2] * deg2,
+                        **response_indices(windows, values, s.setpoints is not None))
         out.append((m, status, r.t_stop, reason))
     return out

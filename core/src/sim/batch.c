@@ -92,7 +92,9 @@ typedef struct {
     tt_real phi[NN][L];                                                      /* exponents, then phi   */
     tt_real u[3][L], e1[3][L];                                               /* output                */
     tt_real yd[3][L], yd1[3][L], yd2[3][L];                                  /* reference             */
-    tt_real tr[4][L];                                                        /* trig of the measured Z */
+    tt_real tr[4][L];                                                        /* trig of the measured Z (float) */
+    tt_real mZ[3][L], mOm[3][L];                                             /* the law's measurement  */
+    double mtr[4][L]; /* the trig of mZ in double: the plant's own (perfect sensing), or libm's of an estimate */
     tt_real dt[L]; /* the sample period, S h (a row, not a scalar: the laws' check of it then
                     * vectorises as every other condition)                                       */
 } law_soa;
@@ -100,6 +102,7 @@ typedef struct {
 typedef struct {
     long world[L];  /* the lane's world (a padding lane: its donor's)          */
     int live[L];    /* 1 while the lane's world runs                           */
+    int sensed[L];  /* the world has a sensing stage                           */
     int st[L];      /* the law's status at this sample                         */
     int fk[L];      /* fault changes passed                                    */
     long cursor[L]; /* the command's trajectory interval                       */
@@ -109,7 +112,10 @@ typedef struct {
     plant_soa P;
     law_soa Q;
     lane_book B;
+    tt_meas M[L]; /* a sensed lane's measurement, as the sensing stage gave it */
     int nl;    /* lanes in use: the chunk's worlds rounded up to a multiple of VL (<= L) */
+    int sens;  /* some lane has a sensing stage */
+    int win;   /* some lane follows response windows */
     int lim;   /* some lane has a torque limit (u_max > 0) */
     int delay; /* some lane has a computation delay */
     int one_sim; /* every lane has the same loop settings (tt_sim_params), so the same command */
@@ -248,7 +254,9 @@ static void init_lane(const batch *b, chunk *c, int l, long w)
     P->ise[l] = P->iae[l] = P->itae[l] = P->en[l] = P->chat[l] = 0;
     for (i = 0; i < 3; ++i) P->ise3[i][l] = P->pe[i][l] = P->pu[i][l] = 0;
 
-    if (b->law == TT_BATCH_SMC) {
+    if (b->law == TT_BATCH_CONTROLLER) {
+        for (i = 0; i < 3; ++i) Q->umax[i][l] = 0; /* the vector passes' limit flag; the law limits itself */
+    } else if (b->law == TT_BATCH_SMC) {
         const tt_smc_params *sp = (const tt_smc_params *)wd->law;
         tt_smc_state s;
         put_outer(Q, l, &sp->outer);
@@ -275,7 +283,15 @@ static void init_lane(const batch *b, chunk *c, int l, long w)
     for (i = 0; i < 3; ++i) Q->u[i][l] = Q->e1[i][l] = 0;
     Q->dt[l] = b->dt;
     c->B.world[l] = w;
+    c->B.sensed[l] = wd->sensing != 0;
     c->B.st[l] = TT_OK;
+    for (j = 0; j < wd->n_windows; ++j) { /* padding lanes share their donor's windows: never live */
+        tt_batch_window_result *r = &wd->window_results[j];
+        if (!c->B.live[l]) break;
+        r->n = 0;
+        r->peak = r->value = r->t_first = r->t_after = NAN;
+        r->outside = r->any_outside = r->has_pre = 0;
+    }
     c->B.fk[l] = 0;
     c->B.cursor[l] = 0;
 }
@@ -304,7 +320,20 @@ static void stop_lane(const batch *b, chunk *c, int l, int status, long rows, do
         r->ise = r->iae = r->itae = r->energy = r->chattering = NAN;
         for (i = 0; i < 3; ++i) r->ise_axis[i] = NAN;
     }
-    if (wd->law_state) get_law_state(b, &c->Q, l, wd->law_state);
+    if (wd->law_state && b->law != TT_BATCH_CONTROLLER) get_law_state(b, &c->Q, l, wd->law_state);
+    for (i = 0; i < wd->n_windows; ++i) { /* each window's index over the rows logged */
+        const tt_batch_window *v = &wd->windows[i];
+        tt_batch_window_result *wr = &wd->window_results[i];
+        if (wr->n == 0) {
+            wr->peak = wr->value = NAN;
+        } else if (wr->outside) {
+            wr->value = NAN;
+        } else if (wr->any_outside) {
+            wr->value = wr->t_after - v->t0;
+        } else {
+            wr->value = v->kind == TT_BATCH_STEP ? wr->t_first - v->t0 : 0.0;
+        }
+    }
     c->B.live[l] = 0;
 }
 
@@ -369,9 +398,9 @@ static void law_trig_pass(chunk *c)
         tt_real Z[3];
         tt_outer_trig tr;
         if (!c->B.live[l]) continue;
-        Z[0] = (tt_real)c->P.x[0][l];
-        Z[1] = (tt_real)c->P.x[1][l];
-        Z[2] = (tt_real)c->P.x[2][l];
+        Z[0] = c->Q.mZ[0][l];
+        Z[1] = c->Q.mZ[1][l];
+        Z[2] = c->Q.mZ[2][l];
         tt_outer_trig_of(Z, &tr);
         c->Q.tr[0][l] = tr.sphi;
         c->Q.tr[1][l] = tr.cphi;
@@ -381,16 +410,72 @@ static void law_trig_pass(chunk *c)
 }
 #define LAW_TRIG(c, q, l) ((c)->Q.tr[q][l])
 #else
-#define LAW_TRIG(c, q, l) ((c)->P.tr[q][l])
+#define LAW_TRIG(c, q, l) ((c)->Q.mtr[q][l])
 #endif
 
-/* the law's inputs of lane l: the measurement (the plant's attitude block), the reference, the trig */
+/* the law's measurement at sample k (at t) of every lane (tt_sim_run): the plant's attitude block
+ * (perfect sensing), or the world's sensing stage on the plant's truth; a stage that fails stops
+ * its world at k */
+static void measure_pass(const batch *b, chunk *c, long k, double t)
+{
+    const int nl = c->nl;
+    int l, i;
+    for (i = 0; i < 3; ++i) {
+        TT_SIMD
+        for (l = 0; l < nl; ++l) {
+            c->Q.mZ[i][l] = (tt_real)c->P.x[i][l];
+            c->Q.mOm[i][l] = (tt_real)c->P.x[3 + i][l];
+        }
+    }
+#ifndef TT_SINGLE_PRECISION
+    for (i = 0; i < 4; ++i)
+        for (l = 0; l < nl; ++l) c->Q.mtr[i][l] = c->P.tr[i][l];
+#endif
+    if (!c->sens) return;
+    for (l = 0; l < nl; ++l) {
+        const tt_batch_world *wd = &b->worlds[c->B.world[l]];
+        const tt_sensing *sn = wd->sensing;
+        tt_attitude_work w; /* the plant's work as the one-world step leaves it: the end state's trig kept */
+        tt_truth truth;
+        tt_sensing_record rec;
+        double x[NX];
+        tt_status st;
+        if (!c->B.live[l] || !c->B.sensed[l]) continue;
+        lane_x(&c->P, l, 0, x);
+        w.trig_ok = 1;
+        w.trig_at[0] = x[0];
+        w.trig_at[1] = x[1];
+        for (i = 0; i < 4; ++i) w.trig[i] = c->P.tr[i][l];
+        tt_attitude_model.truth(wd->plant, &w, x, &truth);
+        st = sn->step(sn->params, sn->state, &truth, &c->M[l], &rec);
+        if (st != TT_OK) {
+            stop_lane(b, c, l, st, k, t, x, 0);
+            continue;
+        }
+        for (i = 0; i < 3; ++i) {
+            c->Q.mZ[i][l] = c->M[l].Z[i];
+            c->Q.mOm[i][l] = c->M[l].Omega[i];
+        }
+#ifndef TT_SINGLE_PRECISION
+        { /* the law's own trig of its measured attitude (an estimate differs from the plant's) */
+            tt_outer_trig tr;
+            tt_outer_trig_of(c->M[l].Z, &tr);
+            c->Q.mtr[0][l] = tr.sphi;
+            c->Q.mtr[1][l] = tr.cphi;
+            c->Q.mtr[2][l] = tr.sth;
+            c->Q.mtr[3][l] = tr.cth;
+        }
+#endif
+    }
+}
+
+/* the law's inputs of lane l: the measurement, the reference, the trig */
 TT_INLINE void lane_inputs(const chunk *c, int l, tt_meas *m, tt_ref *ref, tt_outer_trig *tr)
 {
     int i;
     for (i = 0; i < 3; ++i) {
-        m->Z[i] = (tt_real)c->P.x[i][l];
-        m->Omega[i] = (tt_real)c->P.x[3 + i][l];
+        m->Z[i] = c->Q.mZ[i][l];
+        m->Omega[i] = c->Q.mOm[i][l];
         ref->yd[i] = c->Q.yd[i][l];
         ref->yd_dot[i] = c->Q.yd1[i][l];
         ref->yd_ddot[i] = c->Q.yd2[i][l];
@@ -617,8 +702,46 @@ static void rastc_pass_10_nocuc(chunk *c) { rastc_pass(c, 10, 0, 1); }
 /* any other shape: the same passes, the back pass scalar across the lanes */
 static void rastc_pass_any(const batch *b, chunk *c) { rastc_pass(c, b->nn, b->cuc, 1); }
 
+/* TT_BATCH_CONTROLLER: each running lane's own law, called with the inputs tt_sim_run gives it */
+static void controller_pass(const batch *b, chunk *c)
+{
+    const int nl = c->nl;
+    int l, i;
+    for (l = 0; l < nl; ++l) {
+        const tt_controller *ct = b->worlds[c->B.world[l]].controller;
+        tt_meas m;
+        tt_ref ref;
+        tt_output out;
+        if (!c->B.live[l]) continue;
+        if (c->B.sensed[l]) {
+            m = c->M[l];
+        } else {
+            for (i = 0; i < 3; ++i) {
+                m.Z[i] = c->Q.mZ[i][l];
+                m.Omega[i] = m.gyro[i] = m.gyro_filtered[i] = c->Q.mOm[i][l];
+                m.accel[i] = 0;
+            }
+        }
+        for (i = 0; i < 3; ++i) {
+            ref.yd[i] = c->Q.yd[i][l];
+            ref.yd_dot[i] = c->Q.yd1[i][l];
+            ref.yd_ddot[i] = c->Q.yd2[i][l];
+        }
+        clear_output(&out);
+        c->B.st[l] = ct->step(ct->params, ct->state, &m, &ref, b->dt, &out);
+        for (i = 0; i < 3; ++i) {
+            c->Q.u[i][l] = out.u[i];
+            c->Q.e1[i][l] = out.e1[i];
+        }
+    }
+}
+
 static void law_pass(const batch *b, chunk *c)
 {
+    if (b->law == TT_BATCH_CONTROLLER) {
+        PROF(c, PROF_LAW, controller_pass(b, c));
+        return;
+    }
 #ifdef TT_SINGLE_PRECISION
     law_trig_pass(c);
 #endif
@@ -661,6 +784,58 @@ TT_INLINE void row_lane(plant_soa *P, const law_soa *Q, int l, const int first, 
     }
 }
 
+/* NaN-propagating max, as numpy's */
+static double max_nan(double m, double v) { return (v > m || v != v) ? v : m; }
+
+/* row k (at t) of every running lane into its response windows (tt_batch.h) */
+static void window_pass(const batch *b, chunk *c, double t)
+{
+    const int nl = c->nl;
+    int l;
+    for (l = 0; l < nl; ++l) {
+        const tt_batch_world *wd = &b->worlds[c->B.world[l]];
+        long j;
+        if (!c->B.live[l]) continue;
+        for (j = 0; j < wd->n_windows; ++j) {
+            const tt_batch_window *v = &wd->windows[j];
+            tt_batch_window_result *r = &wd->window_results[j];
+            int out;
+            if (v->kind == TT_BATCH_STEP) {
+                double y, pk;
+                if (!(t > v->t0 && t <= v->t1)) continue;
+                y = (double)c->Q.yd[v->axis][l] + (double)c->Q.e1[v->axis][l];
+                out = fabs(y - v->target) > v->band;
+                pk = (y - v->target) * v->sign;
+                if (r->n == 0) {
+                    r->t_first = t;
+                    r->peak = pk;
+                } else {
+                    r->peak = max_nan(r->peak, pk);
+                }
+            } else {
+                double err = fabs((double)c->Q.e1[0][l]);
+                err = max_nan(err, fabs((double)c->Q.e1[1][l]));
+                err = max_nan(err, fabs((double)c->Q.e1[2][l]));
+                err = err * (180.0 / 3.141592653589793238462643383279502884); /* numpy's rad2deg */
+                if (t >= v->t_pre && t < v->t0) { /* the pre-onset envelope */
+                    r->peak = r->has_pre ? max_nan(r->peak, err) : err;
+                    r->has_pre = 1;
+                }
+                if (!(t >= v->t0 && t < v->t1)) continue;
+                if (r->n == 0) {
+                    r->t_first = t;
+                    r->peak = r->has_pre && r->peak > v->band ? r->peak : v->band;
+                }
+                out = err > r->peak;
+            }
+            if (!out && r->outside) r->t_after = t;
+            r->any_outside |= out;
+            r->outside = out;
+            ++r->n;
+        }
+    }
+}
+
 static void row_pass(const batch *b, chunk *c, long k)
 {
     const int nl = c->nl;
@@ -674,6 +849,7 @@ static void row_pass(const batch *b, chunk *c, long k)
         TT_SIMD
         for (l = 0; l < nl; ++l) row_lane(&c->P, &c->Q, l, 0, t, tp);
     }
+    if (c->win) window_pass(b, c, t);
     /* the input over this sample: this sample's, or with a computation delay the last one's */
     if (k == 0 || !c->delay)
         for (i = 0; i < 3; ++i)
@@ -922,8 +1098,8 @@ static void run_chunk(const batch *b, chunk *c, long base, int m)
         plant.params = wd->plant;
         plant.work = 0;
         st = tt_sim_check(wd->sim, &plant, wd->x0, 0);
-        if (st == TT_OK) st = b->law == TT_BATCH_SMC ? tt_smc_check((const tt_smc_params *)wd->law, 0)
-                                                    : tt_rastc_check((const tt_rastc_params *)wd->law, 0);
+        if (st == TT_OK && b->law == TT_BATCH_SMC) st = tt_smc_check((const tt_smc_params *)wd->law, 0);
+        if (st == TT_OK && b->law == TT_BATCH_RASTC) st = tt_rastc_check((const tt_rastc_params *)wd->law, 0);
         c->B.live[l] = st == TT_OK;
         if (st == TT_OK) {
             if (donor < 0) donor = base + l;
@@ -938,10 +1114,16 @@ static void run_chunk(const batch *b, chunk *c, long base, int m)
             for (i = 0; i < NX; ++i) r->x_stop[i] = wd->x0[i];
             r->ise = r->iae = r->itae = r->energy = r->chattering = NAN;
             for (i = 0; i < 3; ++i) r->ise_axis[i] = NAN;
+            for (i = 0; i < wd->n_windows; ++i) {
+                tt_batch_window_result *v = &wd->window_results[i];
+                v->n = 0;
+                v->peak = v->value = v->t_first = v->t_after = NAN;
+                v->outside = v->any_outside = v->has_pre = 0;
+            }
         }
     }
     if (donor < 0) return;
-    c->lim = c->delay = 0;
+    c->lim = c->delay = c->sens = c->win = 0;
     c->one_sim = 1;
     c->cursor = 0;
     c->nl = (m + VL - 1) / VL * VL < L ? (m + VL - 1) / VL * VL : L; /* a small batch runs on fewer lanes */
@@ -950,11 +1132,15 @@ static void run_chunk(const batch *b, chunk *c, long base, int m)
         init_lane(b, c, l, c->B.live[l] ? base + l : donor);
         for (i = 0; i < 3; ++i) c->lim |= c->Q.umax[i][l] > 0;
         c->delay |= c->P.delay[l] != 0;
+        c->sens |= c->B.live[l] && c->B.sensed[l];
+        c->win |= c->B.live[l] && b->worlds[c->B.world[l]].n_windows > 0;
         c->one_sim &= b->worlds[c->B.world[l]].sim == b->worlds[c->B.world[0]].sim;
     }
 
     for (k = 0; k <= b->N; ++k) {
         const double t = (double)(k * b->S) * b->h;
+        measure_pass(b, c, k, t);
+        if (!n_live(c)) break;
         PROF(c, PROF_REF, reference_pass(b, c, t));
         law_pass(b, c);
         PROF(c, PROF_ROW, law_stops(b, c, k, t); row_pass(b, c, k));
@@ -979,12 +1165,24 @@ tt_status tt_batch_run(int law, long n_worlds, const tt_batch_world *worlds, tt_
 {
     batch b;
     chunk *c;
-    long w;
+    long w, i;
     if (!worlds || !results || !work) return n_worlds == 0 && results && work ? TT_OK : TT_ERR_NULL;
-    if ((law != TT_BATCH_SMC && law != TT_BATCH_RASTC) || n_worlds < 0 || work_size < tt_batch_work_size())
+    if ((law != TT_BATCH_SMC && law != TT_BATCH_RASTC && law != TT_BATCH_CONTROLLER) || n_worlds < 0
+        || work_size < tt_batch_work_size())
         return TT_ERR_PARAM;
-    for (w = 0; w < n_worlds; ++w)
-        if (!worlds[w].sim || !worlds[w].plant || !worlds[w].law) return TT_ERR_NULL;
+    for (w = 0; w < n_worlds; ++w) {
+        const tt_batch_world *wd = &worlds[w];
+        if (!wd->sim || !wd->plant) return TT_ERR_NULL;
+        if (law == TT_BATCH_CONTROLLER ? !wd->controller || !wd->controller->step : !wd->law) return TT_ERR_NULL;
+        if (wd->sensing && !wd->sensing->step) return TT_ERR_NULL;
+        if (wd->n_windows < 0) return TT_ERR_PARAM;
+        if (wd->n_windows > 0 && (!wd->windows || !wd->window_results)) return TT_ERR_NULL;
+        for (i = 0; i < wd->n_windows; ++i) {
+            const tt_batch_window *v = &wd->windows[i];
+            if (v->kind != TT_BATCH_STEP && v->kind != TT_BATCH_RECOVERY) return TT_ERR_PARAM;
+            if (v->kind == TT_BATCH_STEP && (v->axis < 0 || v->axis > 2)) return TT_ERR_PARAM;
+        }
+    }
     if (n_worlds == 0) return TT_OK;
     b.law = law;
     b.h = worlds[0].sim->plant_dt;

@@ -75,6 +75,8 @@
     X(tt_log) \
     X(tt_batch_world) \
     X(tt_batch_result) \
+    X(tt_batch_window) \
+    X(tt_batch_window_result) \
     X(tt_actuation_record) \
     X(tt_actuation) \
     X(tt_sim_report) \

@@ -1,16 +1,19 @@
-"""The batch engine of the core (tt_batch.h): many torque-level scenarios under one of the paper's
-laws in one call, each run's outcome and trapezoid indices accumulated in C (no time series)."""
+"""The batch engine of the core (tt_batch.h): many torque-level scenarios under one law in one call,
+each run's outcome, trapezoid indices and response windows accumulated in C (no time series)."""
 
 from __future__ import annotations
 
 import ctypes as C
-from typing import Any
+import math
+from typing import Any, Callable
 
 from ._binding import load, plant_params, sim_params
 from ._registry import Report, Status
 
-#: the laws the engine runs, by registry name: (tt_batch_law, cuc)
+#: the laws whose steps the engine runs across lanes in vector passes: (tt_batch_law, cuc)
 BATCH_LAWS = {"rastc": (1, 1), "rastc_nocuc": (1, 0), "smc": (0, 0)}
+TT_BATCH_CONTROLLER = 2  #: any other law: each world's own tt_controller, stepped lane by lane
+_STEP, _RECOVERY = 0, 1  #: tt_batch_window_kind
 
 
 def _declare(lib: C.CDLL, world: type, result: type) -> None:
@@ -22,37 +25,68 @@ def _declare(lib: C.CDLL, world: type, result: type) -> None:
     lib._batch_declared = True
 
 
-def run_batch(scenarios: list[Any], controller: str, precision: str = "float64") -> list[Any]:
-    """Run every scenario (the paper's torque-level plant, perfect sensing, all on one time grid)
-    under ``controller`` (a key of :data:`BATCH_LAWS`) through tt_batch_run.
+def _windows(core: Any, windows: list[Any], band: float, band_deg: float, envelope_s: float):
+    """tt_batch_window array of tiltri.metrics.ResponseWindow list (their bands as the numpy path
+    forms them: band |b - a| [rad] for a step, band_deg for a recovery)."""
+    arr = (core.T.by_c_name["tt_batch_window"] * max(len(windows), 1))()
+    for v, w in zip(arr, windows):
+        v.t0, v.t1 = w.t0, w.t1
+        if w.kind == "step":
+            d = w.b - w.a
+            v.kind, v.axis, v.target, v.sign, v.band = _STEP, w.axis, w.b, math.copysign(1.0, d), band * abs(d)
+        else:
+            v.kind, v.axis, v.t_pre, v.band = _RECOVERY, 0, w.t0 - envelope_s, band_deg
+    return arr
 
-    Returns one tt_batch_result per scenario (status, rows, t_stop, x_stop, nonfinite and the
-    indices of tt_batch.h). A law parameter the core's check rejects raises ScenarioError naming the
-    scenario field, as :func:`tiltri.simulate` does; a grid that differs between scenarios raises
-    ValueError."""
-    if controller not in BATCH_LAWS:
-        raise ValueError(f"the batch engine runs {', '.join(BATCH_LAWS)}, not {controller!r}")
+
+def run_batch(scenarios: list[Any], controller: str, precision: str = "float64",
+              windows: Callable[[Any], tuple[list[Any], float, float, float]] | None = None,
+              make: Callable[[Any, Any], Any] | None = None) -> list[Any]:
+    """Run every scenario (the paper's torque-level plant, all on one time grid, each with its own
+    sensing stage or none) under ``controller`` through tt_batch_run: a key of :data:`BATCH_LAWS` in
+    vector passes, any other law as each world's own tt_controller, built by ``make(core, scenario)``
+    (default: the core law of that name).
+
+    ``windows(scenario)`` gives (ResponseWindow list, settling band, recovery band [deg], envelope
+    [s]) for the engine to follow. Returns per scenario (tt_batch_result, [tt_batch_window_result]).
+    A law parameter the core's check rejects raises ScenarioError naming the scenario field, as
+    :func:`tiltri.simulate` does; a grid that differs between scenarios raises ValueError."""
     core = load(precision)
     world_t, result_t = core.T.by_c_name["tt_batch_world"], core.T.by_c_name["tt_batch_result"]
+    wres_t = core.T.by_c_name["tt_batch_window_result"]
     _declare(core.lib, world_t, result_t)
+    law = BATCH_LAWS[controller][0] if controller in BATCH_LAWS and make is None else TT_BATCH_CONTROLLER
     n = len(scenarios)
-    worlds, results, keep = (world_t * n)(), (result_t * n)(), []
+    worlds, results, keep, wins = (world_t * n)(), (result_t * n)(), [], []
     for i, s in enumerate(scenarios):
-        if s.plant != "attitude" or s.sensors is not None or s.estimator is not None:
-            raise ValueError(f"scenario {s.name!r}: the batch engine runs the torque-level plant with perfect "
-                             "sensing only")
-        ctrl, _ = core.setup_law(controller, s)  # the core's check, ScenarioError naming the field
-        params = ctrl._keep[0]
+        if s.plant != "attitude":
+            raise ValueError(f"scenario {s.name!r}: the batch engine runs the torque-level plant")
+        if make is not None:
+            ctrl, _ = make(core, s)
+        else:
+            ctrl, _ = core.setup_law(controller, s)  # the core's check, ScenarioError naming the field
+        sens = core.setup_sensing(s)
         sp, pp = sim_params(s), plant_params(s)
-        worlds[i].sim, worlds[i].plant, worlds[i].law = C.addressof(sp), C.addressof(pp), C.addressof(params)
-        worlds[i].x0[:] = tuple(float(v) for v in s.initial_state[:7])
-        keep.append((sp, pp, ctrl))
+        wd = worlds[i]
+        wd.sim, wd.plant = C.addressof(sp), C.addressof(pp)
+        if law == TT_BATCH_CONTROLLER:
+            wd.controller = C.addressof(ctrl)
+        else:
+            wd.law = C.addressof(ctrl._keep[0])
+        if sens is not None:
+            wd.sensing = C.addressof(sens)
+        wd.x0[:] = tuple(float(v) for v in s.initial_state[:7])
+        spec = windows(s) if windows is not None else ([], 0.0, 0.0, 0.0)
+        arr, out = _windows(core, *spec), (wres_t * max(len(spec[0]), 1))()
+        wd.n_windows, wd.windows, wd.window_results = len(spec[0]), C.addressof(arr), C.addressof(out)
+        keep.append((sp, pp, ctrl, sens, arr))
+        wins.append((out, len(spec[0])))
     work = (C.c_double * ((core.lib.tt_batch_work_size() + 7) // 8))()
-    status = core.lib.tt_batch_run(BATCH_LAWS[controller][0], n, worlds, results, work, C.sizeof(work))
+    status = core.lib.tt_batch_run(law, n, worlds, results, work, C.sizeof(work))
     if status != Status.OK:
         raise ValueError(f"tt_batch_run refused the batch ({status}): its scenarios must share "
                          "simulation.plant_step_s, controller_period_s and duration_s, and the network's shape")
-    return list(results)
+    return [(r, list(out)[:m]) for r, (out, m) in zip(results, wins, strict=True)]
 
 
 def report_of(r: Any) -> Report:

@@ -13,7 +13,8 @@ from pathlib import Path
 from .._io import atomic_path, json_text, write_text
 from ..metrics import METRIC_NAMES, RESPONSE_METRIC_NAMES
 from ..scenario import Scenario, ScenarioError
-from ..simulate import run_metrics
+from ..controllers import CORE_CONTROLLERS, NativeLaw
+from ..simulate import run_metrics, run_metrics_batch
 from .config import CampaignError
 from .engine import parallel_map
 from .outputs import _plots, read_results, summarize
@@ -31,20 +32,66 @@ def min_effectiveness(scenario: Scenario) -> float:
     return min([*scenario.actuator_fault.effectiveness, *(k for _, K, _ in scenario.fault_schedule for k in K)])
 
 
+def _batchable(scenario: Scenario, law) -> bool:
+    """A run the core's batch engine takes: the torque-level plant under a C law (by name or native)."""
+    return scenario.plant == "attitude" and (isinstance(law, NativeLaw)
+                                             or (isinstance(law, str) and law in CORE_CONTROLLERS))
+
+
+def _grid(scenario: Scenario) -> tuple:
+    """What the worlds of one batch share: the time grid and the shape of RASTC's network."""
+    sim = scenario.simulation
+    return sim.plant_step_s, sim.substeps, sim.n_samples, len(scenario.control.rbf.centers)
+
+
+def _core_error(plan: Plan, i: int, name: str, err: ScenarioError) -> CampaignError:
+    """A core check's refusal, named by sample (and picklable)."""
+    return CampaignError(plan.source, f"sample {i}: {err.field}", err.value, f"{err.allowed} ({name})")
+
+
 def run_chunk(plan: Plan, samples: range) -> list[dict]:
-    """Every controller on every sample of one chunk; one row per (sample, controller)."""
-    rows = []
+    """Every controller on every sample of one chunk; one row per (sample, controller).
+
+    The runs the core's batch engine takes (the torque-level plant under a C law) go through it,
+    one batch per controller and time grid, the worlds side by side in SIMD lanes (tt_batch.h);
+    every other run (a rotor-level vehicle, a law in Python) goes through tiltri.run_metrics. A
+    run's row is the same either way (status, t_stop, reason and the response indices exactly, the
+    trapezoid indices to rounding: tests/test_campaign.py)."""
+    drawn = []
     for i in samples:
         with warnings.catch_warnings():  # reported once, when the campaign was loaded
             warnings.simplefilter("ignore")
             values, scenario = plan.sample(i)
-        k_min = min_effectiveness(scenario)
-        for name in plan.campaign.controllers:
+        drawn.append((i, values, scenario, min_effectiveness(scenario)))
+    out: dict[tuple[int, str], tuple] = {}
+    for name in plan.campaign.controllers:
+        groups: dict[tuple, list] = {}
+        for i, _, scenario, _ in drawn:
+            law = plan.law(name, scenario)
+            if _batchable(scenario, law):
+                groups.setdefault((_grid(scenario), law.name if isinstance(law, NativeLaw) else law), []).append(
+                    (i, scenario, law))
+            else:
+                try:
+                    out[i, name] = run_metrics(scenario, law)
+                except ScenarioError as err:
+                    raise _core_error(plan, i, name, err) from None
+        for members in groups.values():
             try:
-                metrics, status, t_stop, reason = run_metrics(scenario, plan.law(name, scenario))
-            except ScenarioError as err:  # e.g. a core check: named by sample, and picklable
-                raise CampaignError(plan.source, f"sample {i}: {err.field}", err.value,
-                                    f"{err.allowed} ({name})") from None
+                runs = run_metrics_batch([s for _, s, _ in members], members[0][2])
+            except ScenarioError:  # a core check refused one: find which, run by run
+                for i, scenario, law in members:
+                    try:
+                        run_metrics(scenario, law)
+                    except ScenarioError as err:
+                        raise _core_error(plan, i, name, err) from None
+                raise
+            for (i, _, _), run in zip(members, runs, strict=True):
+                out[i, name] = run
+    rows = []
+    for i, values, _, k_min in drawn:
+        for name in plan.campaign.controllers:
+            metrics, status, t_stop, reason = out[i, name]
             rows.append({"sample": i, "controller": name, **values, **metrics.as_dict(), "status": status,
                          "t_stop": t_stop, "reason": reason, "min_effectiveness": k_min})
     return rows
