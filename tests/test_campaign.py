@@ -442,15 +442,15 @@ def test_an_error_in_a_worker_reaches_the_driver_whole(tmp_path, monkeypatch):
             raise ScenarioError(scenario.source, "control.smc.switching_gain_rad_s2", (1.0, 1.0, 1.0), "rejected")
         return real(scenario, name)
 
-    real_batch = runner.run_metrics_batch
+    real_many = runner.run_metrics_many
 
-    def rejecting_batch(scenarios, name):  # the batch engine's setup refuses the same sample
+    def rejecting_many(scenarios, name):  # the batch engine's setup refuses the same sample
         if any(s.name == "test#13" for s in scenarios):
             raise ScenarioError(scenarios[0].source, "control.smc.switching_gain_rad_s2", (1.0, 1.0, 1.0), "rejected")
-        return real_batch(scenarios, name)
+        return real_many(scenarios, name)
 
     monkeypatch.setattr(runner, "run_metrics", rejecting)  # run_chunk's; the forked workers inherit it
-    monkeypatch.setattr(runner, "run_metrics_batch", rejecting_batch)
+    monkeypatch.setattr(runner, "run_metrics_many", rejecting_many)
     plan = load_campaign(write_campaign(tmp_path, samples=20, chunk=2, duration=0.5))
     with pytest.raises(CampaignError) as info:
         run_campaign(plan, tmp_path / "out", workers=2, progress=False)

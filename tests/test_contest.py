@@ -196,11 +196,16 @@ def test_tuned_gains_do_not_depend_on_the_number_of_workers(tmp_path):
         for k, v in t["gains"].items():
             assert bounds[k][0] <= v <= bounds[k][1]
     # the reported objective is the mean over the training scenarios of the capped score
-    from tiltri.tune import evaluate, with_gains
+    # (the tuner's runs are the batch engine's: exactly those of a batch of these draws alone, and
+    # those of one-world runs to rounding)
+    from tiltri.tune import evaluate, evaluate_many, with_gains
 
     t = two["tunings"][1]  # rastc at w = 1
-    runs = [evaluate("rastc", with_gains(d.data, contest.gains["rastc"], t["gains"])) for d in contest.train]
+    datas = [with_gains(d.data, contest.gains["rastc"], t["gains"]) for d in contest.train]
+    runs = evaluate_many("rastc", datas)
     assert t["objective"] == np.mean([score(r, 1.0, contest.spec.failure_value) for r in runs])
+    alone = np.mean([score(evaluate("rastc", d), 1.0, contest.spec.failure_value) for d in datas])
+    assert t["objective"] == pytest.approx(alone, rel=1e-12, abs=0.0)
     assert not (tmp_path / "w2" / STATE_FILE).exists()
 
 
@@ -255,13 +260,16 @@ def test_a_contest_tunes_tests_and_writes_its_leaderboard(tmp_path, capsys):
     assert len(df) == 4 * 6 and set(df["scenario"]) == {0, 1, 2, 3}
     tuned = json.loads((out / "tuned.json").read_text())
     # the tuned rows ran with the tuned gains: recompute one test run by hand
-    from tiltri.tune import evaluate, with_gains
+    # (the batch engine's runs: exactly a batch of it alone, a one-world run to rounding)
+    from tiltri.tune import evaluate, evaluate_many, with_gains
 
     contest = load_contest(path)
     t = tuned["tunings"][2]  # pid at w = 0
-    run = evaluate("pid", with_gains(contest.test[1].data, contest.gains["pid"], t["gains"]))
+    data = with_gains(contest.test[1].data, contest.gains["pid"], t["gains"])
+    run, one = evaluate_many("pid", [data])[0], evaluate("pid", data)
     row = df[(df.scenario == 1) & (df.law == "pid") & (df.gains == "tuned") & (df.effort_weight == 0.0)].iloc[0]
     assert row["ise_deg2s"] == run["ise_deg2s"] and row["energy"] == run["energy"]
+    assert run["ise_deg2s"] == pytest.approx(one["ise_deg2s"], rel=1e-12, abs=0.0)
     med = board[(board.law == "pid") & (board.gains == "tuned") & (board.effort_weight == 0.0)].iloc[0]
     ok = df[(df.law == "pid") & (df.gains == "tuned") & (df.effort_weight == 0.0) & (df.status == "completed")]
     assert med["ise_median_deg2s"] == pytest.approx(np.median(ok["ise_deg2s"]), rel=1e-9)

@@ -31,7 +31,7 @@ import numpy as np
 from ._io import atomic_path, json_text, write_text
 from .campaign.engine import parallel_map
 from .controllers import PAPER_CONTROLLERS
-from .tune import Contest, ContestError, evaluate, score, tune, with_gains
+from .tune import Contest, ContestError, evaluate_many, score, tune, with_gains
 
 __all__ = ["run_contest", "leaderboard", "paired_stats", "bootstrap_ci", "read_contest_results",
            "LEADERBOARD_COLUMNS"]
@@ -96,11 +96,17 @@ class _TestJob:
 
 
 def _test_chunk(job: _TestJob, chunk: range) -> list[dict]:
+    """Every variant on the chunk's test scenarios, a variant's runs in one batch of the engine."""
+    runs = {}
+    for n, v in enumerate(job.variants):
+        datas = [with_gains(job.test[i], job.gains[v.law], dict(v.values)) if v.values else job.test[i]
+                 for i in chunk]
+        for i, r in zip(chunk, evaluate_many(v.law, datas, job.law_dir), strict=True):
+            runs[i, n] = r
     rows = []
     for i in chunk:
-        for v in job.variants:
-            data = with_gains(job.test[i], job.gains[v.law], dict(v.values)) if v.values else job.test[i]
-            r = evaluate(v.law, data, job.law_dir)
+        for n, v in enumerate(job.variants):
+            r = runs[i, n]
             rows.append({"scenario": i, "label": job.labels[i], "law": v.law, "gains": v.gains,
                          "effort_weight": v.w, **{k: r[k] for k in ("ise_deg2s", "energy", "chattering")},
                          "objective": score(r, v.w, job.failure_value), "status": r["status"],

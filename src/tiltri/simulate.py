@@ -305,6 +305,34 @@ def run_metrics(scenario: Scenario | str | os.PathLike, controller: str | Contro
                             fault_onsets=scenario.fault_onsets), status, rep.t_stop, reason)
 
 
+def _batch_grid(s: Scenario) -> tuple:
+    """What the worlds of one batch share: the time grid and the shape of RASTC's network."""
+    sim = s.simulation
+    return sim.plant_step_s, sim.substeps, sim.n_samples, len(s.control.rbf.centers)
+
+
+def run_metrics_many(scenarios, controller: str | Controller | NativeLaw = "rastc", *,
+                     precision: str = "float64") -> list[tuple[Metrics, str, float, str]]:
+    """:func:`run_metrics` of each scenario: those the batch engine takes (the torque-level plant
+    under a law of the core or a native law) in one :func:`run_metrics_batch` call per time grid,
+    the others (a rotor-level vehicle, a law in Python) one by one. Results in the scenarios' order,
+    each as :func:`run_metrics_batch` says it equals run_metrics'."""
+    scenarios = [_scenario(s) for s in scenarios]
+    batchable = isinstance(controller, NativeLaw) or (isinstance(controller, str) and controller in CORE_CONTROLLERS)
+    out: list = [None] * len(scenarios)
+    groups: dict[tuple, list[int]] = {}
+    for i, s in enumerate(scenarios):
+        if batchable and s.plant == "attitude":
+            groups.setdefault(_batch_grid(s), []).append(i)
+        else:
+            out[i] = run_metrics(s, controller, precision=precision)
+    for members in groups.values():
+        runs = run_metrics_batch([scenarios[i] for i in members], controller, precision=precision)
+        for i, run in zip(members, runs, strict=True):
+            out[i] = run
+    return out
+
+
 def _batch_windows(s: Scenario):
     """The response windows of scenario s for the batch engine, as compute_metrics forms them."""
     sim = s.simulation

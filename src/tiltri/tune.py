@@ -44,7 +44,7 @@ from .campaign.engine import parallel_map
 from .campaign.loading import _base_data, load_campaign, user_law_files
 from .controllers import CORE_CONTROLLERS, load_controller
 from .scenario import ScenarioError, _as_tuple, parse_scenario, read_toml, recording_reads, validate
-from .simulate import run_metrics
+from .simulate import run_metrics, run_metrics_many
 
 __all__ = ["ContestError", "ContestFile", "Contest", "load_contest", "tune", "cma_minimize", "read_tuned"]
 
@@ -311,6 +311,17 @@ def evaluate(law: str, data: dict, law_dir: str | Path | None = None) -> dict:
             "status": status, "t_stop": t_stop, "reason": reason, "duration_s": scenario.simulation.duration_s}
 
 
+def evaluate_many(law: str, datas: list[dict], law_dir: str | Path | None = None) -> list[dict]:
+    """:func:`evaluate` of each scenario, a core law's runs in one call of the batch engine per time
+    grid (tiltri.run_metrics_many; the same results as one by one to rounding, tt_batch.h)."""
+    if law not in CORE_CONTROLLERS:
+        return [evaluate(law, d, law_dir) for d in datas]
+    scenarios = [parse_scenario(d, d.get("name", "<contest>")) for d in datas]
+    return [{"ise_deg2s": m.ise_deg2s, "energy": m.energy, "chattering": m.chattering, "status": status,
+             "t_stop": t_stop, "reason": reason, "duration_s": s.simulation.duration_s}
+            for s, (m, status, t_stop, reason) in zip(scenarios, run_metrics_many(scenarios, law), strict=True)]
+
+
 def score(run: dict, w: float, failure_value: float) -> float:
     """A run's share of the objective: ISE + w energy, capped at the failure value F. A run that
     did not complete counts as F (2 - t_stop / duration), between F and 2 F: worse than any run
@@ -333,9 +344,14 @@ class _TrainJob:
     law_dir: str  # where user laws' specs resolve
 
 
-def _train_task(job: _TrainJob, task: tuple[str, dict[str, float]]) -> list[dict]:
-    law, values = task
-    return [evaluate(law, with_gains(d, job.gains[law], values), job.law_dir) for d in job.train]
+def _train_task(job: _TrainJob, task: tuple[str, list[dict[str, float]]]) -> list[list[dict]]:
+    """The training runs of some candidates of one law: per candidate, one run per training draw
+    (all of them in one batch of the engine)."""
+    law, candidates = task
+    datas = [with_gains(d, job.gains[law], values) for values in candidates for d in job.train]
+    runs = evaluate_many(law, datas, job.law_dir)
+    n = len(job.train)
+    return [runs[i * n:(i + 1) * n] for i in range(len(candidates))]
 
 
 # ---- CMA-ES ----------------------------------------------------------------------------------
@@ -497,23 +513,17 @@ def tune(contest: Contest, out: str | Path, workers: int | None = None, schedule
         asked = [(k, t, xs) for k, t, xs in asked if xs is not None]
         if not asked:
             break
-        tasks, owner = [], []
-        for k, t, xs in asked:
-            for j, x in enumerate(xs):
-                tasks.append((len(tasks), (t.law, _gains_of(contest, t.law, x))))
-                owner.append((k, j))
-        results: list[Any] = [None] * len(tasks)
+        # one task per tuning: its population's candidates on every training draw, in one batch
+        tasks = [(n, (t.law, [_gains_of(contest, t.law, x) for x in xs])) for n, (k, t, xs) in enumerate(asked)]
+        per: dict[int, list] = {}
         gen = max(t.generations for t in tunings)  # in the task keys: a Dask key names one run only
         stream = parallel_map(_train_task, job, tasks, workers, scheduler,
                               key=f"tiltri-tune-{contest.digest[:12]}-g{gen}")
         try:
             for n, runs in stream:
-                results[n] = runs
+                per[asked[n][0]] = runs
         finally:
             stream.close()
-        per: dict[int, list] = {}
-        for (k, j), runs in zip(owner, results):
-            per.setdefault(k, []).append(runs)
         for k, t, xs in asked:
             runs = per[k]
             fs = [float(np.mean([score(r, t.w, spec.failure_value) for r in rr])) for rr in runs]

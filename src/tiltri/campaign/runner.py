@@ -13,8 +13,7 @@ from pathlib import Path
 from .._io import atomic_path, json_text, write_text
 from ..metrics import METRIC_NAMES, RESPONSE_METRIC_NAMES
 from ..scenario import Scenario, ScenarioError
-from ..controllers import CORE_CONTROLLERS, NativeLaw
-from ..simulate import run_metrics, run_metrics_batch
+from ..simulate import run_metrics, run_metrics_many
 from .config import CampaignError
 from .engine import parallel_map
 from .outputs import _plots, read_results, summarize
@@ -30,18 +29,6 @@ def min_effectiveness(scenario: Scenario) -> float:
     if scenario.plant == "vehicle":
         return min([1.0, *(e for _, eta, _, _ in scenario.vehicle.fault_schedule for e in eta)])
     return min([*scenario.actuator_fault.effectiveness, *(k for _, K, _ in scenario.fault_schedule for k in K)])
-
-
-def _batchable(scenario: Scenario, law) -> bool:
-    """A run the core's batch engine takes: the torque-level plant under a C law (by name or native)."""
-    return scenario.plant == "attitude" and (isinstance(law, NativeLaw)
-                                             or (isinstance(law, str) and law in CORE_CONTROLLERS))
-
-
-def _grid(scenario: Scenario) -> tuple:
-    """What the worlds of one batch share: the time grid and the shape of RASTC's network."""
-    sim = scenario.simulation
-    return sim.plant_step_s, sim.substeps, sim.n_samples, len(scenario.control.rbf.centers)
 
 
 def _core_error(plan: Plan, i: int, name: str, err: ScenarioError) -> CampaignError:
@@ -65,29 +52,25 @@ def run_chunk(plan: Plan, samples: range) -> list[dict]:
         drawn.append((i, values, scenario, min_effectiveness(scenario)))
     out: dict[tuple[int, str], tuple] = {}
     for name in plan.campaign.controllers:
-        groups: dict[tuple, list] = {}
+        laws = {}  # a user law loaded once per chunk, a core law by its name
         for i, _, scenario, _ in drawn:
-            law = plan.law(name, scenario)
-            if _batchable(scenario, law):
-                groups.setdefault((_grid(scenario), law.name if isinstance(law, NativeLaw) else law), []).append(
-                    (i, scenario, law))
+            laws.setdefault(i, plan.law(name, scenario))
+        law = laws[drawn[0][0]] if drawn else name
+        same = all(laws[i] is law or laws[i] == law for i in laws)
+        try:
+            if same:
+                runs = run_metrics_many([s for _, _, s, _ in drawn], law)
             else:
+                runs = [run_metrics(s, laws[i]) for i, _, s, _ in drawn]
+        except ScenarioError as err:  # a core check refused one: find which, run by run
+            for i, _, scenario, _ in drawn:
                 try:
-                    out[i, name] = run_metrics(scenario, law)
-                except ScenarioError as err:
-                    raise _core_error(plan, i, name, err) from None
-        for members in groups.values():
-            try:
-                runs = run_metrics_batch([s for _, s, _ in members], members[0][2])
-            except ScenarioError:  # a core check refused one: find which, run by run
-                for i, scenario, law in members:
-                    try:
-                        run_metrics(scenario, law)
-                    except ScenarioError as err:
-                        raise _core_error(plan, i, name, err) from None
-                raise
-            for (i, _, _), run in zip(members, runs, strict=True):
-                out[i, name] = run
+                    run_metrics(scenario, laws[i])
+                except ScenarioError as one:
+                    raise _core_error(plan, i, name, one) from None
+            raise _core_error(plan, drawn[0][0], name, err) from None
+        for (i, *_), run in zip(drawn, runs, strict=True):
+            out[i, name] = run
     rows = []
     for i, values, _, k_min in drawn:
         for name in plan.campaign.controllers:
