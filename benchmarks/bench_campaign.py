@@ -26,8 +26,10 @@ Beside the rates, each run is taken apart so that a low or high efficiency can b
 benchmarks/README.md says what each figure showed and what to expect. About 65 s on a quiet
 machine.
 
-Targets: median rate with 2 workers >= 150 runs/s; median efficiency >= 80 %. Exits 1 and
-prints MISSED when one is missed.
+The runs go through the batch engine (tt_batch.h), a chunk's runs of one law in one batch.
+
+Targets: median rate with 2 workers >= 150 runs/s, and >= 1000 runs/s (the batch engine's target for
+a torque-level campaign); median efficiency >= 80 %. Exits 1 and prints MISSED when one is missed.
 """
 
 from __future__ import annotations
@@ -54,6 +56,7 @@ CAMPAIGN = ROOT / "scenarios" / "campaign_envelope.toml"
 SAMPLES = 400
 PAIRS = 5
 TARGET_RATE = 150.0  # runs/s with 2 workers
+TARGET_BATCH_RATE = 1000.0  # runs/s with 2 workers: the batch engine's target for a torque-level campaign
 TARGET_EFFICIENCY = 0.80
 CLK_TCK = os.sysconf("SC_CLK_TCK")
 
@@ -231,7 +234,8 @@ def main() -> int:
     m_r2, m_eff = statistics.median(r2), statistics.median(eff)
     print(f"\n  median (min - max) over the {PAIRS} pairs")
     print(f"  1 worker : {_fmt(r1, '6.1f')} runs/s")
-    print(f"  2 workers: {_fmt(r2, '6.1f')} runs/s   [target >= {TARGET_RATE:.0f} runs/s]")
+    print(f"  2 workers: {_fmt(r2, '6.1f')} runs/s   [targets >= {TARGET_RATE:.0f} and >= {TARGET_BATCH_RATE:.0f} "
+          "runs/s]")
     print(f"  parallel efficiency rate(2) / (2 rate(1)) within a pair: {_fmt(eff, '.0f', 100)} %"
           f"   [target >= {TARGET_EFFICIENCY:.0%}]")
     timed = [p for p in pairs if "speed" in p]
@@ -262,6 +266,8 @@ def main() -> int:
         print("  per-chunk timings not available (workers not forked from this process): wall times only")
 
     return verdict([(m_r2 >= TARGET_RATE, f"2-worker rate {m_r2:.1f} runs/s < {TARGET_RATE:.0f} runs/s"),
+                    (m_r2 >= TARGET_BATCH_RATE, f"2-worker rate {m_r2:.1f} runs/s < {TARGET_BATCH_RATE:.0f} runs/s "
+                     "(the batch engine's torque-level campaign target)"),
                     (m_eff >= TARGET_EFFICIENCY, f"parallel efficiency {m_eff:.0%} < {TARGET_EFFICIENCY:.0%}")])
 
 

@@ -388,3 +388,19 @@ def test_the_numba_recipe_of_the_docs_runs_and_is_the_python_pd(tmp_path, law_pk
     assert native.status == "completed"
     np.testing.assert_allclose(native.u, python.u, rtol=1e-12, atol=1e-15)
     np.testing.assert_array_equal(native.e1, python.e1)
+
+
+def test_a_native_law_runs_in_the_batch_engine_as_alone(smc_so):
+    """A library law in tiltri.run_metrics_batch (each world's own tt_controller, stepped lane by
+    lane): the outcome of run_metrics for each world, its indices to 1e-12."""
+    law = NativeLaw.from_library(smc_so, "smc_step")
+    worlds = [scenario_with(simulation={"duration_s": 3.0}, vehicle={"initial_attitude_deg": [a, -a, 0.0]})
+              for a in (-4.0, -1.0, 2.0, 5.0, 8.0)]
+    batch = tiltri.run_metrics_batch(worlds, law)
+    for s, (m, status, t_stop, reason) in zip(worlds, batch, strict=True):
+        want, w_status, w_t_stop, w_reason = tiltri.run_metrics(s, law)
+        assert (status, t_stop, reason) == (w_status, w_t_stop, w_reason) == ("completed", 3.0, "")
+        for k in ("ise_rad2s", "iae", "energy", "chattering"):
+            assert getattr(m, k) == pytest.approx(getattr(want, k), rel=1e-12, abs=0.0), k
+        assert m.fault_onsets_s == want.fault_onsets_s
+        assert np.isnan(m.overshoot_max_pct) and np.isnan(want.overshoot_max_pct)  # the step at 10 s: after the end

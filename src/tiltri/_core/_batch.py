@@ -39,6 +39,25 @@ def _windows(core: Any, windows: list[Any], band: float, band_deg: float, envelo
     return arr
 
 
+#: worlds set up at once: run_batch runs a longer list slice by slice, so that its C structs (4-8 KiB
+#: a world, world_bytes) stay under 32 MiB whatever the number of worlds
+SLICE = 4096
+
+
+def world_bytes(scenario: Any, controller: str, precision: str = "float64") -> int:
+    """Bytes of the C structs run_batch sets up for one world of ``scenario``: the world, its
+    result, loop settings, plant, law params and state, sensing params and state, windows."""
+    core = load(precision)
+    T, lib = core.T.by_c_name, core.lib
+    info = core.laws[controller]
+    n = sum(C.sizeof(T[k]) for k in ("tt_batch_world", "tt_batch_result", "tt_sim_params", "tt_plant_params",
+                                      "tt_controller"))
+    n += C.sizeof(T[info.params_type.decode()]) + info.state_size
+    if scenario.sensors is not None or scenario.estimator is not None:
+        n += C.sizeof(T["tt_sensing_params"]) + lib.tt_abi_sizeof(b"tt_sensing_state")
+    return n
+
+
 def run_batch(scenarios: list[Any], controller: str, precision: str = "float64",
               windows: Callable[[Any], tuple[list[Any], float, float, float]] | None = None,
               make: Callable[[Any, Any], Any] | None = None) -> list[Any]:
@@ -51,6 +70,9 @@ def run_batch(scenarios: list[Any], controller: str, precision: str = "float64",
     [s]) for the engine to follow. Returns per scenario (tt_batch_result, [tt_batch_window_result]).
     A law parameter the core's check rejects raises ScenarioError naming the scenario field, as
     :func:`tiltri.simulate` does; a grid that differs between scenarios raises ValueError."""
+    if len(scenarios) > SLICE:
+        return [r for a in range(0, len(scenarios), SLICE)
+                for r in run_batch(scenarios[a:a + SLICE], controller, precision, windows, make)]
     core = load(precision)
     world_t, result_t = core.T.by_c_name["tt_batch_world"], core.T.by_c_name["tt_batch_result"]
     wres_t = core.T.by_c_name["tt_batch_window_result"]
