@@ -121,10 +121,12 @@ def test_each_campaign_sample_draws_its_own_sensor_seed_from_seed_and_index(tmp_
     run_campaign(plan, a, workers=1, progress=False, report=False)
     run_campaign(load_campaign(path), b, workers=2, progress=False, report=False)
     assert read_results(a).to_pandas().equals(read_results(b).to_pandas())  # NaN where an index does not apply
-    # the chattering of each sample is that of its own noise: a direct run with that seed
+    # the chattering of each sample is that of its own noise: a direct run with that seed (the
+    # campaign's runs are the batch engine's: a batch of it alone exactly, a one-world run to rounding)
     s1 = plan.sample(1)[1]
-    direct = tiltri.run_metrics(s1, "smc")[0]
-    assert read_results(a).to_pylist()[1]["chattering"] == direct.chattering
+    got = read_results(a).to_pylist()[1]["chattering"]
+    assert got == tiltri.run_metrics_batch([s1], "smc")[0][0].chattering
+    assert got == pytest.approx(tiltri.run_metrics(s1, "smc")[0].chattering, rel=1e-12, abs=0.0)
 
 
 class _PD:

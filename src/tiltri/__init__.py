@@ -27,6 +27,7 @@ from .simulate import STATE_NAMES as STATE_NAMES
 from .simulate import Result as Result
 from .simulate import run_metrics as run_metrics
 from .simulate import run_metrics_batch as run_metrics_batch
+from .simulate import run_metrics_many as run_metrics_many
 from .simulate import simulate as simulate
 from ._version import __version__ as __version__
 
