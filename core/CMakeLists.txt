@@ -89,6 +89,9 @@ if(TILTRI_BATCH_REPORT AND CMAKE_C_COMPILER_ID STREQUAL "GNU")
 endif()
 set_source_files_properties(src/sim/batch.c PROPERTIES COMPILE_OPTIONS
   "$<$<CONFIG:Release>:-ftree-vectorize>;${TILTRI_BATCH_FLAGS}")
+# the vehicle's batch engine (src/sim/batch_vehicle.c, tt_batch_vehicle.h): the same flags
+set_source_files_properties(src/sim/batch_vehicle.c PROPERTIES COMPILE_OPTIONS
+  "$<$<CONFIG:Release>:-ftree-vectorize>;${TILTRI_BATCH_FLAGS}")
 # for benchmarks/batch, which builds the engine once more with its pass counters
 set(TILTRI_BATCH_FLAGS_ALL "-ftree-vectorize;${TILTRI_BATCH_FLAGS}" CACHE INTERNAL "the batch engine's flags")
 

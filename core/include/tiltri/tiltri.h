@@ -15,6 +15,7 @@
 #include "tiltri/sim/tt_sensing.h"
 #include "tiltri/sim/tt_env.h"
 #include "tiltri/sim/tt_batch.h"
+#include "tiltri/sim/tt_batch_vehicle.h"
 
 #ifdef __cplusplus
 extern "C" {

@@ -75,6 +75,8 @@
     X(tt_log) \
     X(tt_batch_world) \
     X(tt_batch_result) \
+    X(tt_batch_vehicle_world) \
+    X(tt_batch_vehicle_result) \
     X(tt_actuation_record) \
     X(tt_actuation) \
     X(tt_sim_report) \
