@@ -263,6 +263,7 @@ static void make_world(int w, double duration, int stop)
     wd->x0[2] = 0.1 * f * DEG;
     for (i = 0; i < 3; ++i) wd->x0[13 + i] = w0;
     wd->x0[19] = v->soc0;
+    if (w % 13 == 7) wd->x0[5] = 20.0; /* 20 rad/s of yaw rate: stage shifts beyond 2^-7 rad (the one-world step) */
     if (stop && w % 9 == 2) { /* falls onto the ground at 5 m/s: crashed */
         v->ground = 1;
         v->ground_height = 0.02;

@@ -7,17 +7,67 @@
  * file is built with the batch engine's flags (core/CMakeLists.txt): -ffp-contract=off (no FMA:
  * each operation rounds as in the one-world build), -fno-trapping-math, never fast-math. */
 #define TT_BATCH_BUILD 1
+#if defined(__GNUC__)
+#define TT_INLINE static inline __attribute__((always_inline))
+#endif
+#if defined(__GNUC__) && !defined(__clang__)
+#define TT_UNROLL_NX _Pragma("GCC unroll 32")
+#elif defined(__clang__)
+#define TT_UNROLL_NX _Pragma("unroll")
+#endif
+#define TT_OCV_SELECT 1
+#if defined(TT_BATCH_OMP_SIMD)
+#define TT_SIMD _Pragma("omp simd")
+#else
+#define TT_SIMD
+#endif
 
 #include <stddef.h>
 #include <stdint.h>
+#include <string.h>
 
 #include "tiltri/sim/tt_batch_vehicle.h"
 #include "tiltri/tt_check.h"
 #include "sim_internal.h"
+#include "../world/vehicle_internal.h"
+
+/* TT_BATCH_PROFILE (benchmarks/batch/bench_batch_vehicle.c builds this file with it): the time
+ * stamp counter's ticks per pass, summed in the chunk */
+#ifdef TT_BATCH_PROFILE
+#include <x86intrin.h>
+#define PROF(c, slot, stmt)                             \
+    do {                                                \
+        const unsigned long long t0_ = __rdtsc();       \
+        stmt;                                           \
+        (c)->prof[slot] += __rdtsc() - t0_;             \
+    } while (0)
+enum { PROF_LAW, PROF_BEGIN, PROF_RK4, PROF_END, PROF_N };
+static const char *const prof_names[PROF_N] = {"law_actuation_row", "step_begin", "rk4", "step_end_and_stops"};
+#else
+#define PROF(c, slot, stmt) stmt
+#endif
 
 #define L TT_BATCH_VEHICLE_LANES
 #define NX TT_VEHICLE_NX
 #define NU TT_VEHICLE_NU
+
+/* The plant's side of a chunk for the RK4 pass across lanes: every member a row of L values, one
+ * per lane; the world's constants that the derivative reads (set at the start), and what each
+ * step's start holds (veh_begin) with its start and end states. */
+typedef struct {
+    double kf[L], km[L], J[3][L], lc[L], lz[L], za[L], zb[L], g[L], rho[L], cda[3][L], kh[L], Jr[L];
+    double pos[3][3][L], spin[3][L], cap[L], res[L], iaux[L], etam[L], cells[L];
+    double a0[3][3][L], b[3][3][L], m0[3][3][L], m1[3][3][L], Jinv[3][L], imass[L], iup[L], idown[L], iservo[L];
+    double wind[3][L];                       /* wind_now over the step         [m/s]  */
+    double eta[3][L];                        /* effectiveness in force                */
+    double aservo[3][L], wc[3][L], target[3][L], rate[3][L]; /* veh_aim */
+    double ex[3][5][L];                      /* e0, mid, end: d_tau (3), sin_lambda, zeta_forcing */
+    double t0[12][L];                        /* veh_trig of the start state           */
+    double F[3][L], M[3][L];                 /* its rotor wrench                      */
+    double X[NX][L];                         /* start state (after the fault changes) */
+    double Y[NX][L];                         /* end state                             */
+    double far[L];                           /* 1: a stage angle beyond the polynomial's range */
+} veh_soa;
 
 /* a chunk: one world per lane */
 typedef struct {
@@ -27,18 +77,28 @@ typedef struct {
     double in[L][NU];       /* input held over the sample                     */
     double nx[L][NU];       /* input computed at this sample                  */
     tt_output out[L];       /* the law's output at this sample                */
-    tt_actuation act[L];    /* the world's actuation stage                    */
+    veh_begin vb[L];        /* what the current step's start holds            */
+    veh_soa V;              /* the RK4 pass's rows                            */
     /* indices over the rows logged, and the last row */
     double ise[L], ise3[L][3], iae[L], itae[L], en[L], chat[L], pe[L][3], pu[L][3];
     long world[L]; /* the lane's world                                         */
     int live[L];   /* 1 while the lane's world runs                            */
     long cursor[L]; /* the command's trajectory interval                       */
     int nl;        /* lanes in use                                              */
+    int mode;      /* the RK4 pass across lanes: 1 + drag + 2 rotor_inertia + 4 battery for worlds with 3
+                    * rotors and no ideal actuators (lane_mode), the chunk's most common; 0: none */
+    int vec[L];    /* 1: the lane's world is of the chunk's mode (the others step alone)      */
+    int servo[3];  /* the mode's rotors with a servo (tt_vehicle_work.servo)                   */
+#ifdef TT_BATCH_PROFILE
+    unsigned long long prof[PROF_N];
+#endif
 } chunk;
 
 #define ALIGN 64
 
 unsigned long tt_batch_vehicle_work_size(void) { return (unsigned long)(sizeof(chunk) + ALIGN); }
+
+static chunk *chunk_of(void *work) { return (chunk *)(void *)((uintptr_t)((char *)work + ALIGN - 1) & ~(uintptr_t)(ALIGN - 1)); }
 
 typedef struct {
     int S;
@@ -117,6 +177,28 @@ static void clear_output(tt_output *o)
     o->th1_hat = o->th2_hat = o->r = o->theta_norm = 0;
 }
 
+/* the actuation of attitude flight (vehicle_fcs.c, stack = 0, nav = 0) without its record: the
+ * thrust command from the attitude and the true down position and velocity, the law's torque,
+ * allocated to the vehicle's input [w_cmd, tilt_cmd] */
+static tt_status actuate(const tt_vehicle_fcs_params *p, tt_vehicle_fcs_state *s, const double *x,
+                         const tt_output *out, double *input)
+{
+    const tt_real Z[3] = {(tt_real)x[0], (tt_real)x[1], (tt_real)x[2]};
+    tt_real demand[4];
+    tt_alloc_output a;
+    tt_status st;
+    int i;
+    st = tt_thrust_cmd(&p->thrust, Z, (tt_real)x[9], (tt_real)x[12], &demand[0]); /* down position, velocity */
+    for (i = 0; i < 3; ++i) demand[1 + i] = out->u[i];
+    if (st == TT_OK) st = tt_alloc_step(&p->alloc, &s->alloc, demand, &a);
+    if (st != TT_OK) return st;
+    for (i = 0; i < 3; ++i) {
+        input[i] = (double)a.w_cmd[i];
+        input[3 + i] = (double)a.tilt_cmd[i];
+    }
+    return TT_OK;
+}
+
 /* sample k of every running lane up to the plant: the law, the actuation stage, the input hold,
  * the plant's discrete events and the row (tt_sim_run, tt_sim_sample) */
 static void sample_pass(const batch *b, chunk *c, long k, double t)
@@ -125,7 +207,6 @@ static void sample_pass(const batch *b, chunk *c, long k, double t)
     for (l = 0; l < c->nl; ++l) {
         const tt_batch_vehicle_world *wd = &b->worlds[c->world[l]];
         const tt_controller *law = wd->law;
-        tt_actuation_record arec;
         tt_meas meas;
         tt_ref ref;
         tt_status st;
@@ -142,7 +223,7 @@ static void sample_pass(const batch *b, chunk *c, long k, double t)
         st = law->step(law->params, law->state, &meas, &ref, (tt_real)(wd->sim->substeps * wd->sim->plant_dt),
                        &c->out[l]);
         if (st == TT_OK && !tt_all_finite(c->out[l].u, 3)) st = TT_ERR_OUTPUT_NONFINITE;
-        if (st == TT_OK) st = c->act[l].step(c->act[l].params, c->act[l].state, t, x, &c->out[l], c->nx[l], &arec);
+        if (st == TT_OK) st = actuate(wd->fcs, wd->fcs_state, x, &c->out[l], c->nx[l]);
         if (st != TT_OK) {
             stop_lane(b, c, l, st, k, t, x, 0);
             continue;
@@ -154,19 +235,255 @@ static void sample_pass(const batch *b, chunk *c, long k, double t)
     }
 }
 
-/* plant step i (t = i h) of every running lane, inside sample k */
+/* ---- the plant ----------------------------------------------------------------------------- */
+
+/* lane l's constants into the rows (the world's params p and its started work w) */
+static void put_consts(veh_soa *V, int l, const tt_vehicle_params *p, const tt_vehicle_work *w)
+{
+    int i, q;
+    V->kf[l] = p->k_f;
+    V->km[l] = p->k_m;
+    for (i = 0; i < 3; ++i) {
+        V->J[i][l] = p->att.J[i];
+        V->cda[i][l] = p->cda[i];
+        V->spin[i][l] = p->spin[i];
+        V->Jinv[i][l] = w->Jinv[i];
+        for (q = 0; q < 3; ++q) {
+            V->pos[i][q][l] = p->pos[i][q];
+            V->a0[i][q][l] = w->a0[i][q];
+            V->b[i][q][l] = w->b[i][q];
+            V->m0[i][q][l] = w->m0[i][q];
+            V->m1[i][q][l] = w->m1[i][q];
+        }
+    }
+    V->lc[l] = p->att.lambda_coef;
+    V->lz[l] = p->att.lambda_zeta;
+    V->za[l] = p->att.zeta_decay;
+    V->zb[l] = p->att.zeta_gain;
+    V->g[l] = p->g;
+    V->rho[l] = p->rho;
+    V->kh[l] = p->k_h;
+    V->Jr[l] = p->J_r;
+    V->cap[l] = p->capacity;
+    V->res[l] = p->resistance;
+    V->iaux[l] = p->i_aux;
+    V->etam[l] = p->eta_m;
+    V->cells[l] = (double)p->cells;
+    V->imass[l] = w->inv_mass;
+    V->iup[l] = w->inv_tau_up;
+    V->idown[l] = w->inv_tau_down;
+    V->iservo[l] = w->inv_tau_servo;
+}
+
+/* lane l's step start (c->vb[l], its state x) into the rows */
+static void put_begin(veh_soa *V, int l, const veh_begin *s, const double *x, const double *wind)
+{
+    int i, q;
+    for (i = 0; i < 3; ++i) {
+        V->wind[i][l] = wind[i];
+        V->eta[i][l] = s->eta[i];
+        V->aservo[i][l] = s->a.servo[i];
+        V->wc[i][l] = s->a.wc[i];
+        V->target[i][l] = s->a.target[i];
+        V->rate[i][l] = s->a.rate[i];
+        V->F[i][l] = s->F[i];
+        V->M[i][l] = s->M[i];
+        V->ex[0][i][l] = s->e0.d_tau[i];
+        V->ex[1][i][l] = s->mid.d_tau[i];
+        V->ex[2][i][l] = s->end.d_tau[i];
+        V->t0[6 + i][l] = s->t0.sa[i];
+        V->t0[9 + i][l] = s->t0.ca[i];
+    }
+    V->ex[0][3][l] = s->e0.sin_lambda;
+    V->ex[1][3][l] = s->mid.sin_lambda;
+    V->ex[2][3][l] = s->end.sin_lambda;
+    V->ex[0][4][l] = s->e0.zeta_forcing;
+    V->ex[1][4][l] = s->mid.zeta_forcing;
+    V->ex[2][4][l] = s->end.zeta_forcing;
+    V->t0[0][l] = s->t0.att.sphi;
+    V->t0[1][l] = s->t0.att.cphi;
+    V->t0[2][l] = s->t0.att.sth;
+    V->t0[3][l] = s->t0.att.cth;
+    V->t0[4][l] = s->t0.spsi;
+    V->t0[5][l] = s->t0.cpsi;
+    for (q = 0; q < NX; ++q) V->X[q][l] = x[q];
+}
+
+/* One RK4 step of lane l from the rows: the step of veh_rk4 on lane-local copies of the values it
+ * reads (n_rotors 3 and the flags constants of the pass), the stage trig by the polynomial alone,
+ * *far set where that is not the one-world step. */
+TT_INLINE void lane_rk4(veh_soa *V, int l, double h, double *far, const int drag, const int ri, const int bat,
+                        const int *servo)
+{
+    tt_vehicle_params p;
+    tt_vehicle_work w;
+    veh_begin s;
+    double eta[3], x[NX];
+    int i, q;
+    p.n_rotors = 3;
+    p.drag = drag;
+    p.rotor_inertia = ri;
+    p.battery = bat;
+    p.k_f = V->kf[l];
+    p.k_m = V->km[l];
+    for (i = 0; i < 3; ++i) {
+        p.att.J[i] = V->J[i][l];
+        p.cda[i] = V->cda[i][l];
+        p.spin[i] = V->spin[i][l];
+        w.Jinv[i] = V->Jinv[i][l];
+        w.servo[i] = servo[i];
+        w.wind_now[i] = V->wind[i][l];
+        for (q = 0; q < 3; ++q) {
+            p.pos[i][q] = V->pos[i][q][l];
+            w.a0[i][q] = V->a0[i][q][l];
+            w.b[i][q] = V->b[i][q][l];
+            w.m0[i][q] = V->m0[i][q][l];
+            w.m1[i][q] = V->m1[i][q][l];
+        }
+        eta[i] = V->eta[i][l];
+        s.a.motor[i] = 1; /* every rotor of the mode's worlds follows its command */
+        s.a.servo[i] = V->aservo[i][l];
+        s.a.wc[i] = V->wc[i][l];
+        s.a.target[i] = V->target[i][l];
+        s.a.rate[i] = V->rate[i][l];
+        s.F[i] = V->F[i][l];
+        s.M[i] = V->M[i][l];
+        s.e0.d_tau[i] = V->ex[0][i][l];
+        s.mid.d_tau[i] = V->ex[1][i][l];
+        s.end.d_tau[i] = V->ex[2][i][l];
+        s.t0.sa[i] = V->t0[6 + i][l];
+        s.t0.ca[i] = V->t0[9 + i][l];
+    }
+    s.e0.sin_lambda = V->ex[0][3][l];
+    s.mid.sin_lambda = V->ex[1][3][l];
+    s.end.sin_lambda = V->ex[2][3][l];
+    s.e0.zeta_forcing = V->ex[0][4][l];
+    s.mid.zeta_forcing = V->ex[1][4][l];
+    s.end.zeta_forcing = V->ex[2][4][l];
+    s.t0.att.sphi = V->t0[0][l];
+    s.t0.att.cphi = V->t0[1][l];
+    s.t0.att.sth = V->t0[2][l];
+    s.t0.att.cth = V->t0[3][l];
+    s.t0.spsi = V->t0[4][l];
+    s.t0.cpsi = V->t0[5][l];
+    s.eta = eta;
+    s.a.eta = eta;
+    p.att.lambda_coef = V->lc[l];
+    p.att.lambda_zeta = V->lz[l];
+    p.att.zeta_decay = V->za[l];
+    p.att.zeta_gain = V->zb[l];
+    p.g = V->g[l];
+    p.rho = V->rho[l];
+    p.k_h = V->kh[l];
+    p.J_r = V->Jr[l];
+    p.capacity = V->cap[l];
+    p.resistance = V->res[l];
+    p.i_aux = V->iaux[l];
+    p.eta_m = V->etam[l];
+    p.cells = (int)V->cells[l];
+    w.inv_mass = V->imass[l];
+    w.inv_tau_up = V->iup[l];
+    w.inv_tau_down = V->idown[l];
+    w.inv_tau_servo = V->iservo[l];
+    TT_UNROLL_NX
+    for (q = 0; q < NX; ++q) x[q] = V->X[q][l];
+    veh_rk4(&p, &w, &s, h, x, far);
+    TT_UNROLL_NX
+    for (q = 0; q < NX; ++q) V->Y[q][l] = x[q];
+}
+
+/* the RK4 pass of a chunk's lanes in mode m (chunk.mode), one loop the compiler vectorises */
+#define RK4_PASS(name, drag, ri, bat)                            \
+    static void name(veh_soa *V, int nl, double h, const int *servo) \
+    {                                                            \
+        int l;                                                   \
+        TT_SIMD                                                  \
+        for (l = 0; l < nl; ++l) {                               \
+            double far = 0.0;                                    \
+            lane_rk4(V, l, h, &far, drag, ri, bat, servo);       \
+            V->far[l] = far;                                     \
+        }                                                        \
+    }
+RK4_PASS(rk4_pass_0, 0, 0, 0)
+RK4_PASS(rk4_pass_1, 1, 0, 0)
+RK4_PASS(rk4_pass_2, 0, 1, 0)
+RK4_PASS(rk4_pass_3, 1, 1, 0)
+RK4_PASS(rk4_pass_4, 0, 0, 1)
+RK4_PASS(rk4_pass_5, 1, 0, 1)
+RK4_PASS(rk4_pass_6, 0, 1, 1)
+RK4_PASS(rk4_pass_7, 1, 1, 1)
+
+static void rk4_pass(chunk *c, double h)
+{
+    static void (*const passes[8])(veh_soa *, int, double, const int *) = {rk4_pass_0, rk4_pass_1, rk4_pass_2, rk4_pass_3,
+                                                              rk4_pass_4, rk4_pass_5, rk4_pass_6, rk4_pass_7};
+    passes[(c->mode - 1) & 7](&c->V, c->nl, h, c->servo);
+}
+
+/* lane l's mode: 1 + drag + 2 rotor_inertia + 4 battery + 8 (the rotors with a servo, 3 bits) with 3
+ * rotors and no ideal actuators, else 0 */
+static int lane_mode(const tt_vehicle_params *p, const tt_vehicle_work *w)
+{
+    return p->n_rotors != 3 || p->ideal ? 0
+                                        : 1 + p->drag + 2 * p->rotor_inertia + 4 * p->battery
+                                              + 8 * (w->servo[0] + 2 * w->servo[1] + 4 * w->servo[2]);
+}
+
+/* the chunk's mode (chunk.mode): the most common of its running lanes', and which lanes run in it */
+static void chunk_mode(const batch *b, chunk *c)
+{
+    int count[65], l, m, best = 0;
+    for (m = 0; m < 65; ++m) count[m] = 0;
+    for (l = 0; l < c->nl; ++l)
+        if (c->live[l]) ++count[lane_mode(b->worlds[c->world[l]].vehicle, &c->w[l])];
+    for (m = 1; m < 65; ++m)
+        if (count[m] > count[best] || (best == 0 && count[m] > 0)) best = m;
+    c->mode = best;
+    for (m = 0; m < 3; ++m) c->servo[m] = best ? ((best - 1) >> (3 + m)) & 1 : 0;
+    for (l = 0; l < c->nl; ++l)
+        c->vec[l] = best && c->live[l] && lane_mode(b->worlds[c->world[l]].vehicle, &c->w[l]) == best;
+}
+
+/* plant step i (t = i h) of every running lane, inside sample k: the step's start per lane, the
+ * RK4 across the lanes (or per lane), the end per lane with the loop's stops (tt_sim_sample) */
 static void plant_pass(const batch *b, chunk *c, long i, long k)
 {
     const double h = b->h;
     int l, q;
+    PROF(c, PROF_BEGIN, {
+        for (l = 0; l < c->nl; ++l) {
+            const tt_vehicle_params *p = b->worlds[c->world[l]].vehicle;
+            double *x = c->x[l];
+            if (!c->live[l]) continue;
+            for (q = 0; q < NX; ++q) c->xp[l][q] = x[q];
+            veh_step_begin(p, &c->w[l], i, h, c->in[l], x, &c->vb[l]);
+            if (c->vec[l]) put_begin(&c->V, l, &c->vb[l], x, c->w[l].wind_now);
+        }
+    });
+    PROF(c, PROF_RK4, {
+        if (c->mode) rk4_pass(c, h);
+        for (l = 0; l < c->nl; ++l)
+            if (c->live[l] && !c->vec[l]) veh_rk4(b->worlds[c->world[l]].vehicle, &c->w[l], &c->vb[l], h, c->x[l], 0);
+    });
+#ifdef TT_BATCH_PROFILE
+    {
+        const unsigned long long t0_ = __rdtsc();
+#endif
     for (l = 0; l < c->nl; ++l) {
         const tt_batch_vehicle_world *wd = &b->worlds[c->world[l]];
         double *x = c->x[l], *xp = c->xp[l];
         tt_status ps;
         int grounded, outside;
         if (!c->live[l]) continue;
-        for (q = 0; q < NX; ++q) xp[q] = x[q];
-        ps = tt_vehicle_model.step(wd->vehicle, &c->w[l], i, h, c->in[l], x);
+        if (c->vec[l]) {
+            if (c->V.far[l] != 0) { /* a stage angle beyond the polynomial's range: the one-world step */
+                for (q = 0; q < NX; ++q) x[q] = c->V.X[q][l];
+                veh_rk4(wd->vehicle, &c->w[l], &c->vb[l], h, x, 0);
+            } else {
+                for (q = 0; q < NX; ++q) x[q] = c->V.Y[q][l];
+            }
+        }
+        ps = veh_step_end(wd->vehicle, &c->w[l], &c->vb[l], x);
         grounded = ps == TT_STOP_LANDED || ps == TT_STOP_CRASHED;
         outside = wd->sim->theta_max > 0 && !(fabs(x[1]) < wd->sim->theta_max); /* the attitude envelope */
         if (grounded && !outside) {
@@ -182,6 +499,10 @@ static void plant_pass(const batch *b, chunk *c, long i, long k)
             stop_lane(b, c, l, TT_ERR_ENVELOPE, k + 1, (double)i * h, xp, 0);
         }
     }
+#ifdef TT_BATCH_PROFILE
+        c->prof[PROF_END] += __rdtsc() - t0_;
+    }
+#endif
 }
 
 static int n_live(const chunk *c)
@@ -212,6 +533,7 @@ static void run_chunk(const batch *b, chunk *c, long base, int m)
     int l, i, q;
 
     c->nl = m;
+    memset(&c->V, 0, sizeof c->V); /* rows of a lane that never runs hold finite values */
     for (l = 0; l < m; ++l) {
         const tt_batch_vehicle_world *wd = &b->worlds[base + l];
         tt_batch_vehicle_result *r = &b->res[base + l];
@@ -232,12 +554,19 @@ static void run_chunk(const batch *b, chunk *c, long base, int m)
         c->ise[l] = c->iae[l] = c->itae[l] = c->en[l] = c->chat[l] = 0;
         for (i = 0; i < 3; ++i) c->ise3[l][i] = c->pe[l][i] = c->pu[l][i] = 0;
         tt_vehicle_model.start(wd->vehicle, wd->sim->plant_dt, &c->w[l]);
-        tt_actuation_vehicle(&c->act[l], wd->fcs, wd->fcs_state);
+        put_consts(&c->V, l, wd->vehicle, &c->w[l]);
     }
+    for (l = 0; l < m; ++l) /* a lane that never runs computes on a running lane's constants, masked */
+        if (c->live[l]) {
+            for (q = 0; q < m; ++q)
+                if (!c->live[q]) put_consts(&c->V, q, b->worlds[c->world[l]].vehicle, &c->w[l]);
+            break;
+        }
+    chunk_mode(b, c);
 
     for (k = 0; k <= b->N; ++k) {
         const double t = (double)(k * b->S) * b->h;
-        sample_pass(b, c, k, t);
+        PROF(c, PROF_LAW, sample_pass(b, c, k, t));
         if (k == b->N || !n_live(c)) break;
         for (i = 0; i < b->S; ++i) plant_pass(b, c, k * b->S + i, k);
         for (l = 0; l < c->nl; ++l) /* with a computation delay the input computed now acts over the next sample */
@@ -271,7 +600,10 @@ tt_status tt_batch_vehicle_run(long n_worlds, const tt_batch_vehicle_world *worl
         const tt_sim_params *sp = worlds[w].sim;
         if (!(sp->plant_dt == b.h) || sp->substeps != b.S || sp->n_samples != b.N) return TT_ERR_PARAM;
     }
-    c = (chunk *)(void *)((uintptr_t)((char *)work + ALIGN - 1) & ~(uintptr_t)(ALIGN - 1));
+    c = chunk_of(work);
+#ifdef TT_BATCH_PROFILE
+    for (w = 0; w < PROF_N; ++w) c->prof[w] = 0;
+#endif
     for (w = 0; w < n_worlds; w += L) run_chunk(&b, c, w, n_worlds - w < L ? (int)(n_worlds - w) : L);
     return TT_OK;
 }

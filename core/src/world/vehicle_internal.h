@@ -9,6 +9,10 @@
 #include "tiltri/world/tt_vehicle.h"
 #include "plant_internal.h" /* TT_INLINE, the attitude block */
 
+#ifndef TT_UNROLL_NX /* the batch engine unrolls the loops over the state, so that its lane loop vectorises */
+#define TT_UNROLL_NX
+#endif
+
 #define NR TT_VEHICLE_MAX_ROTORS
 #define IP 7  /* position block  */
 #define IV 10 /* velocity block  */
@@ -169,17 +173,33 @@ TT_INLINE void trig_stage(const tt_vehicle_work *w, const double *x, const veh_t
 
 TT_INLINE double clip(double x, double lo, double hi) { return x < lo ? lo : (x > hi ? hi : x); }
 
-/* open-circuit voltage of a LiPo cell [V] at state of charge 0, 0.05, ..., 1: the resting
- * discharge curve commonly charted for LiPo packs (4.20 V full, 3.27 V empty) */
-static const double ocv_cell[21] = {3.27, 3.61, 3.69, 3.71, 3.73, 3.75, 3.77, 3.79, 3.80, 3.82, 3.84,
-                                    3.85, 3.87, 3.91, 3.95, 3.98, 4.02, 4.08, 4.11, 4.15, 4.20};
+/* open-circuit voltage of a LiPo cell [V] at state of charge 0, 0.05, ..., 1 (entries 0..20): the
+ * resting discharge curve commonly charted for LiPo packs (4.20 V full, 3.27 V empty); padded with
+ * its last value to 32 entries, so that soc = 1 reads 4.20 + 0 (4.20 - 4.20) = 4.20 without a
+ * branch and an index masked with 31 is in range (the batch engine's lanes read it without one) */
+static const double ocv_cell[32] = {3.27, 3.61, 3.69, 3.71, 3.73, 3.75, 3.77, 3.79, 3.80, 3.82, 3.84,
+                                    3.85, 3.87, 3.91, 3.95, 3.98, 4.02, 4.08, 4.11, 4.15, 4.20, 4.20,
+                                    4.20, 4.20, 4.20, 4.20, 4.20, 4.20, 4.20, 4.20, 4.20, 4.20};
 
 /* the cell's open-circuit voltage at soc, linear between the chart's points [V] */
 TT_INLINE double cell_ocv(double soc)
 {
-    const double s = clip(soc, 0.0, 1.0) * 20.0;
-    const int k = (int)s;
-    return k >= 20 ? ocv_cell[20] : ocv_cell[k] + (s - (double)k) * (ocv_cell[k + 1] - ocv_cell[k]);
+    /* clip(soc, 0, 1), and 0 for NaN (a stage state gone non-finite reads the table in range; the
+     * step then ends non-finite) */
+    const double s = (soc > 0.0 ? (soc < 1.0 ? soc : 1.0) : 0.0) * 20.0;
+    const int k = (int)s & 31; /* 0 .. 20 */
+#ifdef TT_OCV_SELECT /* the batch engine: the entries by selects (its lanes have no gather under a mask) */
+    double lo = ocv_cell[0], hi = ocv_cell[1];
+    int i;
+    TT_UNROLL_NX
+    for (i = 1; i <= 20; ++i) {
+        lo = k == i ? ocv_cell[i] : lo;
+        hi = k == i ? ocv_cell[i + 1] : hi;
+    }
+#else
+    const double lo = ocv_cell[k], hi = ocv_cell[(k + 1) & 31];
+#endif
+    return lo + (s - (double)k) * (hi - lo);
 }
 
 /* the pack and the motors at a state (tt_vehicle.h: Battery) */
@@ -272,7 +292,8 @@ TT_INLINE int servo_mode(const tt_vehicle_params *p, int fault_k, int i, double 
 typedef struct {
     const double *eta; /* rotor effectiveness in force                                */
     int motor[NR];     /* 1: rotor i's speed follows wc (not ideal, i < n_rotors)   */
-    int servo[NR];     /* 1: its tilt follows target (a servo neither stuck nor ideal) */
+    double servo[NR];  /* 1: its tilt follows target (a servo neither stuck nor ideal), else 0 (a
+                        * double: the batch engine's lanes select on it beside their doubles) */
     double wc[NR];     /* clipped speed command                               [rad/s] */
     double target[NR]; /* clipped tilt command, bias included                  [rad]   */
     double rate[NR];   /* tilt rate limit in force                             [rad/s] */
@@ -284,7 +305,8 @@ TT_INLINE void aim(const tt_vehicle_params *p, const tt_vehicle_work *w, const d
     int i;
     a->eta = eta;
     for (i = 0; i < NR; ++i) {
-        a->motor[i] = a->servo[i] = 0;
+        a->motor[i] = 0;
+        a->servo[i] = 0.0;
         a->wc[i] = a->target[i] = a->rate[i] = 0.0;
         if (p->ideal || i >= p->n_rotors) continue;
         a->motor[i] = 1;
@@ -293,7 +315,7 @@ TT_INLINE void aim(const tt_vehicle_params *p, const tt_vehicle_work *w, const d
             double value;
             const int mode = servo_mode(p, w->fault_k, i, &value);
             if (mode == TT_SERVO_STUCK || mode == TT_SERVO_STUCK_AT) continue;
-            a->servo[i] = 1;
+            a->servo[i] = 1.0;
             a->rate[i] = mode == TT_SERVO_RATE ? value : p->rate_max[i];
             a->target[i] = clip(u[3 + i] + (mode == TT_SERVO_BIAS ? value : 0.0), p->tilt_min[i], p->tilt_max[i]);
         }
@@ -399,7 +421,7 @@ TT_INLINE void vehicle_f(const tt_vehicle_params *p, const tt_vehicle_work *w, c
     for (i = 0; i < NR; ++i) {
         const double wc = a->wc[i];
         dx[IW + i] = a->motor[i] ? (wc - x[IW + i]) * (wc > x[IW + i] ? w->inv_tau_up : w->inv_tau_down) : 0.0;
-        dx[IA + i] = a->servo[i] ? clip((a->target[i] - x[IA + i]) * w->inv_tau_servo, -a->rate[i], a->rate[i]) : 0.0;
+        dx[IA + i] = a->servo[i] != 0.0 ? clip((a->target[i] - x[IA + i]) * w->inv_tau_servo, -a->rate[i], a->rate[i]) : 0.0;
     }
     dx[IS] = 0.0;
     if (p->battery) {
@@ -473,10 +495,11 @@ TT_INLINE void apply_faults(const tt_vehicle_params *p, tt_vehicle_work *w, doub
  * (or is NaN), where trig_stage takes libm instead; a step with far set must be taken again with
  * far = NULL */
 TT_INLINE void trig_stage_poly(const tt_vehicle_work *w, const double *x, const veh_trig *t0, const double *xs,
-                               veh_trig *tr, int *far)
+                               veh_trig *tr, double *far)
 {
     double s0[3 + NR], c0[3 + NR], d[3 + NR], s[3 + NR], c[3 + NR];
-    int i, f = 0;
+    double f = *far;
+    int i;
     s0[0] = t0->att.sphi;
     c0[0] = t0->att.cphi;
     s0[1] = t0->att.sth;
@@ -491,9 +514,9 @@ TT_INLINE void trig_stage_poly(const tt_vehicle_work *w, const double *x, const 
     }
     for (i = 0; i < 3 + NR; ++i) {
         tt_shift_small(s0[i], c0[i], d[i], &s[i], &c[i]);
-        f |= !(fabs(d[i]) <= 0x1p-7);
+        f = !(fabs(d[i]) <= 0x1p-7) ? 1.0 : f;
     }
-    *far |= f;
+    *far = f;
     tr->att.sphi = s[0];
     tr->att.cphi = c[0];
     tr->att.sth = s[1];
@@ -548,28 +571,32 @@ TT_INLINE void veh_step_begin(const tt_vehicle_params *p, tt_vehicle_work *w, lo
  * rotor_inertia and battery their terms' params; of w: servo, a0, b, m0, m1, Jinv, inv_mass,
  * inv_tau_up, inv_tau_down, inv_tau_servo, wind_now. */
 TT_INLINE void veh_rk4(const tt_vehicle_params *p, const tt_vehicle_work *w, const veh_begin *s, double h, double *x,
-                       int *far)
+                       double *far)
 {
     double k1[TT_VEHICLE_NX], k2[TT_VEHICLE_NX], k3[TT_VEHICLE_NX], k4[TT_VEHICLE_NX], xs[TT_VEHICLE_NX];
     double F[3], M[3];
     veh_trig ts;
     int q;
     vehicle_f(p, w, &s->e0, x, &s->t0, s->F, s->M, &s->a, k1);
+    TT_UNROLL_NX
     for (q = 0; q < TT_VEHICLE_NX; ++q) xs[q] = x[q] + 0.5 * h * k1[q];
     if (far) trig_stage_poly(w, x, &s->t0, xs, &ts, far);
     else trig_stage(w, x, &s->t0, xs, &ts);
     wrench_fast(p, w, xs + IW, ts.sa, ts.ca, s->eta, F, M);
     vehicle_f(p, w, &s->mid, xs, &ts, F, M, &s->a, k2);
+    TT_UNROLL_NX
     for (q = 0; q < TT_VEHICLE_NX; ++q) xs[q] = x[q] + 0.5 * h * k2[q];
     if (far) trig_stage_poly(w, x, &s->t0, xs, &ts, far);
     else trig_stage(w, x, &s->t0, xs, &ts);
     wrench_fast(p, w, xs + IW, ts.sa, ts.ca, s->eta, F, M);
     vehicle_f(p, w, &s->mid, xs, &ts, F, M, &s->a, k3);
+    TT_UNROLL_NX
     for (q = 0; q < TT_VEHICLE_NX; ++q) xs[q] = x[q] + h * k3[q];
     if (far) trig_stage_poly(w, x, &s->t0, xs, &ts, far);
     else trig_stage(w, x, &s->t0, xs, &ts);
     wrench_fast(p, w, xs + IW, ts.sa, ts.ca, s->eta, F, M);
     vehicle_f(p, w, &s->end, xs, &ts, F, M, &s->a, k4);
+    TT_UNROLL_NX
     for (q = 0; q < TT_VEHICLE_NX; ++q) x[q] += h / 6.0 * (k1[q] + 2.0 * k2[q] + 2.0 * k3[q] + k4[q]);
 }
 
