@@ -17,6 +17,7 @@ loaded library, the structs a scenario fills, the run).
 from ._batch import BATCH_LAWS as BATCH_LAWS
 from ._batch import report_of as report_of
 from ._batch import run_batch as run_batch
+from ._batch_vehicle import run_vehicle_batch as run_vehicle_batch
 from ._binding import Core as Core
 from ._binding import default_of as default_of
 from ._binding import LOG_ITEM_BYTES as LOG_ITEM_BYTES

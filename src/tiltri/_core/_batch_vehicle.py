@@ -1,0 +1,60 @@
+"""The vehicle's batch engine of the core (tt_batch_vehicle.h): many rotor-level vehicle scenarios in
+attitude flight (perfect sensing, no position stack, no navigation filter), each under a law of the
+core, in one call; each run's outcome and trapezoid indices accumulated in C (no time series)."""
+
+from __future__ import annotations
+
+import ctypes as C
+from typing import Any
+
+from ._binding import load, sim_params, vehicle_params
+from ._registry import Status
+
+
+def _declare(lib: C.CDLL, world: type, result: type) -> None:
+    if getattr(lib, "_batch_vehicle_declared", False):
+        return
+    lib.tt_batch_vehicle_work_size.restype, lib.tt_batch_vehicle_work_size.argtypes = C.c_ulong, []
+    lib.tt_batch_vehicle_run.restype = C.c_int
+    lib.tt_batch_vehicle_run.argtypes = [C.c_long, C.POINTER(world), C.POINTER(result), C.c_void_p, C.c_ulong]
+    lib._batch_vehicle_declared = True
+
+
+def run_vehicle_batch(scenarios: list[Any], controller: str, precision: str = "float64") -> list[Any]:
+    """Run every scenario (the rotor-level vehicle in attitude flight with perfect sensing, all on one
+    time grid) under ``controller`` (a law of the core's registry, by name) through
+    tt_batch_vehicle_run.
+
+    Returns one tt_batch_vehicle_result per scenario (status, rows, t_stop, x_stop, nonfinite and the
+    indices of tt_batch_vehicle.h). The law's, the flight software's and the vehicle's checks raise
+    ScenarioError as :func:`tiltri.simulate` does; a scenario the engine does not run, or a grid that
+    differs between scenarios, raises ValueError."""
+    core = load(precision)
+    if controller not in core.laws:
+        raise ValueError(f"unknown controller {controller!r}; the core has {', '.join(core.laws)}")
+    world_t = core.T.by_c_name["tt_batch_vehicle_world"]
+    result_t = core.T.by_c_name["tt_batch_vehicle_result"]
+    _declare(core.lib, world_t, result_t)
+    n = len(scenarios)
+    worlds, results, keep = (world_t * n)(), (result_t * n)(), []
+    for i, s in enumerate(scenarios):
+        if (s.plant != "vehicle" or s.flight_stack or s.nav_filter or s.sensors is not None
+                or s.estimator is not None):
+            raise ValueError(f"scenario {s.name!r}: the vehicle's batch engine runs the rotor-level vehicle in "
+                             "attitude flight with perfect sensing only")
+        ctrl, _ = core.setup_law(controller, s)  # the core's check, ScenarioError naming the field
+        act = core.setup_actuation(s)  # the flight software's and the vehicle's checks
+        fcs, fcs_state = act._keep
+        sp, vp = sim_params(s), vehicle_params(s)
+        w = worlds[i]
+        w.sim, w.vehicle, w.fcs, w.fcs_state = (C.addressof(sp), C.addressof(vp), C.addressof(fcs),
+                                                C.addressof(fcs_state))
+        w.law = C.addressof(ctrl)
+        w.x0[:] = tuple(float(v) for v in s.initial_state)
+        keep.append((sp, vp, act, ctrl))
+    work = (C.c_double * ((core.lib.tt_batch_vehicle_work_size() + 7) // 8))()
+    status = core.lib.tt_batch_vehicle_run(n, worlds, results, work, C.sizeof(work))
+    if status != Status.OK:
+        raise ValueError(f"tt_batch_vehicle_run refused the batch ({status}): its scenarios must share "
+                         "simulation.plant_step_s, controller_period_s and duration_s")
+    return list(results)

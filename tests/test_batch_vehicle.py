@@ -1,0 +1,79 @@
+"""The core's vehicle batch engine from Python (tiltri._core.run_vehicle_batch, tt_batch_vehicle.h):
+each scenario's outcome equal to tiltri.simulate's (status, t_stop and the final state bit for bit),
+and its indices equal to tiltri.run_metrics' to rounding (the engine sums in time order, numpy
+pairwise), for vehicle_real (every world term) and the rotor and servo faults, side by side."""
+
+from __future__ import annotations
+
+import copy
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+import tiltri
+from tiltri import _core
+from tiltri.scenario._load import read_toml
+
+SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
+DEG2 = (180.0 / math.pi) ** 2
+
+
+def _vehicle(name: str, duration: float = 14.0, **sections) -> tiltri.Scenario:
+    """scenarios/NAME.toml run for `duration` s with some entries replaced (section__sub=...)."""
+    d = copy.deepcopy(read_toml(SCENARIOS / f"{name}.toml"))
+    d.setdefault("simulation", {})["duration_s"] = duration
+    for section, values in sections.items():
+        target = d
+        for part in section.split("__"):
+            target = target.setdefault(part, {})
+        target.update(copy.deepcopy(values))
+    return tiltri.parse_scenario(d, f"{name}.toml")
+
+
+def _scenarios() -> list[tiltri.Scenario]:
+    return [
+        _vehicle("vehicle_real"),
+        _vehicle("vehicle_real", world__wind={"seed": 7}, vehicle={"initial_attitude_deg": [1.0, -1.5, 2.0]}),
+        _vehicle("vehicle_rotor_fault"),
+        _vehicle("vehicle_servo_fault"),
+        _vehicle("vehicle_real", world__wind={"seed": 3}, **{"vehicle__battery": {"initial_soc": 0.6}}),
+        _vehicle("vehicle_paper"),
+    ]
+
+
+@pytest.mark.parametrize("law", ["rastc", "smc", "pid"])
+def test_vehicle_batch_equals_simulate_run_by_run(law):
+    scenarios = _scenarios()
+    results = _core.run_vehicle_batch(scenarios, law)
+    completed = 0
+    for s, r in zip(scenarios, results, strict=True):
+        one = tiltri.simulate(s, law)
+        assert r.t_stop == one.t_stop
+        assert np.array_equal(np.array(r.x_stop[:20]), one.x_stop)
+        assert (r.status == _core.Status.OK) == (one.status == "completed")
+        assert r.rows == len(one.t)
+        if r.status != _core.Status.OK:
+            continue
+        completed += 1
+        m, status, t_stop, _ = tiltri.run_metrics(s, law)
+        assert status == "completed" and t_stop == r.t_stop
+        got = {"ise_rad2s": r.ise, "iae": r.iae, "itae": r.itae, "energy": r.energy, "chattering": r.chattering,
+               "ise_roll_deg2s": r.ise_axis[0] * DEG2, "ise_pitch_deg2s": r.ise_axis[1] * DEG2,
+               "ise_yaw_deg2s": r.ise_axis[2] * DEG2}
+        for k, v in got.items():
+            assert v == pytest.approx(getattr(m, k), rel=1e-12, abs=0.0), k
+    # vehicle_real and its variants fly their 14 s under rastc and pid; under smc every one of these
+    # leaves the envelope within 2 s (as tiltri.simulate has it)
+    assert completed >= 2 if law != "smc" else completed == 0
+
+
+def test_vehicle_batch_refuses_what_it_does_not_run():
+    real = _vehicle("vehicle_real", 1.0)
+    with pytest.raises(ValueError, match="share"):
+        _core.run_vehicle_batch([real, _vehicle("vehicle_real", 2.0)], "smc")
+    with pytest.raises(ValueError, match="attitude flight"):
+        _core.run_vehicle_batch([tiltri.load_scenario(SCENARIOS / "paper.toml")], "smc")
+    with pytest.raises(ValueError, match="unknown controller"):
+        _core.run_vehicle_batch([real], "nolaw")
+    assert _core.run_vehicle_batch([], "rastc") == []
