@@ -11,10 +11,13 @@ rastc_nocuc, the law that completes these runs (benchmarks/bench_vehicle.py, ben
     on the vehicle in still air, no battery: the run bench_vehicle.py times; it has nothing random,
     so its W worlds are W copies of one run.
 
-There is no batch engine yet: W worlds are W runs, one after the other, on one core, either by a
-plain loop of ``tiltri.simulate`` or by a campaign (``run_campaign`` with one worker, which runs
-its chunks in this process: each sample's scenario drawn and checked, the run, its metrics, a
-Parquet file per chunk).
+W worlds are W runs, one after the other, on one core, either by a plain loop of
+``tiltri.simulate`` or by a campaign (``run_campaign`` with one worker, which runs its chunks in
+this process: each sample's scenario drawn and checked, the run, its metrics, a Parquet file per
+chunk); or, ``tiltri vehicle batch``, all W in one call of the vehicle's batch engine
+(``tiltri._core.run_vehicle_batch``, tt_batch_vehicle.h: the worlds side by side in SIMD lanes,
+the plant's RK4 vectorised across them, the law and the allocator per world, the indices
+accumulated in C, no time series kept), on one core.
 
 A batch engine is one more row of ENGINES: an ``Engine(name, model, how, make)`` whose
 ``make(W)`` builds W worlds (and warms up, untimed) and returns ``run``, which advances all W
@@ -81,6 +84,30 @@ def _simulate_loop(name: str):
     return make
 
 
+def _vehicle_batch(name: str):
+    def make(worlds: int):
+        from tiltri import _core
+
+        worlds_ = scenarios(name, worlds)
+        dt = float(worlds_[0].simulation.plant_step_s)
+        _core.run_vehicle_batch(worlds_[:1], LAW)  # the library loaded, the caches warm
+        info = {"statuses": {}}
+
+        def run() -> int:
+            n, statuses = 0, {}
+            for r in _core.run_vehicle_batch(worlds_, LAW):
+                n += round(r.t_stop / dt)
+                key = "completed" if r.status == _core.Status.OK else _core.STATUS.get(r.status, str(r.status))
+                statuses[key] = statuses.get(key, 0) + 1
+            info["statuses"] = statuses
+            return n
+
+        run.info = info
+        return run
+
+    return make
+
+
 def _campaign_file(folder: Path, worlds: int) -> Path:
     """A campaign of W samples of vehicle_real, each drawing its turbulence seed from 0 .. W-1."""
     folder.mkdir(parents=True, exist_ok=True)
@@ -130,6 +157,9 @@ ENGINES = [
            "W tiltri.simulate runs in a loop, one core", _simulate_loop("vehicle_real")),
     Engine("tiltri campaign", f"vehicle_real: {SCENARIOS['vehicle_real']}",
            "run_campaign, 1 worker (in-process), W samples, chunks of 25", _campaign),
+    Engine("tiltri vehicle batch", f"vehicle_real: {SCENARIOS['vehicle_real']}",
+           "tiltri._core.run_vehicle_batch: W worlds in one call of tt_batch_vehicle_run, one core",
+           _vehicle_batch("vehicle_real")),
     Engine("tiltri simulate loop (paper)", f"vehicle_paper: {SCENARIOS['vehicle_paper']}",
            "W tiltri.simulate runs in a loop, one core", _simulate_loop("vehicle_paper")),
 ]
