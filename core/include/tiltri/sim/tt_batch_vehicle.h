@@ -22,10 +22,15 @@
  *
  * Results equal tt_sim_run's bit for bit: status, rows, t_stop, x_stop, nonfinite, the law's and
  * the flight control's final states (tested, core/tests/test_batch_vehicle.c). The law is called
- * per world (a scalar call); the plant's RK4 runs across the worlds of a chunk as structure of
- * arrays with the very operations of the one-world step (vehicle_internal.h), sin, cos, sqrt and
- * acos from libm per world, the engine's object built without contraction into FMA and without
- * fast-math.
+ * per world (a scalar call), and so are the thrust command, the allocator and the plant step's
+ * begin and end (faults, aim, exogenous sines, wind, the end state's trig, the ground); the RK4 step
+ * runs across the worlds of a chunk as structure of arrays with the very operations of the
+ * one-world step (vehicle_internal.h), for the worlds with 3 rotors, no ideal actuators and the
+ * chunk's most common combination of drag, rotor inertia, battery and servos (the others step
+ * alone), a world whose stage angle moves beyond 2^-7 rad taking its step again by the one-world
+ * code. sin, cos and acos are libm's, per world; every other operation is an IEEE operation of
+ * the same operands in the same order (the engine's object is built without contraction into FMA
+ * and without fast-math).
  *
  * Indices of a world over the rows k = 0 .. rows-1 it logged (tt_sim_run's log: t_k, e1_k, u_k,
  * the law's torque), exactly as tt_batch.h defines them, with the trapezoid
