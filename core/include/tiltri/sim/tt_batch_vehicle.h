@@ -64,8 +64,8 @@ extern "C" {
       "loop settings; plant_dt, substeps and n_samples equal in every world of a batch")                        \
     MEMBER(S, const tt_vehicle_params *, vehicle, 1, 1, "", "the vehicle, checked as tt_sim_run checks it")     \
     MEMBER(S, const tt_vehicle_fcs_params *, fcs, 1, 1, "", "flight control: attitude flight (stack 0, nav 0)") \
-    MEMBER(S, tt_vehicle_fcs_state *, fcs_state, 1, 1, "", "its state, initialised; advanced by the run")      \
-    MEMBER(S, const tt_controller *, law, 1, 1, "", "the world's law, initialised; its state advanced")        \
+    MEMBER(S, tt_vehicle_fcs_state *, fcs_state, 1, 1, "", "its state (one per world), initialised; advanced by the run") \
+    MEMBER(S, const tt_controller *, law, 1, 1, "", "the world's law, initialised; its state (one per world) advanced") \
     MEMBER(V, double, x0, TT_VEHICLE_NX, 1, "rad; rad/s; -; m; m/s; rad/s; rad; -", "initial state (tt_vehicle.h)")
 TT_STRUCT(tt_batch_vehicle_world);
 
