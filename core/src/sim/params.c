@@ -77,6 +77,8 @@
     X(tt_batch_result) \
     X(tt_batch_window) \
     X(tt_batch_window_result) \
+    X(tt_batch_vehicle_world) \
+    X(tt_batch_vehicle_result) \
     X(tt_actuation_record) \
     X(tt_actuation) \
     X(tt_sim_report) \
