@@ -137,8 +137,11 @@ def test_batch_refuses_what_it_does_not_run():
     paper = scenario_with(simulation={"duration_s": 1.0})
     with pytest.raises(ValueError, match="share"):
         tiltri.run_metrics_batch([paper, scenario_with(simulation={"duration_s": 2.0})], "smc")
-    with pytest.raises(ValueError, match="torque-level"):
-        tiltri.run_metrics_batch([tiltri.load_scenario(ROOT / "scenarios" / "vehicle_paper.toml")], "rastc")
+    vehicle = tiltri.load_scenario(ROOT / "scenarios" / "vehicle_paper.toml")
+    with pytest.raises(ValueError, match="one plant"):
+        tiltri.run_metrics_batch([paper, vehicle], "rastc")
+    with pytest.raises(ValueError, match="attitude flight"):  # the position stack: one world at a time
+        tiltri.run_metrics_batch([tiltri.load_scenario(ROOT / "scenarios" / "flight.toml")], "rastc")
 
     class Zero:  # a law in Python: called back from C, not a batch engine's law
         def init(self):

@@ -45,7 +45,7 @@ def _scenarios() -> list[tiltri.Scenario]:
 @pytest.mark.parametrize("law", ["rastc", "smc", "pid"])
 def test_vehicle_batch_equals_simulate_run_by_run(law):
     scenarios = _scenarios()
-    results = _core.run_vehicle_batch(scenarios, law)
+    results = [r for r, _ in _core.run_vehicle_batch(scenarios, law)]
     completed = 0
     for s, r in zip(scenarios, results, strict=True):
         one = tiltri.simulate(s, law)
@@ -77,3 +77,36 @@ def test_vehicle_batch_refuses_what_it_does_not_run():
     with pytest.raises(ValueError, match="unknown controller"):
         _core.run_vehicle_batch([real], "nolaw")
     assert _core.run_vehicle_batch([], "rastc") == []
+
+
+def _same(a, b) -> bool:
+    return a == b or (a != a and b != b)
+
+
+@pytest.mark.parametrize("law", ["rastc_nocuc", "pid"])
+def test_run_metrics_batch_on_the_vehicle_equals_run_metrics(law):
+    """tiltri.run_metrics_batch of vehicle scenarios (the vehicle's engine, its response windows):
+    status, stop time, reason and the step-response and recovery indices as run_metrics gives them
+    exactly, the trapezoid indices to 1e-12; a world's result the same alone and beside others."""
+    scenarios = [_vehicle("vehicle_rotor_fault", 20.0), _vehicle("vehicle_servo_fault", 20.0),
+                 _vehicle("vehicle_real", 14.0 + 6.0), _vehicle("vehicle_paper", 20.0)]
+    batch = tiltri.run_metrics_batch(scenarios, law)
+    onsets = 0
+    for s, (m, status, t_stop, reason) in zip(scenarios, batch, strict=True):
+        want, w_status, w_t_stop, w_reason = tiltri.run_metrics(s, law)
+        assert (status, t_stop, reason) == (w_status, w_t_stop, w_reason), s.name
+        for k, v in want.as_dict().items():
+            got = getattr(m, k)
+            if k.startswith(("ise", "iae", "itae", "energy", "chattering")):
+                assert got == pytest.approx(v, rel=1e-12, abs=0.0) or _same(got, v), k
+            elif isinstance(v, list):
+                assert len(got) == len(v) and all(_same(a, b) for a, b in zip(got, v)), k
+            else:
+                assert _same(got, v), (s.name, k, got, v)
+        onsets += len(m.fault_onsets_s)
+        if status == "completed":
+            assert m.settling_max_s == m.settling_max_s or m.overshoot_max_pct == m.overshoot_max_pct
+    assert onsets >= 1  # the rotor fault at 12 s (both laws hold it): its recovery was followed
+    alone = tiltri.run_metrics_batch(scenarios[1:2], law)[0]
+    assert [np.float64(x).tobytes() for x in alone[0].as_dict().values() if isinstance(x, float)] == \
+        [np.float64(x).tobytes() for x in batch[1][0].as_dict().values() if isinstance(x, float)]

@@ -208,6 +208,13 @@ def _run(scenario, controller, precision, record_weights=False, fields=None):
     if rep.status == _core.Status.ERR_PARAM and not (user_law and rep.rows > 0):  # rows: the law's own refusal
         raise ScenarioError(scenario.source, "<scenario>", None, "rejected by the core's plant or loop check"
                             + (f" (or {name} returned TT_ERR_PARAM at its first sample)" if user_law else ""))
+    status, reason = _outcome(scenario, name, precision, rep)
+    return scenario, name, arrays, rep, status, reason
+
+
+def _outcome(scenario: Scenario, name: str, precision: str, rep) -> tuple[str, str]:
+    """("completed", "diverged", "landed" or "crashed", why) of a run that ended with report rep
+    (not refused)."""
     if rep.status in _core.GROUNDED:  # the ground ended the run: its speed and tilt at contact
         names = _core.PLANTS[scenario.plant][0]
         x = dict(zip(names, rep.x_stop))
@@ -216,13 +223,7 @@ def _run(scenario, controller, precision, record_weights=False, fields=None):
         w = scenario.world
         reason = (f"{_core.STATUS[rep.status]} at {speed:.3g} m/s and {tilt:.3g} deg of tilt (a landing: at most "
                   f"{w.landing_speed_m_s:g} m/s and {w.landing_tilt_deg:g} deg)")
-        return scenario, name, arrays, rep, _core.GROUNDED[rep.status], reason
-    status, reason = _outcome(scenario, name, precision, rep)
-    return scenario, name, arrays, rep, status, reason
-
-
-def _outcome(scenario: Scenario, name: str, precision: str, rep) -> tuple[str, str]:
-    """("completed" or "diverged", why) of a run that ended with report rep (neither refused nor grounded)."""
+        return _core.GROUNDED[rep.status], reason
     if rep.status not in _core.DIVERGED and rep.status != _core.Status.OK:
         raise RuntimeError(f"simulation stopped at t = {rep.t_stop:g} s: {name} returned "
                            f"{_core.STATUS.get(rep.status, f'status {rep.status}')}")
@@ -311,19 +312,27 @@ def _batch_grid(s: Scenario) -> tuple:
     return sim.plant_step_s, sim.substeps, sim.n_samples, len(s.control.rbf.centers)
 
 
+def batchable(s: Scenario) -> bool:
+    """A scenario a batch engine takes: the torque-level plant (with any sensing), or the rotor-level
+    vehicle in attitude flight with perfect sensing (tt_batch.h, tt_batch_vehicle.h)."""
+    if s.plant == "attitude":
+        return True
+    return not (s.flight_stack or s.nav_filter or s.sensors is not None or s.estimator is not None)
+
+
 def run_metrics_many(scenarios, controller: str | Controller | NativeLaw = "rastc", *,
                      precision: str = "float64") -> list[tuple[Metrics, str, float, str]]:
-    """:func:`run_metrics` of each scenario: those the batch engine takes (the torque-level plant
-    under a law of the core or a native law) in one :func:`run_metrics_batch` call per time grid,
-    the others (a rotor-level vehicle, a law in Python) one by one. Results in the scenarios' order,
-    each as :func:`run_metrics_batch` says it equals run_metrics'."""
+    """:func:`run_metrics` of each scenario: those a batch engine takes (:func:`batchable`, under a
+    law of the core or a native law) in one :func:`run_metrics_batch` call per plant and time grid,
+    the others (the flight stack, a vehicle with sensors, a law in Python) one by one. Results in
+    the scenarios' order, each as :func:`run_metrics_batch` says it equals run_metrics'."""
     scenarios = [_scenario(s) for s in scenarios]
-    batchable = isinstance(controller, NativeLaw) or (isinstance(controller, str) and controller in CORE_CONTROLLERS)
+    c_law = isinstance(controller, NativeLaw) or (isinstance(controller, str) and controller in CORE_CONTROLLERS)
     out: list = [None] * len(scenarios)
     groups: dict[tuple, list[int]] = {}
     for i, s in enumerate(scenarios):
-        if batchable and s.plant == "attitude":
-            groups.setdefault(_batch_grid(s), []).append(i)
+        if c_law and batchable(s):
+            groups.setdefault((s.plant, *_batch_grid(s)), []).append(i)
         else:
             out[i] = run_metrics(s, controller, precision=precision)
     for members in groups.values():
@@ -343,11 +352,13 @@ def _batch_windows(s: Scenario):
 
 def run_metrics_batch(scenarios, controller: str | NativeLaw = "rastc", *,
                       precision: str = "float64") -> list[tuple[Metrics, str, float, str]]:
-    """:func:`run_metrics` of many runs in one call of the core's batch engine (tt_batch.h): the
-    scenarios (or paths) on the paper's torque-level plant, each with its own sensing stage or
-    perfect sensing, on one time grid, under ``controller`` (a law of the core by name, or a
-    :class:`~tiltri.controllers.NativeLaw`), side by side in SIMD lanes (rastc, rastc_nocuc and
-    smc in vector passes; any other law stepped lane by lane).
+    """:func:`run_metrics` of many runs in one call of the core's batch engine (docs/batch.md): the
+    scenarios (or paths) on one plant and one time grid, under ``controller`` (a law of the core by
+    name, or a :class:`~tiltri.controllers.NativeLaw`), side by side in SIMD lanes. On the paper's
+    torque-level plant (tt_batch.h) each with its own sensing stage or perfect sensing, rastc,
+    rastc_nocuc and smc in vector passes and any other law stepped lane by lane; on the rotor-level
+    vehicle in attitude flight with perfect sensing (tt_batch_vehicle.h) the plant's RK4 across the
+    lanes, the law and the allocator world by world.
 
     Per scenario, (metrics, status, t_stop, reason) as :func:`run_metrics` returns them: status,
     t_stop, reason and the step-response and recovery indices exactly; the trapezoid indices
@@ -370,8 +381,11 @@ def run_metrics_batch(scenarios, controller: str | NativeLaw = "rastc", *,
             check_precision(s, precision)
     deg2 = (180.0 / math.pi) ** 2
     out = []
-    runs = _core.run_batch(scenarios, controller if make is None else name, precision, windows=_batch_windows,
-                           make=make)
+    plants = {s.plant for s in scenarios}
+    if len(plants) > 1:
+        raise ValueError(f"a batch runs one plant, not {sorted(plants)}: use run_metrics_many")
+    engine = _core.run_vehicle_batch if plants == {"vehicle"} else _core.run_batch
+    runs = engine(scenarios, controller if make is None else name, precision, windows=_batch_windows, make=make)
     for s, (r, wres) in zip(scenarios, runs, strict=True):
         if r.status == _core.Status.ERR_PARAM:
             raise ScenarioError(s.source, "<scenario>", None, "rejected by the core's plant or loop check")

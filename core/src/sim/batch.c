@@ -36,6 +36,7 @@
 
 #include "tiltri/sim/tt_batch.h"
 #include "sim_internal.h"
+#include "batch_internal.h"
 #include "../world/plant_internal.h"
 #include "../flight/rastc_internal.h"
 #include "../flight/smc_internal.h"
@@ -285,13 +286,8 @@ static void init_lane(const batch *b, chunk *c, int l, long w)
     c->B.world[l] = w;
     c->B.sensed[l] = wd->sensing != 0;
     c->B.st[l] = TT_OK;
-    for (j = 0; j < wd->n_windows; ++j) { /* padding lanes share their donor's windows: never live */
-        tt_batch_window_result *r = &wd->window_results[j];
-        if (!c->B.live[l]) break;
-        r->n = 0;
-        r->peak = r->value = r->t_first = r->t_after = NAN;
-        r->outside = r->any_outside = r->has_pre = 0;
-    }
+    for (j = 0; j < wd->n_windows && c->B.live[l]; ++j) /* padding lanes share their donor's windows: never live */
+        tt_batch_window_clear(&wd->window_results[j]);
     c->B.fk[l] = 0;
     c->B.cursor[l] = 0;
 }
@@ -321,19 +317,7 @@ static void stop_lane(const batch *b, chunk *c, int l, int status, long rows, do
         for (i = 0; i < 3; ++i) r->ise_axis[i] = NAN;
     }
     if (wd->law_state && b->law != TT_BATCH_CONTROLLER) get_law_state(b, &c->Q, l, wd->law_state);
-    for (i = 0; i < wd->n_windows; ++i) { /* each window's index over the rows logged */
-        const tt_batch_window *v = &wd->windows[i];
-        tt_batch_window_result *wr = &wd->window_results[i];
-        if (wr->n == 0) {
-            wr->peak = wr->value = NAN;
-        } else if (wr->outside) {
-            wr->value = NAN;
-        } else if (wr->any_outside) {
-            wr->value = wr->t_after - v->t0;
-        } else {
-            wr->value = v->kind == TT_BATCH_STEP ? wr->t_first - v->t0 : 0.0;
-        }
-    }
+    for (i = 0; i < wd->n_windows; ++i) tt_batch_window_end(&wd->windows[i], &wd->window_results[i]);
     c->B.live[l] = 0;
 }
 
@@ -784,55 +768,21 @@ TT_INLINE void row_lane(plant_soa *P, const law_soa *Q, int l, const int first, 
     }
 }
 
-/* NaN-propagating max, as numpy's */
-static double max_nan(double m, double v) { return (v > m || v != v) ? v : m; }
-
 /* row k (at t) of every running lane into its response windows (tt_batch.h) */
 static void window_pass(const batch *b, chunk *c, double t)
 {
     const int nl = c->nl;
-    int l;
+    int l, i;
     for (l = 0; l < nl; ++l) {
         const tt_batch_world *wd = &b->worlds[c->B.world[l]];
+        double yd[3], e1[3];
         long j;
-        if (!c->B.live[l]) continue;
-        for (j = 0; j < wd->n_windows; ++j) {
-            const tt_batch_window *v = &wd->windows[j];
-            tt_batch_window_result *r = &wd->window_results[j];
-            int out;
-            if (v->kind == TT_BATCH_STEP) {
-                double y, pk;
-                if (!(t > v->t0 && t <= v->t1)) continue;
-                y = (double)c->Q.yd[v->axis][l] + (double)c->Q.e1[v->axis][l];
-                out = fabs(y - v->target) > v->band;
-                pk = (y - v->target) * v->sign;
-                if (r->n == 0) {
-                    r->t_first = t;
-                    r->peak = pk;
-                } else {
-                    r->peak = max_nan(r->peak, pk);
-                }
-            } else {
-                double err = fabs((double)c->Q.e1[0][l]);
-                err = max_nan(err, fabs((double)c->Q.e1[1][l]));
-                err = max_nan(err, fabs((double)c->Q.e1[2][l]));
-                err = err * (180.0 / 3.141592653589793238462643383279502884); /* numpy's rad2deg */
-                if (t >= v->t_pre && t < v->t0) { /* the pre-onset envelope */
-                    r->peak = r->has_pre ? max_nan(r->peak, err) : err;
-                    r->has_pre = 1;
-                }
-                if (!(t >= v->t0 && t < v->t1)) continue;
-                if (r->n == 0) {
-                    r->t_first = t;
-                    r->peak = r->has_pre && r->peak > v->band ? r->peak : v->band;
-                }
-                out = err > r->peak;
-            }
-            if (!out && r->outside) r->t_after = t;
-            r->any_outside |= out;
-            r->outside = out;
-            ++r->n;
+        if (!c->B.live[l] || wd->n_windows == 0) continue;
+        for (i = 0; i < 3; ++i) {
+            yd[i] = (double)c->Q.yd[i][l];
+            e1[i] = (double)c->Q.e1[i][l];
         }
+        for (j = 0; j < wd->n_windows; ++j) tt_batch_window_row(&wd->windows[j], &wd->window_results[j], t, yd, e1);
     }
 }
 
@@ -1114,12 +1064,7 @@ static void run_chunk(const batch *b, chunk *c, long base, int m)
             for (i = 0; i < NX; ++i) r->x_stop[i] = wd->x0[i];
             r->ise = r->iae = r->itae = r->energy = r->chattering = NAN;
             for (i = 0; i < 3; ++i) r->ise_axis[i] = NAN;
-            for (i = 0; i < wd->n_windows; ++i) {
-                tt_batch_window_result *v = &wd->window_results[i];
-                v->n = 0;
-                v->peak = v->value = v->t_first = v->t_after = NAN;
-                v->outside = v->any_outside = v->has_pre = 0;
-            }
+            for (i = 0; i < wd->n_windows; ++i) tt_batch_window_clear(&wd->window_results[i]);
         }
     }
     if (donor < 0) return;
@@ -1165,7 +1110,7 @@ tt_status tt_batch_run(int law, long n_worlds, const tt_batch_world *worlds, tt_
 {
     batch b;
     chunk *c;
-    long w, i;
+    long w;
     if (!worlds || !results || !work) return n_worlds == 0 && results && work ? TT_OK : TT_ERR_NULL;
     if ((law != TT_BATCH_SMC && law != TT_BATCH_RASTC && law != TT_BATCH_CONTROLLER) || n_worlds < 0
         || work_size < tt_batch_work_size())
@@ -1177,11 +1122,7 @@ tt_status tt_batch_run(int law, long n_worlds, const tt_batch_world *worlds, tt_
         if (wd->sensing && !wd->sensing->step) return TT_ERR_NULL;
         if (wd->n_windows < 0) return TT_ERR_PARAM;
         if (wd->n_windows > 0 && (!wd->windows || !wd->window_results)) return TT_ERR_NULL;
-        for (i = 0; i < wd->n_windows; ++i) {
-            const tt_batch_window *v = &wd->windows[i];
-            if (v->kind != TT_BATCH_STEP && v->kind != TT_BATCH_RECOVERY) return TT_ERR_PARAM;
-            if (v->kind == TT_BATCH_STEP && (v->axis < 0 || v->axis > 2)) return TT_ERR_PARAM;
-        }
+        if (!tt_batch_windows_ok(wd->n_windows, wd->windows)) return TT_ERR_PARAM;
     }
     if (n_worlds == 0) return TT_OK;
     b.law = law;

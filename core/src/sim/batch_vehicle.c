@@ -29,6 +29,7 @@
 #include "tiltri/sim/tt_batch_vehicle.h"
 #include "tiltri/tt_check.h"
 #include "sim_internal.h"
+#include "batch_internal.h"
 #include "../world/vehicle_internal.h"
 
 /* TT_BATCH_PROFILE (benchmarks/batch/bench_batch_vehicle.c builds this file with it): the time
@@ -135,6 +136,11 @@ static void stop_lane(const batch *b, chunk *c, int l, int status, long rows, do
     } else {
         nan_indices(r);
     }
+    {
+        const tt_batch_vehicle_world *wd = &b->worlds[c->world[l]];
+        long j;
+        for (j = 0; j < wd->n_windows; ++j) tt_batch_window_end(&wd->windows[j], &wd->window_results[j]);
+    }
     c->live[l] = 0;
 }
 
@@ -232,6 +238,15 @@ static void sample_pass(const batch *b, chunk *c, long k, double t)
             for (q = 0; q < NU; ++q) c->in[l][q] = c->nx[l][q];
         tt_vehicle_model.sample(wd->vehicle, &c->w[l], t, c->in[l], x);
         row_lane(c, l, k == 0, t, (double)((k - 1) * b->S) * b->h);
+        if (wd->n_windows > 0) { /* the row into the world's response windows */
+            double yd[3], e1[3];
+            long j;
+            for (q = 0; q < 3; ++q) {
+                yd[q] = (double)ref.yd[q];
+                e1[q] = (double)c->out[l].e1[q];
+            }
+            for (j = 0; j < wd->n_windows; ++j) tt_batch_window_row(&wd->windows[j], &wd->window_results[j], t, yd, e1);
+        }
     }
 }
 
@@ -546,8 +561,10 @@ static void run_chunk(const batch *b, chunk *c, long base, int m)
             r->nonfinite = 0;
             for (q = 0; q < NX; ++q) r->x_stop[q] = wd->x0[q];
             nan_indices(r);
+            for (k = 0; k < wd->n_windows; ++k) tt_batch_window_clear(&wd->window_results[k]);
             continue;
         }
+        for (k = 0; k < wd->n_windows; ++k) tt_batch_window_clear(&wd->window_results[k]);
         for (q = 0; q < NX; ++q) c->x[l][q] = c->xp[l][q] = wd->x0[q];
         for (q = 0; q < NU; ++q) c->in[l][q] = c->nx[l][q] = 0.0;
         c->cursor[l] = 0;
@@ -589,6 +606,9 @@ tt_status tt_batch_vehicle_run(long n_worlds, const tt_batch_vehicle_world *worl
     for (w = 0; w < n_worlds; ++w) {
         const tt_batch_vehicle_world *wd = &worlds[w];
         if (!wd->sim || !wd->vehicle || !wd->fcs || !wd->fcs_state || !wd->law || !wd->law->step) return TT_ERR_NULL;
+        if (wd->n_windows < 0) return TT_ERR_PARAM;
+        if (wd->n_windows > 0 && (!wd->windows || !wd->window_results)) return TT_ERR_NULL;
+        if (!tt_batch_windows_ok(wd->n_windows, wd->windows)) return TT_ERR_PARAM;
     }
     if (n_worlds == 0) return TT_OK;
     b.h = worlds[0].sim->plant_dt;

@@ -47,6 +47,7 @@
 #define TILTRI_TT_BATCH_VEHICLE_H
 
 #include "tiltri/tt_params.h"
+#include "tiltri/sim/tt_batch.h"
 #include "tiltri/sim/tt_sim.h"
 #include "tiltri/sim/tt_vehicle_fcs.h"
 #include "tiltri/world/tt_vehicle.h"
@@ -66,7 +67,10 @@ extern "C" {
     MEMBER(S, const tt_vehicle_fcs_params *, fcs, 1, 1, "", "flight control: attitude flight (stack 0, nav 0)") \
     MEMBER(S, tt_vehicle_fcs_state *, fcs_state, 1, 1, "", "its state (one per world), initialised; advanced by the run") \
     MEMBER(S, const tt_controller *, law, 1, 1, "", "the world's law, initialised; its state (one per world) advanced") \
-    MEMBER(V, double, x0, TT_VEHICLE_NX, 1, "rad; rad/s; -; m; m/s; rad/s; rad; -", "initial state (tt_vehicle.h)")
+    MEMBER(V, double, x0, TT_VEHICLE_NX, 1, "rad; rad/s; -; m; m/s; rad/s; rad; -", "initial state (tt_vehicle.h)") \
+    MEMBER(S, long, n_windows, 1, 1, "", "response windows followed (tt_batch.h), >= 0")                          \
+    MEMBER(S, const tt_batch_window *, windows, 1, 1, "", "n_windows of them")                                    \
+    MEMBER(S, tt_batch_window_result *, window_results, 1, 1, "", "where their results are written")
 TT_STRUCT(tt_batch_vehicle_world);
 
 #define TT_TABLE_tt_batch_vehicle_result(PARAM, MEMBER)                                                     \
