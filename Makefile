@@ -156,6 +156,7 @@ bench: $(STAMP)
 	build/bench/bench_step_f32 || echo bench_step_f32 >> $(BENCH_MISSED)
 	$(PY) benchmarks/bench_batch.py build/bench || echo bench_batch >> $(BENCH_MISSED)
 	$(PY) benchmarks/bench_batch_memory.py || echo bench_batch_memory >> $(BENCH_MISSED)
+	$(PY) benchmarks/bench_batch_vehicle.py || echo bench_batch_vehicle >> $(BENCH_MISSED)
 	$(PYTHON) benchmarks/count_step.py build/bench || echo count_step >> $(BENCH_MISSED)
 	$(MAKE) --no-print-directory m7 && $(PYTHON) benchmarks/count_m7.py $(M7_DIR)/count_m7.elf \
 	  || echo count_m7 >> $(BENCH_MISSED)

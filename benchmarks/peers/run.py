@@ -15,8 +15,8 @@ threads; median, min and max of the repetitions), the wall-time rate and CPU / w
 on a machine shared with other work, CPU / wall below 1 is the time others held the core.
 
 Writes results.json and results.md (atomically) beside this file, or under --out. No target is
-checked: the issue's target (tiltri batched >= 3x crazyflow batched) is for tiltri's batch engine,
-which does not exist yet; today's figures are the baseline. Exits 2 when a side could not run.
+checked by exit status: the target (tiltri's batch engine on the vehicle >= 3x crazyflow batched)
+is printed beside the figures, met or missed. Exits 2 when a side could not run.
 """
 
 from __future__ import annotations
@@ -161,8 +161,9 @@ def _markdown(res: dict) -> str:
     ref = res["reference"]
     lines += [
         "",
-        f"The target, >= {TARGET:g}x at 1024 worlds, is for tiltri's batch engine, which does not exist yet: "
-        "the tiltri rows above run the worlds one after the other, and these ratios are the baseline.",
+        f"The target, >= {TARGET:g}x at 1024 worlds, is for tiltri's batch engine on the vehicle (the row "
+        "\"tiltri vehicle batch\"). The simulate rows run the worlds one after the other; the campaign row "
+        "runs them through run_campaign, whose chunks of 25 go through the same engine.",
         "",
         "One core: every row ran pinned (crazyflow under `taskset -c`, tiltri by its own affinity); "
         "per row below, the threads that took at least 5 % of its CPU time while timed.",

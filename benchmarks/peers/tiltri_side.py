@@ -95,7 +95,7 @@ def _vehicle_batch(name: str):
 
         def run() -> int:
             n, statuses = 0, {}
-            for r in _core.run_vehicle_batch(worlds_, LAW):
+            for r, _ in _core.run_vehicle_batch(worlds_, LAW):
                 n += round(r.t_stop / dt)
                 key = "completed" if r.status == _core.Status.OK else _core.STATUS.get(r.status, str(r.status))
                 statuses[key] = statuses.get(key, 0) + 1

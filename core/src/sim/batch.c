@@ -10,19 +10,11 @@
  * own flags (core/CMakeLists.txt): vectorisation, -ffp-contract=off (no FMA: each operation rounds
  * as in the one-world build), -fno-trapping-math (if-conversion may compute a branch not taken;
  * no value changes), never fast-math. */
-#define TT_BATCH_BUILD 1
-#if defined(__GNUC__)
-#define TT_INLINE static inline __attribute__((always_inline))
-#endif
+#include "batch_internal.h" /* first: the build's macros */
 #if defined(__GNUC__) && !defined(__clang__)
 #define TT_NODE_UNROLL _Pragma("GCC unroll 16")
 #elif defined(__clang__)
 #define TT_NODE_UNROLL _Pragma("unroll")
-#endif
-#if defined(TT_BATCH_OMP_SIMD)
-#define TT_SIMD _Pragma("omp simd")
-#else
-#define TT_SIMD
 #endif
 
 #include <stddef.h>
@@ -36,24 +28,12 @@
 
 #include "tiltri/sim/tt_batch.h"
 #include "sim_internal.h"
-#include "batch_internal.h"
 #include "../world/plant_internal.h"
 #include "../flight/rastc_internal.h"
 #include "../flight/smc_internal.h"
 
-/* TT_BATCH_PROFILE (benchmarks/batch/bench_batch.c builds this file with it): the time stamp
- * counter's ticks per pass, summed in the chunk */
-#ifdef TT_BATCH_PROFILE
-#include <x86intrin.h>
-#define PROF(c, slot, stmt)                             \
-    do {                                                \
-        const unsigned long long t0_ = __rdtsc();       \
-        stmt;                                           \
-        (c)->prof[slot] += __rdtsc() - t0_;             \
-    } while (0)
+#ifdef TT_BATCH_PROFILE /* the passes bench_batch_prof times */
 enum { PROF_REF, PROF_LAW, PROF_EXP, PROF_LAW2, PROF_ROW, PROF_EXO, PROF_ANCHOR, PROF_FAULT, PROF_RK4, PROF_PLANT1, PROF_MISC, PROF_N };
-#else
-#define PROF(c, slot, stmt) stmt
 #endif
 
 #define L TT_BATCH_LANES
@@ -740,26 +720,23 @@ static void law_pass(const batch *b, chunk *c)
  * tp to row k at t), and the input hold of tt_sim_sample */
 TT_INLINE void row_lane(plant_soa *P, const law_soa *Q, int l, const int first, double t, double tp)
 {
-    const double d = t - tp;
-    double e[3], u[3];
+    double e[3], u[3], pe[3], pu[3];
     int i;
     for (i = 0; i < 3; ++i) {
         e[i] = (double)Q->e1[i][l];
         u[i] = (double)Q->u[i][l];
+        pe[i] = P->pe[i][l];
+        pu[i] = P->pu[i][l];
     }
     if (!first) {
-        const double y = e[0] * e[0] + e[1] * e[1] + e[2] * e[2];
-        const double yp = P->pe[0][l] * P->pe[0][l] + P->pe[1][l] * P->pe[1][l] + P->pe[2][l] * P->pe[2][l];
-        const double a = fabs(e[0]) + fabs(e[1]) + fabs(e[2]);
-        const double ap = fabs(P->pe[0][l]) + fabs(P->pe[1][l]) + fabs(P->pe[2][l]);
-        const double us = u[0] * u[0] + u[1] * u[1] + u[2] * u[2];
-        const double usp = P->pu[0][l] * P->pu[0][l] + P->pu[1][l] * P->pu[1][l] + P->pu[2][l] * P->pu[2][l];
-        P->ise[l] += d * (y + yp) / 2.0;
-        for (i = 0; i < 3; ++i) P->ise3[i][l] += d * (e[i] * e[i] + P->pe[i][l] * P->pe[i][l]) / 2.0;
-        P->iae[l] += d * (a + ap) / 2.0;
-        P->itae[l] += d * (t * a + tp * ap) / 2.0;
-        P->en[l] += d * (us + usp) / 2.0;
-        P->chat[l] += fabs(u[0] - P->pu[0][l]) + fabs(u[1] - P->pu[1][l]) + fabs(u[2] - P->pu[2][l]);
+        tt_batch_row_terms r;
+        tt_batch_row(e, pe, u, pu, t, tp, &r);
+        P->ise[l] += r.ise;
+        for (i = 0; i < 3; ++i) P->ise3[i][l] += r.ise3[i];
+        P->iae[l] += r.iae;
+        P->itae[l] += r.itae;
+        P->en[l] += r.en;
+        P->chat[l] += r.chat;
     }
     for (i = 0; i < 3; ++i) {
         P->pe[i][l] = e[i];

@@ -1,11 +1,60 @@
-/* batch_internal.h - what the batch engines (batch.c, batch_vehicle.c) share: a world's response
+/* batch_internal.h - what the batch engines (batch.c, batch_vehicle.c) share: their build's
+ * macros (included first, before the inline pieces they take from the one-world code), the
+ * profile's pass timer, a logged row's share of the trapezoid indices, and a world's response
  * windows (tt_batch_window, tt_batch.h), row by row, as tiltri.metrics defines them. */
 #ifndef TILTRI_BATCH_INTERNAL_H
 #define TILTRI_BATCH_INTERNAL_H
 
+#define TT_BATCH_BUILD 1
+#if defined(__GNUC__)
+#define TT_INLINE static inline __attribute__((always_inline))
+#endif
+#if defined(TT_BATCH_OMP_SIMD)
+#define TT_SIMD _Pragma("omp simd")
+#else
+#define TT_SIMD
+#endif
+
+/* TT_BATCH_PROFILE (benchmarks/batch/ builds the engines with it): the time stamp counter's
+ * ticks per pass, summed in the chunk's prof[slot] */
+#ifdef TT_BATCH_PROFILE
+#include <x86intrin.h>
+#define PROF(c, slot, stmt)                             \
+    do {                                                \
+        const unsigned long long t0_ = __rdtsc();       \
+        stmt;                                           \
+        (c)->prof[slot] += __rdtsc() - t0_;             \
+    } while (0)
+#else
+#define PROF(c, slot, stmt) stmt
+#endif
+
 #include <math.h>
 
 #include "tiltri/sim/tt_batch.h"
+
+/* Row k's share of the indices (tt_batch.h), from it (t, e1 = e, u) and row k - 1 (tp, pe, pu): the
+ * trapezoid of each integrand over [tp, t], and the total variation of u, each added to its sum in
+ * order of k (a row's terms are the callee's locals, so that a loop over lanes vectorises). */
+typedef struct {
+    double ise, ise3[3], iae, itae, en, chat;
+} tt_batch_row_terms;
+
+static inline void tt_batch_row(const double e[3], const double pe[3], const double u[3], const double pu[3],
+                                double t, double tp, tt_batch_row_terms *r)
+{
+    const double d = t - tp;
+    const double y = e[0] * e[0] + e[1] * e[1] + e[2] * e[2], yp = pe[0] * pe[0] + pe[1] * pe[1] + pe[2] * pe[2];
+    const double a = fabs(e[0]) + fabs(e[1]) + fabs(e[2]), ap = fabs(pe[0]) + fabs(pe[1]) + fabs(pe[2]);
+    const double us = u[0] * u[0] + u[1] * u[1] + u[2] * u[2], usp = pu[0] * pu[0] + pu[1] * pu[1] + pu[2] * pu[2];
+    int i;
+    r->ise = d * (y + yp) / 2.0;
+    for (i = 0; i < 3; ++i) r->ise3[i] = d * (e[i] * e[i] + pe[i] * pe[i]) / 2.0;
+    r->iae = d * (a + ap) / 2.0;
+    r->itae = d * (t * a + tp * ap) / 2.0;
+    r->en = d * (us + usp) / 2.0;
+    r->chat = fabs(u[0] - pu[0]) + fabs(u[1] - pu[1]) + fabs(u[2] - pu[2]);
+}
 
 /* NaN-propagating max, as numpy's */
 static inline double tt_batch_max_nan(double m, double v) { return (v > m || v != v) ? v : m; }

@@ -6,21 +6,13 @@
  * tt_vehicle_model (vehicle.c) and the actuation of vehicle_fcs.c, in the order they run it. This
  * file is built with the batch engine's flags (core/CMakeLists.txt): -ffp-contract=off (no FMA:
  * each operation rounds as in the one-world build), -fno-trapping-math, never fast-math. */
-#define TT_BATCH_BUILD 1
-#if defined(__GNUC__)
-#define TT_INLINE static inline __attribute__((always_inline))
-#endif
+#include "batch_internal.h" /* first: the build's macros */
 #if defined(__GNUC__) && !defined(__clang__)
 #define TT_UNROLL_NX _Pragma("GCC unroll 32")
 #elif defined(__clang__)
 #define TT_UNROLL_NX _Pragma("unroll")
 #endif
 #define TT_OCV_SELECT 1
-#if defined(TT_BATCH_OMP_SIMD)
-#define TT_SIMD _Pragma("omp simd")
-#else
-#define TT_SIMD
-#endif
 
 #include <stddef.h>
 #include <stdint.h>
@@ -29,23 +21,11 @@
 #include "tiltri/sim/tt_batch_vehicle.h"
 #include "tiltri/tt_check.h"
 #include "sim_internal.h"
-#include "batch_internal.h"
 #include "../world/vehicle_internal.h"
 
-/* TT_BATCH_PROFILE (benchmarks/batch/bench_batch_vehicle.c builds this file with it): the time
- * stamp counter's ticks per pass, summed in the chunk */
-#ifdef TT_BATCH_PROFILE
-#include <x86intrin.h>
-#define PROF(c, slot, stmt)                             \
-    do {                                                \
-        const unsigned long long t0_ = __rdtsc();       \
-        stmt;                                           \
-        (c)->prof[slot] += __rdtsc() - t0_;             \
-    } while (0)
+#ifdef TT_BATCH_PROFILE /* the passes bench_batch_vehicle_prof times */
 enum { PROF_LAW, PROF_BEGIN, PROF_RK4, PROF_END, PROF_N };
 static const char *const prof_names[PROF_N] = {"law_actuation_row", "step_begin", "rk4", "step_end_and_stops"};
-#else
-#define PROF(c, slot, stmt) stmt
 #endif
 
 #define L TT_BATCH_VEHICLE_LANES
@@ -147,7 +127,6 @@ static void stop_lane(const batch *b, chunk *c, int l, int status, long rows, do
 /* row k of lane l's log (t_k, e1, u) into its indices (tt_batch.h's sums, in its order) */
 static void row_lane(chunk *c, int l, int first, double t, double tp)
 {
-    const double d = t - tp;
     double e[3], u[3];
     int i;
     for (i = 0; i < 3; ++i) {
@@ -155,19 +134,14 @@ static void row_lane(chunk *c, int l, int first, double t, double tp)
         u[i] = (double)c->out[l].u[i];
     }
     if (!first) {
-        const double *pe = c->pe[l], *pu = c->pu[l];
-        const double y = e[0] * e[0] + e[1] * e[1] + e[2] * e[2];
-        const double yp = pe[0] * pe[0] + pe[1] * pe[1] + pe[2] * pe[2];
-        const double a = fabs(e[0]) + fabs(e[1]) + fabs(e[2]);
-        const double ap = fabs(pe[0]) + fabs(pe[1]) + fabs(pe[2]);
-        const double us = u[0] * u[0] + u[1] * u[1] + u[2] * u[2];
-        const double usp = pu[0] * pu[0] + pu[1] * pu[1] + pu[2] * pu[2];
-        c->ise[l] += d * (y + yp) / 2.0;
-        for (i = 0; i < 3; ++i) c->ise3[l][i] += d * (e[i] * e[i] + pe[i] * pe[i]) / 2.0;
-        c->iae[l] += d * (a + ap) / 2.0;
-        c->itae[l] += d * (t * a + tp * ap) / 2.0;
-        c->en[l] += d * (us + usp) / 2.0;
-        c->chat[l] += fabs(u[0] - pu[0]) + fabs(u[1] - pu[1]) + fabs(u[2] - pu[2]);
+        tt_batch_row_terms r;
+        tt_batch_row(e, c->pe[l], u, c->pu[l], t, tp, &r);
+        c->ise[l] += r.ise;
+        for (i = 0; i < 3; ++i) c->ise3[l][i] += r.ise3[i];
+        c->iae[l] += r.iae;
+        c->itae[l] += r.itae;
+        c->en[l] += r.en;
+        c->chat[l] += r.chat;
     }
     for (i = 0; i < 3; ++i) {
         c->pe[l][i] = e[i];
