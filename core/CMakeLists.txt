@@ -73,6 +73,11 @@ check_c_source_runs("int main(void) { return __builtin_cpu_supports(\"avx2\") ? 
 option(TILTRI_BATCH_AVX2 "Build the batch engine with -mavx2 (the building machine's CPU has it)" ${TILTRI_HOST_AVX2})
 option(TILTRI_BATCH_REPORT "Write the compiler's vectorisation report of the batch engine (batch_vec.txt in the build folder)" OFF)
 set(TILTRI_BATCH_FLAGS -ffp-contract=off -fno-trapping-math)
+if(TILTRI_SANITIZE)
+  # the sanitizers check the same operations without the forced inlining and unrolling that make
+  # the lanes vectorise: instrumented, those took minutes of compilation a file
+  list(APPEND TILTRI_BATCH_FLAGS -DTT_BATCH_LIGHT=1)
+endif()
 if(CMAKE_C_COMPILER_ID MATCHES "GNU|Clang")
   list(APPEND TILTRI_BATCH_FLAGS -fopenmp-simd -DTT_BATCH_OMP_SIMD=1 -fno-lto)
   if(CMAKE_C_COMPILER_ID STREQUAL "GNU")

@@ -11,7 +11,8 @@
  * as in the one-world build), -fno-trapping-math (if-conversion may compute a branch not taken;
  * no value changes), never fast-math. */
 #include "batch_internal.h" /* first: the build's macros */
-#if defined(__GNUC__) && !defined(__clang__)
+#if defined(TT_BATCH_LIGHT)
+#elif defined(__GNUC__) && !defined(__clang__)
 #define TT_NODE_UNROLL _Pragma("GCC unroll 16")
 #elif defined(__clang__)
 #define TT_NODE_UNROLL _Pragma("unroll")

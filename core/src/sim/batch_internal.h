@@ -6,7 +6,7 @@
 #define TILTRI_BATCH_INTERNAL_H
 
 #define TT_BATCH_BUILD 1
-#if defined(__GNUC__)
+#if defined(__GNUC__) && !defined(TT_BATCH_LIGHT) /* TT_BATCH_LIGHT: the sanitizers' build */
 #define TT_INLINE static inline __attribute__((always_inline))
 #endif
 #if defined(TT_BATCH_OMP_SIMD)

@@ -7,7 +7,8 @@
  * file is built with the batch engine's flags (core/CMakeLists.txt): -ffp-contract=off (no FMA:
  * each operation rounds as in the one-world build), -fno-trapping-math, never fast-math. */
 #include "batch_internal.h" /* first: the build's macros */
-#if defined(__GNUC__) && !defined(__clang__)
+#if defined(TT_BATCH_LIGHT)
+#elif defined(__GNUC__) && !defined(__clang__)
 #define TT_UNROLL_NX _Pragma("GCC unroll 32")
 #elif defined(__clang__)
 #define TT_UNROLL_NX _Pragma("unroll")
@@ -393,20 +394,32 @@ TT_INLINE void lane_rk4(veh_soa *V, int l, double h, double *far, const int drag
             V->far[l] = far;                                     \
         }                                                        \
     }
-RK4_PASS(rk4_pass_0, 0, 0, 0)
-RK4_PASS(rk4_pass_1, 1, 0, 0)
-RK4_PASS(rk4_pass_2, 0, 1, 0)
-RK4_PASS(rk4_pass_3, 1, 1, 0)
-RK4_PASS(rk4_pass_4, 0, 0, 1)
-RK4_PASS(rk4_pass_5, 1, 0, 1)
-RK4_PASS(rk4_pass_6, 0, 1, 1)
-RK4_PASS(rk4_pass_7, 1, 1, 1)
+/* the two modes of the shipped scenarios as constants (vehicle_paper: no world term; vehicle_real:
+ * every one), their terms folded away or in; any other mix with its flags read at run time, the
+ * same operations (each of the 8 as a constant cost 50 s of compilation a build for little) */
+RK4_PASS(rk4_pass_none, 0, 0, 0)
+RK4_PASS(rk4_pass_all, 1, 1, 1)
+
+static void rk4_pass_mixed(veh_soa *V, int nl, double h, const int *servo, int drag, int ri, int bat)
+{
+    int l;
+    TT_SIMD
+    for (l = 0; l < nl; ++l) {
+        double far = 0.0;
+        lane_rk4(V, l, h, &far, drag, ri, bat, servo);
+        V->far[l] = far;
+    }
+}
 
 static void rk4_pass(chunk *c, double h)
 {
-    static void (*const passes[8])(veh_soa *, int, double, const int *) = {rk4_pass_0, rk4_pass_1, rk4_pass_2, rk4_pass_3,
-                                                              rk4_pass_4, rk4_pass_5, rk4_pass_6, rk4_pass_7};
-    passes[(c->mode - 1) & 7](&c->V, c->nl, h, c->servo);
+    const int m = (c->mode - 1) & 7;
+    if (m == 0)
+        rk4_pass_none(&c->V, c->nl, h, c->servo);
+    else if (m == 7)
+        rk4_pass_all(&c->V, c->nl, h, c->servo);
+    else
+        rk4_pass_mixed(&c->V, c->nl, h, c->servo, m & 1, (m >> 1) & 1, (m >> 2) & 1);
 }
 
 /* lane l's mode: 1 + drag + 2 rotor_inertia + 4 battery + 8 (the rotors with a servo, 3 bits) with 3
