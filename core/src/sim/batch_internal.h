@@ -6,8 +6,10 @@
 #define TILTRI_BATCH_INTERNAL_H
 
 #define TT_BATCH_BUILD 1
-#if defined(__GNUC__) && !defined(TT_BATCH_LIGHT) /* TT_BATCH_LIGHT: the sanitizers' build */
+#ifndef TT_BATCH_LIGHT /* the sanitizers' build defines it: no forced inlining there */
+#if defined(__GNUC__)
 #define TT_INLINE static inline __attribute__((always_inline))
+#endif
 #endif
 #if defined(TT_BATCH_OMP_SIMD)
 #define TT_SIMD _Pragma("omp simd")
