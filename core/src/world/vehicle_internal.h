@@ -128,6 +128,37 @@ TT_INLINE void end_store(tt_vehicle_work *w, const double *x, const veh_trig *tr
     w->end_valid = 1;
 }
 
+/* a veh_trig as the six angles' sines and cosines side by side (phi, theta, psi, the tilts), and back */
+TT_INLINE void trig_unpack(const veh_trig *t, double s[3 + NR], double c[3 + NR])
+{
+    int i;
+    s[0] = t->att.sphi;
+    c[0] = t->att.cphi;
+    s[1] = t->att.sth;
+    c[1] = t->att.cth;
+    s[2] = t->spsi;
+    c[2] = t->cpsi;
+    for (i = 0; i < NR; ++i) {
+        s[3 + i] = t->sa[i];
+        c[3 + i] = t->ca[i];
+    }
+}
+
+TT_INLINE void trig_pack(const double s[3 + NR], const double c[3 + NR], veh_trig *t)
+{
+    int i;
+    t->att.sphi = s[0];
+    t->att.cphi = c[0];
+    t->att.sth = s[1];
+    t->att.cth = c[1];
+    t->spsi = s[2];
+    t->cpsi = c[2];
+    for (i = 0; i < NR; ++i) {
+        t->sa[i] = s[3 + i];
+        t->ca[i] = c[3 + i];
+    }
+}
+
 /* trig of an RK4 stage state xs from that of the step's start state x: plant_internal.h's
  * addition formulas (tt_shift_small), for the six angles side by side so that the compiler can
  * vectorise them; libm for an angle that moved by more than 2^-7 rad. A rotor without servo has
@@ -136,19 +167,12 @@ TT_INLINE void trig_stage(const tt_vehicle_work *w, const double *x, const veh_t
 {
     double s0[3 + NR], c0[3 + NR], a[3 + NR], d[3 + NR], s[3 + NR], c[3 + NR];
     int i, far = 0;
-    s0[0] = t0->att.sphi;
-    c0[0] = t0->att.cphi;
-    s0[1] = t0->att.sth;
-    c0[1] = t0->att.cth;
-    s0[2] = t0->spsi;
-    c0[2] = t0->cpsi;
+    trig_unpack(t0, s0, c0);
     for (i = 0; i < 3; ++i) {
         a[i] = xs[i];
         d[i] = xs[i] - x[i];
     }
     for (i = 0; i < NR; ++i) {
-        s0[3 + i] = t0->sa[i];
-        c0[3 + i] = t0->ca[i];
         a[3 + i] = xs[IA + i];
         d[3 + i] = w->servo[i] ? xs[IA + i] - x[IA + i] : 0.0;
     }
@@ -159,16 +183,7 @@ TT_INLINE void trig_stage(const tt_vehicle_work *w, const double *x, const veh_t
     if (far)
         for (i = 0; i < 3 + NR; ++i)
             if (!(fabs(d[i]) <= 0x1p-7)) sin_cos(a[i], &s[i], &c[i]);
-    tr->att.sphi = s[0];
-    tr->att.cphi = c[0];
-    tr->att.sth = s[1];
-    tr->att.cth = c[1];
-    tr->spsi = s[2];
-    tr->cpsi = c[2];
-    for (i = 0; i < NR; ++i) {
-        tr->sa[i] = s[3 + i];
-        tr->ca[i] = c[3 + i];
-    }
+    trig_pack(s, c, tr);
 }
 
 TT_INLINE double clip(double x, double lo, double hi) { return x < lo ? lo : (x > hi ? hi : x); }
@@ -500,33 +515,15 @@ TT_INLINE void trig_stage_poly(const tt_vehicle_work *w, const double *x, const 
     double s0[3 + NR], c0[3 + NR], d[3 + NR], s[3 + NR], c[3 + NR];
     double f = *far;
     int i;
-    s0[0] = t0->att.sphi;
-    c0[0] = t0->att.cphi;
-    s0[1] = t0->att.sth;
-    c0[1] = t0->att.cth;
-    s0[2] = t0->spsi;
-    c0[2] = t0->cpsi;
+    trig_unpack(t0, s0, c0);
     for (i = 0; i < 3; ++i) d[i] = xs[i] - x[i];
-    for (i = 0; i < NR; ++i) {
-        s0[3 + i] = t0->sa[i];
-        c0[3 + i] = t0->ca[i];
-        d[3 + i] = w->servo[i] ? xs[IA + i] - x[IA + i] : 0.0;
-    }
+    for (i = 0; i < NR; ++i) d[3 + i] = w->servo[i] ? xs[IA + i] - x[IA + i] : 0.0;
     for (i = 0; i < 3 + NR; ++i) {
         tt_shift_small(s0[i], c0[i], d[i], &s[i], &c[i]);
         f = !(fabs(d[i]) <= 0x1p-7) ? 1.0 : f;
     }
     *far = f;
-    tr->att.sphi = s[0];
-    tr->att.cphi = c[0];
-    tr->att.sth = s[1];
-    tr->att.cth = c[1];
-    tr->spsi = s[2];
-    tr->cpsi = c[2];
-    for (i = 0; i < NR; ++i) {
-        tr->sa[i] = s[3 + i];
-        tr->ca[i] = c[3 + i];
-    }
+    trig_pack(s, c, tr);
 }
 
 /* What a step holds from its start: the faults' effectiveness, the actuators' aim, the time-only
