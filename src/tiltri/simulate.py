@@ -385,15 +385,18 @@ def run_metrics_batch(scenarios, controller: str | NativeLaw = "rastc", *,
     if len(plants) > 1:
         raise ValueError(f"a batch runs one plant, not {sorted(plants)}: use run_metrics_many")
     engine = _core.run_vehicle_batch if plants == {"vehicle"} else _core.run_batch
-    runs = engine(scenarios, controller if make is None else name, precision, windows=_batch_windows, make=make)
-    for s, (r, wres) in zip(scenarios, runs, strict=True):
+    specs = [_batch_windows(s) for s in scenarios]  # formed once: the engine follows them, the indices read them
+    by_id = {id(s): spec for s, spec in zip(scenarios, specs)}
+    runs = engine(scenarios, controller if make is None else name, precision, windows=lambda s: by_id[id(s)],
+                  make=make)
+    for s, spec, (r, wres) in zip(scenarios, specs, runs, strict=True):
         if r.status == _core.Status.ERR_PARAM:
             raise ScenarioError(s.source, "<scenario>", None, "rejected by the core's plant or loop check")
         status, reason = _outcome(s, name, precision, _core.report_of(r))
         if status != "completed":
             m = compute_metrics(np.zeros(0), np.zeros((0, 3)), np.zeros((0, 3)))
         else:
-            windows = _batch_windows(s)[0]
+            windows = spec[0]
             values = [(None if v.n == 0 else (100.0 * max(0.0, v.peak) / abs(w.b - w.a), v.value))
                       if w.kind == "step" else v.value for w, v in zip(windows, wres, strict=True)]
             m = Metrics(ise_rad2s=r.ise, ise_deg2s=r.ise * deg2, iae=r.iae, itae=r.itae, energy=r.energy,
