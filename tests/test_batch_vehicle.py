@@ -1,7 +1,9 @@
 """The core's vehicle batch engine from Python (tiltri._core.run_vehicle_batch, tt_batch_vehicle.h):
 each scenario's outcome equal to tiltri.simulate's (status, t_stop and the final state bit for bit),
 and its indices equal to tiltri.run_metrics' to rounding (the engine sums in time order, numpy
-pairwise), for vehicle_real (every world term) and the rotor and servo faults, side by side."""
+pairwise), for vehicle_real (every world term) and the rotor and servo faults, side by side; and
+the same for the position flight stack (passive and active fault tolerance, a landing), the
+navigation filter and the sensing stages, whose C glue the engine calls world by world."""
 
 from __future__ import annotations
 
@@ -72,7 +74,7 @@ def test_vehicle_batch_refuses_what_it_does_not_run():
     real = _vehicle("vehicle_real", 1.0)
     with pytest.raises(ValueError, match="share"):
         _core.run_vehicle_batch([real, _vehicle("vehicle_real", 2.0)], "smc")
-    with pytest.raises(ValueError, match="attitude flight"):
+    with pytest.raises(ValueError, match="runs the rotor-level vehicle"):
         _core.run_vehicle_batch([tiltri.load_scenario(SCENARIOS / "paper.toml")], "smc")
     with pytest.raises(ValueError, match="unknown controller"):
         _core.run_vehicle_batch([real], "nolaw")
@@ -110,3 +112,67 @@ def test_run_metrics_batch_on_the_vehicle_equals_run_metrics(law):
     alone = tiltri.run_metrics_batch(scenarios[1:2], law)[0]
     assert [np.float64(x).tobytes() for x in alone[0].as_dict().values() if isinstance(x, float)] == \
         [np.float64(x).tobytes() for x in batch[1][0].as_dict().values() if isinstance(x, float)]
+
+
+def _edited(name: str, duration: float, edit=None) -> tiltri.Scenario:
+    """scenarios/NAME.toml run for `duration` s, its raw table changed by edit(d)."""
+    d = copy.deepcopy(read_toml(SCENARIOS / f"{name}.toml"))
+    d.setdefault("simulation", {})["duration_s"] = duration
+    if edit is not None:
+        edit(d)
+    return tiltri.parse_scenario(d, f"{name}.toml")
+
+
+def _flight() -> list[tiltri.Scenario]:
+    """The flight stack as the flight study flies it (IMU, Mahony, the waypoint at 10 s), with a
+    tail rotor fault at 8 s under passive and active fault tolerance, on the navigation filter, a
+    landing, and attitude flight on the filter and with an IMU alone."""
+    def fault(active):
+        def edit(d):
+            d.setdefault("vehicle", {})["faults"] = [{"time_s": 8.0, "rotor": 2, "effectiveness": 0.6}]
+            d["fault_tolerance"] = {"allocation": "active" if active else "passive"}
+        return edit
+
+    def land(d):
+        d["mission"]["legs"] = [{"kind": "land", "start_s": 1.0}]
+
+    def seed(d):
+        d.setdefault("world", {}).setdefault("wind", {})["seed"] = 5
+
+    def attitude(d):
+        d.pop("mission")
+        d.pop("position_control", None)
+
+    def imu(d):
+        d["sensors"], d["estimator"] = {"preset": "icm42688p", "seed": 4}, {}
+
+    return [_edited("flight", 12.0), _edited("flight", 12.0, fault(True)), _edited("flight", 12.0, fault(False)),
+            _edited("flight_nav", 12.0, seed), _edited("flight", 12.0, land), _edited("flight_nav", 12.0, attitude),
+            _edited("vehicle_real", 12.0, imu)]
+
+
+@pytest.mark.parametrize("law", ["rastc", "pid"])
+def test_vehicle_batch_runs_the_flight_stack_and_navigation_as_simulate(law):
+    """Every world's outcome and final plant state bit for bit as tiltri.simulate's, its indices
+    as run_metrics' (windows exactly, trapezoids to 1e-12), side by side with the others."""
+    scenarios = _flight()
+    runs = _core.run_vehicle_batch(scenarios, law)
+    metrics = tiltri.run_metrics_batch(scenarios, law)
+    kinds = set()
+    for s, (r, _), (m, status, t_stop, reason) in zip(scenarios, runs, metrics, strict=True):
+        one = tiltri.simulate(s, law)
+        assert (r.t_stop, r.rows) == (one.t_stop, len(one.t)), s.name
+        assert np.array_equal(np.array(r.x_stop[:20]), one.x_stop), s.name
+        assert status == one.status
+        kinds.add(status)
+        want, w_status, w_t_stop, w_reason = tiltri.run_metrics(s, law)
+        assert (status, t_stop, reason) == (w_status, w_t_stop, w_reason), s.name
+        for k, v in want.as_dict().items():
+            got = getattr(m, k)
+            if k.startswith(("ise", "iae", "itae", "energy", "chattering")):
+                assert got == pytest.approx(v, rel=1e-12, abs=0.0) or _same(got, v), k
+            elif isinstance(v, list):
+                assert len(got) == len(v) and all(_same(a, b) for a, b in zip(got, v)), k
+            else:
+                assert _same(got, v), (s.name, k, got, v)
+    assert "completed" in kinds and kinds & {"landed", "crashed"}, kinds  # the land leg ends on the ground

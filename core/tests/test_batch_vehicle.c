@@ -61,8 +61,44 @@ static union {
     odd_state odd;
 } law_states[MAXW];
 static tt_controller ctrls[MAXW];
+static tt_sensing_params sensing_p[MAXW]; /* the worlds with a sensing stage (sensed[w]) */
+static tt_sensing_state sensing_s[MAXW], sensing_final[MAXW];
+static tt_sensing sensing[MAXW];
+static int sensed[MAXW];
 static tt_batch_vehicle_world worlds[MAXW];
 static tt_batch_vehicle_result results[MAXW];
+
+/* world w's sensing stage, fresh: a noisy gyro and accelerometer (seeded by w), a 40 Hz gyro
+ * low-pass, the Mahony estimator on worlds 1, 5, 9, ... (as core/tests/test_batch.c's) */
+static void sensing_init(int w, const double *x0)
+{
+    tt_sensing_params *p = &sensing_p[w];
+    tt_truth truth;
+    int i;
+    tt_sensors_ideal(&p->sensors, 1e-3);
+    p->sensors.gyro.noise_density = 0.003;
+    p->sensors.gyro.bias[1] = 0.01;
+    p->sensors.gyro.seed = p->sensors.accel.seed = p->sensors.heading.seed = (uint64_t)(100 + w);
+    p->sensors.accel.noise_density = 0.002;
+    p->sensors.heading.noise_density = 0.001;
+    p->lpf.cutoff_hz = 40;
+    p->lpf.sample_hz = 1000;
+    p->mahony.k_P = 1;
+    p->mahony.k_I = TT_R(0.1);
+    p->mahony.w_heading = 1;
+    p->mahony.g = TT_R(9.80665);
+    p->mahony.accel_band = TT_R(0.5);
+    for (i = 0; i < 3; ++i) p->mahony.b0[i] = 0;
+    p->estimator = w % 4 == 1;
+    for (i = 0; i < 3; ++i) {
+        truth.Z[i] = x0[i];
+        truth.Omega[i] = x0[3 + i];
+        truth.specific_force[i] = 0;
+    }
+    truth.specific_force[2] = -9.80665;
+    CHECK(tt_sensing_init(p, &sensing_s[w], &truth, 0, 0) == TT_OK);
+    tt_sensing_bind(&sensing[w], p, &sensing_s[w]);
+}
 
 static int same_bits(const double *a, const double *b, int n) { return memcmp(a, b, (size_t)n * sizeof(double)) == 0; }
 
@@ -156,6 +192,10 @@ static int matches_alone(int w, int verbose)
     memset(&fs, 0, sizeof fs);
     CHECK(tt_vehicle_fcs_init(&fcss[w], &fs, 0) == TT_OK);
     tt_actuation_vehicle(&act, &fcss[w], &fs);
+    if (sensed[w]) { /* the batch's stage advanced: its end kept, a fresh one for the run alone */
+        sensing_final[w] = sensing_s[w];
+        sensing_init(w, worlds[w].x0);
+    }
     memset(&log, 0, sizeof log);
     log.t = tl;
     log.e1 = e1l;
@@ -163,12 +203,13 @@ static int matches_alone(int w, int verbose)
     plant.model = &tt_vehicle_model;
     plant.params = &vehs[w];
     plant.work = &vw;
-    tt_sim_run(&sims[w], &plant, worlds[w].x0, 0, &ctrls[w], &act, &log, &rep);
+    tt_sim_run(&sims[w], &plant, worlds[w].x0, sensed[w] ? &sensing[w] : 0, &ctrls[w], &act, &log, &rep);
     series_metrics(rep.rows, &m);
     ok &= r->status == rep.status && r->rows == rep.rows && r->nonfinite == rep.nonfinite;
     ok &= same_bits(&r->t_stop, &rep.t_stop, 1) && same_bits(r->x_stop, rep.x_stop, TT_VEHICLE_NX);
     ok &= memcmp(&law_states[w], &s, law_state_size(w)) == 0;
     ok &= fcs_same(&fcs_states[w], &fs);
+    if (sensed[w]) ok &= memcmp(&sensing_final[w], &sensing_s[w], sizeof sensing_s[w]) == 0;
     if (rep.rows >= 2) {
         ok &= same_bits(&r->ise, &m.ise, 1) && same_bits(r->ise_axis, m.ise_axis, 3) && same_bits(&r->iae, &m.iae, 1)
               && same_bits(&r->itae, &m.itae, 1) && same_bits(&r->energy, &m.energy, 1)
@@ -258,6 +299,7 @@ static void make_world(int w, double duration, int stop)
         odds[w].nan_at = stop && w % 10 == 4 ? 57 : 1L << 40; /* NaN torque at sample 57 */
     }
     memset(wd, 0, sizeof *wd);
+    sensed[w] = 0;
     wd->x0[0] = (-2.0 + 0.3 * fmod(f, 7.0)) * DEG;
     wd->x0[1] = (2.0 - 0.2 * fmod(f, 5.0)) * DEG;
     wd->x0[2] = 0.1 * f * DEG;
@@ -339,6 +381,35 @@ static void test_masking(void)
     CHECK(results[4].status == TT_ERR_OUTPUT_NONFINITE && results[4].rows == 57);
 }
 
+/* sensing stages (noise, bias, low-pass; Mahony on a quarter) on every other world: the
+ * accelerometer reads the vehicle's specific force (its truth), the law the stage's measurement */
+static void test_sensing(void)
+{
+    static const int counts[2] = {7, 64};
+    int j, w;
+    for (j = 0; j < 2; ++j) {
+        const int n = counts[j];
+        int ok, completed = 0, sensed_completed = 0;
+        for (w = 0; w < n; ++w) {
+            make_world(w, 2.0, 0);
+            if (w % 2 == 0) continue;
+            sensed[w] = 1;
+            sensing_init(w, worlds[w].x0);
+            worlds[w].sensing = &sensing[w];
+        }
+        ok = run_batch(n, 0);
+        for (w = 0; w < n; ++w) {
+            completed += results[w].status == TT_OK;
+            sensed_completed += sensed[w] && results[w].status == TT_OK;
+        }
+        printf("sensing, %d worlds, every other one sensed: every one bit-identical to tt_sim_run, its stage's end "
+               "state too: %s (%d completed, %d of them sensed)\n", n, ok ? "yes" : "NO", completed, sensed_completed);
+        CHECK(ok && 4 * completed >= n && 8 * sensed_completed >= n); /* as above, a law that cannot hold the
+                                                                         * step leaves the envelope */
+    }
+    for (w = 0; w < MAXW; ++w) sensed[w] = 0;
+}
+
 /* refusals: a world the checks reject is not run; the batch's shape must agree */
 static void test_refusals(void)
 {
@@ -351,17 +422,23 @@ static void test_refusals(void)
         CHECK(tt_vehicle_fcs_init(&fcss[w], &fcs_states[w], 0) == TT_OK);
         bad[w] = worlds[w];
     }
-    fcss[1].stack = 1; /* not attitude flight */
+    bad[1].x0[1] = NAN; /* the loop's check of x0 */
     bad[2].x0[7] = NAN;
     CHECK(tt_batch_vehicle_run(3, bad, results, work, sizeof work) == TT_OK);
     CHECK(results[0].status == TT_OK && results[0].rows == sims[0].n_samples + 1);
     CHECK(results[1].status == TT_ERR_PARAM && results[1].rows == 0 && isnan(results[1].ise));
     CHECK(results[2].status == TT_ERR_PARAM && results[2].rows == 0);
-    fcss[1].stack = 0;
     CHECK(tt_batch_vehicle_run(3, bad, results, work, tt_batch_vehicle_work_size() - 1) == TT_ERR_PARAM);
     sims[1].n_samples += 1;
     CHECK(tt_batch_vehicle_run(3, worlds, results, work, sizeof work) == TT_ERR_PARAM);
     sims[1].n_samples -= 1;
+    {
+        tt_sensing no_step;
+        memset(&no_step, 0, sizeof no_step);
+        bad[0].sensing = &no_step; /* a sensing stage without its step */
+        CHECK(tt_batch_vehicle_run(3, bad, results, work, sizeof work) == TT_ERR_NULL);
+        bad[0].sensing = 0;
+    }
     bad[0].law = 0;
     CHECK(tt_batch_vehicle_run(3, bad, results, work, sizeof work) == TT_ERR_NULL);
     CHECK(tt_batch_vehicle_run(0, 0, results, work, sizeof work) == TT_OK);
@@ -371,6 +448,7 @@ int main(void)
 {
     test_against_alone();
     test_masking();
+    test_sensing();
     test_refusals();
     TEST_MAIN_END();
 }

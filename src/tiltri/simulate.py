@@ -313,18 +313,16 @@ def _batch_grid(s: Scenario) -> tuple:
 
 
 def batchable(s: Scenario) -> bool:
-    """A scenario a batch engine takes: the torque-level plant (with any sensing), or the rotor-level
-    vehicle in attitude flight with perfect sensing (tt_batch.h, tt_batch_vehicle.h)."""
-    if s.plant == "attitude":
-        return True
-    return not (s.flight_stack or s.nav_filter or s.sensors is not None or s.estimator is not None)
+    """A scenario a batch engine takes: the torque-level plant (tt_batch.h) and the rotor-level
+    vehicle (tt_batch_vehicle.h), each with any sensing, the vehicle under any flight software."""
+    return s.plant in ("attitude", "vehicle")
 
 
 def run_metrics_many(scenarios, controller: str | Controller | NativeLaw = "rastc", *,
                      precision: str = "float64") -> list[tuple[Metrics, str, float, str]]:
     """:func:`run_metrics` of each scenario: those a batch engine takes (:func:`batchable`, under a
     law of the core or a native law) in one :func:`run_metrics_batch` call per plant and time grid,
-    the others (the flight stack, a vehicle with sensors, a law in Python) one by one. Results in
+    the others (a law in Python) one by one. Results in
     the scenarios' order, each as :func:`run_metrics_batch` says it equals run_metrics'."""
     scenarios = [_scenario(s) for s in scenarios]
     c_law = isinstance(controller, NativeLaw) or (isinstance(controller, str) and controller in CORE_CONTROLLERS)
@@ -357,8 +355,9 @@ def run_metrics_batch(scenarios, controller: str | NativeLaw = "rastc", *,
     name, or a :class:`~tiltri.controllers.NativeLaw`), side by side in SIMD lanes. On the paper's
     torque-level plant (tt_batch.h) each with its own sensing stage or perfect sensing, rastc,
     rastc_nocuc and smc in vector passes and any other law stepped lane by lane; on the rotor-level
-    vehicle in attitude flight with perfect sensing (tt_batch_vehicle.h) the plant's RK4 across the
-    lanes, the law and the allocator world by world.
+    vehicle (tt_batch_vehicle.h), in attitude flight or the position flight stack, on the true state
+    or the navigation filter, with perfect sensing or its own sensing stage, the plant's RK4 across
+    the lanes, the flight software world by world.
 
     Per scenario, (metrics, status, t_stop, reason) as :func:`run_metrics` returns them: status,
     t_stop, reason and the step-response and recovery indices exactly; the trapezoid indices

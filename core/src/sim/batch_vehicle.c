@@ -1,6 +1,7 @@
 /* batch_vehicle.c - the batch engine of the rotor-level vehicle (tt_batch_vehicle.h):
- * TT_BATCH_VEHICLE_LANES worlds side by side, each sample's passes loops over the worlds: the law
- * and the actuation stage per world (scalar calls), the plant's RK4 across the worlds.
+ * TT_BATCH_VEHICLE_LANES worlds side by side, each sample's passes loops over the worlds: the
+ * flight software (sensing, outer loops, navigation, the law, the actuation stage) per world
+ * (scalar calls), the plant's RK4 across the worlds.
  *
  * The math is the one of the one-world loop, tt_sim_run and tt_sim_sample (sim.c) with
  * tt_vehicle_model (vehicle.c) and the actuation of vehicle_fcs.c, in the order they run it. This
@@ -180,6 +181,53 @@ static tt_status actuate(const tt_vehicle_fcs_params *p, tt_vehicle_fcs_state *s
     return TT_OK;
 }
 
+/* lane l's flight software at sample k as tt_sim_run runs it for any flight control and sensing:
+ * the sensing stage (or perfect sensing, with the specific force for the outer loops), the
+ * command, the outer loops and the navigation filter (the actuation's guide), the law and the
+ * actuation stage; the input computed into c->nx[l] and *ref the law's reference. TT_OK or the
+ * status that ends the world. */
+static tt_status stack_lane(const tt_batch_vehicle_world *wd, chunk *c, int l, double t, tt_ref *ref)
+{
+    const tt_controller *law = wd->law;
+    const double *x = c->x[l];
+    tt_actuation act;
+    tt_actuation_record arec; /* not logged: what the actuation writes goes nowhere */
+    tt_meas meas;
+    tt_status st;
+    int q;
+    tt_actuation_vehicle(&act, wd->fcs, wd->fcs_state);
+    if (wd->sensing) {
+        tt_truth truth;
+        tt_sensing_record srec;
+        tt_vehicle_model.truth(wd->vehicle, &c->w[l], x, &truth);
+        st = wd->sensing->step(wd->sensing->params, wd->sensing->state, &truth, &meas, &srec);
+        if (st != TT_OK) return st;
+    } else {
+        for (q = 0; q < 3; ++q) {
+            meas.Z[q] = (tt_real)x[q];
+            meas.Omega[q] = (tt_real)x[3 + q];
+            meas.accel[q] = 0;
+            meas.gyro[q] = meas.gyro_filtered[q] = (tt_real)x[3 + q];
+        }
+        if (act.guide) { /* the flight stack reads the specific force */
+            tt_truth truth;
+            tt_vehicle_model.truth(wd->vehicle, &c->w[l], x, &truth);
+            for (q = 0; q < 3; ++q) meas.accel[q] = (tt_real)truth.specific_force[q];
+        }
+    }
+    tt_command_eval_at(&wd->sim->command, t, &c->cursor[l], ref);
+    if (act.guide) { /* the outer loops set the law's reference */
+        st = act.guide(act.params, act.state, t, x, &meas, ref);
+        if (st != TT_OK) return st;
+    }
+    clear_output(&c->out[l]);
+    st = law->step(law->params, law->state, &meas, ref, (tt_real)(wd->sim->substeps * wd->sim->plant_dt),
+                   &c->out[l]);
+    if (st == TT_OK && !tt_all_finite(c->out[l].u, 3)) st = TT_ERR_OUTPUT_NONFINITE;
+    if (st == TT_OK) st = act.step(act.params, act.state, t, x, &c->out[l], c->nx[l], &arec);
+    return st;
+}
+
 /* sample k of every running lane up to the plant: the law, the actuation stage, the input hold,
  * the plant's discrete events and the row (tt_sim_run, tt_sim_sample) */
 static void sample_pass(const batch *b, chunk *c, long k, double t)
@@ -187,24 +235,28 @@ static void sample_pass(const batch *b, chunk *c, long k, double t)
     int l, q;
     for (l = 0; l < c->nl; ++l) {
         const tt_batch_vehicle_world *wd = &b->worlds[c->world[l]];
-        const tt_controller *law = wd->law;
-        tt_meas meas;
         tt_ref ref;
         tt_status st;
         double *x = c->x[l];
         if (!c->live[l]) continue;
-        for (q = 0; q < 3; ++q) { /* perfect sensing */
-            meas.Z[q] = (tt_real)x[q];
-            meas.Omega[q] = (tt_real)x[3 + q];
-            meas.accel[q] = 0;
-            meas.gyro[q] = meas.gyro_filtered[q] = (tt_real)x[3 + q];
+        if (wd->sensing || wd->fcs->stack || wd->fcs->nav) {
+            st = stack_lane(wd, c, l, t, &ref);
+        } else { /* attitude flight with perfect sensing: the same steps, without the record */
+            const tt_controller *law = wd->law;
+            tt_meas meas;
+            for (q = 0; q < 3; ++q) {
+                meas.Z[q] = (tt_real)x[q];
+                meas.Omega[q] = (tt_real)x[3 + q];
+                meas.accel[q] = 0;
+                meas.gyro[q] = meas.gyro_filtered[q] = (tt_real)x[3 + q];
+            }
+            tt_command_eval_at(&wd->sim->command, t, &c->cursor[l], &ref);
+            clear_output(&c->out[l]);
+            st = law->step(law->params, law->state, &meas, &ref, (tt_real)(wd->sim->substeps * wd->sim->plant_dt),
+                           &c->out[l]);
+            if (st == TT_OK && !tt_all_finite(c->out[l].u, 3)) st = TT_ERR_OUTPUT_NONFINITE;
+            if (st == TT_OK) st = actuate(wd->fcs, wd->fcs_state, x, &c->out[l], c->nx[l]);
         }
-        tt_command_eval_at(&wd->sim->command, t, &c->cursor[l], &ref);
-        clear_output(&c->out[l]);
-        st = law->step(law->params, law->state, &meas, &ref, (tt_real)(wd->sim->substeps * wd->sim->plant_dt),
-                       &c->out[l]);
-        if (st == TT_OK && !tt_all_finite(c->out[l].u, 3)) st = TT_ERR_OUTPUT_NONFINITE;
-        if (st == TT_OK) st = actuate(wd->fcs, wd->fcs_state, x, &c->out[l], c->nx[l]);
         if (st != TT_OK) {
             stop_lane(b, c, l, st, k, t, x, 0);
             continue;
@@ -524,7 +576,6 @@ static tt_status check_world(const tt_batch_vehicle_world *wd)
     plant.work = 0;
     if (tt_sim_check(wd->sim, &plant, wd->x0, 1) != TT_OK) return TT_ERR_PARAM;
     if (law->n_weights < 0 || (law->n_weights > 0 && !law->weights)) return TT_ERR_PARAM;
-    if (wd->fcs->stack != 0 || wd->fcs->nav != 0) return TT_ERR_PARAM;
     return TT_OK;
 }
 
@@ -592,7 +643,9 @@ tt_status tt_batch_vehicle_run(long n_worlds, const tt_batch_vehicle_world *worl
     if (n_worlds < 0 || work_size < tt_batch_vehicle_work_size()) return TT_ERR_PARAM;
     for (w = 0; w < n_worlds; ++w) {
         const tt_batch_vehicle_world *wd = &worlds[w];
-        if (!wd->sim || !wd->vehicle || !wd->fcs || !wd->fcs_state || !wd->law || !wd->law->step) return TT_ERR_NULL;
+        if (!wd->sim || !wd->vehicle || !wd->fcs || !wd->fcs_state || !wd->law || !wd->law->step
+            || (wd->sensing && !wd->sensing->step))
+            return TT_ERR_NULL;
         if (wd->n_windows < 0) return TT_ERR_PARAM;
         if (wd->n_windows > 0 && (!wd->windows || !wd->window_results)) return TT_ERR_NULL;
         if (!tt_batch_windows_ok(wd->n_windows, wd->windows)) return TT_ERR_PARAM;

@@ -39,9 +39,9 @@ def _core_error(plan: Plan, i: int, name: str, err: ScenarioError) -> CampaignEr
 def run_chunk(plan: Plan, samples: range) -> list[dict]:
     """Every controller on every sample of one chunk; one row per (sample, controller).
 
-    The runs the core's batch engine takes (the torque-level plant under a C law) go through it,
-    one batch per controller and time grid, the worlds side by side in SIMD lanes (tt_batch.h);
-    every other run (a rotor-level vehicle, a law in Python) goes through tiltri.run_metrics. A
+    The runs the core's batch engines take (either plant under a C law) go through them, one batch
+    per controller, plant and time grid, the worlds side by side in SIMD lanes (tt_batch.h,
+    tt_batch_vehicle.h); a law in Python runs world by world through tiltri.run_metrics. A
     run's row is the same either way (status, t_stop, reason and the response indices exactly, the
     trapezoid indices to rounding: tests/test_campaign.py)."""
     drawn = []
