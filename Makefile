@@ -67,8 +67,10 @@ contest: $(STAMP)
 	  && cp $(addprefix $(CONTEST_OUT)/$$c/,$(CONTEST_KEPT)) $(CONTEST_DATA)/$$c/ \
 	  && cp $(CONTEST_OUT)/$$c/results/chunk-*.parquet $(CONTEST_DATA)/$$c/results/ || exit 1; done
 
-test-core:
-	cmake -S core -B $(CORE_BUILD) -DCMAKE_BUILD_TYPE=Release
+# the C tests against the libraries the package installed (the same CMake build, not compiled twice)
+test-core: $(STAMP)
+	cmake -S core -B $(CORE_BUILD) -DCMAKE_BUILD_TYPE=Release -DTILTRI_PREBUILT="$$($(PY) -c \
+	  "import importlib.util as u, pathlib; print(pathlib.Path(u.find_spec('tiltri').origin).parent / '_lib')")"
 	cmake --build $(CORE_BUILD) -j $(JOBS)
 	ctest --test-dir $(CORE_BUILD) --output-on-failure
 

@@ -100,10 +100,27 @@ set_source_files_properties(src/sim/batch_vehicle.c PROPERTIES COMPILE_OPTIONS
 # for benchmarks/batch, which builds the engine once more with its pass counters
 set(TILTRI_BATCH_FLAGS_ALL "-ftree-vectorize;${TILTRI_BATCH_FLAGS}" CACHE INTERNAL "the batch engine's flags")
 
-# double controllers (default) and float controllers (TT_SINGLE_PRECISION)
-tiltri_core_library(tiltri_core SHARED)
-tiltri_core_library(tiltri_core_f32 SHARED)
-target_compile_definitions(tiltri_core_f32 PUBLIC TT_SINGLE_PRECISION)
+# double controllers (default) and float controllers (TT_SINGLE_PRECISION); or, with
+# TILTRI_PREBUILT, the two libraries already built by this file in a folder (the ones the Python
+# package installed: `make test-core` runs the C tests against what the package ships, without
+# building the libraries a second time)
+set(TILTRI_PREBUILT "" CACHE PATH "folder of libtiltri_core.so and libtiltri_core_f32.so to test instead of building them")
+if(TILTRI_PREBUILT AND NOT TILTRI_SANITIZE)
+  foreach(name tiltri_core tiltri_core_f32)
+    if(NOT EXISTS ${TILTRI_PREBUILT}/lib${name}.so)
+      message(FATAL_ERROR "TILTRI_PREBUILT: ${TILTRI_PREBUILT}/lib${name}.so does not exist")
+    endif()
+    add_library(${name} SHARED IMPORTED)
+    set_target_properties(${name} PROPERTIES IMPORTED_LOCATION ${TILTRI_PREBUILT}/lib${name}.so
+      IMPORTED_SONAME lib${name}.so INTERFACE_INCLUDE_DIRECTORIES ${CMAKE_CURRENT_SOURCE_DIR}/include
+      INTERFACE_LINK_LIBRARIES m)
+  endforeach()
+  set_target_properties(tiltri_core_f32 PROPERTIES INTERFACE_COMPILE_DEFINITIONS TT_SINGLE_PRECISION)
+else()
+  tiltri_core_library(tiltri_core SHARED)
+  tiltri_core_library(tiltri_core_f32 SHARED)
+  target_compile_definitions(tiltri_core_f32 PUBLIC TT_SINGLE_PRECISION)
+endif()
 
 if(TILTRI_BUILD_TESTS)
   enable_testing()

@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 
 import tiltri
-from helpers import PAPER
+from helpers import PAPER, dask_cluster
 
 
 @pytest.fixture(scope="session")
@@ -22,6 +22,14 @@ def paper() -> tiltri.Scenario:
 @pytest.fixture(scope="session")
 def paper_runs(paper) -> dict[str, tiltri.Result]:
     return {name: tiltri.simulate(paper, name, record_weights=True) for name in tiltri.PAPER_CONTROLLERS}
+
+
+@pytest.fixture(scope="session")
+def dask_scheduler():
+    """One real Dask cluster on loopback (a scheduler and 2 one-thread worker processes) for the
+    session's Dask tests, started once: its address."""
+    with dask_cluster(workers=2) as addr:
+        yield addr
 
 
 @pytest.fixture(scope="session")

@@ -14,7 +14,7 @@ import pytest
 
 from tiltri.campaign import CampaignError, load_campaign, read_results, run_campaign
 
-from helpers import PAPER, ROOT, dask_cluster
+from helpers import PAPER, ROOT
 
 CAMPAIGN = """
 name = "test"
@@ -158,10 +158,9 @@ def test_sigkill_half_way_then_rerun_loses_and_duplicates_nothing(tmp_path):
     assert resumed == rows(ref)
 
 
-def test_real_dask_cluster_gives_the_local_results(tmp_path):
+def test_real_dask_cluster_gives_the_local_results(tmp_path, dask_scheduler):
     path = write_campaign(tmp_path, samples=20, chunk=4)
-    with dask_cluster(workers=2) as addr:
-        run_campaign(load_campaign(path), tmp_path / "dask", scheduler=addr, progress=False)
+    run_campaign(load_campaign(path), tmp_path / "dask", scheduler=dask_scheduler, progress=False)
     run_campaign(load_campaign(path), tmp_path / "local", workers=1, progress=False)
     assert rows(tmp_path / "dask") == rows(tmp_path / "local")
 

@@ -10,6 +10,7 @@ import sys
 
 import pytest
 
+import tiltri as tiltri_api
 from tiltri._version import __version__
 from tiltri.metrics import RESPONSE_METRIC_NAMES
 
@@ -101,9 +102,16 @@ def test_unknown_controller_is_a_usage_error():
     assert tiltri("run", PAPER, "--controller", "lqr").returncode == 2
 
 
-def test_cases_table2_and_figures(tmp_path):
-    proc = tiltri("cases", "--out", tmp_path)
+@pytest.fixture(scope="module")
+def cases_out(tmp_path_factory):
+    out = tmp_path_factory.mktemp("cases")
+    proc = tiltri("cases", "--out", out)
     assert proc.returncode == 0, proc.stderr
+    return out
+
+
+def test_cases_table2_and_figures(cases_out):
+    tmp_path = cases_out
     rows = list(csv.DictReader((tmp_path / "table2.csv").open()))
     assert list(rows[0]) == ["case", "controller", "ise_rad2s", "ise_deg2s", "iae", "itae", "energy", "chattering"]
     assert [(r["case"], r["controller"]) for r in rows] == [
@@ -149,15 +157,13 @@ def test_paper_writes_the_response_companion_table(paper_out, paper_runs):
     assert "table1_response.csv" in proc.stdout
 
 
-def test_cases_write_the_response_companion_table(tmp_path):
-    from tiltri.studies import run_cases
-
-    results, _ = run_cases(tmp_path, cases=("case2",))
-    rows = list(csv.DictReader((tmp_path / "table2_response.csv").open()))
+def test_cases_write_the_response_companion_table(cases_out):
+    rows = list(csv.DictReader((cases_out / "table2_response.csv").open()))
     assert list(rows[0]) == ["case", "controller", *RESPONSE_METRIC_NAMES]
-    assert [(r["case"], r["controller"]) for r in rows] == [("case2", k) for k in ("rastc", "rastc_nocuc", "smc")]
-    for row in rows:
-        m = results["case2", row["controller"]].metrics
+    assert [(r["case"], r["controller"]) for r in rows] == [
+        (c, k) for c in ("case1", "case2", "case3") for k in ("rastc", "rastc_nocuc", "smc")]
+    for row in rows[3:6]:  # case 2, against its runs here
+        m = tiltri_api.simulate(PAPER.parent / "case2.toml", row["controller"]).metrics
         assert float(row["settling_pitch_s"]) == pytest.approx(m.settling_pitch_s, nan_ok=True)
         assert float(row["overshoot_max_pct"]) == pytest.approx(m.overshoot_max_pct) and m.overshoot_max_pct > 0
 
@@ -259,11 +265,11 @@ def test_ctrl_c_during_a_study_exits_130_and_leaves_it_incomplete(tmp_path):
     assert rep.returncode == 2 and "an incomplete study" in rep.stderr and not (tmp_path / "r.html").exists()
 
 
-def test_a_corrupt_series_file_is_named_by_the_report(tmp_path):
-    from tiltri.studies.paper import run_paper
+def test_a_corrupt_series_file_is_named_by_the_report(tmp_path, paper_out):
+    import shutil
 
     out = tmp_path / "paper"
-    run_paper(PAPER, out)
+    shutil.copytree(paper_out[0], out)  # `tiltri paper`'s folder, one of its series then spoilt
     bad = sorted((out / "series").glob("*.parquet"))[0]
     bad.write_bytes(b"not parquet")
     rep = subprocess.run([sys.executable, "-m", "tiltri.cli", "report", str(out), "--output", str(tmp_path / "r.html")],

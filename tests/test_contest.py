@@ -24,7 +24,7 @@ from tiltri.cli import main
 from tiltri.contest import bootstrap_ci, leaderboard, paired_stats, read_contest_results, run_contest
 from tiltri.tune import STATE_FILE, Gain, ContestError, cma_minimize, load_contest, score, tune
 
-from helpers import PAPER, ROOT, dask_cluster
+from helpers import PAPER, ROOT
 
 
 # ---- the search ------------------------------------------------------------------------------
@@ -209,10 +209,9 @@ def test_tuned_gains_do_not_depend_on_the_number_of_workers(tmp_path):
     assert not (tmp_path / "w2" / STATE_FILE).exists()
 
 
-def test_a_tuning_on_a_dask_cluster_finds_the_local_gains(tmp_path):
+def test_a_tuning_on_a_dask_cluster_finds_the_local_gains(tmp_path, dask_scheduler):
     contest = load_contest(_contest(tmp_path, budget=24))  # 4 generations of 6: keys must not collide
-    with dask_cluster(workers=2) as addr:
-        tune(contest, tmp_path / "dask", scheduler=addr, progress=False)
+    tune(contest, tmp_path / "dask", scheduler=dask_scheduler, progress=False)
     tune(contest, tmp_path / "local", workers=1, progress=False)
     assert (tmp_path / "dask" / "tuned.json").read_bytes() == (tmp_path / "local" / "tuned.json").read_bytes()
     assert json.loads((tmp_path / "local" / "tuned.json").read_text())["tunings"][0]["generations"] == 4

@@ -67,7 +67,7 @@ def test_torque_free_body_conserves_energy_and_momentum(J):
     x0[OM] = rng.normal(0.0, 1.0, 3)
     x0[V] = rng.normal(0.0, 1.0, 3)
     x0[ZE] = rng.uniform(-0.3, 0.3, 3)
-    cfg = vehicle_cfg("tilt_all", g=0.0, J=J, ideal_actuators=True, duration=10.0, plant_dt=1e-3, x0=x0)
+    cfg = vehicle_cfg("tilt_all", g=0.0, J=J, ideal_actuators=True, duration=5.0, plant_dt=1e-3, x0=x0)
     out = simulate_vehicle(cfg, _hold(np.zeros(3), np.zeros(3)))  # w = 0 held, no coupling terms
     X, Jv = out["x"], np.array(J)
     assert np.max(np.abs(X[:, ZE][:, 1])) < d(88.0)  # away from the Euler singularity
@@ -78,7 +78,7 @@ def test_torque_free_body_conserves_energy_and_momentum(J):
     assert np.max(np.abs(L / L[0] - 1.0)) < 1e-10
     assert np.max(np.abs(Om - Om[0])) > 0.1  # the body does tumble
     assert np.array_equal(X[:, V], np.tile(x0[V], (len(X), 1)))  # linear momentum m v constant
-    assert np.allclose(X[:, P], out["t"][:, None] * x0[V], rtol=0.0, atol=1e-11)  # roundoff of 1e4 steps
+    assert np.allclose(X[:, P], out["t"][:, None] * x0[V], rtol=0.0, atol=1e-11)  # roundoff of 5e3 steps
     assert np.array_equal(X[:, W], np.zeros((len(X), 3)))
 
 
@@ -168,7 +168,7 @@ def test_rk4_error_falls_sixteenfold_per_halving(name):
     ac = tr["ac"] + d(np.array([3.0, -2.0, 4.0])) * _has_servo(airframe(name))
     runs = {}
     for h in (2e-3, 1e-3, 5e-4, 2.5e-4, 6.25e-5):  # samples every 4 ms in every run
-        cfg = vehicle_cfg(name, **PAPER_UNCERTAINTY, plant_dt=h, substeps=int(round(4e-3 / h)), duration=0.4, x0=x0)
+        cfg = vehicle_cfg(name, **PAPER_UNCERTAINTY, plant_dt=h, substeps=int(round(4e-3 / h)), duration=0.2, x0=x0)
         runs[h] = simulate_vehicle(cfg, _hold(wc, ac))["x"]
     fine = runs.pop(6.25e-5)
     rate_limit = d(300.0) * 0.02

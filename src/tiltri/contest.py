@@ -219,7 +219,9 @@ def paired_stats(a: np.ndarray, b: np.ndarray) -> tuple[float, float]:
 
 def bootstrap_ci(x: np.ndarray, seed, statistic=np.median, confidence: float = 0.95) -> tuple[float, float]:
     """Percentile bootstrap confidence interval of ``statistic`` (scipy.stats.bootstrap,
-    BOOTSTRAP_RESAMPLES resamples, seeded); NaN for fewer than two values."""
+    BOOTSTRAP_RESAMPLES resamples, seeded); NaN for fewer than two values. ``statistic`` takes an
+    ``axis`` argument, as numpy's reductions do: scipy evaluates it on every resample at once (the
+    same resamples, and the same value per resample, as one by one)."""
     from scipy.stats import bootstrap
 
     x = np.asarray(x, float)
@@ -227,7 +229,7 @@ def bootstrap_ci(x: np.ndarray, seed, statistic=np.median, confidence: float = 0
         v = float(statistic(x)) if len(x) else math.nan
         return v, v
     res = bootstrap((x,), statistic, n_resamples=BOOTSTRAP_RESAMPLES, confidence_level=confidence,
-                    method="percentile", rng=np.random.default_rng(seed), vectorized=False)
+                    method="percentile", rng=np.random.default_rng(seed), vectorized=True)
     return float(res.confidence_interval.low), float(res.confidence_interval.high)
 
 
