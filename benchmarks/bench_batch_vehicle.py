@@ -9,6 +9,11 @@ rounds, each: the campaign's run phase (run_campaign, report=False) with 2 worke
 16 samples run one world at a time (tiltri.run_metrics, CPU time, one core) and through one
 engine chunk (run_chunk, CPU time, one core), their ratio. Median (min, max) over the rounds.
 
+Then, without a target, the position flight stack: scenarios/flight.toml (its IMU and Mahony, the
+position cascade, the waypoint) and flight_nav.toml (on the navigation filter), each with FLIGHT
+wind seeds, under rastc: the runs through one tiltri.run_metrics_batch call and one world at a
+time (tiltri.run_metrics), CPU time on one core, their ratio.
+
 Target: the vehicle campaign at >= 400 runs/s on 2 cores (median). Exits 1 and prints MISSED when it
 is missed; the engine's bit-identity with tt_sim_run is tested (test_batch_vehicle.c), not here.
 """
@@ -32,6 +37,7 @@ from tiltri.campaign.runner import run_chunk  # noqa: E402
 
 ROUNDS = int(os.environ.get("BENCH_BATCH_VEHICLE_ROUNDS", "3"))
 SAMPLES = 64
+FLIGHT = 16  # wind seeds of each flight-stack scenario
 TARGET = 400.0  # runs/s on 2 cores
 
 BASE = """extends = "{real}"
@@ -87,6 +93,21 @@ def main() -> int:
     print(f"  2 workers: {_fmt(rates)} runs/s   [target >= {TARGET:.0f} runs/s]")
     print(f"  one core: engine {_fmt(eng_rates)} runs/s, one world at a time {_fmt(one_rates)} runs/s, "
           f"engine / one world {_fmt(speedups, '.2f')}x")
+    for name in ("flight", "flight_nav"):
+        base = tiltri.load_scenario(ROOT / "scenarios" / f"{name}.toml")
+        worlds = [base.model_copy(update={"world": base.world.model_copy(update={
+            "wind": base.world.wind.model_copy(update={"seed": 100 + i})})}) for i in range(FLIGHT)]
+        tiltri.run_metrics_batch(worlds[:1], "rastc")  # warm
+        c0 = time.process_time()
+        tiltri.run_metrics_batch(worlds, "rastc")
+        eng = time.process_time() - c0
+        c0 = time.process_time()
+        for w in worlds:
+            tiltri.run_metrics(w, "rastc")
+        one = time.process_time() - c0
+        print(f"  {name} (position flight stack{', navigation filter' if name == 'flight_nav' else ''}), "
+              f"{FLIGHT} runs of 20 s under rastc, one core: engine {FLIGHT / eng:.1f} runs/s, one world at a time "
+              f"{FLIGHT / one:.1f} runs/s, {one / eng:.2f}x")
     m = statistics.median(rates)
     return verdict([(m >= TARGET, f"vehicle campaign {m:.0f} runs/s on 2 workers (target >= {TARGET:.0f})")])
 
