@@ -67,6 +67,7 @@ def _stop_pool(pool: ProcessPoolExecutor) -> None:
     """Stop a pool now: queued chunks are dropped, running ones killed (they are not on disk,
     so the next run does them again)."""
     procs = list((getattr(pool, "_processes", None) or {}).values())  # the executor's own processes
+    manager = getattr(pool, "_executor_manager_thread", None)  # shutdown() drops the executor's reference
     pool.shutdown(wait=False, cancel_futures=True)
     for p in procs:
         p.kill()
@@ -74,11 +75,10 @@ def _stop_pool(pool: ProcessPoolExecutor) -> None:
         p.join(timeout=5)
     # Before Python 3.12 the interpreter's exit hook wakes every pool's manager thread through a
     # pipe it does not check is open; once the killed workers have ended the manager (which closes
-    # that pipe), the hook would print "Bad file descriptor" at exit. Wait for the manager and take
-    # its pipe off the hook's list.
+    # that pipe), the hook would print "Bad file descriptor" at exit. Wait for the manager (taken
+    # before shutdown(), which forgets it) and take its pipe off the hook's list.
     import concurrent.futures.process as _cfp
 
-    manager = getattr(pool, "_executor_manager_thread", None)
     if manager is not None:
         manager.join(timeout=5)
         getattr(_cfp, "_threads_wakeups", {}).pop(manager, None)
