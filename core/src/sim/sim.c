@@ -151,16 +151,14 @@ static void log_row(const tt_log *log, long k, double t, const double *x, const 
     put3d(log->attitude_estimate, r3, sr->attitude_estimate);
 }
 
-tt_status tt_sim_sample(const tt_sim_params *sp, const tt_sim_plant *plant, const tt_actuation *act, long k,
-                        int last, const tt_output *out, const double *direct, double *x, double *input, double *next,
-                        tt_actuation_record *arec, const tt_sim_row *row, tt_sim_report *rep)
+tt_status tt_sim_sample_input(const tt_sim_params *sp, const tt_sim_plant *plant, const tt_actuation *act, long k,
+                              const tt_output *out, const double *direct, double *x, double *input, double *next,
+                              tt_actuation_record *arec, const tt_sim_row *row, tt_sim_report *rep)
 {
     const tt_plant_model *pm = plant->model;
-    const long i0 = k * sp->substeps;
-    const double t = (double)i0 * sp->plant_dt;
+    const double t = (double)(k * sp->substeps) * sp->plant_dt;
     const int nx = pm->nx;
     tt_status st = TT_OK;
-    long i;
     int q;
 
     if (direct) { /* the plant input itself, from outside the flight software */
@@ -197,37 +195,64 @@ tt_status tt_sim_sample(const tt_sim_params *sp, const tt_sim_plant *plant, cons
         }
         log_row(row->log, k, t, x, row->ref, out, &prec, arec, row->srec);
     }
+    return TT_OK;
+}
 
-    if (last) return TT_OK;
+tt_status tt_sim_step_check(const tt_sim_params *sp, int nx, long k, long i, tt_status ps, double *x,
+                            const double *x_prev, tt_sim_report *rep)
+{
+    const int grounded = ps == TT_STOP_LANDED || ps == TT_STOP_CRASHED;
+    const int outside = sp->theta_max > 0 && !(fabs(x[1]) < sp->theta_max); /* the attitude envelope */
+    int q;
+    if (grounded && !outside) {
+        /* the ground ends the run at the contact state (one that also left the attitude
+         * envelope in this step stops at the envelope, below) */
+        stop(rep, ps, k + 1, (double)(i + 1) * sp->plant_dt, x, nx);
+        return ps;
+    }
+    if (ps != TT_OK && !grounded) {
+        stop(rep, TT_ERR_PLANT_NONFINITE, k + 1, (double)i * sp->plant_dt, x_prev, nx);
+        for (q = 0; q < nx; ++q)
+            if (!isfinite(x[q])) rep->nonfinite |= 1 << q;
+        for (q = 0; q < nx; ++q) x[q] = x_prev[q]; /* the last finite state stays */
+        return TT_ERR_PLANT_NONFINITE;
+    }
+    if (outside) {
+        /* a physical bound, before the Euler kinematics' singularity overflows the state: the
+         * run ends with the last state inside the envelope, at the start of the step that left it */
+        stop(rep, TT_ERR_ENVELOPE, k + 1, (double)i * sp->plant_dt, x_prev, nx);
+        for (q = 0; q < nx; ++q) x[q] = x_prev[q];
+        return TT_ERR_ENVELOPE;
+    }
+    return TT_OK;
+}
+
+void tt_sim_sample_hold(const tt_sim_params *sp, int nu, double *input, const double *next)
+{
+    int q;
+    if (sp->compute_delay)
+        for (q = 0; q < nu; ++q) input[q] = next[q]; /* acts over the next sample */
+}
+
+tt_status tt_sim_sample(const tt_sim_params *sp, const tt_sim_plant *plant, const tt_actuation *act, long k,
+                        int last, const tt_output *out, const double *direct, double *x, double *input, double *next,
+                        tt_actuation_record *arec, const tt_sim_row *row, tt_sim_report *rep)
+{
+    const tt_plant_model *pm = plant->model;
+    const long i0 = k * sp->substeps;
+    const int nx = pm->nx;
+    tt_status st = tt_sim_sample_input(sp, plant, act, k, out, direct, x, input, next, arec, row, rep);
+    long i;
+    int q;
+    if (st != TT_OK || last) return st;
     for (i = i0; i < i0 + sp->substeps; ++i) {
         double x_prev[TT_SIM_NX_MAX];
         for (q = 0; q < nx; ++q) x_prev[q] = x[q];
-        const tt_status ps = pm->step(plant->params, plant->work, i, sp->plant_dt, input, x);
-        const int grounded = ps == TT_STOP_LANDED || ps == TT_STOP_CRASHED;
-        const int outside = sp->theta_max > 0 && !(fabs(x[1]) < sp->theta_max); /* the attitude envelope */
-        if (grounded && !outside) {
-            /* the ground ends the run at the contact state (one that also left the attitude
-             * envelope in this step stops at the envelope, below) */
-            stop(rep, ps, k + 1, (double)(i + 1) * sp->plant_dt, x, nx);
-            return ps;
-        }
-        if (ps != TT_OK && !grounded) {
-            stop(rep, TT_ERR_PLANT_NONFINITE, k + 1, (double)i * sp->plant_dt, x_prev, nx);
-            for (q = 0; q < nx; ++q)
-                if (!isfinite(x[q])) rep->nonfinite |= 1 << q;
-            for (q = 0; q < nx; ++q) x[q] = x_prev[q]; /* the last finite state stays */
-            return TT_ERR_PLANT_NONFINITE;
-        }
-        if (outside) {
-            /* a physical bound, before the Euler kinematics' singularity overflows the state: the
-             * run ends with the last state inside the envelope, at the start of the step that left it */
-            stop(rep, TT_ERR_ENVELOPE, k + 1, (double)i * sp->plant_dt, x_prev, nx);
-            for (q = 0; q < nx; ++q) x[q] = x_prev[q];
-            return TT_ERR_ENVELOPE;
-        }
+        st = tt_sim_step_check(sp, nx, k, i, pm->step(plant->params, plant->work, i, sp->plant_dt, input, x), x,
+                               x_prev, rep);
+        if (st != TT_OK) return st;
     }
-    if (sp->compute_delay)
-        for (q = 0; q < pm->nu; ++q) input[q] = next[q]; /* acts over the next sample */
+    tt_sim_sample_hold(sp, pm->nu, input, next);
     return TT_OK;
 }
 

@@ -24,6 +24,22 @@ tt_status tt_sim_sample(const tt_sim_params *sp, const tt_sim_plant *plant, cons
                         int last, const tt_output *out, const double *direct, double *x, double *input, double *next,
                         tt_actuation_record *arec, const tt_sim_row *row, tt_sim_report *rep);
 
+/* tt_sim_sample in its three parts, each also run alone by tt_env_step_lanes (env.c), which steps
+ * the plants of many worlds across lanes between them:
+ * tt_sim_sample_input: sample k up to the plant steps (the input, its hold, the plant's discrete
+ * events, the row); TT_OK, or the failure's status with rep filled;
+ * tt_sim_step_check: the loop's stops after plant step i of sample k, which returned ps and left
+ * x (x_prev: the state before it; nx values each): the ground (TT_STOP_LANDED, TT_STOP_CRASHED),
+ * a non-finite state (TT_ERR_PLANT_NONFINITE, x set back to x_prev, the last finite one), the
+ * attitude envelope (TT_ERR_ENVELOPE, x set back to x_prev); TT_OK, or that status with rep filled;
+ * tt_sim_sample_hold: after the substeps, with a computation delay next (nu values) into input. */
+tt_status tt_sim_sample_input(const tt_sim_params *sp, const tt_sim_plant *plant, const tt_actuation *act, long k,
+                              const tt_output *out, const double *direct, double *x, double *input, double *next,
+                              tt_actuation_record *arec, const tt_sim_row *row, tt_sim_report *rep);
+tt_status tt_sim_step_check(const tt_sim_params *sp, int nx, long k, long i, tt_status ps, double *x,
+                            const double *x_prev, tt_sim_report *rep);
+void tt_sim_sample_hold(const tt_sim_params *sp, int nu, double *input, const double *next);
+
 /* An actuation record with nothing to report: no wrench demanded, no allocation error, nothing
  * saturated, no position set-point, every rotor effectiveness 1, no fault, no lost axis, no
  * navigation filter (what a stage without a flight stack or a filter leaves, and the loop's record
