@@ -180,42 +180,17 @@ static void attitude_start(const void *params, double h, void *work)
     w->trig_ok = 0;
 }
 
-/* the kept trig of the work when it was computed at the roll and pitch of x, bit for bit (a state
- * changed since, or a -0 for a +0, is not matched) */
-static int kept_trig(const tt_attitude_work *w, const double *x, att_trig *tr)
-{
-    if (!w->trig_ok || !tt_same_bits(x, w->trig_at, 2)) return 0;
-    tr->sphi = w->trig[0];
-    tr->cphi = w->trig[1];
-    tr->sth = w->trig[2];
-    tr->cth = w->trig[3];
-    return 1;
-}
-
 static tt_status attitude_step(const void *params, void *work, long i, double h, const double *input, double *x)
 {
     const tt_plant_params *p = (const tt_plant_params *)params;
     tt_attitude_work *w = (tt_attitude_work *)work;
-    tt_plant_exo mid, end;
-    att_trig t0, t1;
-    tt_status st;
-    tt_plant_exo_seq_next(p, &w->seq, &mid);
-    tt_plant_exo_seq_next(p, &w->seq, &end);
-    if (!kept_trig(w, x, &t0)) tt_att_trig(x, &t0);
-    st = rk4_step_trig(p, (double)i * h, h, input, &w->exo, &mid, &end, &t0, x);
-    w->exo = end;
-    w->trig_ok = 0;
-    if (st == TT_OK) { /* the end state's trig, for the truth and the next step */
-        tt_att_trig(x, &t1);
-        w->trig_at[0] = x[0];
-        w->trig_at[1] = x[1];
-        w->trig[0] = t1.sphi;
-        w->trig[1] = t1.cphi;
-        w->trig[2] = t1.sth;
-        w->trig[3] = t1.cth;
-        w->trig_ok = 1;
-    }
-    return st;
+    const double Jinv[3] = {1.0 / p->J[0], 1.0 / p->J[1], 1.0 / p->J[2]};
+    double tau[3];
+    att_begin s;
+    tt_att_step_begin(p, w, i, h, x, &s);
+    tt_att_tau(s.K_u, s.tau_f, input, tau);
+    tt_att_rk4(p, Jinv, tau, h, &w->exo, &s.mid, &s.end, &s.t0, x, 0);
+    return tt_att_step_end(w, &s, x);
 }
 
 /* The torque-level plant has no translation: its accelerometer reads the hover value -g R^T e3. */
@@ -226,7 +201,7 @@ static void attitude_truth(const void *params, const void *work, const double *x
     att_trig t;
     int i;
     (void)params;
-    if (!kept_trig((const tt_attitude_work *)work, x, &t)) tt_att_trig(x, &t);
+    if (!tt_att_kept_trig((const tt_attitude_work *)work, x, &t)) tt_att_trig(x, &t);
     sphi = t.sphi;
     cphi = t.cphi;
     sth = t.sth;

@@ -159,6 +159,61 @@ TT_INLINE void tt_att_rk4(const tt_plant_params *p, const double Jinv[3], const 
     for (i = 0; i < TT_PLANT_NX; ++i) x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
 }
 
+/* The torque-level plant's step (tt_attitude_model, plant.c) as its start, the RK4 between and its
+ * end, so that the gym environment's lanes (core/src/sim/batch.c) run it for many worlds side by
+ * side with the very same operations. What step i holds from its start: the time-only inputs at
+ * its middle and end, the trig of its start state, the faults in force at t = i h. */
+typedef struct {
+    tt_plant_exo mid, end;
+    att_trig t0;
+    const double *K_u, *tau_f;
+} att_begin;
+
+/* the kept trig of the work when it was computed at the roll and pitch of x, bit for bit (a state
+ * changed since, or a -0 for a +0, is not matched) */
+TT_INLINE int tt_att_kept_trig(const tt_attitude_work *w, const double *x, att_trig *tr)
+{
+    if (!w->trig_ok || !tt_same_bits(x, w->trig_at, 2)) return 0;
+    tr->sphi = w->trig[0];
+    tr->cphi = w->trig[1];
+    tr->sth = w->trig[2];
+    tr->cth = w->trig[3];
+    return 1;
+}
+
+/* the start of step i (t = i h) from x: the time-only inputs move on two stage times, the start
+ * state's trig (kept by the last step when it ended there), the faults (tt_plant_faults) */
+TT_INLINE void tt_att_step_begin(const tt_plant_params *p, tt_attitude_work *w, long i, double h, const double *x,
+                                 att_begin *s)
+{
+    tt_plant_exo_seq_next(p, &w->seq, &s->mid);
+    tt_plant_exo_seq_next(p, &w->seq, &s->end);
+    if (!tt_att_kept_trig(w, x, &s->t0)) tt_att_trig(x, &s->t0);
+    tt_plant_faults(p, (double)i * h, &s->K_u, &s->tau_f); /* in force at the start of the step, held over it */
+}
+
+/* the end of the step at x: the time-only inputs at its end are the next one's start, a
+ * non-finite state is TT_ERR_PLANT_NONFINITE, else the end state's trig is kept (for the truth and
+ * the next step) */
+TT_INLINE tt_status tt_att_step_end(tt_attitude_work *w, const att_begin *s, const double *x)
+{
+    att_trig t1;
+    int q, finite = 1;
+    w->exo = s->end;
+    w->trig_ok = 0;
+    for (q = 0; q < TT_PLANT_NX; ++q) finite &= isfinite(x[q]) != 0;
+    if (!finite) return TT_ERR_PLANT_NONFINITE;
+    tt_att_trig(x, &t1);
+    w->trig_at[0] = x[0];
+    w->trig_at[1] = x[1];
+    w->trig[0] = t1.sphi;
+    w->trig[1] = t1.cphi;
+    w->trig[2] = t1.sth;
+    w->trig[3] = t1.cth;
+    w->trig_ok = 1;
+    return TT_OK;
+}
+
 /* One sinusoid of tt_plant_exo_seq one grid step on, between anchors: Reinsch's form or the plain
  * one (tt_plant.h) */
 TT_INLINE void tt_exo_recur(int reinsch, double coef, double *cur, double *aux)
