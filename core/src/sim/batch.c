@@ -29,6 +29,7 @@
 
 #include "tiltri/sim/tt_batch.h"
 #include "sim_internal.h"
+#include "batch_env_internal.h"
 #include "../world/plant_internal.h"
 #include "../flight/rastc_internal.h"
 #include "../flight/smc_internal.h"
@@ -942,6 +943,26 @@ TT_INLINE void lane_rk4(plant_soa *P, int l, double h, int *far)
     P->bad[l] = !finite || outside;
 }
 
+/* the RK4 of lanes 0..nl-1 across the lanes (lane_rk4 with far) */
+static void rk4_lanes(plant_soa *P, int nl, double h)
+{
+    int l;
+    TT_SIMD
+    for (l = 0; l < nl; ++l) {
+        int far = 0;
+        lane_rk4(P, l, h, &far);
+        P->far[l] = far;
+    }
+}
+
+/* lane l's step again by the one-world RK4 from its start (a stage angle beyond the polynomial's range) */
+static void rk4_retake(plant_soa *P, int l, double h)
+{
+    int q;
+    for (q = 0; q < NX; ++q) P->x[q][l] = P->xp[q][l];
+    lane_rk4(P, l, h, 0);
+}
+
 /* plant step i (t = i h) of every lane, inside sample k */
 static void plant_pass(const batch *b, chunk *c, long i, long k, long *kseq)
 {
@@ -955,14 +976,7 @@ static void plant_pass(const batch *b, chunk *c, long i, long k, long *kseq)
     *kseq += 2;
     PROF(c, PROF_FAULT, fault_pass(b, c, t));
 
-    PROF(c, PROF_RK4, {
-        TT_SIMD
-        for (l = 0; l < nl; ++l) {
-            int far = 0;
-            lane_rk4(P, l, h, &far);
-            P->far[l] = far;
-        }
-    });
+    PROF(c, PROF_RK4, rk4_lanes(P, nl, h));
 #ifdef TT_BATCH_PROFILE
     {
         const unsigned long long t0_ = __rdtsc();
@@ -970,10 +984,7 @@ static void plant_pass(const batch *b, chunk *c, long i, long k, long *kseq)
     for (l = 0; l < nl; ++l) {
         double x[NX];
         if (!c->B.live[l]) continue;
-        if (P->far[l] != 0) { /* a stage angle beyond the polynomial's range: the one-world step */
-            for (q = 0; q < NX; ++q) P->x[q][l] = P->xp[q][l];
-            lane_rk4(P, l, h, 0);
-        }
+        if (P->far[l] != 0) rk4_retake(P, l, h); /* a stage angle beyond the polynomial's range: the one-world step */
         if (P->bad[l] != 0) {
             int nonfinite = 0, finite = 1;
             for (q = 0; q < NX; ++q)
@@ -1002,6 +1013,85 @@ static void plant_pass(const batch *b, chunk *c, long i, long k, long *kseq)
 #endif
     for (q = 0; q < 5; ++q)
         for (l = 0; l < nl; ++l) P->ex[0][q][l] = P->ex[2][q][l]; /* the next step starts at this one's end */
+}
+
+/* ---- the gym environment's plant steps (batch_env_internal.h) ------------------------------ */
+
+/* a group of the environment's worlds of the torque-level plant: the rows of the RK4 pass, and
+ * each lane's world and step start */
+typedef struct {
+    plant_soa P;
+    att_begin s[L];
+    const tt_plant_params *p[L];
+    tt_attitude_work *w[L];
+    double h;
+    int nl;
+} env_att;
+
+unsigned long tt_batch_env_att_size(void) { return (unsigned long)(sizeof(env_att) + ALIGN - 1) / ALIGN * ALIGN; }
+
+void tt_batch_env_att_load(void *area, int n, const tt_plant_params *const *params, tt_attitude_work *const *work,
+                           double h)
+{
+    env_att *g = (env_att *)area;
+    plant_soa *P = &g->P;
+    int l, i;
+    g->nl = n;
+    g->h = h;
+    for (l = 0; l < n; ++l) {
+        const tt_plant_params *p = params[l];
+        g->p[l] = p;
+        g->w[l] = work[l];
+        for (i = 0; i < 3; ++i) {
+            P->J[i][l] = p->J[i];
+            P->Jinv[i][l] = 1.0 / p->J[i]; /* as attitude_step divides */
+        }
+        P->lc[l] = p->lambda_coef;
+        P->lz[l] = p->lambda_zeta;
+        P->za[l] = p->zeta_decay;
+        P->zb[l] = p->zeta_gain;
+        P->thmax[l] = 0; /* the envelope is the loop's check (tt_sim_step_check) */
+    }
+}
+
+void tt_batch_env_att_step(void *area, const int *live, const long *i, const double *const *input, double *const *x,
+                           tt_status *ps)
+{
+    env_att *g = (env_att *)area;
+    plant_soa *P = &g->P;
+    const int nl = g->nl;
+    const double h = g->h;
+    int l, q;
+    for (l = 0; l < nl; ++l) { /* each lane's start at its own step index: attitude_step's */
+        att_begin *s = &g->s[l];
+        const tt_plant_exo *e[3];
+        if (!live[l]) continue;
+        tt_att_step_begin(g->p[l], g->w[l], i[l], h, x[l], s);
+        e[0] = &g->w[l]->exo;
+        e[1] = &s->mid;
+        e[2] = &s->end;
+        for (q = 0; q < 3; ++q) {
+            int j;
+            P->in[q][l] = input[l][q];
+            P->Ku[q][l] = s->K_u[q];
+            P->tf[q][l] = s->tau_f[q];
+            for (j = 0; j < 3; ++j) P->ex[q][j][l] = e[q]->d_tau[j]; /* slot q: the step's start, middle, end */
+            P->ex[q][3][l] = e[q]->sin_lambda;
+            P->ex[q][4][l] = e[q]->zeta_forcing;
+        }
+        P->tr[0][l] = s->t0.sphi;
+        P->tr[1][l] = s->t0.cphi;
+        P->tr[2][l] = s->t0.sth;
+        P->tr[3][l] = s->t0.cth;
+        for (q = 0; q < NX; ++q) P->x[q][l] = x[l][q];
+    }
+    rk4_lanes(P, nl, h);
+    for (l = 0; l < nl; ++l) {
+        if (!live[l]) continue;
+        if (P->far[l] != 0) rk4_retake(P, l, h);
+        for (q = 0; q < NX; ++q) x[l][q] = P->x[q][l];
+        ps[l] = tt_att_step_end(g->w[l], &g->s[l], x[l]);
+    }
 }
 
 static int n_live(const chunk *c)

@@ -23,6 +23,7 @@
 #include "tiltri/sim/tt_batch_vehicle.h"
 #include "tiltri/tt_check.h"
 #include "sim_internal.h"
+#include "batch_env_internal.h"
 #include "../world/vehicle_internal.h"
 
 #ifdef TT_BATCH_PROFILE /* the passes bench_batch_vehicle_prof times */
@@ -463,16 +464,19 @@ static void rk4_pass_mixed(veh_soa *V, int nl, double h, const int *servo, int d
     }
 }
 
-static void rk4_pass(chunk *c, double h)
+/* the RK4 pass of lanes 0..nl-1 in mode (chunk.mode, not 0) */
+static void rk4_lanes(veh_soa *V, int nl, int mode, const int *servo, double h)
 {
-    const int m = (c->mode - 1) & 7;
+    const int m = (mode - 1) & 7;
     if (m == 0)
-        rk4_pass_none(&c->V, c->nl, h, c->servo);
+        rk4_pass_none(V, nl, h, servo);
     else if (m == 7)
-        rk4_pass_all(&c->V, c->nl, h, c->servo);
+        rk4_pass_all(V, nl, h, servo);
     else
-        rk4_pass_mixed(&c->V, c->nl, h, c->servo, m & 1, (m >> 1) & 1, (m >> 2) & 1);
+        rk4_pass_mixed(V, nl, h, servo, m & 1, (m >> 1) & 1, (m >> 2) & 1);
 }
+
+static void rk4_pass(chunk *c, double h) { rk4_lanes(&c->V, c->nl, c->mode, c->servo, h); }
 
 /* lane l's mode: 1 + drag + 2 rotor_inertia + 4 battery + 8 (the rotors with a servo, 3 bits) with 3
  * rotors and no ideal actuators, else 0 */
@@ -483,19 +487,27 @@ static int lane_mode(const tt_vehicle_params *p, const tt_vehicle_work *w)
                                               + 8 * (w->servo[0] + 2 * w->servo[1] + 4 * w->servo[2]);
 }
 
-/* the chunk's mode (chunk.mode): the most common of its running lanes', and which lanes run in it */
-static void chunk_mode(const batch *b, chunk *c)
+/* the most common of the modes lm[0..n-1] (-1: a lane that does not run), not 0 where one is; the
+ * servos of that mode into servo */
+static int common_mode(int n, const int *lm, int servo[3])
 {
     int count[65], l, m, best = 0;
     for (m = 0; m < 65; ++m) count[m] = 0;
-    for (l = 0; l < c->nl; ++l)
-        if (c->live[l]) ++count[lane_mode(b->worlds[c->world[l]].vehicle, &c->w[l])];
+    for (l = 0; l < n; ++l)
+        if (lm[l] >= 0) ++count[lm[l]];
     for (m = 1; m < 65; ++m)
         if (count[m] > count[best] || (best == 0 && count[m] > 0)) best = m;
-    c->mode = best;
-    for (m = 0; m < 3; ++m) c->servo[m] = best ? ((best - 1) >> (3 + m)) & 1 : 0;
-    for (l = 0; l < c->nl; ++l)
-        c->vec[l] = best && c->live[l] && lane_mode(b->worlds[c->world[l]].vehicle, &c->w[l]) == best;
+    for (m = 0; m < 3; ++m) servo[m] = best ? ((best - 1) >> (3 + m)) & 1 : 0;
+    return best;
+}
+
+/* the chunk's mode (chunk.mode): the most common of its running lanes', and which lanes run in it */
+static void chunk_mode(const batch *b, chunk *c)
+{
+    int lm[L], l;
+    for (l = 0; l < c->nl; ++l) lm[l] = c->live[l] ? lane_mode(b->worlds[c->world[l]].vehicle, &c->w[l]) : -1;
+    c->mode = common_mode(c->nl, lm, c->servo);
+    for (l = 0; l < c->nl; ++l) c->vec[l] = c->mode && lm[l] == c->mode;
 }
 
 /* plant step i (t = i h) of every running lane, inside sample k: the step's start per lane, the
@@ -557,6 +569,75 @@ static void plant_pass(const batch *b, chunk *c, long i, long k)
         c->prof[PROF_END] += __rdtsc() - t0_;
     }
 #endif
+}
+
+/* ---- the gym environment's plant steps (batch_env_internal.h) ------------------------------ */
+
+/* a group of the environment's worlds of the vehicle: the rows of the RK4 pass (the lanes of the
+ * group's mode packed in the first rows), and each lane's world and step start */
+typedef struct {
+    veh_soa V;
+    veh_begin vb[L];
+    const tt_vehicle_params *p[L];
+    tt_vehicle_work *w[L];
+    int row[L];   /* the lane's row in V, -1: it steps alone (not of the mode) */
+    double h;
+    int nl, nv;   /* lanes, and rows (lanes of the mode)                        */
+    int mode, servo[3];
+} env_veh;
+
+unsigned long tt_batch_env_veh_size(void) { return (unsigned long)(sizeof(env_veh) + ALIGN - 1) / ALIGN * ALIGN; }
+
+void tt_batch_env_veh_load(void *area, int n, const tt_vehicle_params *const *params, tt_vehicle_work *const *work,
+                           double h)
+{
+    env_veh *g = (env_veh *)area;
+    int lm[L], l;
+    g->nl = n;
+    g->h = h;
+    for (l = 0; l < L; ++l) {
+        lm[l] = l < n ? lane_mode(params[l], work[l]) : -1;
+        if (l >= n) continue;
+        g->p[l] = params[l];
+        g->w[l] = work[l];
+    }
+    g->mode = common_mode(n, lm, g->servo);
+    g->nv = 0;
+    for (l = 0; l < n; ++l) {
+        g->row[l] = -1;
+        if (!g->mode || lm[l] != g->mode) continue;
+        g->row[l] = g->nv;
+        put_consts(&g->V, g->nv, params[l], work[l]);
+        ++g->nv;
+    }
+}
+
+void tt_batch_env_veh_step(void *area, const int *live, const long *i, const double *const *input, double *const *x,
+                           tt_status *ps)
+{
+    env_veh *g = (env_veh *)area;
+    const double h = g->h;
+    int l, r, q;
+    for (l = 0; l < g->nl; ++l) { /* each lane's start at its own step index: vehicle_step's */
+        if (!live[l]) continue;
+        veh_step_begin(g->p[l], g->w[l], i[l], h, input[l], x[l], &g->vb[l]);
+        if (g->row[l] >= 0) put_begin(&g->V, g->row[l], &g->vb[l], x[l], g->w[l]->wind_now);
+    }
+    if (g->nv) rk4_lanes(&g->V, g->nv, g->mode, g->servo, h); /* a stopped lane's row: its last start, masked */
+    for (l = 0; l < g->nl; ++l) {
+        double *xl = x[l];
+        if (!live[l]) continue;
+        r = g->row[l];
+        if (r < 0) {
+            veh_rk4(g->p[l], g->w[l], &g->vb[l], h, xl, 0);
+        } else if (g->V.far[r] != 0) { /* a stage angle beyond the polynomial's range: the one-world step */
+            for (q = 0; q < NX; ++q) xl[q] = g->V.X[q][r];
+            veh_rk4(g->p[l], g->w[l], &g->vb[l], h, xl, 0);
+        } else {
+            for (q = 0; q < NX; ++q) xl[q] = g->V.Y[q][r];
+        }
+        ps[l] = veh_step_end(g->p[l], g->w[l], &g->vb[l], xl);
+    }
 }
 
 static int n_live(const chunk *c)
