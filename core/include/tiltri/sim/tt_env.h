@@ -12,6 +12,27 @@
  * plant's discrete events, substeps RK4 steps with the non-finite check. So a world stepped with
  * the torques a law commanded in tt_sim_run follows that run's trajectory exactly.
  *
+ * What runs where. tt_env_step steps the worlds one after the other, each by that function.
+ * tt_env_step_lanes gives the same results bit for bit (states, observations, statuses, the
+ * plants' work areas) with the plants' RK4 of many worlds side by side in the batch engines'
+ * SIMD lanes (tt_batch.h, tt_batch_vehicle.h; structure of arrays, no FMA, so each operation
+ * rounds as in the one-world step): the worlds of tt_attitude_model in groups of TT_BATCH_LANES,
+ * those of tt_vehicle_model in groups of TT_BATCH_VEHICLE_LANES, each group the next worlds (in
+ * order) of its plant that share the first's plant_dt and substeps. Per sample, per world: the
+ * actuation stage, the input hold and the plant's discrete events (scalar); then per substep j,
+ * per world the step's start at the world's own index i = k substeps + j (its own clock: an
+ * episode reset restarts one world at k = 0 while the others go on; the faults, the time-only
+ * inputs, the wind), the RK4 across the lanes, per world the step's end (a world whose RK4 stage
+ * angle moved beyond the polynomial's range, 2^-7 rad, takes its step again by the one-world RK4)
+ * and the loop's stops (the ground, a non-finite state, the attitude envelope); then the
+ * computation delay's hold and the observation. A vehicle that is not of its group's RK4 mode
+ * (the most common of the group's rotor count 3, no ideal actuators, world terms and servos)
+ * takes that RK4 by the one-world code inside its group; a world of any other plant model, or
+ * with another plant_dt or substeps than its group's, steps by tt_env_step's code. The worlds
+ * share no plant work area and no actuation state (each its own, as tt_env_reset starts them).
+ *
+ * Throughput (benchmarks/bench_gym.py, docs/gym.md): the figures there.
+ *
  * Observation of a world at sample k (t_k = k substeps plant_dt), tt_env_obs_size values:
  *   [0..2]   e = Z - y_d, attitude error                          [rad]
  *   [3..5]   Omega, body rate                                     [rad/s]
@@ -78,6 +99,17 @@ tt_status tt_env_reset(const tt_env_params *p, tt_env_state *s, const double *x0
  * Returns TT_OK, or TT_ERR_NULL / TT_ERR_PARAM for the arguments themselves. */
 tt_status tt_env_step(long n_worlds, const tt_env_params *p, tt_env_state *s, const double *action,
                       long action_stride, double *obs, long obs_stride, int *status);
+
+/* Bytes of the work area of tt_env_step_lanes (whatever the number of worlds). */
+unsigned long tt_env_work_size(void);
+
+/* tt_env_step with the plants' RK4 across the batch engines' lanes (see the top): the same
+ * arguments and results bit for bit, and work, work_size bytes (at least tt_env_work_size(); any
+ * alignment), used within the call only (one work area per concurrent call). Returns TT_OK, or
+ * TT_ERR_NULL / TT_ERR_PARAM for the arguments themselves (work NULL, work_size too small). */
+tt_status tt_env_step_lanes(long n_worlds, const tt_env_params *p, tt_env_state *s, const double *action,
+                            long action_stride, double *obs, long obs_stride, int *status, void *work,
+                            unsigned long work_size);
 
 #ifdef __cplusplus
 }
