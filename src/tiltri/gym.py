@@ -2,8 +2,9 @@
 
 An episode is one run of a scenario with the law replaced by the agent: each step is one
 controller sample of ``tt_sim_run``'s loop (the core's ``tt_env_step`` calls the same sample
-body), so stepping an environment with the torques a law commanded reproduces that law's run.
-:class:`AttitudeVectorEnv` steps N worlds in one C call. See docs/gym.md for the observation,
+body; ``tt_env_step_lanes``, which the environments call, gives its results bit for bit with the
+plants' RK4 across the batch engines' SIMD lanes), so stepping an environment with the torques a
+law commanded reproduces that law's run. :class:`AttitudeVectorEnv` steps N worlds in one C call. See docs/gym.md for the observation,
 the action, the reward and the episode end, with their units.
 
 ``import tiltri.gym`` registers ``tiltri/Attitude-v0`` (``gymnasium.make`` and
@@ -159,6 +160,11 @@ class _Worlds:
         self.pool = ThreadPoolExecutor(threads) if threads > 1 else None
         cuts = np.linspace(0, n, threads + 1).astype(int) if threads > 1 else [0, n]
         self.slices = [(int(a), int(b)) for a, b in zip(cuts[:-1], cuts[1:]) if b > a]
+        # tt_env_step_lanes' work area, one per slice (the slices step at once), allocated once;
+        # lanes False: the world-by-world tt_env_step (the same results; benchmarks/bench_gym.py)
+        self.work_size = int(self.core.lib.tt_env_work_size())
+        self.works = [(C.c_char * self.work_size)() for _ in self.slices]
+        self.lanes = True
 
     def reset(self, w: int, rng: np.random.Generator) -> None:
         """World w from the scenario, or a scenario drawn from the envelope with rng."""
@@ -199,16 +205,21 @@ class _Worlds:
         p0, s0 = C.addressof(self.params), C.addressof(self.states)
         a0, o0, st0 = u.ctypes.data, self.obs.ctypes.data, self.status.ctypes.data
 
-        def run(a: int, b: int) -> int:
-            return lib.tt_env_step(b - a, p0 + a * pe, s0 + a * se, a0 + 8 * a * n_act, n_act, o0 + 8 * a * n_obs,
-                                   n_obs, st0 + self.status.itemsize * a)
+        def run(j: int) -> int:
+            a, b = self.slices[j]
+            if not self.lanes:
+                return lib.tt_env_step(b - a, p0 + a * pe, s0 + a * se, a0 + 8 * a * n_act, n_act,
+                                       o0 + 8 * a * n_obs, n_obs, st0 + self.status.itemsize * a)
+            return lib.tt_env_step_lanes(b - a, p0 + a * pe, s0 + a * se, a0 + 8 * a * n_act, n_act,
+                                         o0 + 8 * a * n_obs, n_obs, st0 + self.status.itemsize * a,
+                                         C.addressof(self.works[j]), self.work_size)
 
         if self.pool is None or len(self.slices) < 2:
-            rc = [run(*self.slices[0])]
+            rc = [run(0)]
         else:
-            rc = list(self.pool.map(lambda ab: run(*ab), self.slices))
+            rc = list(self.pool.map(run, range(len(self.slices))))
         if any(r != _OK for r in rc):
-            raise RuntimeError(f"tt_env_step refused its arguments: {[_core.STATUS.get(r, r) for r in rc]}")
+            raise RuntimeError(f"the core's env step refused its arguments: {[_core.STATUS.get(r, r) for r in rc]}")
 
     def close(self) -> None:
         if self.pool is not None:
