@@ -115,7 +115,7 @@ typedef struct {
     tt_vehicle_work *wv[GROUP_MAX];
     double xp[GROUP_MAX][TT_SIM_NX_MAX];
     tt_status ps[GROUP_MAX];
-    int n, cap, veh;
+    int n, cap, veh, nx;
     double h;
     int S;
 } group;
@@ -191,7 +191,7 @@ static void run_group(const env_call *e, group *g, void *lanes)
             int q;
             if (!g->live[l]) continue;
             g->i[l] = sw->k * g->S + j; /* the world's own clock */
-            for (q = 0; q < TT_SIM_NX_MAX; ++q) g->xp[l][q] = sw->x[q];
+            for (q = 0; q < g->nx; ++q) g->xp[l][q] = sw->x[q];
             any = 1;
         }
         if (!any) break;
@@ -252,6 +252,7 @@ tt_status tt_env_step_lanes(long n_worlds, const tt_env_params *p, tt_env_state 
         book->g[c].n = 0;
         book->g[c].veh = c;
         book->g[c].cap = c ? TT_ENV_VEH_LANES : TT_ENV_ATT_LANES;
+        book->g[c].nx = c ? tt_vehicle_model.nx : tt_attitude_model.nx;
     }
     for (w = 0; w < n_worlds; ++w) {
         const tt_env_params *pw = p + w;
