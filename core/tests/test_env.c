@@ -295,7 +295,8 @@ static int e_same(int n)
                    && e_status[0][w] == e_status[1][w] && memcmp(e_work[0][w], e_work[1][w], ws) == 0;
         if (e_p[0][w].act) { /* the actuation's state: the allocator's last output (not its padding) */
             const tt_alloc_output *la = &e_fcs_state[0][w].alloc.last, *lb = &e_fcs_state[1][w].alloc.last;
-            same &= memcmp(la->w_cmd, lb->w_cmd, sizeof la->w_cmd) == 0 && memcmp(la->tilt_cmd, lb->tilt_cmd, sizeof la->tilt_cmd) == 0
+            same &= memcmp(la->w_cmd, lb->w_cmd, sizeof la->w_cmd) == 0
+                    && memcmp(la->tilt_cmd, lb->tilt_cmd, sizeof la->tilt_cmd) == 0
                     && memcmp(la->wrench, lb->wrench, sizeof la->wrench) == 0 && la->saturated == lb->saturated
                     && e_fcs_state[0][w].started == e_fcs_state[1][w].started;
         }
@@ -303,7 +304,8 @@ static int e_same(int n)
             size_t i, first = ws;
             for (i = 0; i < ws && first == ws; ++i)
                 if (((const unsigned char *)e_work[0][w])[i] != ((const unsigned char *)e_work[1][w])[i]) first = i;
-            fprintf(stderr, "  world %d differs: k %ld/%ld status %d/%d x %d input %d next %d obs %d work %d (byte %zu of %zu)\n",
+            fprintf(stderr,
+                    "  world %d differs: k %ld/%ld status %d/%d x %d input %d next %d obs %d work %d (byte %zu of %zu)\n",
                     w, a->k, b->k, a->status, b->status, memcmp(a->x, b->x, sizeof a->x) != 0,
                     memcmp(a->input, b->input, sizeof a->input) != 0, memcmp(a->next, b->next, sizeof a->next) != 0,
                     memcmp(e_obs[0][w], e_obs[1][w], (size_t)no * sizeof(double)) != 0, first < ws, first, ws);

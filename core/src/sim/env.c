@@ -63,7 +63,10 @@ static void action_out(const tt_env_params *pw, const double *a, tt_output *out)
 }
 
 /* the world may be stepped: it runs and has not reached its end */
-static int steps(const tt_env_params *pw, const tt_env_state *sw) { return sw->status == TT_OK && sw->k < pw->sim->n_samples; }
+static int steps(const tt_env_params *pw, const tt_env_state *sw)
+{
+    return sw->status == TT_OK && sw->k < pw->sim->n_samples;
+}
 
 /* one sample of a world by the one-world code (tt_sim_sample), its status */
 static tt_status step_world(const tt_env_params *pw, tt_env_state *sw, const double *a)
@@ -265,7 +268,8 @@ tt_status tt_env_step_lanes(long n_worlds, const tt_env_params *p, tt_env_state 
             continue;
         }
         g = pm == &tt_attitude_model ? &book->g[0] : pm == &tt_vehicle_model ? &book->g[1] : 0;
-        if (g && g->n > 0 && !(g->h == pw->sim->plant_dt && g->S == pw->sim->substeps)) g = 0; /* not the group's clock */
+        if (g && g->n > 0 && !(g->h == pw->sim->plant_dt && g->S == pw->sim->substeps))
+            g = 0; /* not the group's plant step: the one-world code */
         if (!g) {
             status[w] = step_world(pw, sw, action + w * action_stride);
             observe(pw, sw, obs + w * obs_stride);
