@@ -25,13 +25,15 @@
  * inputs, the wind), the RK4 across the lanes, per world the step's end (a world whose RK4 stage
  * angle moved beyond the polynomial's range, 2^-7 rad, takes its step again by the one-world RK4)
  * and the loop's stops (the ground, a non-finite state, the attitude envelope); then the
- * computation delay's hold and the observation. A vehicle that is not of its group's RK4 mode
- * (the most common of the group's rotor count 3, no ideal actuators, world terms and servos)
- * takes that RK4 by the one-world code inside its group; a world of any other plant model, or
- * with another plant_dt or substeps than its group's, steps by tt_env_step's code. The worlds
- * share no plant work area and no actuation state (each its own, as tt_env_reset starts them).
+ * computation delay's hold and the observation. The vehicle's RK4 mode is 3 rotors without ideal
+ * actuators with a given set of world terms (drag, rotor inertia, battery) and servos; a group
+ * takes its worlds' most common, and a vehicle of another (or of none) takes its RK4 by the
+ * one-world code inside its group. A world of any other plant model, or with another plant_dt or
+ * substeps than its group's, steps by tt_env_step's code. Worlds must not share a plant work
+ * area or an actuation state (each its own, as tt_env_reset starts them): the lanes run the
+ * worlds' parts in another order than world by world.
  *
- * Throughput (benchmarks/bench_gym.py, docs/gym.md): the figures there.
+ * Throughput: benchmarks/bench_gym.py times the vector environment both ways (docs/gym.md).
  *
  * Observation of a world at sample k (t_k = k substeps plant_dt), tt_env_obs_size values:
  *   [0..2]   e = Z - y_d, attitude error                          [rad]
