@@ -151,9 +151,11 @@ static void log_row(const tt_log *log, long k, double t, const double *x, const 
     put3d(log->attitude_estimate, r3, sr->attitude_estimate);
 }
 
-tt_status tt_sim_sample_input(const tt_sim_params *sp, const tt_sim_plant *plant, const tt_actuation *act, long k,
-                              const tt_output *out, const double *direct, double *x, double *input, double *next,
-                              tt_actuation_record *arec, const tt_sim_row *row, tt_sim_report *rep)
+/* the bodies of tt_sim_sample's parts, inline in tt_sim_sample and behind the callable parts */
+static inline tt_status sample_input(const tt_sim_params *sp, const tt_sim_plant *plant, const tt_actuation *act,
+                                     long k, const tt_output *out, const double *direct, double *x, double *input,
+                                     double *next, tt_actuation_record *arec, const tt_sim_row *row,
+                                     tt_sim_report *rep)
 {
     const tt_plant_model *pm = plant->model;
     const double t = (double)(k * sp->substeps) * sp->plant_dt;
@@ -198,8 +200,8 @@ tt_status tt_sim_sample_input(const tt_sim_params *sp, const tt_sim_plant *plant
     return TT_OK;
 }
 
-tt_status tt_sim_step_check(const tt_sim_params *sp, int nx, long k, long i, tt_status ps, double *x,
-                            const double *x_prev, tt_sim_report *rep)
+static inline tt_status step_check(const tt_sim_params *sp, int nx, long k, long i, tt_status ps, double *x,
+                                   const double *x_prev, tt_sim_report *rep)
 {
     const int grounded = ps == TT_STOP_LANDED || ps == TT_STOP_CRASHED;
     const int outside = sp->theta_max > 0 && !(fabs(x[1]) < sp->theta_max); /* the attitude envelope */
@@ -227,11 +229,29 @@ tt_status tt_sim_step_check(const tt_sim_params *sp, int nx, long k, long i, tt_
     return TT_OK;
 }
 
-void tt_sim_sample_hold(const tt_sim_params *sp, int nu, double *input, const double *next)
+static inline void sample_hold(const tt_sim_params *sp, int nu, double *input, const double *next)
 {
     int q;
     if (sp->compute_delay)
         for (q = 0; q < nu; ++q) input[q] = next[q]; /* acts over the next sample */
+}
+
+tt_status tt_sim_sample_input(const tt_sim_params *sp, const tt_sim_plant *plant, const tt_actuation *act, long k,
+                              const tt_output *out, const double *direct, double *x, double *input, double *next,
+                              tt_actuation_record *arec, const tt_sim_row *row, tt_sim_report *rep)
+{
+    return sample_input(sp, plant, act, k, out, direct, x, input, next, arec, row, rep);
+}
+
+tt_status tt_sim_step_check(const tt_sim_params *sp, int nx, long k, long i, tt_status ps, double *x,
+                            const double *x_prev, tt_sim_report *rep)
+{
+    return step_check(sp, nx, k, i, ps, x, x_prev, rep);
+}
+
+void tt_sim_sample_hold(const tt_sim_params *sp, int nu, double *input, const double *next)
+{
+    sample_hold(sp, nu, input, next);
 }
 
 tt_status tt_sim_sample(const tt_sim_params *sp, const tt_sim_plant *plant, const tt_actuation *act, long k,
@@ -241,18 +261,17 @@ tt_status tt_sim_sample(const tt_sim_params *sp, const tt_sim_plant *plant, cons
     const tt_plant_model *pm = plant->model;
     const long i0 = k * sp->substeps;
     const int nx = pm->nx;
-    tt_status st = tt_sim_sample_input(sp, plant, act, k, out, direct, x, input, next, arec, row, rep);
+    tt_status st = sample_input(sp, plant, act, k, out, direct, x, input, next, arec, row, rep);
     long i;
     int q;
     if (st != TT_OK || last) return st;
     for (i = i0; i < i0 + sp->substeps; ++i) {
         double x_prev[TT_SIM_NX_MAX];
         for (q = 0; q < nx; ++q) x_prev[q] = x[q];
-        st = tt_sim_step_check(sp, nx, k, i, pm->step(plant->params, plant->work, i, sp->plant_dt, input, x), x,
-                               x_prev, rep);
+        st = step_check(sp, nx, k, i, pm->step(plant->params, plant->work, i, sp->plant_dt, input, x), x, x_prev, rep);
         if (st != TT_OK) return st;
     }
-    tt_sim_sample_hold(sp, pm->nu, input, next);
+    sample_hold(sp, pm->nu, input, next);
     return TT_OK;
 }
 
