@@ -140,8 +140,8 @@ def test_batch_refuses_what_it_does_not_run():
     vehicle = tiltri.load_scenario(ROOT / "scenarios" / "vehicle_paper.toml")
     with pytest.raises(ValueError, match="one plant"):
         tiltri.run_metrics_batch([paper, vehicle], "rastc")
-    with pytest.raises(ValueError, match="attitude flight"):  # the position stack: one world at a time
-        tiltri.run_metrics_batch([tiltri.load_scenario(ROOT / "scenarios" / "flight.toml")], "rastc")
+    flight = tiltri.load_scenario(ROOT / "scenarios" / "flight.toml")  # the position stack on the vehicle's engine
+    assert tiltri.run_metrics_batch([flight], "rastc")[0][1] == "completed"
 
     class Zero:  # a law in Python: called back from C, not a batch engine's law
         def init(self):
