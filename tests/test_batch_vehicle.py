@@ -85,6 +85,22 @@ def _same(a, b) -> bool:
     return a == b or (a != a and b != b)
 
 
+def _assert_as_run_metrics(s: tiltri.Scenario, law: str, run) -> None:
+    """A run_metrics_batch item of s is run_metrics': status, stop time, reason and the response
+    indices exactly, the trapezoid indices to 1e-12 relative."""
+    m, status, t_stop, reason = run
+    want, w_status, w_t_stop, w_reason = tiltri.run_metrics(s, law)
+    assert (status, t_stop, reason) == (w_status, w_t_stop, w_reason), s.name
+    for k, v in want.as_dict().items():
+        got = getattr(m, k)
+        if k.startswith(("ise", "iae", "itae", "energy", "chattering")):
+            assert got == pytest.approx(v, rel=1e-12, abs=0.0) or _same(got, v), k
+        elif isinstance(v, list):
+            assert len(got) == len(v) and all(_same(a, b) for a, b in zip(got, v)), k
+        else:
+            assert _same(got, v), (s.name, k, got, v)
+
+
 @pytest.mark.parametrize("law", ["rastc_nocuc", "pid"])
 def test_run_metrics_batch_on_the_vehicle_equals_run_metrics(law):
     """tiltri.run_metrics_batch of vehicle scenarios (the vehicle's engine, its response windows):
@@ -95,16 +111,7 @@ def test_run_metrics_batch_on_the_vehicle_equals_run_metrics(law):
     batch = tiltri.run_metrics_batch(scenarios, law)
     onsets = 0
     for s, (m, status, t_stop, reason) in zip(scenarios, batch, strict=True):
-        want, w_status, w_t_stop, w_reason = tiltri.run_metrics(s, law)
-        assert (status, t_stop, reason) == (w_status, w_t_stop, w_reason), s.name
-        for k, v in want.as_dict().items():
-            got = getattr(m, k)
-            if k.startswith(("ise", "iae", "itae", "energy", "chattering")):
-                assert got == pytest.approx(v, rel=1e-12, abs=0.0) or _same(got, v), k
-            elif isinstance(v, list):
-                assert len(got) == len(v) and all(_same(a, b) for a, b in zip(got, v)), k
-            else:
-                assert _same(got, v), (s.name, k, got, v)
+        _assert_as_run_metrics(s, law, (m, status, t_stop, reason))
         onsets += len(m.fault_onsets_s)
         if status == "completed":
             assert m.settling_max_s == m.settling_max_s or m.overshoot_max_pct == m.overshoot_max_pct
@@ -165,14 +172,5 @@ def test_vehicle_batch_runs_the_flight_stack_and_navigation_as_simulate(law):
         assert np.array_equal(np.array(r.x_stop[:20]), one.x_stop), s.name
         assert status == one.status
         kinds.add(status)
-        want, w_status, w_t_stop, w_reason = tiltri.run_metrics(s, law)
-        assert (status, t_stop, reason) == (w_status, w_t_stop, w_reason), s.name
-        for k, v in want.as_dict().items():
-            got = getattr(m, k)
-            if k.startswith(("ise", "iae", "itae", "energy", "chattering")):
-                assert got == pytest.approx(v, rel=1e-12, abs=0.0) or _same(got, v), k
-            elif isinstance(v, list):
-                assert len(got) == len(v) and all(_same(a, b) for a, b in zip(got, v)), k
-            else:
-                assert _same(got, v), (s.name, k, got, v)
+        _assert_as_run_metrics(s, law, (m, status, t_stop, reason))
     assert "completed" in kinds and kinds & {"landed", "crashed"}, kinds  # the land leg ends on the ground

@@ -6,6 +6,7 @@
 #include <stdint.h>
 
 #include "tt_test.h"
+#include "sensing_params.h"
 
 #define MAXW 160
 #define ROWS 20001
@@ -40,31 +41,8 @@ static tt_controller ctrls[MAXW];
  * low-pass, the Mahony estimator on odd worlds */
 static void sensing_init(int w, const double *x0)
 {
-    tt_sensing_params *p = &sensing_p[w];
-    tt_truth truth;
-    int i;
-    tt_sensors_ideal(&p->sensors, 1e-3);
-    p->sensors.gyro.noise_density = 0.003;
-    p->sensors.gyro.bias[1] = 0.01;
-    p->sensors.gyro.seed = p->sensors.accel.seed = p->sensors.heading.seed = (uint64_t)(100 + w);
-    p->sensors.accel.noise_density = 0.002;
-    p->sensors.heading.noise_density = 0.001;
-    p->lpf.cutoff_hz = 40;
-    p->lpf.sample_hz = 1000;
-    p->mahony.k_P = 1;
-    p->mahony.k_I = TT_R(0.1);
-    p->mahony.w_heading = 1;
-    p->mahony.g = TT_R(9.80665);
-    p->mahony.accel_band = TT_R(0.1);
-    for (i = 0; i < 3; ++i) p->mahony.b0[i] = 0;
-    p->estimator = w % 2;
-    for (i = 0; i < 3; ++i) {
-        truth.Z[i] = x0[i];
-        truth.Omega[i] = x0[3 + i];
-        truth.specific_force[i] = 0;
-    }
-    CHECK(tt_sensing_init(p, &sensing_s[w], &truth, 0, 0) == TT_OK);
-    tt_sensing_bind(&sensing[w], p, &sensing_s[w]);
+    CHECK(sensing_stage(&sensing_p[w], &sensing_s[w], &sensing[w], (uint64_t)(100 + w), w % 2, TT_R(0.1), x0,
+                        0) == TT_OK);
 }
 
 static int same_bits(const double *a, const double *b, int n)

@@ -10,6 +10,7 @@
 
 #include "tt_test.h"
 #include "paper_params.h"
+#include "sensing_params.h"
 #include "vehicle_params.h"
 
 #define MAXW 70
@@ -69,35 +70,11 @@ static tt_batch_vehicle_world worlds[MAXW];
 static tt_batch_vehicle_result results[MAXW];
 
 /* world w's sensing stage, fresh: a noisy gyro and accelerometer (seeded by w), a 40 Hz gyro
- * low-pass, the Mahony estimator on worlds 1, 5, 9, ... (as core/tests/test_batch.c's) */
+ * low-pass (sensing_params.h), the Mahony estimator on worlds 1, 5, 9, ... */
 static void sensing_init(int w, const double *x0)
 {
-    tt_sensing_params *p = &sensing_p[w];
-    tt_truth truth;
-    int i;
-    tt_sensors_ideal(&p->sensors, 1e-3);
-    p->sensors.gyro.noise_density = 0.003;
-    p->sensors.gyro.bias[1] = 0.01;
-    p->sensors.gyro.seed = p->sensors.accel.seed = p->sensors.heading.seed = (uint64_t)(100 + w);
-    p->sensors.accel.noise_density = 0.002;
-    p->sensors.heading.noise_density = 0.001;
-    p->lpf.cutoff_hz = 40;
-    p->lpf.sample_hz = 1000;
-    p->mahony.k_P = 1;
-    p->mahony.k_I = TT_R(0.1);
-    p->mahony.w_heading = 1;
-    p->mahony.g = TT_R(9.80665);
-    p->mahony.accel_band = TT_R(0.5);
-    for (i = 0; i < 3; ++i) p->mahony.b0[i] = 0;
-    p->estimator = w % 4 == 1;
-    for (i = 0; i < 3; ++i) {
-        truth.Z[i] = x0[i];
-        truth.Omega[i] = x0[3 + i];
-        truth.specific_force[i] = 0;
-    }
-    truth.specific_force[2] = -9.80665;
-    CHECK(tt_sensing_init(p, &sensing_s[w], &truth, 0, 0) == TT_OK);
-    tt_sensing_bind(&sensing[w], p, &sensing_s[w]);
+    CHECK(sensing_stage(&sensing_p[w], &sensing_s[w], &sensing[w], (uint64_t)(100 + w), w % 4 == 1, TT_R(0.5), x0,
+                        -9.80665) == TT_OK);
 }
 
 static int same_bits(const double *a, const double *b, int n) { return memcmp(a, b, (size_t)n * sizeof(double)) == 0; }

@@ -187,35 +187,22 @@ static tt_status actuate(const tt_vehicle_fcs_params *p, tt_vehicle_fcs_state *s
  * command, the outer loops and the navigation filter (the actuation's guide), the law and the
  * actuation stage; the input computed into c->nx[l] and *ref the law's reference. TT_OK or the
  * status that ends the world. */
-static tt_status stack_lane(const tt_batch_vehicle_world *wd, chunk *c, int l, double t, tt_ref *ref)
+static tt_status flight_lane(const tt_batch_vehicle_world *wd, chunk *c, int l, double t, tt_ref *ref)
 {
     const tt_controller *law = wd->law;
     const double *x = c->x[l];
     tt_actuation act;
-    tt_actuation_record arec; /* not logged: what the actuation writes goes nowhere */
+    tt_actuation_record arec; /* not logged: what the actuation and the sensing write goes nowhere */
+    tt_sensing_record srec;
+    tt_sim_plant plant;
     tt_meas meas;
     tt_status st;
-    int q;
     tt_actuation_vehicle(&act, wd->fcs, wd->fcs_state);
-    if (wd->sensing) {
-        tt_truth truth;
-        tt_sensing_record srec;
-        tt_vehicle_model.truth(wd->vehicle, &c->w[l], x, &truth);
-        st = wd->sensing->step(wd->sensing->params, wd->sensing->state, &truth, &meas, &srec);
-        if (st != TT_OK) return st;
-    } else {
-        for (q = 0; q < 3; ++q) {
-            meas.Z[q] = (tt_real)x[q];
-            meas.Omega[q] = (tt_real)x[3 + q];
-            meas.accel[q] = 0;
-            meas.gyro[q] = meas.gyro_filtered[q] = (tt_real)x[3 + q];
-        }
-        if (act.guide) { /* the flight stack reads the specific force */
-            tt_truth truth;
-            tt_vehicle_model.truth(wd->vehicle, &c->w[l], x, &truth);
-            for (q = 0; q < 3; ++q) meas.accel[q] = (tt_real)truth.specific_force[q];
-        }
-    }
+    plant.model = &tt_vehicle_model;
+    plant.params = wd->vehicle;
+    plant.work = &c->w[l];
+    st = tt_sim_measure(&plant, wd->sensing, act.guide != 0, x, &meas, &srec);
+    if (st != TT_OK) return st;
     tt_command_eval_at(&wd->sim->command, t, &c->cursor[l], ref);
     if (act.guide) { /* the outer loops set the law's reference */
         st = act.guide(act.params, act.state, t, x, &meas, ref);
@@ -225,12 +212,14 @@ static tt_status stack_lane(const tt_batch_vehicle_world *wd, chunk *c, int l, d
     st = law->step(law->params, law->state, &meas, ref, (tt_real)(wd->sim->substeps * wd->sim->plant_dt),
                    &c->out[l]);
     if (st == TT_OK && !tt_all_finite(c->out[l].u, 3)) st = TT_ERR_OUTPUT_NONFINITE;
-    if (st == TT_OK) st = act.step(act.params, act.state, t, x, &c->out[l], c->nx[l], &arec);
-    return st;
+    if (st != TT_OK) return st;
+    /* attitude flight: its actuation without the record (the same operations) */
+    return wd->fcs->stack ? act.step(act.params, act.state, t, x, &c->out[l], c->nx[l], &arec)
+                          : actuate(wd->fcs, wd->fcs_state, x, &c->out[l], c->nx[l]);
 }
 
-/* sample k of every running lane up to the plant: the law, the actuation stage, the input hold,
- * the plant's discrete events and the row (tt_sim_run, tt_sim_sample) */
+/* sample k of every running lane up to the plant: the flight software, the input hold, the
+ * plant's discrete events and the row (tt_sim_run, tt_sim_sample) */
 static void sample_pass(const batch *b, chunk *c, long k, double t)
 {
     int l, q;
@@ -240,24 +229,7 @@ static void sample_pass(const batch *b, chunk *c, long k, double t)
         tt_status st;
         double *x = c->x[l];
         if (!c->live[l]) continue;
-        if (wd->sensing || wd->fcs->stack || wd->fcs->nav) {
-            st = stack_lane(wd, c, l, t, &ref);
-        } else { /* attitude flight with perfect sensing: the same steps, without the record */
-            const tt_controller *law = wd->law;
-            tt_meas meas;
-            for (q = 0; q < 3; ++q) {
-                meas.Z[q] = (tt_real)x[q];
-                meas.Omega[q] = (tt_real)x[3 + q];
-                meas.accel[q] = 0;
-                meas.gyro[q] = meas.gyro_filtered[q] = (tt_real)x[3 + q];
-            }
-            tt_command_eval_at(&wd->sim->command, t, &c->cursor[l], &ref);
-            clear_output(&c->out[l]);
-            st = law->step(law->params, law->state, &meas, &ref, (tt_real)(wd->sim->substeps * wd->sim->plant_dt),
-                           &c->out[l]);
-            if (st == TT_OK && !tt_all_finite(c->out[l].u, 3)) st = TT_ERR_OUTPUT_NONFINITE;
-            if (st == TT_OK) st = actuate(wd->fcs, wd->fcs_state, x, &c->out[l], c->nx[l]);
-        }
+        st = flight_lane(wd, c, l, t, &ref);
         if (st != TT_OK) {
             stop_lane(b, c, l, st, k, t, x, 0);
             continue;
@@ -505,7 +477,8 @@ static int common_mode(int n, const int *lm, int servo[3])
 static void chunk_mode(const batch *b, chunk *c)
 {
     int lm[L], l;
-    for (l = 0; l < c->nl; ++l) lm[l] = c->live[l] ? lane_mode(b->worlds[c->world[l]].vehicle, &c->w[l]) : -1;
+    for (l = 0; l < L; ++l) /* every lane set: GCC cannot see that only the first nl are read */
+        lm[l] = l < c->nl && c->live[l] ? lane_mode(b->worlds[c->world[l]].vehicle, &c->w[l]) : -1;
     c->mode = common_mode(c->nl, lm, c->servo);
     for (l = 0; l < c->nl; ++l) c->vec[l] = c->mode && lm[l] == c->mode;
 }

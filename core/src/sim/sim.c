@@ -297,6 +297,32 @@ tt_status tt_sim_check(const tt_sim_params *sp, const tt_sim_plant *plant, const
     return TT_OK;
 }
 
+tt_status tt_sim_measure(const tt_sim_plant *plant, const tt_sensing *sens, int guide, const double *x, tt_meas *m,
+                         tt_sensing_record *srec)
+{
+    const tt_plant_model *pm = plant->model;
+    int q;
+    if (sens) {
+        tt_truth truth;
+        pm->truth(plant->params, plant->work, x, &truth);
+        return sens->step(sens->params, sens->state, &truth, m, srec);
+    }
+    for (q = 0; q < 3; ++q) {
+        m->Z[q] = (tt_real)x[q];
+        m->Omega[q] = (tt_real)x[3 + q];
+        m->accel[q] = 0;
+        m->gyro[q] = m->gyro_filtered[q] = (tt_real)x[3 + q];
+        srec->gyro[q] = x[3 + q];
+        srec->attitude_estimate[q] = x[q];
+    }
+    if (guide && pm->truth) { /* the flight stack reads the specific force */
+        tt_truth truth;
+        pm->truth(plant->params, plant->work, x, &truth);
+        for (q = 0; q < 3; ++q) m->accel[q] = (tt_real)truth.specific_force[q];
+    }
+    return TT_OK;
+}
+
 /* Every member of a controller's output set to 0. */
 static void clear_output(tt_output *o)
 {
@@ -343,28 +369,10 @@ tt_status tt_sim_run(const tt_sim_params *sp, const tt_sim_plant *plant, const d
         const double t = (double)(k * sp->substeps) * sp->plant_dt;
         tt_status st;
 
-        if (sens) {
-            tt_truth truth;
-            pm->truth(plant->params, plant->work, x, &truth);
-            st = sens->step(sens->params, sens->state, &truth, &meas, &srec);
-            if (st != TT_OK) {
-                stop(rep, st, k, t, x, nx);
-                return st;
-            }
-        } else {
-            for (q = 0; q < 3; ++q) {
-                meas.Z[q] = (tt_real)x[q];
-                meas.Omega[q] = (tt_real)x[3 + q];
-                meas.accel[q] = 0;
-                meas.gyro[q] = meas.gyro_filtered[q] = (tt_real)x[3 + q];
-                srec.gyro[q] = x[3 + q];
-                srec.attitude_estimate[q] = x[q];
-            }
-            if (act && act->guide && pm->truth) { /* the flight stack reads the specific force */
-                tt_truth truth;
-                pm->truth(plant->params, plant->work, x, &truth);
-                for (q = 0; q < 3; ++q) meas.accel[q] = (tt_real)truth.specific_force[q];
-            }
+        st = tt_sim_measure(plant, sens, act && act->guide, x, &meas, &srec);
+        if (st != TT_OK) {
+            stop(rep, st, k, t, x, nx);
+            return st;
         }
         tt_command_eval_at(&sp->command, t, &cursor, &ref);
         if (act && act->guide) { /* the outer loops set the law's reference */

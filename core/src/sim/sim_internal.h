@@ -40,6 +40,13 @@ tt_status tt_sim_step_check(const tt_sim_params *sp, int nx, long k, long i, tt_
                             const double *x_prev, tt_sim_report *rep);
 void tt_sim_sample_hold(const tt_sim_params *sp, int nu, double *input, const double *next);
 
+/* The law's measurement at plant state x (nx values) into m, and the sensing record srec: the
+ * sensing stage's from the plant's truth (sens not NULL), or perfect sensing (the state's attitude
+ * and rate; the accelerometer 0, or the plant's specific force when guide is set: a flight stack's
+ * outer loops read it). TT_OK, or the sensing stage's status. */
+tt_status tt_sim_measure(const tt_sim_plant *plant, const tt_sensing *sens, int guide, const double *x, tt_meas *m,
+                         tt_sensing_record *srec);
+
 /* An actuation record with nothing to report: no wrench demanded, no allocation error, nothing
  * saturated, no position set-point, every rotor effectiveness 1, no fault, no lost axis, no
  * navigation filter (what a stage without a flight stack or a filter leaves, and the loop's record
