@@ -233,35 +233,7 @@ static void make_world(int w, double duration, int stop)
         v->wind.gust_duration[0] = 0.5;
         v->wind.gust_peak[0][0] = 4.0;
     }
-    switch (w % 4) { /* faults: none, a rotor, a servo, both kinds */
-    case 1:
-        v->n_faults = 1;
-        v->fault_t[0] = 0.5 * duration + 0.001 * f;
-        v->fault_eta[0][0] = v->fault_eta[0][1] = 1.0;
-        v->fault_eta[0][2] = 0.6;
-        break;
-    case 2:
-        v->n_faults = 1;
-        v->fault_t[0] = 0.5 * duration;
-        for (i = 0; i < 3; ++i) v->fault_eta[0][i] = 1.0;
-        v->fault_servo[0][2] = w % 8 == 2 ? TT_SERVO_STUCK : TT_SERVO_RATE;
-        v->fault_servo_value[0][2] = w % 8 == 2 ? 0.0 : 1.0;
-        break;
-    case 3:
-        v->n_faults = 2;
-        v->fault_t[0] = 0.4 * duration;
-        v->fault_t[1] = 0.7 * duration;
-        for (i = 0; i < 3; ++i) v->fault_eta[0][i] = v->fault_eta[1][i] = 1.0;
-        v->fault_eta[0][1] = 0.8;
-        v->fault_eta[1][1] = 0.8;
-        v->fault_servo[0][2] = TT_SERVO_BIAS;
-        v->fault_servo_value[0][2] = 2 * DEG;
-        v->fault_servo[1][2] = w % 8 == 3 ? TT_SERVO_STUCK_AT : TT_SERVO_STUCK;
-        v->fault_servo_value[1][2] = w % 8 == 3 ? 5 * DEG : 0.0;
-        break;
-    default:
-        break;
-    }
+    vehicle_faults(v, w, 0.5 * duration, 0.5 * duration, 0.4 * duration, 0.7 * duration); /* none, a rotor, a servo, both */
     if (w % 7 == 3) sp->compute_delay = 1;
     vehicle_fcs(&fcss[w], v);
     law_kind[w] = w % 5 == 4 ? LAW_ODD : w % 3 == 0 ? LAW_RASTC : w % 3 == 1 ? LAW_SMC : LAW_NOCUC;

@@ -196,35 +196,7 @@ static void e_make(int w, int kind)
             v->wind.gust_duration[0] = 0.1;
             v->wind.gust_peak[0][0] = 4.0;
         }
-        switch (w % 4) { /* faults: none, a rotor, a servo, both kinds */
-        case 1:
-            v->n_faults = 1;
-            v->fault_t[0] = 0.03 + 0.001 * f;
-            v->fault_eta[0][0] = v->fault_eta[0][1] = 1.0;
-            v->fault_eta[0][2] = 0.6;
-            break;
-        case 2:
-            v->n_faults = 1;
-            v->fault_t[0] = 0.05;
-            for (i = 0; i < 3; ++i) v->fault_eta[0][i] = 1.0;
-            v->fault_servo[0][2] = w % 8 == 2 ? TT_SERVO_STUCK : TT_SERVO_RATE;
-            v->fault_servo_value[0][2] = w % 8 == 2 ? 0.0 : 1.0;
-            break;
-        case 3:
-            v->n_faults = 2;
-            v->fault_t[0] = 0.04;
-            v->fault_t[1] = 0.1;
-            for (i = 0; i < 3; ++i) v->fault_eta[0][i] = v->fault_eta[1][i] = 1.0;
-            v->fault_eta[0][1] = 0.8;
-            v->fault_eta[1][1] = 0.8;
-            v->fault_servo[0][2] = TT_SERVO_BIAS;
-            v->fault_servo_value[0][2] = 2 * DEG;
-            v->fault_servo[1][2] = w % 8 == 3 ? TT_SERVO_STUCK_AT : TT_SERVO_STUCK;
-            v->fault_servo_value[1][2] = w % 8 == 3 ? 5 * DEG : 0.0;
-            break;
-        default:
-            break;
-        }
+        vehicle_faults(v, w, 0.03, 0.05, 0.04, 0.1); /* none, a rotor, a servo, both kinds */
         for (i = 0; i < 3; ++i) e_x0[w][13 + i] = w0;
         e_x0[w][19] = v->soc0;
         if (w % 13 == 7) e_x0[w][5] = 20.0; /* 20 rad/s of yaw rate: stage shifts beyond 2^-7 rad */

@@ -66,6 +66,45 @@ static inline void vehicle_real(tt_vehicle_params *p, int terms, uint64_t seed)
     }
 }
 
+/* The faults of varied world w (w % 4): none; the tail rotor at effectiveness 0.6 from t_rotor
+ * (+ 1 ms w); the tail servo stuck (w % 8 == 2) or slowed to 1 rad/s from t_servo; the front-right
+ * rotor at 0.8 with the tail servo biased 2 deg from t_one, then stuck (at 5 deg when w % 8 == 3)
+ * from t_two. */
+static inline void vehicle_faults(tt_vehicle_params *v, int w, double t_rotor, double t_servo, double t_one,
+                                  double t_two)
+{
+    int i;
+    switch (w % 4) {
+    case 1:
+        v->n_faults = 1;
+        v->fault_t[0] = t_rotor + 0.001 * (double)w;
+        v->fault_eta[0][0] = v->fault_eta[0][1] = 1.0;
+        v->fault_eta[0][2] = 0.6;
+        break;
+    case 2:
+        v->n_faults = 1;
+        v->fault_t[0] = t_servo;
+        for (i = 0; i < 3; ++i) v->fault_eta[0][i] = 1.0;
+        v->fault_servo[0][2] = w % 8 == 2 ? TT_SERVO_STUCK : TT_SERVO_RATE;
+        v->fault_servo_value[0][2] = w % 8 == 2 ? 0.0 : 1.0;
+        break;
+    case 3:
+        v->n_faults = 2;
+        v->fault_t[0] = t_one;
+        v->fault_t[1] = t_two;
+        for (i = 0; i < 3; ++i) v->fault_eta[0][i] = v->fault_eta[1][i] = 1.0;
+        v->fault_eta[0][1] = 0.8;
+        v->fault_eta[1][1] = 0.8;
+        v->fault_servo[0][2] = TT_SERVO_BIAS;
+        v->fault_servo_value[0][2] = 2 * DEG;
+        v->fault_servo[1][2] = w % 8 == 3 ? TT_SERVO_STUCK_AT : TT_SERVO_STUCK;
+        v->fault_servo_value[1][2] = w % 8 == 3 ? 5 * DEG : 0.0;
+        break;
+    default:
+        break;
+    }
+}
+
 static inline void vehicle_fcs(tt_vehicle_fcs_params *f, const tt_vehicle_params *v)
 {
     int i, q;
