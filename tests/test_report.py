@@ -544,7 +544,8 @@ def test_the_page_in_chromium(outputs, browser):
         browser.execute_script("arguments[0].scrollIntoView(true);", fig)
         img = Image.open(io.BytesIO(fig.screenshot_as_png)).convert("RGB")
         pixels = np.asarray(img).reshape(-1, 3)
-        colours, counts = np.unique(pixels, axis=0, return_counts=True)
+        rgb = pixels.astype(np.int32)
+        colours, counts = np.unique(rgb[:, 0] << 16 | rgb[:, 1] << 8 | rgb[:, 2], return_counts=True)  # one int a colour
         assert img.width > 600 and img.height > 250, (fig.get_attribute("data-title"), img.size)
         assert len(colours) > 1 and counts.max() < 0.99 * len(pixels), fig.get_attribute("data-title")
         coloured = np.ptp(pixels.astype(int), axis=1) > 60  # saturated pixels: curves, not text or grid
