@@ -36,7 +36,7 @@ TEST_C_LOG := build/test-c.log
 test: $(STAMP) browser
 	@mkdir -p build
 	@nice -n 10 $(MAKE) --no-print-directory test-core test-asan > $(TEST_C_LOG) 2>&1 & c=$$!; \
-	  $(PY) -m pytest -q; p=$$?; wait $$c; s=$$?; \
+	  $(PY) -m pytest -q --durations=15; p=$$?; wait $$c; s=$$?; \
 	  echo "--- C tests (ctest, Release and ASan+UBSan): $(TEST_C_LOG)"; tail -n 4 $(TEST_C_LOG); \
 	  if [ $$s -ne 0 ]; then cat $(TEST_C_LOG); echo "make test: the C tests failed" >&2; fi; \
 	  [ $$p -eq 0 ] && [ $$s -eq 0 ]
