@@ -82,16 +82,18 @@ test-asan:
 	  ctest --test-dir $(CORE_ASAN) --output-on-failure
 
 # libFuzzer on the step API, every target of core/fuzz, double and float, FUZZ_SECONDS each (clang from
-# Debian's packages)
+# Debian's packages); the batch engines built as for the sanitizers' ctest (TT_BATCH_LIGHT: the same
+# operations without forced inlining and unrolling, which took clang 3.6 minutes a build under the
+# sanitizers)
 fuzz:
 	@command -v clang >/dev/null && test -n "$$(find /usr/lib/llvm-* -name 'libclang_rt.fuzzer-x86_64.a' 2>/dev/null)" \
 	  || { $(call apt_install,clang libclang-rt-14-dev); }
 	@set -e; for src in core/fuzz/fuzz_*.c; do t=$$(basename $$src .c); \
 	  mkdir -p $(FUZZ_DIR)/corpus_$$t $(FUZZ_DIR)/corpus_$${t}_f32; \
 	  clang -std=c99 -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all -Icore/include -Icore/tests -Icore/fuzz \
-	    $$src core/src/*/*.c -lm -o $(FUZZ_DIR)/$$t; \
+	    -DTT_BATCH_LIGHT=1 $$src core/src/*/*.c -lm -o $(FUZZ_DIR)/$$t; \
 	  clang -std=c99 -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all -Icore/include -Icore/tests -Icore/fuzz \
-	    -DTT_SINGLE_PRECISION $$src core/src/*/*.c -lm -o $(FUZZ_DIR)/$${t}_f32; \
+	    -DTT_BATCH_LIGHT=1 -DTT_SINGLE_PRECISION $$src core/src/*/*.c -lm -o $(FUZZ_DIR)/$${t}_f32; \
 	  $(FUZZ_DIR)/$$t -max_total_time=$(FUZZ_SECONDS) -print_final_stats=1 $(FUZZ_DIR)/corpus_$$t; \
 	  $(FUZZ_DIR)/$${t}_f32 -max_total_time=$(FUZZ_SECONDS) -print_final_stats=1 $(FUZZ_DIR)/corpus_$${t}_f32; \
 	done
