@@ -8,6 +8,7 @@ import os
 import socket
 import subprocess
 import sys
+import time
 import tomllib
 from pathlib import Path
 
@@ -89,14 +90,16 @@ def dask_cluster(workers: int = 2):
             client.wait_for_workers(workers, timeout=120)
             assert len(client.scheduler_info()["workers"]) == workers
         yield addr
-    finally:
+    finally:  # a test cluster: 2 s to end gracefully (a worker waits on its gone scheduler), then killed
         for p in reversed(procs):
             p.terminate()
+        deadline = time.monotonic() + 2.0
         for p in procs:
             try:
-                p.wait(timeout=20)
+                p.wait(timeout=max(0.0, deadline - time.monotonic()))
             except subprocess.TimeoutExpired:
                 p.kill()
+                p.wait()
 
 
 def sigint_default() -> None:

@@ -12,7 +12,6 @@ import json
 import os
 import re
 import shutil
-import textwrap
 from html.parser import HTMLParser
 from pathlib import Path
 
@@ -21,12 +20,9 @@ import pytest
 
 import tiltri
 from tiltri import studies
-from tiltri.campaign import load_campaign, run_campaign
 from tiltri.cli import main
-from tiltri.contest import run_contest
 from tiltri.export import read_result
 from tiltri.report import MAX_POINTS, build_report, decimate, find_outputs
-from tiltri.tune import load_contest
 
 from helpers import PAPER
 
@@ -38,58 +34,10 @@ def _sha256(path: Path) -> str:
 
 
 @pytest.fixture(scope="module")
-def outputs(tmp_path_factory):
-    """Short runs of every kind of output under one folder, as ``make paper`` leaves out/: the
-    paper's study on a 12 s scenario, case 1, one vehicle airframe, the paper plant with two
-    sensings, a 3-sample campaign, a small contest and another folder of tables."""
-    root = tmp_path_factory.mktemp("report") / "out"
-    root.mkdir()
-    short = root.parent / "short_paper.toml"
-    short.write_text(f'extends = "{PAPER}"\n[simulation]\nduration_s = 12.0\n')
-    paper_results, _ = studies.run_paper(short, root / "paper")
-    studies.run_cases(root / "cases", cases=("case1",))
-    studies.run_vehicle(root / "vehicle", airframes=("tilt_all",), conditions=("healthy", "tail_rotor_eta0.6"))
-    studies.run_sensing(root / "sensing", plants=("paper",), conditions=("perfect", "mpu6000"))
-    (root.parent / "short.toml").write_text(f'extends = "{PAPER}"\n[simulation]\nduration_s = 0.5\n')
-    (root.parent / "campaign.toml").write_text(textwrap.dedent("""\
-        name = "tiny"
-        base = "short.toml"
-        controllers = ["rastc", "smc"]
-        samples = 3
-        seed = 1
-        chunk_size = 2
-
-        [[parameter]]
-        path = "actuator_fault.effectiveness[0]"
-        distribution = "uniform"
-        low = 0.5
-        high = 1.0
-        """))
-    run_campaign(load_campaign(root.parent / "campaign.toml"), root / "campaign" / "tiny", workers=1, progress=False)
-    (root.parent / "contest.toml").write_text(textwrap.dedent("""\
-        name = "tiny"
-        laws = ["rastc", "pid"]
-        budget = 8
-        effort_weights = [0.0]
-        [[train]]
-        scenario = "short.toml"
-        [[test]]
-        campaign = "campaign.toml"
-        samples = 3
-        [bounds.rastc]
-        "control.attitude_gain_1_s[0]" = [5.0, 60.0]
-        [bounds.pid]
-        "control.pid.rate_p_1_s[0]" = [5.0, 80.0]
-        """))
-    run_contest(load_contest(root.parent / "contest.toml"), root / "contest", workers=1, progress=False)
-    other = root / "other"  # any folder of tables, as another tool may write
-    other.mkdir()
-    (other / "leaderboard.csv").write_text("rank,controller,score\n1,rastc,0.25\n2,smc,1.5\n")
-    (other / "leaderboard.md").write_text("Leaderboard: the tuned laws\n\n| rank | controller | score [-] |\n")
-    (other / "tuned.json").write_text('{"rastc": {"k1": [20, 20, 10]}}\n')
-    report = build_report(root)
-    return {"root": root, "short": short, "paper_results": paper_results, "report": report,
-            "html": report.path.read_text(encoding="utf-8")}
+def outputs(report_outputs):
+    """Short runs of every kind of output under one folder, as ``make paper`` leaves out/
+    (conftest.report_outputs, started at collection in a process of its own)."""
+    return report_outputs
 
 
 # --- what the studies write ----------------------------------------------------------------------------
