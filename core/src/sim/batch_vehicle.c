@@ -510,9 +510,8 @@ static void plant_pass(const batch *b, chunk *c, long i, long k)
 #endif
     for (l = 0; l < c->nl; ++l) {
         const tt_batch_vehicle_world *wd = &b->worlds[c->world[l]];
-        double *x = c->x[l], *xp = c->xp[l];
-        tt_status ps;
-        int grounded, outside;
+        double *x = c->x[l];
+        tt_sim_report rep;
         if (!c->live[l]) continue;
         if (c->vec[l]) {
             if (c->V.far[l] != 0) { /* a stage angle beyond the polynomial's range: the one-world step */
@@ -522,21 +521,10 @@ static void plant_pass(const batch *b, chunk *c, long i, long k)
                 for (q = 0; q < NX; ++q) x[q] = c->V.Y[q][l];
             }
         }
-        ps = veh_step_end(wd->vehicle, &c->w[l], &c->vb[l], x);
-        grounded = ps == TT_STOP_LANDED || ps == TT_STOP_CRASHED;
-        outside = wd->sim->theta_max > 0 && !(fabs(x[1]) < wd->sim->theta_max); /* the attitude envelope */
-        if (grounded && !outside) {
-            stop_lane(b, c, l, ps, k + 1, (double)(i + 1) * h, x, 0);
-        } else if (ps != TT_OK && !grounded) {
-            int nonfinite = 0;
-            for (q = 0; q < NX; ++q)
-                if (!isfinite(x[q])) nonfinite |= 1 << q;
-            for (q = 0; q < NX; ++q) x[q] = xp[q];
-            stop_lane(b, c, l, TT_ERR_PLANT_NONFINITE, k + 1, (double)i * h, xp, nonfinite);
-        } else if (outside) {
-            for (q = 0; q < NX; ++q) x[q] = xp[q];
-            stop_lane(b, c, l, TT_ERR_ENVELOPE, k + 1, (double)i * h, xp, 0);
-        }
+        /* the loop's stops after the step (the ground, a non-finite state, the envelope) */
+        if (tt_sim_step_check(wd->sim, NX, k, i, veh_step_end(wd->vehicle, &c->w[l], &c->vb[l], x), x, c->xp[l], &rep)
+            != TT_OK)
+            stop_lane(b, c, l, rep.status, rep.rows, rep.t_stop, rep.x_stop, rep.nonfinite);
     }
 #ifdef TT_BATCH_PROFILE
         c->prof[PROF_END] += __rdtsc() - t0_;
