@@ -4,8 +4,8 @@ An episode is one run of a scenario with the law replaced by the agent: each ste
 controller sample of ``tt_sim_run``'s loop (the core's ``tt_env_step`` calls the same sample
 body; ``tt_env_step_lanes``, which the environments call, gives its results bit for bit with the
 plants' RK4 across the batch engines' SIMD lanes), so stepping an environment with the torques a
-law commanded reproduces that law's run. :class:`AttitudeVectorEnv` steps N worlds in one C call. See docs/gym.md for the observation,
-the action, the reward and the episode end, with their units.
+law commanded reproduces that law's run. :class:`AttitudeVectorEnv` steps N worlds in one C call.
+See docs/gym.md for the observation, the action, the reward and the episode end, with their units.
 
 ``import tiltri.gym`` registers ``tiltri/Attitude-v0`` (``gymnasium.make`` and
 ``gymnasium.make_vec``); the id ``"tiltri.gym:tiltri/Attitude-v0"`` imports it on the way.
